@@ -1,0 +1,1 @@
+//! Differential IK. (Being written.)

@@ -1,0 +1,1 @@
+//! imitgym-sim. (Being written.)
