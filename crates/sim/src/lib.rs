@@ -1,1 +1,19 @@
-//! imitgym-sim. (Being written.)
+#![doc = include_str!("../README.md")]
+
+mod error;
+mod layout;
+mod recorder;
+mod scene;
+mod simulation;
+mod state;
+mod tracker;
+
+pub use error::SimError;
+pub use layout::{
+    ARM_JOINTS, BOX_NAMES, BoxIndex, Hand, JOINT_NAMES, JointIndex, Layout, N_BOXES, N_JOINTS,
+};
+pub use recorder::{BOX_RATE_HZ, Frame, JOINT_RATE_HZ, Recorder, Recording, derivative};
+pub use scene::{REST_POSTURE, Scene};
+pub use simulation::{BoxPose, Command, Divergence, FRAME_SKIP, Simulation, StepOutcome};
+pub use state::SimState;
+pub use tracker::{JointReference, KD, KP, TrajectoryTracker};

@@ -1,0 +1,443 @@
+//! The running simulation: MuJoCo data, the tracking controller, read-outs and recording.
+
+use std::sync::{Arc, Once};
+
+use mujoco_rs::prelude::*;
+
+use crate::SimError;
+use crate::error::{check_finite, check_vector};
+use crate::layout::{Hand, Layout, N_BOXES, N_JOINTS};
+use crate::recorder::{Frame, Recorder, Recording};
+use crate::scene::{REST_POSTURE, Scene};
+use crate::state::SimState;
+use crate::tracker::{JointReference, TrajectoryTracker};
+
+/// Physics steps per control step: the agent commands at 100 Hz over DB's 2 ms (500 Hz) servo
+/// step.
+pub const FRAME_SKIP: usize = 5;
+
+/// What the robot is told to do for one control step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Command<'a> {
+    /// Track a joint reference with the computed-torque controller. Over the control step the
+    /// reference advances with its own velocity and acceleration (a second-order hold), so a
+    /// smooth trajectory sampled at 100 Hz is tracked smoothly at 500 Hz.
+    Track(JointReference<'a>),
+    /// Apply these joint torques (N m, clipped to the torque limits) for the whole control step.
+    Torque(&'a [f64]),
+}
+
+impl<'a> Command<'a> {
+    /// Track `q` with zero desired velocity and acceleration.
+    pub fn hold(q: &'a [f64]) -> Self {
+        Command::Track(JointReference {
+            q,
+            qd: None,
+            qdd: None,
+        })
+    }
+}
+
+/// Why a step was cut short.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Divergence {
+    /// MuJoCo raised this warning (it then resets the state itself).
+    Warning(&'static str),
+    /// A position or velocity became NaN or infinite.
+    NonFinite,
+}
+
+/// The numerical outcome of [`Simulation::step`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct StepOutcome {
+    /// `Some` when the physics diverged during the step; the episode should end.
+    pub diverged: Option<Divergence>,
+}
+
+/// A box's pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoxPose {
+    /// Centre position (m).
+    pub pos: [f64; 3],
+    /// Orientation quaternion (w, x, y, z).
+    pub quat: [f64; 4],
+}
+
+/// MuJoCo's warnings that mean the physics has diverged.
+const DIVERGENCE_WARNINGS: [(MjtWarning, &str); 4] = [
+    (MjtWarning::mjWARN_BADQPOS, "bad qpos (NaN or huge)"),
+    (MjtWarning::mjWARN_BADQVEL, "bad qvel (NaN or huge)"),
+    (MjtWarning::mjWARN_BADQACC, "bad qacc (simulation unstable)"),
+    (MjtWarning::mjWARN_BADCTRL, "bad ctrl"),
+];
+
+static QUIET_LOG: Once = Once::new();
+
+/// MuJoCo's warnings go to stderr and a `MUJOCO_LOG.TXT` in the working directory by default;
+/// a library run thousands of times must do neither. The warnings that matter are still counted
+/// in `mjData.warning` and reported as [`Divergence`].
+fn quiet_mujoco_log() {
+    fn drop_message(_: &mujoco_rs::wrappers::mj_logging::MjLogMessage) {}
+    QUIET_LOG.call_once(|| {
+        // SAFETY: `Once` runs this exactly once; it only replaces MuJoCo's global log hook, and
+        // it runs before this process's first `Simulation` steps.
+        unsafe { mujoco_rs::logging::set_log_handler(drop_message) };
+    });
+}
+
+/// One simulated world: the robot under computed-torque control, the table and the boxes.
+///
+/// `Send` (the model is shared through an `Arc`), so simulations can run on worker threads.
+#[derive(Debug)]
+pub struct Simulation {
+    scene: Scene,
+    data: MjData<Arc<MjModel>>,
+    tracker: TrajectoryTracker,
+    steps: u64,
+    warnings_seen: [i32; 4],
+    recorder: Option<Recorder>,
+    tau: [f64; N_JOINTS],
+    q_ref: [f64; N_JOINTS],
+    qd_ref: [f64; N_JOINTS],
+}
+
+impl Simulation {
+    /// A simulation of `scene`, reset to the rest posture.
+    pub fn new(scene: &Scene) -> Self {
+        quiet_mujoco_log();
+        let data = MjData::new(scene.model().clone());
+        let nv = scene.layout().dims.1;
+        let mut sim = Simulation {
+            scene: scene.clone(),
+            data,
+            tracker: TrajectoryTracker::new(nv),
+            steps: 0,
+            warnings_seen: [0; 4],
+            recorder: None,
+            tau: [0.0; N_JOINTS],
+            q_ref: [0.0; N_JOINTS],
+            qd_ref: [0.0; N_JOINTS],
+        };
+        sim.reset();
+        sim
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The layout.
+    pub fn layout(&self) -> &Layout {
+        self.scene.layout()
+    }
+
+    /// Resets to the model's initial state with the robot in [`REST_POSTURE`], at rest.
+    pub fn reset(&mut self) {
+        self.data.reset();
+        let layout = self.scene.layout().clone();
+        {
+            let qpos = self.data.qpos_mut();
+            for (j, q) in layout.joints.iter().zip(REST_POSTURE) {
+                qpos[j.qpos] = q;
+            }
+        }
+        self.steps = 0;
+        self.recorder = None;
+        self.data.forward();
+        self.warnings_seen = self.divergence_counts();
+    }
+
+    /// Simulation time (s).
+    pub fn time(&self) -> f64 {
+        self.data.time()
+    }
+
+    /// Physics steps since reset.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Control period (s): [`FRAME_SKIP`] physics steps.
+    pub fn control_dt(&self) -> f64 {
+        self.scene.timestep() * FRAME_SKIP as f64
+    }
+
+    /// The complete state, for bit-identical restore.
+    pub fn state(&self) -> SimState {
+        SimState {
+            steps: self.steps,
+            time: self.data.time(),
+            qpos: self.data.qpos().to_vec(),
+            qvel: self.data.qvel().to_vec(),
+            act: self.data.act().to_vec(),
+            ctrl: self.data.ctrl().to_vec(),
+            qacc_warmstart: self.data.qacc_warmstart().to_vec(),
+        }
+    }
+
+    /// Restores a state taken with [`Simulation::state`] (from a simulation of the same scene).
+    pub fn set_state(&mut self, state: &SimState) -> Result<(), SimError> {
+        let (nq, nv, nu) = self.scene.layout().dims;
+        check_vector("state.qpos", &state.qpos, nq)?;
+        check_vector("state.qvel", &state.qvel, nv)?;
+        check_vector("state.act", &state.act, self.data.act().len())?;
+        check_vector("state.ctrl", &state.ctrl, nu)?;
+        check_vector("state.qacc_warmstart", &state.qacc_warmstart, nv)?;
+        check_finite("state.time", &[state.time])?;
+        self.data.qpos_mut().copy_from_slice(&state.qpos);
+        self.data.qvel_mut().copy_from_slice(&state.qvel);
+        self.data.act_mut().copy_from_slice(&state.act);
+        self.data.ctrl_mut().copy_from_slice(&state.ctrl);
+        self.data
+            .qacc_warmstart_mut()
+            .copy_from_slice(&state.qacc_warmstart);
+        self.data.set_time(state.time);
+        self.steps = state.steps;
+        self.data.forward();
+        Ok(())
+    }
+
+    /// Joint angles (rad), joint order.
+    pub fn joint_positions(&self) -> [f64; N_JOINTS] {
+        let qpos = self.data.qpos();
+        std::array::from_fn(|i| qpos[self.scene.layout().joints[i].qpos])
+    }
+
+    /// Joint velocities (rad/s), joint order.
+    pub fn joint_velocities(&self) -> [f64; N_JOINTS] {
+        let qvel = self.data.qvel();
+        std::array::from_fn(|i| qvel[self.scene.layout().joints[i].dof])
+    }
+
+    /// Joint torques applied at the last physics step (N m).
+    pub fn joint_torques(&self) -> [f64; N_JOINTS] {
+        self.tau
+    }
+
+    /// Puts the robot in configuration `q` (30 finite angles) at rest, without simulating.
+    pub fn set_joint_positions(&mut self, q: &[f64]) -> Result<(), SimError> {
+        check_vector("joint positions", q, N_JOINTS)?;
+        let layout = self.scene.layout().clone();
+        for (j, &v) in layout.joints.iter().zip(q) {
+            self.data.qpos_mut()[j.qpos] = v;
+            self.data.qvel_mut()[j.dof] = 0.0;
+        }
+        self.data.forward();
+        Ok(())
+    }
+
+    /// Position of a hand site (the end of the palm plate), m.
+    pub fn hand_position(&self, hand: Hand) -> [f64; 3] {
+        self.data.site_xpos()[self.scene.layout().hand_sites[hand.index()]]
+    }
+
+    /// Position of a shoulder site, m.
+    pub fn shoulder_position(&self, hand: Hand) -> [f64; 3] {
+        self.data.site_xpos()[self.scene.layout().shoulder_sites[hand.index()]]
+    }
+
+    /// Pose of box `index` (0..3).
+    pub fn box_pose(&self, index: usize) -> Result<BoxPose, SimError> {
+        let b = self.box_index(index)?;
+        let q = &self.data.qpos()[b.qpos..b.qpos + 7];
+        Ok(BoxPose {
+            pos: [q[0], q[1], q[2]],
+            quat: [q[3], q[4], q[5], q[6]],
+        })
+    }
+
+    /// Linear and angular velocity of box `index` (m/s, rad/s; world frame, as MuJoCo's free
+    /// joint stores them).
+    pub fn box_velocity(&self, index: usize) -> Result<[f64; 6], SimError> {
+        let b = self.box_index(index)?;
+        let v = &self.data.qvel()[b.dof..b.dof + 6];
+        Ok(std::array::from_fn(|i| v[i]))
+    }
+
+    /// Places box `index` at `pose` (the quaternion is normalised) with zero velocity.
+    pub fn set_box_pose(&mut self, index: usize, pose: &BoxPose) -> Result<(), SimError> {
+        check_finite("box position", &pose.pos)?;
+        check_finite("box quaternion", &pose.quat)?;
+        let norm = pose.quat.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if norm < 1e-9 {
+            return Err(SimError::OutOfRange {
+                what: "box quaternion",
+                value: format!("{:?}", pose.quat),
+                allowed: "non-zero".into(),
+            });
+        }
+        let b = self.box_index(index)?.clone();
+        let qpos = self.data.qpos_mut();
+        qpos[b.qpos..b.qpos + 3].copy_from_slice(&pose.pos);
+        for k in 0..4 {
+            qpos[b.qpos + 3 + k] = pose.quat[k] / norm;
+        }
+        self.data.qvel_mut()[b.dof..b.dof + 6].fill(0.0);
+        self.data.forward();
+        Ok(())
+    }
+
+    fn box_index(&self, index: usize) -> Result<&crate::layout::BoxIndex, SimError> {
+        self.scene
+            .layout()
+            .boxes
+            .get(index)
+            .ok_or_else(|| SimError::OutOfRange {
+                what: "box index",
+                value: index.to_string(),
+                allowed: format!("0..{N_BOXES}"),
+            })
+    }
+
+    /// Which hand touches which box now: `[hand][box]`.
+    pub fn hand_box_contacts(&self) -> [[bool; N_BOXES]; 2] {
+        let layout = self.scene.layout();
+        let mut out = [[false; N_BOXES]; 2];
+        for c in self.data.contact() {
+            let (g1, g2) = (c.geom1 as usize, c.geom2 as usize);
+            for (b, bx) in layout.boxes.iter().enumerate() {
+                let other = if g1 == bx.geom {
+                    g2
+                } else if g2 == bx.geom {
+                    g1
+                } else {
+                    continue;
+                };
+                for h in 0..2 {
+                    if layout.hand_geoms[h].contains(&other) {
+                        out[h][b] = true;
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Starts recording the paper's observations from now on (see [`Recorder`]).
+    pub fn start_recording(&mut self, recorder: Recorder) {
+        let mut recorder = recorder;
+        recorder.push(&self.frame());
+        self.recorder = Some(recorder);
+    }
+
+    /// Stops recording and returns what was recorded, if recording.
+    pub fn finish_recording(&mut self) -> Option<Recording> {
+        self.recorder.take().map(Recorder::finish)
+    }
+
+    /// The current observation frame.
+    pub fn frame(&self) -> Frame {
+        Frame {
+            t: self.steps as f64 * self.scene.timestep(),
+            boxes: std::array::from_fn(|b| {
+                let a = self.scene.layout().boxes[b].qpos;
+                let q = self.data.qpos();
+                [q[a], q[a + 1], q[a + 2]]
+            }),
+            joints: self.joint_positions(),
+            hands: [
+                self.hand_position(Hand::Right),
+                self.hand_position(Hand::Left),
+            ],
+            contacts: self.hand_box_contacts(),
+        }
+    }
+
+    /// Advances one control step ([`FRAME_SKIP`] physics steps) under `command`.
+    ///
+    /// A command of the wrong length or with a NaN/inf is an `Err` and nothing is simulated.
+    /// Divergence is not an error: it is reported in the [`StepOutcome`] (MuJoCo has then reset
+    /// the state), and the step stops there.
+    pub fn step(&mut self, command: Command<'_>) -> Result<StepOutcome, SimError> {
+        match command {
+            Command::Track(r) => {
+                check_vector("reference q", r.q, N_JOINTS)?;
+                if let Some(qd) = r.qd {
+                    check_vector("reference qd", qd, N_JOINTS)?;
+                }
+                if let Some(qdd) = r.qdd {
+                    check_vector("reference qdd", qdd, N_JOINTS)?;
+                }
+            }
+            Command::Torque(t) => check_vector("torque", t, N_JOINTS)?,
+        }
+        let dt = self.scene.timestep();
+        let layout = self.scene.layout().clone();
+        for k in 0..FRAME_SKIP {
+            self.data.step1();
+            match command {
+                Command::Track(r) => {
+                    let s = k as f64 * dt;
+                    for i in 0..N_JOINTS {
+                        let (qd, qdd) = (r.qd.map_or(0.0, |v| v[i]), r.qdd.map_or(0.0, |v| v[i]));
+                        self.q_ref[i] = r.q[i] + qd * s + 0.5 * qdd * s * s;
+                        self.qd_ref[i] = qd + qdd * s;
+                    }
+                    let reference = JointReference {
+                        q: &self.q_ref,
+                        qd: Some(&self.qd_ref),
+                        qdd: r.qdd,
+                    };
+                    self.tracker
+                        .torques(&self.data, &layout, &reference, &mut self.tau);
+                }
+                Command::Torque(t) => {
+                    for (i, j) in layout.joints.iter().enumerate() {
+                        self.tau[i] = t[i].clamp(-j.torque_limit, j.torque_limit);
+                    }
+                }
+            }
+            let ctrl = self.data.ctrl_mut();
+            for (j, &t) in layout.joints.iter().zip(&self.tau) {
+                ctrl[j.actuator] = t;
+            }
+            self.data.step2();
+            self.steps += 1;
+            if let Some(d) = self.check_divergence() {
+                return Ok(StepOutcome { diverged: Some(d) });
+            }
+            if self.recorder.is_some() {
+                let frame = self.frame();
+                if let Some(r) = self.recorder.as_mut() {
+                    r.push(&frame);
+                }
+            }
+        }
+        Ok(StepOutcome::default())
+    }
+
+    fn divergence_counts(&self) -> [i32; 4] {
+        let w = self.data.warning();
+        DIVERGENCE_WARNINGS.map(|(i, _)| w[i as usize].number)
+    }
+
+    fn check_divergence(&mut self) -> Option<Divergence> {
+        let counts = self.divergence_counts();
+        let fresh = DIVERGENCE_WARNINGS
+            .iter()
+            .zip(counts.iter().zip(self.warnings_seen))
+            .find(|(_, (now, seen))| **now > *seen);
+        self.warnings_seen = counts;
+        if let Some(((_, what), _)) = fresh {
+            return Some(Divergence::Warning(what));
+        }
+        let finite = self
+            .data
+            .qpos()
+            .iter()
+            .chain(self.data.qvel())
+            .all(|v| v.is_finite());
+        (!finite).then_some(Divergence::NonFinite)
+    }
+
+    /// The MuJoCo data, for the renderer and the kinematics in this crate.
+    pub(crate) fn data_mut(&mut self) -> &mut MjData<Arc<MjModel>> {
+        &mut self.data
+    }
+
+    /// The MuJoCo data, read-only.
+    pub(crate) fn data(&self) -> &MjData<Arc<MjModel>> {
+        &self.data
+    }
+}
