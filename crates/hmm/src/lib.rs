@@ -1,1 +1,24 @@
-//! Discrete hidden Markov models. (Being written.)
+#![doc = include_str!("../README.md")]
+
+mod baum_welch;
+mod error;
+pub mod fig8;
+mod forward_backward;
+mod init;
+mod model;
+mod sample;
+pub mod score;
+mod topology;
+mod viterbi;
+
+pub use baum_welch::{
+    BaumWelch, DEFAULT_EMISSION_PSEUDO_COUNT, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE,
+    DEFAULT_TRANSITION_PSEUDO_COUNT, FitReport,
+};
+pub use error::{HmmError, Parameter, Result};
+pub use forward_backward::ForwardBackward;
+pub use init::Init;
+pub use model::{DiscreteHmm, HmmParams, ROW_SUM_TOLERANCE};
+pub use sample::Generated;
+pub use score::{PAPER_THRESHOLD, PaperScale};
+pub use topology::Topology;

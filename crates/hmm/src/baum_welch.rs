@@ -1,0 +1,354 @@
+//! Baum-Welch re-estimation over many sequences of different lengths (Rabiner 1989,
+//! Sections III-C and V-B), with Dirichlet pseudo-counts.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{HmmError, Result};
+use crate::forward_backward::{backward_step, forward_into, scaled_weights};
+use crate::init::Init;
+use crate::model::DiscreteHmm;
+use crate::topology::Topology;
+
+/// Default limit on re-estimations.
+///
+/// Reason: on the paper's size (7 states, 5 symbols, four sequences of 7) training with
+/// [`DEFAULT_TOLERANCE`] stops well before this; the limit only bounds pathological cases.
+/// Measured by `tests/baum_welch.rs::defaults_converge_on_the_papers_size`.
+pub const DEFAULT_MAX_ITERATIONS: usize = 200;
+
+/// Default convergence tolerance, on the gain in log-likelihood **per symbol** (the total gain
+/// divided by the number of symbols of all sequences) between two re-estimations.
+///
+/// Reason: per symbol, so that the same tolerance means the same for four sequences of 7 and
+/// for four of 1000. At 1e-6 nats per symbol, the log-likelihood of a length-7 sequence is
+/// within about 1e-4 of where a much longer run ends, far below the differences the paper's
+/// recognition threshold looks at. Measured by
+/// `tests/baum_welch.rs::defaults_converge_on_the_papers_size`.
+pub const DEFAULT_TOLERANCE: f64 = 1e-6;
+
+/// Default pseudo-count added to every expected emission count at each re-estimation
+/// (a Dirichlet(1 + c) prior on each row of B; the estimate is its mode).
+///
+/// Reason: without it a symbol never seen in a state gets b_i(k) = 0 and any sequence that
+/// shows it there has log-likelihood −∞, which is what the paper's noise test (Fig. 8) does on
+/// purpose. With the paper's data (4 sequences of 7, so about 4 visits per state), c = 0.1
+/// gives an unseen symbol about 0.1 / 4.5 ≈ 2 %, so that one changed symbol costs a fixed,
+/// finite amount: the quasi-linear fall of Fig. 8. Measured by `tests/fig8.rs`, which also
+/// reports where the paper's threshold falls with it.
+pub const DEFAULT_EMISSION_PSEUDO_COUNT: f64 = 0.1;
+
+/// Default pseudo-count added to every allowed expected transition and initial count.
+///
+/// Reason: zero keeps Baum-Welch's own estimate of the dynamics (the zeros of the topology are
+/// kept in any case); in the paper's use the time structure is what the model must learn, and
+/// a floor on emissions alone already keeps every sequence's likelihood finite as long as the
+/// state path is possible, which the topology guarantees. Measured by `tests/fig8.rs` (finite
+/// scores for every noisy sequence).
+pub const DEFAULT_TRANSITION_PSEUDO_COUNT: f64 = 0.0;
+
+/// Settings of a Baum-Welch run. Build with [`BaumWelch::new`] or `Default` (ergodic) and
+/// change fields as needed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BaumWelch {
+    /// Which entries of π and A may be non-zero; [`BaumWelch::fit_from`] checks the starting
+    /// model against it and pseudo-counts go only to allowed entries.
+    pub topology: Topology,
+    /// The most re-estimations to do.
+    pub max_iterations: usize,
+    /// Stop when an iteration gains less than this many nats per symbol (see
+    /// [`DEFAULT_TOLERANCE`]); `None` runs exactly `max_iterations` re-estimations.
+    pub tolerance: Option<f64>,
+    /// Pseudo-count added to every expected emission count; ≥ 0.
+    pub emission_pseudo_count: f64,
+    /// Pseudo-count added to every allowed expected initial and transition count; ≥ 0.
+    pub transition_pseudo_count: f64,
+}
+
+impl Default for BaumWelch {
+    fn default() -> Self {
+        Self::new(Topology::Ergodic)
+    }
+}
+
+/// What a Baum-Welch run did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FitReport {
+    /// The number of re-estimations done.
+    pub iterations: usize,
+    /// Total log-likelihood of the training sequences (natural log, summed over sequences):
+    /// entry `k` under the model after `k` re-estimations, so entry 0 is the starting model
+    /// and the last entry the returned one (`iterations + 1` entries).
+    pub log_likelihood_history: Vec<f64>,
+    /// Whether training stopped because the gain fell below the tolerance (`false`: it ran
+    /// into `max_iterations`, or no tolerance was set).
+    pub converged: bool,
+}
+
+impl FitReport {
+    /// Total log-likelihood of the training sequences under the returned model (the last
+    /// entry of the history; `None` only for a hand-made report with an empty history).
+    pub fn final_log_likelihood(&self) -> Option<f64> {
+        self.log_likelihood_history.last().copied()
+    }
+}
+
+impl BaumWelch {
+    /// The default settings for `topology`: [`DEFAULT_MAX_ITERATIONS`],
+    /// [`DEFAULT_TOLERANCE`], [`DEFAULT_EMISSION_PSEUDO_COUNT`],
+    /// [`DEFAULT_TRANSITION_PSEUDO_COUNT`].
+    pub fn new(topology: Topology) -> Self {
+        Self {
+            topology,
+            max_iterations: DEFAULT_MAX_ITERATIONS,
+            tolerance: Some(DEFAULT_TOLERANCE),
+            emission_pseudo_count: DEFAULT_EMISSION_PSEUDO_COUNT,
+            transition_pseudo_count: DEFAULT_TRANSITION_PSEUDO_COUNT,
+        }
+    }
+
+    /// Trains a model with `n_states` states and `n_symbols` symbols from the starting point
+    /// `init`.
+    ///
+    /// # Errors
+    /// As [`Init::model`] and [`BaumWelch::fit_from`].
+    pub fn fit<S: AsRef<[usize]>>(
+        &self,
+        n_states: usize,
+        n_symbols: usize,
+        sequences: &[S],
+        init: Init,
+    ) -> Result<(DiscreteHmm, FitReport)> {
+        self.validate()?;
+        let start = init.model(self.topology, n_states, n_symbols)?;
+        self.fit_from(&start, sequences)
+    }
+
+    /// Trains from the model `start`, which must respect [`BaumWelch::topology`].
+    ///
+    /// # Errors
+    /// [`HmmError::InvalidSetting`] for a bad setting, [`HmmError::TopologyViolation`],
+    /// [`HmmError::NoSequences`], [`HmmError::EmptySequence`],
+    /// [`HmmError::SymbolOutOfRange`], and [`HmmError::ZeroLikelihood`] if a sequence is
+    /// impossible under the starting model.
+    pub fn fit_from<S: AsRef<[usize]>>(
+        &self,
+        start: &DiscreteHmm,
+        sequences: &[S],
+    ) -> Result<(DiscreteHmm, FitReport)> {
+        self.validate()?;
+        self.topology.check(start)?;
+        if sequences.is_empty() {
+            return Err(HmmError::NoSequences);
+        }
+        for (k, s) in sequences.iter().enumerate() {
+            start.check_sequence(s.as_ref(), k)?;
+        }
+        let total_symbols: usize = sequences.iter().map(|s| s.as_ref().len()).sum();
+        let max_len = sequences.iter().map(|s| s.as_ref().len()).max().unwrap_or(0);
+
+        let n = start.n_states();
+        let mut work = Workspace::new(n, start.n_symbols(), max_len);
+        let initial_mask = self.topology.initial_mask(n);
+        let transition_mask = self.topology.transition_mask(n);
+
+        let mut model = start.clone();
+        let mut history = Vec::new();
+        let mut converged = false;
+        loop {
+            let ll = work.expectation(&model, sequences)?;
+            history.push(ll);
+            let k = history.len() - 1;
+            if let (Some(tol), true) = (self.tolerance, k > 0) {
+                if (ll - history[k - 1]) / (total_symbols as f64) < tol {
+                    converged = true;
+                    break;
+                }
+            }
+            if k == self.max_iterations {
+                break;
+            }
+            model = work.maximisation(&model, self, &initial_mask, &transition_mask);
+        }
+        let report = FitReport {
+            iterations: history.len() - 1,
+            log_likelihood_history: history,
+            converged,
+        };
+        Ok((model, report))
+    }
+
+    fn validate(&self) -> Result<()> {
+        self.topology.validate()?;
+        for (name, value) in [
+            ("emission_pseudo_count", self.emission_pseudo_count),
+            ("transition_pseudo_count", self.transition_pseudo_count),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(HmmError::InvalidSetting {
+                    name,
+                    value,
+                    reason: "a pseudo-count must be finite and non-negative",
+                });
+            }
+        }
+        if let Some(tol) = self.tolerance {
+            if !(tol.is_finite() && tol >= 0.0) {
+                return Err(HmmError::InvalidSetting {
+                    name: "tolerance",
+                    value: tol,
+                    reason: "a tolerance must be finite and non-negative (None for no tolerance)",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Buffers and expected counts, allocated once per run.
+struct Workspace {
+    n: usize,
+    m: usize,
+    alpha: Vec<f64>,
+    scaling: Vec<f64>,
+    beta: Vec<f64>,
+    beta_prev: Vec<f64>,
+    w: Vec<f64>,
+    /// Σ γ_1(i) over sequences.
+    initial: Vec<f64>,
+    /// Σ_t α̂_t(i) w_{t+1}(j); the expected transition count is a_ij times this.
+    xi: Vec<f64>,
+    /// Σ_{t: o_t = k} γ_t(i), row-major `n_symbols × n_states`.
+    emission_by_symbol: Vec<f64>,
+}
+
+impl Workspace {
+    fn new(n: usize, m: usize, max_len: usize) -> Self {
+        Self {
+            n,
+            m,
+            alpha: vec![0.0; max_len * n],
+            scaling: vec![0.0; max_len],
+            beta: vec![0.0; n],
+            beta_prev: vec![0.0; n],
+            w: vec![0.0; n],
+            initial: vec![0.0; n],
+            xi: vec![0.0; n * n],
+            emission_by_symbol: vec![0.0; m * n],
+        }
+    }
+
+    /// The E-step: expected counts of all sequences under `model`; returns the total
+    /// log-likelihood.
+    fn expectation<S: AsRef<[usize]>>(
+        &mut self,
+        model: &DiscreteHmm,
+        sequences: &[S],
+    ) -> Result<f64> {
+        self.initial.fill(0.0);
+        self.xi.fill(0.0);
+        self.emission_by_symbol.fill(0.0);
+        let mut total = 0.0;
+        for (k, s) in sequences.iter().enumerate() {
+            let ll = self.accumulate(model, s.as_ref());
+            if ll == f64::NEG_INFINITY {
+                return Err(HmmError::ZeroLikelihood { sequence: k });
+            }
+            total += ll;
+        }
+        Ok(total)
+    }
+
+    /// Forward pass, then a backward pass that adds γ and ξ to the counts as it goes (β̂ is
+    /// never stored).
+    fn accumulate(&mut self, model: &DiscreteHmm, seq: &[usize]) -> f64 {
+        let n = self.n;
+        let t_len = seq.len();
+        let ll = forward_into(
+            model,
+            seq,
+            &mut self.alpha[..t_len * n],
+            &mut self.scaling[..t_len],
+        );
+        if ll == f64::NEG_INFINITY {
+            return ll;
+        }
+        self.beta.fill(1.0);
+        for t in (0..t_len).rev() {
+            let alpha_t = &self.alpha[t * n..(t + 1) * n];
+            let counts = &mut self.emission_by_symbol[seq[t] * n..(seq[t] + 1) * n];
+            for ((c, &a), &b) in counts.iter_mut().zip(alpha_t).zip(&self.beta) {
+                *c += a * b;
+            }
+            if t == 0 {
+                for ((c, &a), &b) in self.initial.iter_mut().zip(alpha_t).zip(&self.beta) {
+                    *c += a * b;
+                }
+                break;
+            }
+            scaled_weights(model, seq[t], self.scaling[t], &self.beta, &mut self.w);
+            let alpha_prev = &self.alpha[(t - 1) * n..t * n];
+            for (&a, row) in alpha_prev.iter().zip(self.xi.chunks_exact_mut(n)) {
+                if a != 0.0 {
+                    for (x, &w) in row.iter_mut().zip(&self.w) {
+                        *x += a * w;
+                    }
+                }
+            }
+            backward_step(model, &self.w, &mut self.beta_prev);
+            std::mem::swap(&mut self.beta, &mut self.beta_prev);
+        }
+        ll
+    }
+
+    /// The M-step: normalised expected counts plus pseudo-counts. A row whose counts are all
+    /// zero (a state never visited, no pseudo-count) keeps its previous values.
+    fn maximisation(
+        &self,
+        model: &DiscreteHmm,
+        settings: &BaumWelch,
+        initial_mask: &[bool],
+        transition_mask: &[bool],
+    ) -> DiscreteHmm {
+        let (n, m) = (self.n, self.m);
+        let pt = settings.transition_pseudo_count;
+        let pe = settings.emission_pseudo_count;
+        let with_pseudo = |count: f64, allowed: bool| if allowed { count + pt } else { 0.0 };
+
+        let mut initial: Vec<f64> = self
+            .initial
+            .iter()
+            .zip(initial_mask)
+            .map(|(&c, &ok)| with_pseudo(c, ok))
+            .collect();
+        normalise_row(&mut initial, model.initial());
+
+        let mut transition = vec![0.0; n * n];
+        for i in 0..n {
+            let row = &mut transition[i * n..(i + 1) * n];
+            for j in 0..n {
+                let ij = i * n + j;
+                row[j] = with_pseudo(model.transition()[ij] * self.xi[ij], transition_mask[ij]);
+            }
+            normalise_row(row, &model.transition()[i * n..(i + 1) * n]);
+        }
+
+        let mut emission = vec![0.0; n * m];
+        for i in 0..n {
+            let row = &mut emission[i * m..(i + 1) * m];
+            for (k, e) in row.iter_mut().enumerate() {
+                *e = self.emission_by_symbol[k * n + i] + pe;
+            }
+            normalise_row(row, &model.emission()[i * m..(i + 1) * m]);
+        }
+        DiscreteHmm::assemble(n, m, initial, transition, emission)
+    }
+}
+
+fn normalise_row(row: &mut [f64], previous: &[f64]) {
+    let sum: f64 = row.iter().sum();
+    if sum > 0.0 && sum.is_finite() {
+        row.iter_mut().for_each(|x| *x /= sum);
+    } else {
+        row.copy_from_slice(previous);
+    }
+}

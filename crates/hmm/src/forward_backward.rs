@@ -1,0 +1,355 @@
+//! Scaled forward and backward recursions (Rabiner 1989, Section V-A).
+//!
+//! With c_t the sum of the unscaled forward variables at t (given the scaled ones at t − 1),
+//! the scaled variables are α̂_t(i) = P(q_t = i | o_1..o_t), β̂_t(i) = β_t(i) / ∏_{s>t} c_s,
+//! and ln P(O | λ) = Σ_t ln c_t. Their product α̂_t(i) β̂_t(i) is the state posterior γ_t(i).
+//! Nothing underflows for any length: every α̂_t sums to 1.
+
+use crate::error::{HmmError, Result};
+use crate::model::DiscreteHmm;
+
+/// The scaled forward and backward variables of one sequence, from
+/// [`DiscreteHmm::forward_backward`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForwardBackward {
+    n_states: usize,
+    alpha: Vec<f64>,
+    beta: Vec<f64>,
+    scaling: Vec<f64>,
+    log_likelihood: f64,
+}
+
+impl ForwardBackward {
+    /// The length T of the sequence.
+    pub fn len(&self) -> usize {
+        self.scaling.len()
+    }
+
+    /// Always `false`: an empty sequence is an error before this is built.
+    pub fn is_empty(&self) -> bool {
+        self.scaling.is_empty()
+    }
+
+    /// α̂_t: the filtered state distribution P(q_t = · | o_1..o_t); sums to 1. `None` past the
+    /// end.
+    pub fn alpha(&self, t: usize) -> Option<&[f64]> {
+        (t < self.len()).then(|| &self.alpha[t * self.n_states..(t + 1) * self.n_states])
+    }
+
+    /// β̂_t, scaled with the same c_s as α̂ (so that α̂_t ∘ β̂_t = γ_t). `None` past the end.
+    pub fn beta(&self, t: usize) -> Option<&[f64]> {
+        (t < self.len()).then(|| &self.beta[t * self.n_states..(t + 1) * self.n_states])
+    }
+
+    /// The scaling factors c_t = P(o_t | o_1..o_{t−1}).
+    pub fn scaling(&self) -> &[f64] {
+        &self.scaling
+    }
+
+    /// ln P(O | λ) = Σ_t ln c_t.
+    pub fn log_likelihood(&self) -> f64 {
+        self.log_likelihood
+    }
+
+    /// γ_t = P(q_t = · | O, λ), the smoothed state posterior at `t`. `None` past the end.
+    pub fn posterior(&self, t: usize) -> Option<Vec<f64>> {
+        Some(
+            self.alpha(t)?
+                .iter()
+                .zip(self.beta(t)?)
+                .map(|(a, b)| a * b)
+                .collect(),
+        )
+    }
+}
+
+impl DiscreteHmm {
+    /// ln P(O | λ), natural logarithm, by the scaled forward recursion; `-inf` if the sequence
+    /// is impossible under the model (a numerical outcome, not an error).
+    ///
+    /// # Errors
+    /// [`HmmError::EmptySequence`], [`HmmError::SymbolOutOfRange`].
+    pub fn log_likelihood(&self, seq: &[usize]) -> Result<f64> {
+        self.check_sequence(seq, 0)?;
+        let n = self.n_states();
+        let mut prev = vec![0.0; n];
+        let mut cur = vec![0.0; n];
+        Ok(forward_rolling(self, seq, &mut prev, &mut cur))
+    }
+
+    /// Σ ln P(O_k | λ) over several sequences.
+    ///
+    /// # Errors
+    /// [`HmmError::NoSequences`] for an empty list; otherwise as
+    /// [`DiscreteHmm::log_likelihood`], naming the sequence.
+    pub fn total_log_likelihood<S: AsRef<[usize]>>(&self, sequences: &[S]) -> Result<f64> {
+        if sequences.is_empty() {
+            return Err(HmmError::NoSequences);
+        }
+        let n = self.n_states();
+        let mut prev = vec![0.0; n];
+        let mut cur = vec![0.0; n];
+        let mut total = 0.0;
+        for (k, s) in sequences.iter().enumerate() {
+            self.check_sequence(s.as_ref(), k)?;
+            total += forward_rolling(self, s.as_ref(), &mut prev, &mut cur);
+        }
+        Ok(total)
+    }
+
+    /// The scaled forward and backward variables of `seq`, with its log-likelihood and state
+    /// posteriors.
+    ///
+    /// # Errors
+    /// [`HmmError::EmptySequence`], [`HmmError::SymbolOutOfRange`], and
+    /// [`HmmError::ZeroLikelihood`] when the sequence is impossible (posteriors given an
+    /// impossible observation are undefined).
+    pub fn forward_backward(&self, seq: &[usize]) -> Result<ForwardBackward> {
+        self.check_sequence(seq, 0)?;
+        let n = self.n_states();
+        let t_len = seq.len();
+        let mut alpha = vec![0.0; t_len * n];
+        let mut scaling = vec![0.0; t_len];
+        let log_likelihood = forward_into(self, seq, &mut alpha, &mut scaling);
+        if log_likelihood == f64::NEG_INFINITY {
+            return Err(HmmError::ZeroLikelihood { sequence: 0 });
+        }
+        let mut beta = vec![0.0; t_len * n];
+        beta[(t_len - 1) * n..].fill(1.0);
+        let mut w = vec![0.0; n];
+        for t in (1..t_len).rev() {
+            let (head, tail) = beta.split_at_mut(t * n);
+            scaled_weights(self, seq[t], scaling[t], &tail[..n], &mut w);
+            backward_step(self, &w, &mut head[(t - 1) * n..]);
+        }
+        Ok(ForwardBackward {
+            n_states: n,
+            alpha,
+            beta,
+            scaling,
+            log_likelihood,
+        })
+    }
+}
+
+/// The forward recursion keeping only two rows; returns ln P(O | λ) or `-inf`.
+/// `seq` must be non-empty and in range.
+pub(crate) fn forward_rolling(
+    m: &DiscreteHmm,
+    seq: &[usize],
+    prev: &mut [f64],
+    cur: &mut [f64],
+) -> f64 {
+    let mut ll = start(m, seq[0], prev).ln();
+    for &o in &seq[1..] {
+        if ll == f64::NEG_INFINITY {
+            return ll;
+        }
+        ll += step(m, o, prev, cur).ln();
+        prev.copy_from_slice(cur);
+    }
+    ll
+}
+
+/// The forward recursion storing α̂ (T × N, row-major) and c_t; returns ln P(O | λ) or `-inf`
+/// (then the rows after the first impossible step are unspecified).
+/// `seq` must be non-empty and in range.
+pub(crate) fn forward_into(
+    m: &DiscreteHmm,
+    seq: &[usize],
+    alpha: &mut [f64],
+    scaling: &mut [f64],
+) -> f64 {
+    let n = m.n_states();
+    scaling[0] = start(m, seq[0], &mut alpha[..n]);
+    let mut ll = scaling[0].ln();
+    for t in 1..seq.len() {
+        if ll == f64::NEG_INFINITY {
+            return ll;
+        }
+        let (done, rest) = alpha.split_at_mut(t * n);
+        scaling[t] = step(m, seq[t], &done[(t - 1) * n..], &mut rest[..n]);
+        ll += scaling[t].ln();
+    }
+    ll
+}
+
+/// α̂_1 = π ∘ b(o_1) / c_1 into `alpha`; returns c_1 (0 if o_1 is impossible).
+#[inline]
+pub(crate) fn start(m: &DiscreteHmm, o: usize, alpha: &mut [f64]) -> f64 {
+    let n = m.n_states();
+    let b = &m.emission_by_symbol[o * n..(o + 1) * n];
+    let mut c = 0.0;
+    for ((a, &p), &e) in alpha.iter_mut().zip(m.initial()).zip(b) {
+        *a = p * e;
+        c += *a;
+    }
+    normalise(alpha, c)
+}
+
+/// α̂_t = (α̂_{t−1} A) ∘ b(o_t) / c_t into `cur`; returns c_t (0 if o_t is impossible).
+#[inline]
+pub(crate) fn step(m: &DiscreteHmm, o: usize, prev: &[f64], cur: &mut [f64]) -> f64 {
+    let n = m.n_states();
+    cur.fill(0.0);
+    for (&p, row) in prev.iter().zip(m.transition().chunks_exact(n)) {
+        if p != 0.0 {
+            for (c, &a) in cur.iter_mut().zip(row) {
+                *c += p * a;
+            }
+        }
+    }
+    let b = &m.emission_by_symbol[o * n..(o + 1) * n];
+    let mut c = 0.0;
+    for (x, &e) in cur.iter_mut().zip(b) {
+        *x *= e;
+        c += *x;
+    }
+    normalise(cur, c)
+}
+
+#[inline]
+fn normalise(v: &mut [f64], c: f64) -> f64 {
+    if c > 0.0 {
+        let inv = 1.0 / c;
+        v.iter_mut().for_each(|x| *x *= inv);
+    }
+    c
+}
+
+/// w_j = b_j(o_t) β̂_t(j) / c_t.
+#[inline]
+pub(crate) fn scaled_weights(m: &DiscreteHmm, o: usize, c: f64, beta: &[f64], w: &mut [f64]) {
+    let n = m.n_states();
+    let b = &m.emission_by_symbol[o * n..(o + 1) * n];
+    let inv = 1.0 / c;
+    for ((x, &e), &be) in w.iter_mut().zip(b).zip(beta) {
+        *x = e * be * inv;
+    }
+}
+
+/// β̂_{t−1}(i) = Σ_j a_ij w_j into `beta_prev`, as a sum of the rows of Aᵀ scaled by w_j.
+#[inline]
+pub(crate) fn backward_step(m: &DiscreteHmm, w: &[f64], beta_prev: &mut [f64]) {
+    let n = m.n_states();
+    let beta_prev = &mut beta_prev[..n];
+    beta_prev.fill(0.0);
+    for (&wj, col) in w.iter().zip(m.transition_t.chunks_exact(n)) {
+        if wj != 0.0 {
+            for (b, &a) in beta_prev.iter_mut().zip(col) {
+                *b += wj * a;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rabiner's urn-and-ball style two-state model.
+    fn model() -> DiscreteHmm {
+        DiscreteHmm::new(
+            vec![0.6, 0.4],
+            vec![vec![0.7, 0.3], vec![0.4, 0.6]],
+            vec![vec![0.5, 0.4, 0.1], vec![0.1, 0.3, 0.6]],
+        )
+        .unwrap()
+    }
+
+    /// P(O) by summing over every state path.
+    fn brute_force(m: &DiscreteHmm, seq: &[usize]) -> f64 {
+        let n = m.n_states();
+        let mut total = 0.0;
+        for code in 0..n.pow(seq.len() as u32) {
+            let path: Vec<usize> = (0..seq.len())
+                .map(|t| code / n.pow(t as u32) % n)
+                .collect();
+            let mut p = m.initial()[path[0]] * m.emission_row(path[0]).unwrap()[seq[0]];
+            for t in 1..seq.len() {
+                p *= m.transition_row(path[t - 1]).unwrap()[path[t]]
+                    * m.emission_row(path[t]).unwrap()[seq[t]];
+            }
+            total += p;
+        }
+        total
+    }
+
+    #[test]
+    fn log_likelihood_equals_the_sum_over_paths() {
+        let m = model();
+        for seq in [vec![0], vec![2, 1], vec![0, 1, 2, 2, 0, 1]] {
+            let ll = m.log_likelihood(&seq).unwrap();
+            assert!((ll - brute_force(&m, &seq).ln()).abs() < 1e-12, "{seq:?}");
+        }
+    }
+
+    #[test]
+    fn long_sequences_do_not_underflow() {
+        let m = model();
+        let seq: Vec<usize> = (0..100_000).map(|t| (t * 7 + t / 3) % 3).collect();
+        let ll = m.log_likelihood(&seq).unwrap();
+        assert!(ll.is_finite() && ll < -50_000.0, "{ll}");
+    }
+
+    #[test]
+    fn posteriors_sum_to_one_and_match_the_forward_pass() {
+        let m = model();
+        let seq = [0, 1, 2, 2, 0];
+        let fb = m.forward_backward(&seq).unwrap();
+        assert_eq!(fb.len(), 5);
+        assert!((fb.log_likelihood() - m.log_likelihood(&seq).unwrap()).abs() < 1e-14);
+        let from_c: f64 = fb.scaling().iter().map(|c| c.ln()).sum();
+        assert!((from_c - fb.log_likelihood()).abs() < 1e-12);
+        for t in 0..5 {
+            let g = fb.posterior(t).unwrap();
+            assert!((g.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        }
+        // γ_T(i) = α̂_T(i): at the last step smoothing and filtering agree.
+        assert_eq!(fb.posterior(4).unwrap(), fb.alpha(4).unwrap());
+        assert!(fb.posterior(5).is_none());
+    }
+
+    #[test]
+    fn impossible_sequences_have_minus_infinity() {
+        let m = DiscreteHmm::new(
+            vec![1.0, 0.0],
+            vec![vec![0.0, 1.0], vec![0.0, 1.0]],
+            vec![vec![1.0, 0.0], vec![0.0, 1.0]],
+        )
+        .unwrap();
+        assert_eq!(m.log_likelihood(&[0, 0]).unwrap(), f64::NEG_INFINITY);
+        assert_eq!(m.log_likelihood(&[1]).unwrap(), f64::NEG_INFINITY);
+        assert_eq!(m.log_likelihood(&[0, 1, 1]).unwrap(), 0.0);
+        assert_eq!(
+            m.forward_backward(&[0, 0]),
+            Err(HmmError::ZeroLikelihood { sequence: 0 })
+        );
+    }
+
+    #[test]
+    fn bad_sequences_are_errors() {
+        let m = model();
+        assert_eq!(
+            m.log_likelihood(&[]),
+            Err(HmmError::EmptySequence { sequence: 0 })
+        );
+        assert!(matches!(
+            m.log_likelihood(&[0, 3]),
+            Err(HmmError::SymbolOutOfRange {
+                position: 1,
+                symbol: 3,
+                ..
+            })
+        ));
+        assert!(matches!(
+            m.total_log_likelihood(&[vec![0], vec![]]),
+            Err(HmmError::EmptySequence { sequence: 1 })
+        ));
+        assert_eq!(
+            m.total_log_likelihood::<Vec<usize>>(&[]),
+            Err(HmmError::NoSequences)
+        );
+        assert!(m.forward_backward(&[9]).is_err());
+    }
+}
