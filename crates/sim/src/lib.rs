@@ -3,6 +3,7 @@
 mod error;
 mod layout;
 mod recorder;
+pub mod render;
 mod scene;
 mod simulation;
 mod state;

@@ -1,0 +1,206 @@
+//! Headless rendering of a [`Simulation`] with MuJoCo's OpenGL renderer on OSMesa.
+
+mod gif_writer;
+mod osmesa;
+
+use std::path::Path;
+
+use image::RgbImage;
+use mujoco_rs::prelude::*;
+use ndarray::Array2;
+
+pub use gif_writer::GifWriter;
+
+use crate::{Scene, SimError, Simulation};
+
+/// Maximum number of geoms in a rendered scene: the imitgym scene has about 60; the margin is
+/// for imported robots and decorations.
+const MAX_GEOMS: usize = 2000;
+
+/// Which OpenGL back end to use, from `IMITGYM_GL` (`osmesa`, the default, or `egl`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GlBackend {
+    /// Mesa's software rasteriser, no display and no GPU needed.
+    OsMesa,
+    /// EGL on a GPU.
+    Egl,
+}
+
+impl GlBackend {
+    /// Reads `IMITGYM_GL`; unset means OSMesa.
+    pub fn from_env() -> Result<Self, SimError> {
+        match std::env::var("IMITGYM_GL").as_deref() {
+            Err(_) | Ok("") | Ok("osmesa") => Ok(GlBackend::OsMesa),
+            Ok("egl") => Ok(GlBackend::Egl),
+            Ok(other) => Err(SimError::OutOfRange {
+                what: "IMITGYM_GL",
+                value: other.to_string(),
+                allowed: "`osmesa` or `egl`".into(),
+            }),
+        }
+    }
+}
+
+/// A camera to render from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Camera {
+    /// A camera of the model, by name (`overview`, `top`, `r_eye`, `l_eye` in the imitgym scene).
+    Named(String),
+    /// A free camera looking at `lookat` from `distance` m, `azimuth` and `elevation` degrees.
+    Free {
+        /// Point looked at (m).
+        lookat: [f64; 3],
+        /// Distance from it (m).
+        distance: f64,
+        /// Azimuth (degrees).
+        azimuth: f64,
+        /// Elevation (degrees, negative looks down).
+        elevation: f64,
+    },
+}
+
+/// An off-screen renderer. It owns an OpenGL context, which is current on the thread that
+/// created it: a `Renderer` is not `Send`, so make one per thread.
+#[derive(Debug)]
+pub struct Renderer {
+    // Field order matters: the MuJoCo context must be freed while the GL context exists.
+    mjr: MjrContext,
+    scene: MjvScene,
+    option: MjvOption,
+    perturb: MjvPerturb,
+    width: u32,
+    height: u32,
+    rgb: Vec<u8>,
+    depth: Vec<f32>,
+    gl: osmesa::OsMesaContext,
+    model_extent: f64,
+    znear: f64,
+    zfar: f64,
+}
+
+impl Renderer {
+    /// A renderer of `width` × `height` pixels for `scene`, on the back end `IMITGYM_GL` selects.
+    pub fn new(scene: &Scene, width: u32, height: u32) -> Result<Self, SimError> {
+        let (max_w, max_h) = scene.max_frame_size();
+        if width == 0 || height == 0 || width > max_w || height > max_h {
+            return Err(SimError::OutOfRange {
+                what: "frame size",
+                value: format!("{width}x{height}"),
+                allowed: format!("1x1 to {max_w}x{max_h} (the model's <visual><global offwidth offheight>)"),
+            });
+        }
+        match GlBackend::from_env()? {
+            GlBackend::OsMesa => {}
+            GlBackend::Egl => {
+                return Err(SimError::Render {
+                    backend: "egl",
+                    reason: "this build of imitgym has no EGL back end; unset IMITGYM_GL to use OSMesa".into(),
+                });
+            }
+        }
+        let gl = osmesa::OsMesaContext::new(width, height)?;
+        let model = scene.model();
+        // SAFETY: the OSMesa context was just made current on this thread and outlives `mjr`
+        // (field order), and the renderer never leaves this thread (it is not Send).
+        let mut mjr = unsafe { MjrContext::new(model) };
+        mjr.offscreen();
+        let map = &model.vis().map;
+        let extent = model.stat().extent;
+        Ok(Renderer {
+            scene: MjvScene::new(model, MAX_GEOMS),
+            mjr,
+            option: MjvOption::default(),
+            perturb: MjvPerturb::default(),
+            width,
+            height,
+            rgb: vec![0; (width * height * 3) as usize],
+            depth: vec![0.0; (width * height) as usize],
+            gl,
+            model_extent: extent,
+            znear: f64::from(map.znear) * extent,
+            zfar: f64::from(map.zfar) * extent,
+        })
+    }
+
+    /// Frame size (width, height).
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    fn draw(&mut self, sim: &mut Simulation, camera: &Camera) -> Result<MjrRectangle, SimError> {
+        let mut cam = match camera {
+            Camera::Named(name) => MjvCamera::new_fixed(sim.scene().camera_id(name)?),
+            Camera::Free { lookat, distance, azimuth, elevation } => {
+                crate::error::check_finite("camera lookat", lookat)?;
+                crate::error::check_finite("camera distance/azimuth/elevation", &[*distance, *azimuth, *elevation])?;
+                let mut c = MjvCamera::new_free(sim.scene().model());
+                c.lookat = *lookat;
+                c.distance = *distance;
+                c.azimuth = *azimuth;
+                c.elevation = *elevation;
+                c
+            }
+        };
+        self.gl.make_current()?;
+        self.mjr.offscreen();
+        self.scene.update(sim.data_mut(), &self.option, &self.perturb, &mut cam);
+        let viewport = MjrRectangle::new(0, 0, self.width as i32, self.height as i32);
+        self.scene.render(&viewport, &self.mjr);
+        Ok(viewport)
+    }
+
+    /// Renders an RGB image (rows top to bottom).
+    pub fn render(&mut self, sim: &mut Simulation, camera: &Camera) -> Result<RgbImage, SimError> {
+        let viewport = self.draw(sim, camera)?;
+        self.mjr
+            .read_pixels(Some(&mut self.rgb), None, &viewport)
+            .map_err(|e| SimError::Render { backend: "osmesa", reason: e.to_string() })?;
+        let (w, h) = (self.width as usize, self.height as usize);
+        let mut img = RgbImage::new(self.width, self.height);
+        // OpenGL rows come bottom-up.
+        for (row, out) in img.chunks_exact_mut(w * 3).enumerate() {
+            let src = (h - 1 - row) * w * 3;
+            out.copy_from_slice(&self.rgb[src..src + w * 3]);
+        }
+        Ok(img)
+    }
+
+    /// Renders a depth image in metres from the camera plane, shape (height, width), rows top
+    /// to bottom.
+    pub fn render_depth(&mut self, sim: &mut Simulation, camera: &Camera) -> Result<Array2<f32>, SimError> {
+        let viewport = self.draw(sim, camera)?;
+        self.mjr
+            .read_pixels(None, Some(&mut self.depth), &viewport)
+            .map_err(|e| SimError::Render { backend: "osmesa", reason: e.to_string() })?;
+        let (w, h) = (self.width as usize, self.height as usize);
+        let (near, far) = (self.znear, self.zfar);
+        Ok(Array2::from_shape_fn((h, w), |(r, c)| {
+            // OpenGL's depth buffer holds 1/z-like values in [0, 1]; invert the projection.
+            let d = f64::from(self.depth[(h - 1 - r) * w + c]);
+            (near / (1.0 - d * (1.0 - near / far))) as f32
+        }))
+    }
+
+    /// The scene's extent (m), for framing free cameras.
+    pub fn model_extent(&self) -> f64 {
+        self.model_extent
+    }
+}
+
+/// Writes `img` as a PNG at `path`, through a temporary file and a rename, so that an
+/// interrupted write never leaves a broken image.
+pub fn save_png(img: &RgbImage, path: &Path) -> Result<(), SimError> {
+    let err = |e: &dyn std::fmt::Display| SimError::Write { path: path.to_path_buf(), reason: e.to_string() };
+    let tmp = tmp_path(path);
+    img.save_with_format(&tmp, image::ImageFormat::Png).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        err(&e)
+    })?;
+    std::fs::rename(&tmp, path).map_err(|e| err(&e))
+}
+
+/// A sibling temporary path: same directory (so that the rename is atomic), hidden name.
+pub(crate) fn tmp_path(path: &Path) -> std::path::PathBuf {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+}

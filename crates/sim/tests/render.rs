@@ -1,0 +1,114 @@
+//! Headless OSMesa rendering shows the robot, the table and the three coloured boxes.
+
+use imitgym_sim::render::{Camera, GifWriter, Renderer, save_png};
+use imitgym_sim::{Scene, SimError, Simulation};
+use image::RgbImage;
+
+/// Pixels whose colour is closest to `target` among the scene's distinctive colours, and
+/// clearly saturated (shading changes brightness, not hue).
+fn count(img: &RgbImage, is: impl Fn(f32, f32, f32) -> bool) -> usize {
+    img.pixels()
+        .filter(|p| {
+            let [r, g, b] = p.0.map(|c| c as f32 / 255.0);
+            is(r, g, b)
+        })
+        .count()
+}
+
+fn green(r: f32, g: f32, b: f32) -> bool {
+    g > 0.35 && g > 1.8 * r && g > 1.8 * b
+}
+fn pink(r: f32, g: f32, b: f32) -> bool {
+    r > 0.5 && b > 0.3 && r > 1.4 * g && b > 1.2 * g && r > b
+}
+fn blue(r: f32, g: f32, b: f32) -> bool {
+    b > 0.4 && b > 2.0 * r && b > 1.5 * g
+}
+/// The table's wood.
+fn brown(r: f32, g: f32, b: f32) -> bool {
+    r > 0.2 && r > 1.2 * g && g > 1.15 * b && r < 0.9
+}
+/// The robot's light grey.
+fn grey(r: f32, g: f32, b: f32) -> bool {
+    r > 0.45 && (r - g).abs() < 0.05 && (g - b).abs() < 0.08 && b >= r - 0.02
+}
+
+#[test]
+fn overview_shows_robot_table_and_three_box_colours() -> Result<(), SimError> {
+    let scene = Scene::builtin()?;
+    let mut sim = Simulation::new(&scene);
+    let mut renderer = Renderer::new(&scene, 640, 480)?;
+    let img = renderer.render(&mut sim, &Camera::Named("overview".into()))?;
+    assert_eq!(img.dimensions(), (640, 480));
+    let (g, p, b) = (count(&img, green), count(&img, pink), count(&img, blue));
+    let (wood, robot) = (count(&img, brown), count(&img, grey));
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("overview.png");
+    save_png(&img, &out)?;
+    eprintln!("green {g} pink {p} blue {b} wood {wood} robot {robot}; image at {}", out.display());
+    // Each 7 cm box covers a few hundred pixels at this distance; the table and robot many more.
+    for (name, n) in [("green", g), ("pink", p), ("blue", b)] {
+        assert!(n > 150, "{name} box: {n} pixels");
+    }
+    assert!(wood > 5_000, "table: {wood} pixels");
+    assert!(robot > 5_000, "robot: {robot} pixels");
+    Ok(())
+}
+
+#[test]
+fn identical_state_renders_identical_pixels_and_a_moved_box_does_not() -> Result<(), SimError> {
+    let scene = Scene::builtin()?;
+    let mut a = Simulation::new(&scene);
+    let mut b = Simulation::new(&scene);
+    let mut renderer = Renderer::new(&scene, 320, 240)?;
+    let cam = Camera::Named("top".into());
+    let ia = renderer.render(&mut a, &cam)?;
+    let ib = renderer.render(&mut b, &cam)?;
+    assert!(ia == ib, "same state, different pixels");
+    let mut pose = b.box_pose(0)?;
+    pose.pos[1] -= 0.1;
+    b.set_box_pose(0, &pose)?;
+    let ic = renderer.render(&mut b, &cam)?;
+    assert!(ia != ic);
+    Ok(())
+}
+
+#[test]
+fn depth_free_camera_eye_cameras_and_gif() -> Result<(), SimError> {
+    let scene = Scene::builtin()?;
+    let mut sim = Simulation::new(&scene);
+    let mut renderer = Renderer::new(&scene, 160, 120)?;
+    let free = Camera::Free { lookat: [0.4, 0.0, 0.95], distance: 1.5, azimuth: 180.0, elevation: -30.0 };
+    let depth = renderer.render_depth(&mut sim, &free)?;
+    assert_eq!(depth.dim(), (120, 160));
+    let centre = depth[[60, 80]];
+    // The table is 1.5 m from the camera along the view axis, give or take the box in front.
+    assert!((1.2..1.6).contains(&centre), "depth at centre {centre} m");
+    let eye = renderer.render(&mut sim, &Camera::Named("r_eye".into()))?;
+    // Looking down at the table, the right eye sees wood.
+    assert!(count(&eye, brown) > 1000, "the eye camera sees the table");
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("rollout.gif");
+    let mut gif = GifWriter::create(&path, 160, 120, 25.0)?;
+    for _ in 0..3 {
+        gif.push(&renderer.render(&mut sim, &free)?)?;
+    }
+    assert!(gif.push(&RgbImage::new(10, 10)).is_err());
+    gif.finish()?;
+    let bytes = std::fs::read(&path).unwrap();
+    assert_eq!(&bytes[..6], b"GIF89a");
+    Ok(())
+}
+
+#[test]
+fn bad_render_requests_are_typed_errors() {
+    let scene = Scene::builtin().unwrap();
+    let mut sim = Simulation::new(&scene);
+    assert!(matches!(Renderer::new(&scene, 5000, 100), Err(SimError::OutOfRange { .. })));
+    assert!(matches!(Renderer::new(&scene, 0, 100), Err(SimError::OutOfRange { .. })));
+    let mut r = Renderer::new(&scene, 64, 48).unwrap();
+    match r.render(&mut sim, &Camera::Named("nope".into())) {
+        Err(SimError::MissingName { kind: "camera", name }) => assert_eq!(name, "nope"),
+        other => panic!("{other:?}"),
+    }
+    let bad = Camera::Free { lookat: [f64::NAN, 0.0, 0.0], distance: 1.0, azimuth: 0.0, elevation: 0.0 };
+    assert!(matches!(r.render(&mut sim, &bad), Err(SimError::NonFinite { .. })));
+}
