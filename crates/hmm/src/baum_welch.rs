@@ -11,19 +11,23 @@ use crate::topology::Topology;
 
 /// Default limit on re-estimations.
 ///
-/// Reason: on the paper's size (7 states, 5 symbols, four sequences of 7) training with
-/// [`DEFAULT_TOLERANCE`] stops well before this; the limit only bounds pathological cases.
-/// Measured by `tests/baum_welch.rs::defaults_converge_on_the_papers_size`.
-pub const DEFAULT_MAX_ITERATIONS: usize = 200;
+/// Reason: on the paper's size (7 states, 5 symbols, four random sequences of 7) training with
+/// [`DEFAULT_TOLERANCE`] stopped after 22 to 164 re-estimations in 40 runs (median about 47);
+/// the limit leaves three times the slowest and only bounds pathological cases. One
+/// re-estimation of that size costs about a microsecond. Measured by
+/// `tests/baum_welch.rs::defaults_converge_on_the_papers_size`.
+pub const DEFAULT_MAX_ITERATIONS: usize = 500;
 
-/// Default convergence tolerance, on the gain in log-likelihood **per symbol** (the total gain
-/// divided by the number of symbols of all sequences) between two re-estimations.
+/// Default convergence tolerance, on the gain in the objective (the log-likelihood, plus the
+/// log-prior of the pseudo-counts; see [`FitReport::objective_history`]) **per symbol** (the
+/// total gain divided by the number of symbols of all sequences) between two re-estimations.
 ///
 /// Reason: per symbol, so that the same tolerance means the same for four sequences of 7 and
-/// for four of 1000. At 1e-6 nats per symbol, the log-likelihood of a length-7 sequence is
-/// within about 1e-4 of where a much longer run ends, far below the differences the paper's
-/// recognition threshold looks at. Measured by
-/// `tests/baum_welch.rs::defaults_converge_on_the_papers_size`.
+/// for four of 1000. At 1e-6 per symbol, on the paper's size, the objective per training
+/// sequence ends within about 2e-5 (median of 40 runs) of where a run 20 times longer ends;
+/// the paper's threshold (0.3 · ln 5 · 7 ≈ 3.4 nats per sequence) is five orders of magnitude
+/// coarser. EM has plateaus: in 3 of those 40 runs the longer run still found up to 0.1 more.
+/// Measured by `tests/baum_welch.rs::defaults_converge_on_the_papers_size`.
 pub const DEFAULT_TOLERANCE: f64 = 1e-6;
 
 /// Default pseudo-count added to every expected emission count at each re-estimation
@@ -55,7 +59,7 @@ pub struct BaumWelch {
     pub topology: Topology,
     /// The most re-estimations to do.
     pub max_iterations: usize,
-    /// Stop when an iteration gains less than this many nats per symbol (see
+    /// Stop when an iteration gains less than this much objective per symbol (see
     /// [`DEFAULT_TOLERANCE`]); `None` runs exactly `max_iterations` re-estimations.
     pub tolerance: Option<f64>,
     /// Pseudo-count added to every expected emission count; ≥ 0.
@@ -79,6 +83,12 @@ pub struct FitReport {
     /// entry `k` under the model after `k` re-estimations, so entry 0 is the starting model
     /// and the last entry the returned one (`iterations + 1` entries).
     pub log_likelihood_history: Vec<f64>,
+    /// The objective Baum-Welch with pseudo-counts maximises, entry by entry as
+    /// `log_likelihood_history`: the log-likelihood plus Σ c · ln θ over the parameters that get
+    /// a pseudo-count c (the log-density of the Dirichlet prior, up to a constant). It never
+    /// decreases; the log-likelihood alone can, slightly, once the prior pulls against it.
+    /// Equal to the log-likelihood when both pseudo-counts are 0. Convergence is judged on it.
+    pub objective_history: Vec<f64>,
     /// Whether training stopped because the gain fell below the tolerance (`false`: it ran
     /// into `max_iterations`, or no tolerance was set).
     pub converged: bool,
@@ -144,7 +154,11 @@ impl BaumWelch {
             start.check_sequence(s.as_ref(), k)?;
         }
         let total_symbols: usize = sequences.iter().map(|s| s.as_ref().len()).sum();
-        let max_len = sequences.iter().map(|s| s.as_ref().len()).max().unwrap_or(0);
+        let max_len = sequences
+            .iter()
+            .map(|s| s.as_ref().len())
+            .max()
+            .unwrap_or(0);
 
         let n = start.n_states();
         let mut work = Workspace::new(n, start.n_symbols(), max_len);
@@ -153,16 +167,19 @@ impl BaumWelch {
 
         let mut model = start.clone();
         let mut history = Vec::new();
+        let mut objective = Vec::new();
         let mut converged = false;
         loop {
             let ll = work.expectation(&model, sequences)?;
             history.push(ll);
+            objective.push(ll + self.log_prior(&model, &initial_mask, &transition_mask));
             let k = history.len() - 1;
-            if let (Some(tol), true) = (self.tolerance, k > 0) {
-                if (ll - history[k - 1]) / (total_symbols as f64) < tol {
-                    converged = true;
-                    break;
-                }
+            if let Some(tol) = self.tolerance
+                && k > 0
+                && (objective[k] - objective[k - 1]) / (total_symbols as f64) < tol
+            {
+                converged = true;
+                break;
             }
             if k == self.max_iterations {
                 break;
@@ -172,9 +189,37 @@ impl BaumWelch {
         let report = FitReport {
             iterations: history.len() - 1,
             log_likelihood_history: history,
+            objective_history: objective,
             converged,
         };
         Ok((model, report))
+    }
+
+    /// Σ c · ln θ over the entries that get a pseudo-count c > 0.
+    fn log_prior(
+        &self,
+        model: &DiscreteHmm,
+        initial_mask: &[bool],
+        transition_mask: &[bool],
+    ) -> f64 {
+        let masked = |values: &[f64], mask: &[bool]| -> f64 {
+            values
+                .iter()
+                .zip(mask)
+                .filter(|(_, ok)| **ok)
+                .map(|(p, _)| p.ln())
+                .sum()
+        };
+        let mut lp = 0.0;
+        if self.transition_pseudo_count > 0.0 {
+            lp += self.transition_pseudo_count
+                * (masked(model.initial(), initial_mask)
+                    + masked(model.transition(), transition_mask));
+        }
+        if self.emission_pseudo_count > 0.0 {
+            lp += self.emission_pseudo_count * model.emission().iter().map(|p| p.ln()).sum::<f64>();
+        }
+        lp
     }
 
     fn validate(&self) -> Result<()> {
@@ -191,14 +236,14 @@ impl BaumWelch {
                 });
             }
         }
-        if let Some(tol) = self.tolerance {
-            if !(tol.is_finite() && tol >= 0.0) {
-                return Err(HmmError::InvalidSetting {
-                    name: "tolerance",
-                    value: tol,
-                    reason: "a tolerance must be finite and non-negative (None for no tolerance)",
-                });
-            }
+        if let Some(tol) = self.tolerance
+            && !(tol.is_finite() && tol >= 0.0)
+        {
+            return Err(HmmError::InvalidSetting {
+                name: "tolerance",
+                value: tol,
+                reason: "a tolerance must be finite and non-negative (None for no tolerance)",
+            });
         }
         Ok(())
     }
@@ -325,9 +370,9 @@ impl Workspace {
         let mut transition = vec![0.0; n * n];
         for i in 0..n {
             let row = &mut transition[i * n..(i + 1) * n];
-            for j in 0..n {
+            for (j, a) in row.iter_mut().enumerate() {
                 let ij = i * n + j;
-                row[j] = with_pseudo(model.transition()[ij] * self.xi[ij], transition_mask[ij]);
+                *a = with_pseudo(model.transition()[ij] * self.xi[ij], transition_mask[ij]);
             }
             normalise_row(row, &model.transition()[i * n..(i + 1) * n]);
         }

@@ -171,9 +171,7 @@ pub fn noise_curve(seed: u64, config: &Fig8Config) -> Result<Fig8Series> {
             },
             other => other,
         };
-        let (model, report) = config
-            .trainer
-            .fit(config.n_states, m, &training, init)?;
+        let (model, report) = config.trainer.fit(config.n_states, m, &training, init)?;
         iterations += report.iterations;
         converged_models += usize::from(report.converged);
         let scale = PaperScale::from_training(&model, &training)?;
@@ -214,8 +212,8 @@ pub fn noise_curve(seed: u64, config: &Fig8Config) -> Result<Fig8Series> {
     let fit = linear_fit(&xs, &ys);
     let threshold = config.threshold;
     let noise_at_threshold = crossing(&ys, threshold).map(|e| e / t_len as f64);
-    let noise_at_threshold_from_fit = (fit.slope < 0.0)
-        .then(|| (threshold - fit.intercept) / fit.slope / t_len as f64);
+    let noise_at_threshold_from_fit =
+        (fit.slope < 0.0).then(|| (threshold - fit.intercept) / fit.slope / t_len as f64);
     Ok(Fig8Series {
         seed,
         config: *config,

@@ -262,9 +262,7 @@ mod tests {
         let n = m.n_states();
         let mut total = 0.0;
         for code in 0..n.pow(seq.len() as u32) {
-            let path: Vec<usize> = (0..seq.len())
-                .map(|t| code / n.pow(t as u32) % n)
-                .collect();
+            let path: Vec<usize> = (0..seq.len()).map(|t| code / n.pow(t as u32) % n).collect();
             let mut p = m.initial()[path[0]] * m.emission_row(path[0]).unwrap()[seq[0]];
             for t in 1..seq.len() {
                 p *= m.transition_row(path[t - 1]).unwrap()[path[t]]

@@ -83,7 +83,10 @@ mod tests {
             .model(Topology::LeftRight { max_jump: 1 }, 3, 4)
             .unwrap();
         assert_eq!(m.initial(), [1.0, 0.0, 0.0]);
-        assert_eq!(m.transition(), [0.5, 0.5, 0.0, 0.0, 0.5, 0.5, 0.0, 0.0, 1.0]);
+        assert_eq!(
+            m.transition(),
+            [0.5, 0.5, 0.0, 0.0, 0.5, 0.5, 0.0, 0.0, 1.0]
+        );
         assert!(m.emission().iter().all(|&b| b == 0.25));
     }
 

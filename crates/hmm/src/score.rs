@@ -120,8 +120,12 @@ mod tests {
     #[test]
     fn the_training_data_scores_zero_and_a_random_symbol_minus_one() {
         // One state, uniform over M = 4 symbols except symbol 0.
-        let m = DiscreteHmm::new(vec![1.0], vec![vec![1.0]], vec![vec![0.625, 0.125, 0.125, 0.125]])
-            .unwrap();
+        let m = DiscreteHmm::new(
+            vec![1.0],
+            vec![vec![1.0]],
+            vec![vec![0.625, 0.125, 0.125, 0.125]],
+        )
+        .unwrap();
         let scale = PaperScale::from_training(&m, &[[0usize, 0, 0, 0]]).unwrap();
         assert!(scale.score_sequence(&m, &[0, 0]).unwrap().abs() < 1e-15);
         // 0.125 is 5 times less than 0.625: a score of −ln 5 / ln 4 per changed symbol, /T.

@@ -86,7 +86,8 @@ impl Topology {
             });
         }
         let a = model.transition();
-        if let Some(ij) = (0..n * n).find(|&ij| !self.allows_transition(ij / n, ij % n) && a[ij] != 0.0)
+        if let Some(ij) =
+            (0..n * n).find(|&ij| !self.allows_transition(ij / n, ij % n) && a[ij] != 0.0)
         {
             return Err(HmmError::TopologyViolation {
                 parameter: Parameter::Transition,

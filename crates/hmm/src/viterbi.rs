@@ -74,7 +74,8 @@ impl DiscreteHmm {
         let log_b = |q: usize, o: usize| self.log_emission_by_symbol[o * n + q];
         let mut lp = self.log_initial[states[0]] + log_b(states[0], symbols[0]);
         for t in 1..states.len() {
-            lp += self.log_transition_t[states[t] * n + states[t - 1]] + log_b(states[t], symbols[t]);
+            lp +=
+                self.log_transition_t[states[t] * n + states[t - 1]] + log_b(states[t], symbols[t]);
         }
         Ok(lp)
     }
