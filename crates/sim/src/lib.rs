@@ -1,7 +1,10 @@
 #![doc = include_str!("../README.md")]
 
+pub mod bench;
 mod error;
+mod kinematics;
 mod layout;
+mod reach;
 mod recorder;
 pub mod render;
 mod scene;
@@ -10,8 +13,13 @@ mod state;
 mod tracker;
 
 pub use error::SimError;
+pub use kinematics::{MjKinematics, TRUNK_JOINTS};
 pub use layout::{
     ARM_JOINTS, BOX_NAMES, BoxIndex, Hand, JOINT_NAMES, JointIndex, Layout, N_BOXES, N_JOINTS,
+};
+pub use reach::{
+    IK_MAX_JOINT_VELOCITY, JointTrajectory, KNOT_MAX_ITERATIONS, KNOT_TOLERANCE, KNOTS_PER_SEGMENT,
+    ReachError, ReachPlanner, minimum_jerk,
 };
 pub use recorder::{BOX_RATE_HZ, Frame, JOINT_RATE_HZ, Recorder, Recording, derivative};
 pub use scene::{REST_POSTURE, Scene};

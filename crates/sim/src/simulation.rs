@@ -435,9 +435,35 @@ impl Simulation {
     pub(crate) fn data_mut(&mut self) -> &mut MjData<Arc<MjModel>> {
         &mut self.data
     }
+}
 
-    /// The MuJoCo data, read-only.
-    pub(crate) fn data(&self) -> &MjData<Arc<MjModel>> {
-        &self.data
+impl Simulation {
+    /// Advances `n` plain `mj_step`s with the controls as they are: no controller, no checks, no
+    /// recording. For measuring the controller's overhead (`imitgym bench step`), not for use.
+    #[doc(hidden)]
+    pub fn raw_mj_steps(&mut self, n: usize) {
+        for _ in 0..n {
+            self.data.step();
+        }
+        self.steps += n as u64;
+    }
+}
+
+impl Simulation {
+    /// Deepest penetration (m) among the current hand–box and box–table contacts; 0 when none
+    /// overlap.
+    pub fn max_penetration(&self) -> f64 {
+        let layout = self.scene.layout();
+        let watched = |g: usize| {
+            layout.boxes.iter().any(|b| b.geom == g)
+                || layout.hand_geoms.iter().any(|h| h.contains(&g))
+                || g == layout.table_geom
+        };
+        self.data
+            .contact()
+            .iter()
+            .filter(|c| watched(c.geom1 as usize) && watched(c.geom2 as usize))
+            .map(|c| (-c.dist).max(0.0))
+            .fold(0.0, f64::max)
     }
 }

@@ -1,8 +1,8 @@
 //! Headless OSMesa rendering shows the robot, the table and the three coloured boxes.
 
+use image::RgbImage;
 use imitgym_sim::render::{Camera, GifWriter, Renderer, save_png};
 use imitgym_sim::{Scene, SimError, Simulation};
-use image::RgbImage;
 
 /// Pixels whose colour is closest to `target` among the scene's distinctive colours, and
 /// clearly saturated (shading changes brightness, not hue).
@@ -44,7 +44,10 @@ fn overview_shows_robot_table_and_three_box_colours() -> Result<(), SimError> {
     let (wood, robot) = (count(&img, brown), count(&img, grey));
     let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("overview.png");
     save_png(&img, &out)?;
-    eprintln!("green {g} pink {p} blue {b} wood {wood} robot {robot}; image at {}", out.display());
+    eprintln!(
+        "green {g} pink {p} blue {b} wood {wood} robot {robot}; image at {}",
+        out.display()
+    );
     // Each 7 cm box covers a few hundred pixels at this distance; the table and robot many more.
     for (name, n) in [("green", g), ("pink", p), ("blue", b)] {
         assert!(n > 150, "{name} box: {n} pixels");
@@ -77,7 +80,12 @@ fn depth_free_camera_eye_cameras_and_gif() -> Result<(), SimError> {
     let scene = Scene::builtin()?;
     let mut sim = Simulation::new(&scene);
     let mut renderer = Renderer::new(&scene, 160, 120)?;
-    let free = Camera::Free { lookat: [0.4, 0.0, 0.95], distance: 1.5, azimuth: 180.0, elevation: -30.0 };
+    let free = Camera::Free {
+        lookat: [0.4, 0.0, 0.95],
+        distance: 1.5,
+        azimuth: 180.0,
+        elevation: -30.0,
+    };
     let depth = renderer.render_depth(&mut sim, &free)?;
     assert_eq!(depth.dim(), (120, 160));
     let centre = depth[[60, 80]];
@@ -102,13 +110,30 @@ fn depth_free_camera_eye_cameras_and_gif() -> Result<(), SimError> {
 fn bad_render_requests_are_typed_errors() {
     let scene = Scene::builtin().unwrap();
     let mut sim = Simulation::new(&scene);
-    assert!(matches!(Renderer::new(&scene, 5000, 100), Err(SimError::OutOfRange { .. })));
-    assert!(matches!(Renderer::new(&scene, 0, 100), Err(SimError::OutOfRange { .. })));
+    assert!(matches!(
+        Renderer::new(&scene, 5000, 100),
+        Err(SimError::OutOfRange { .. })
+    ));
+    assert!(matches!(
+        Renderer::new(&scene, 0, 100),
+        Err(SimError::OutOfRange { .. })
+    ));
     let mut r = Renderer::new(&scene, 64, 48).unwrap();
     match r.render(&mut sim, &Camera::Named("nope".into())) {
-        Err(SimError::MissingName { kind: "camera", name }) => assert_eq!(name, "nope"),
+        Err(SimError::MissingName {
+            kind: "camera",
+            name,
+        }) => assert_eq!(name, "nope"),
         other => panic!("{other:?}"),
     }
-    let bad = Camera::Free { lookat: [f64::NAN, 0.0, 0.0], distance: 1.0, azimuth: 0.0, elevation: 0.0 };
-    assert!(matches!(r.render(&mut sim, &bad), Err(SimError::NonFinite { .. })));
+    let bad = Camera::Free {
+        lookat: [f64::NAN, 0.0, 0.0],
+        distance: 1.0,
+        azimuth: 0.0,
+        elevation: 0.0,
+    };
+    assert!(matches!(
+        r.render(&mut sim, &bad),
+        Err(SimError::NonFinite { .. })
+    ));
 }

@@ -20,31 +20,57 @@ pub struct GifWriter {
 
 impl std::fmt::Debug for GifWriter {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("GifWriter").field("path", &self.path).field("frames", &self.frames).finish()
+        f.debug_struct("GifWriter")
+            .field("path", &self.path)
+            .field("frames", &self.frames)
+            .finish()
     }
 }
 
 impl GifWriter {
     /// Starts a GIF of `width` × `height` frames at `fps` frames per second (GIF timing is in
     /// 1/100 s, so the rate is rounded to a whole number of centiseconds per frame).
-    pub fn create(path: impl AsRef<Path>, width: u32, height: u32, fps: f64) -> Result<Self, SimError> {
+    pub fn create(
+        path: impl AsRef<Path>,
+        width: u32,
+        height: u32,
+        fps: f64,
+    ) -> Result<Self, SimError> {
         let path = path.as_ref().to_path_buf();
         if !(fps.is_finite() && fps > 0.0 && fps <= 100.0) {
-            return Err(SimError::OutOfRange { what: "fps", value: fps.to_string(), allowed: "0 < fps <= 100".into() });
+            return Err(SimError::OutOfRange {
+                what: "fps",
+                value: fps.to_string(),
+                allowed: "0 < fps <= 100".into(),
+            });
         }
-        if width == 0 || height == 0 || width > u32::from(u16::MAX) || height > u32::from(u16::MAX) {
+        if width == 0 || height == 0 || width > u32::from(u16::MAX) || height > u32::from(u16::MAX)
+        {
             return Err(SimError::OutOfRange {
                 what: "GIF size",
                 value: format!("{width}x{height}"),
                 allowed: "1..=65535 per side".into(),
             });
         }
-        let err = |e: &dyn std::fmt::Display| SimError::Write { path: path.clone(), reason: e.to_string() };
+        let err = |e: &dyn std::fmt::Display| SimError::Write {
+            path: path.clone(),
+            reason: e.to_string(),
+        };
         let tmp = super::tmp_path(&path);
         let file = File::create(&tmp).map_err(|e| err(&e))?;
-        let mut encoder = gif::Encoder::new(BufWriter::new(file), width as u16, height as u16, &[]).map_err(|e| err(&e))?;
-        encoder.set_repeat(gif::Repeat::Infinite).map_err(|e| err(&e))?;
-        Ok(GifWriter { encoder, tmp, path, size: (width, height), delay_cs: (100.0 / fps).round().max(1.0) as u16, frames: 0 })
+        let mut encoder = gif::Encoder::new(BufWriter::new(file), width as u16, height as u16, &[])
+            .map_err(|e| err(&e))?;
+        encoder
+            .set_repeat(gif::Repeat::Infinite)
+            .map_err(|e| err(&e))?;
+        Ok(GifWriter {
+            encoder,
+            tmp,
+            path,
+            size: (width, height),
+            delay_cs: (100.0 / fps).round().max(1.0) as u16,
+            frames: 0,
+        })
     }
 
     /// Appends a frame; it must have the GIF's size.
@@ -56,11 +82,13 @@ impl GifWriter {
                 allowed: format!("{:?}", self.size),
             });
         }
-        let mut f = gif::Frame::from_rgb_speed(self.size.0 as u16, self.size.1 as u16, frame.as_raw(), 10);
+        let mut f =
+            gif::Frame::from_rgb_speed(self.size.0 as u16, self.size.1 as u16, frame.as_raw(), 10);
         f.delay = self.delay_cs;
-        self.encoder
-            .write_frame(&f)
-            .map_err(|e| SimError::Write { path: self.path.clone(), reason: e.to_string() })?;
+        self.encoder.write_frame(&f).map_err(|e| SimError::Write {
+            path: self.path.clone(),
+            reason: e.to_string(),
+        })?;
         self.frames += 1;
         Ok(())
     }
@@ -72,10 +100,19 @@ impl GifWriter {
 
     /// Finishes the file and moves it into place.
     pub fn finish(self) -> Result<PathBuf, SimError> {
-        let GifWriter { encoder, tmp, path, .. } = self;
-        let err = |e: &dyn std::fmt::Display| SimError::Write { path: path.clone(), reason: e.to_string() };
+        let GifWriter {
+            encoder, tmp, path, ..
+        } = self;
+        let err = |e: &dyn std::fmt::Display| SimError::Write {
+            path: path.clone(),
+            reason: e.to_string(),
+        };
         let writer = encoder.into_inner().map_err(|e| err(&e))?;
-        writer.into_inner().map_err(|e| err(&e.error()))?.sync_all().map_err(|e| err(&e))?;
+        writer
+            .into_inner()
+            .map_err(|e| err(&e.error()))?
+            .sync_all()
+            .map_err(|e| err(&e))?;
         std::fs::rename(&tmp, &path).map_err(|e| err(&e))?;
         Ok(path)
     }

@@ -86,7 +86,9 @@ impl Renderer {
             return Err(SimError::OutOfRange {
                 what: "frame size",
                 value: format!("{width}x{height}"),
-                allowed: format!("1x1 to {max_w}x{max_h} (the model's <visual><global offwidth offheight>)"),
+                allowed: format!(
+                    "1x1 to {max_w}x{max_h} (the model's <visual><global offwidth offheight>)"
+                ),
             });
         }
         match GlBackend::from_env()? {
@@ -94,7 +96,9 @@ impl Renderer {
             GlBackend::Egl => {
                 return Err(SimError::Render {
                     backend: "egl",
-                    reason: "this build of imitgym has no EGL back end; unset IMITGYM_GL to use OSMesa".into(),
+                    reason:
+                        "this build of imitgym has no EGL back end; unset IMITGYM_GL to use OSMesa"
+                            .into(),
                 });
             }
         }
@@ -130,9 +134,17 @@ impl Renderer {
     fn draw(&mut self, sim: &mut Simulation, camera: &Camera) -> Result<MjrRectangle, SimError> {
         let mut cam = match camera {
             Camera::Named(name) => MjvCamera::new_fixed(sim.scene().camera_id(name)?),
-            Camera::Free { lookat, distance, azimuth, elevation } => {
+            Camera::Free {
+                lookat,
+                distance,
+                azimuth,
+                elevation,
+            } => {
                 crate::error::check_finite("camera lookat", lookat)?;
-                crate::error::check_finite("camera distance/azimuth/elevation", &[*distance, *azimuth, *elevation])?;
+                crate::error::check_finite(
+                    "camera distance/azimuth/elevation",
+                    &[*distance, *azimuth, *elevation],
+                )?;
                 let mut c = MjvCamera::new_free(sim.scene().model());
                 c.lookat = *lookat;
                 c.distance = *distance;
@@ -143,7 +155,8 @@ impl Renderer {
         };
         self.gl.make_current()?;
         self.mjr.offscreen();
-        self.scene.update(sim.data_mut(), &self.option, &self.perturb, &mut cam);
+        self.scene
+            .update(sim.data_mut(), &self.option, &self.perturb, &mut cam);
         let viewport = MjrRectangle::new(0, 0, self.width as i32, self.height as i32);
         self.scene.render(&viewport, &self.mjr);
         Ok(viewport)
@@ -154,7 +167,10 @@ impl Renderer {
         let viewport = self.draw(sim, camera)?;
         self.mjr
             .read_pixels(Some(&mut self.rgb), None, &viewport)
-            .map_err(|e| SimError::Render { backend: "osmesa", reason: e.to_string() })?;
+            .map_err(|e| SimError::Render {
+                backend: "osmesa",
+                reason: e.to_string(),
+            })?;
         let (w, h) = (self.width as usize, self.height as usize);
         let mut img = RgbImage::new(self.width, self.height);
         // OpenGL rows come bottom-up.
@@ -167,11 +183,18 @@ impl Renderer {
 
     /// Renders a depth image in metres from the camera plane, shape (height, width), rows top
     /// to bottom.
-    pub fn render_depth(&mut self, sim: &mut Simulation, camera: &Camera) -> Result<Array2<f32>, SimError> {
+    pub fn render_depth(
+        &mut self,
+        sim: &mut Simulation,
+        camera: &Camera,
+    ) -> Result<Array2<f32>, SimError> {
         let viewport = self.draw(sim, camera)?;
         self.mjr
             .read_pixels(None, Some(&mut self.depth), &viewport)
-            .map_err(|e| SimError::Render { backend: "osmesa", reason: e.to_string() })?;
+            .map_err(|e| SimError::Render {
+                backend: "osmesa",
+                reason: e.to_string(),
+            })?;
         let (w, h) = (self.width as usize, self.height as usize);
         let (near, far) = (self.znear, self.zfar);
         Ok(Array2::from_shape_fn((h, w), |(r, c)| {
@@ -190,17 +213,24 @@ impl Renderer {
 /// Writes `img` as a PNG at `path`, through a temporary file and a rename, so that an
 /// interrupted write never leaves a broken image.
 pub fn save_png(img: &RgbImage, path: &Path) -> Result<(), SimError> {
-    let err = |e: &dyn std::fmt::Display| SimError::Write { path: path.to_path_buf(), reason: e.to_string() };
+    let err = |e: &dyn std::fmt::Display| SimError::Write {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    };
     let tmp = tmp_path(path);
-    img.save_with_format(&tmp, image::ImageFormat::Png).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        err(&e)
-    })?;
+    img.save_with_format(&tmp, image::ImageFormat::Png)
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            err(&e)
+        })?;
     std::fs::rename(&tmp, path).map_err(|e| err(&e))
 }
 
 /// A sibling temporary path: same directory (so that the rename is atomic), hidden name.
 pub(crate) fn tmp_path(path: &Path) -> std::path::PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }

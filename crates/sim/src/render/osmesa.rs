@@ -9,8 +9,20 @@ const GL_UNSIGNED_BYTE: u32 = 0x1401;
 
 #[link(name = "OSMesa")]
 unsafe extern "C" {
-    fn OSMesaCreateContextExt(format: u32, depth_bits: i32, stencil_bits: i32, accum_bits: i32, share: *mut c_void) -> *mut c_void;
-    fn OSMesaMakeCurrent(ctx: *mut c_void, buffer: *mut c_void, kind: u32, width: i32, height: i32) -> u8;
+    fn OSMesaCreateContextExt(
+        format: u32,
+        depth_bits: i32,
+        stencil_bits: i32,
+        accum_bits: i32,
+        share: *mut c_void,
+    ) -> *mut c_void;
+    fn OSMesaMakeCurrent(
+        ctx: *mut c_void,
+        buffer: *mut c_void,
+        kind: u32,
+        width: i32,
+        height: i32,
+    ) -> u8;
     fn OSMesaDestroyContext(ctx: *mut c_void);
 }
 
@@ -32,10 +44,18 @@ impl OsMesaContext {
         // SAFETY: plain constructor call with valid constants; a null share pointer is allowed.
         let ctx = unsafe { OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, std::ptr::null_mut()) };
         if ctx.is_null() {
-            return Err(SimError::Render { backend: "osmesa", reason: "OSMesaCreateContextExt returned NULL".into() });
+            return Err(SimError::Render {
+                backend: "osmesa",
+                reason: "OSMesaCreateContextExt returned NULL".into(),
+            });
         }
         let (w, h) = (width.max(1) as i32, height.max(1) as i32);
-        let mut c = OsMesaContext { ctx, buffer: vec![0u8; (w * h * 4) as usize], width: w, height: h };
+        let mut c = OsMesaContext {
+            ctx,
+            buffer: vec![0u8; (w * h * 4) as usize],
+            width: w,
+            height: h,
+        };
         c.make_current()?;
         Ok(c)
     }
@@ -45,10 +65,19 @@ impl OsMesaContext {
         // SAFETY: `ctx` is a live context; `buffer` holds width*height RGBA bytes and lives as
         // long as the context (it is freed only after OSMesaDestroyContext in Drop).
         let ok = unsafe {
-            OSMesaMakeCurrent(self.ctx, self.buffer.as_mut_ptr().cast(), GL_UNSIGNED_BYTE, self.width, self.height)
+            OSMesaMakeCurrent(
+                self.ctx,
+                self.buffer.as_mut_ptr().cast(),
+                GL_UNSIGNED_BYTE,
+                self.width,
+                self.height,
+            )
         };
         if ok == 0 {
-            return Err(SimError::Render { backend: "osmesa", reason: "OSMesaMakeCurrent failed".into() });
+            return Err(SimError::Render {
+                backend: "osmesa",
+                reason: "OSMesaMakeCurrent failed".into(),
+            });
         }
         Ok(())
     }

@@ -1,0 +1,35 @@
+# imitgym: the two commands of the README, and the checks CI runs.
+#   make demo   set up, build, and run the main demonstration
+#   make test   set up, then every check: fmt, clippy, tests (doc-tests too), docs
+SHELL := /bin/bash
+CARGO ?= cargo
+export CARGO_TERM_COLOR ?= never
+
+.PHONY: setup demo test build fmt-check clippy doc cargo-test clean-mujoco
+
+setup:
+	@./scripts/setup.sh
+
+build: setup
+	$(CARGO) build --release -p imitgym-cli
+
+demo: build
+	./target/release/imitgym demo --out out/demo
+
+fmt-check:
+	$(CARGO) fmt --all --check
+
+clippy: setup
+	$(CARGO) clippy --workspace --all-targets -- -D warnings
+
+doc: setup
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps
+
+cargo-test: setup
+	$(CARGO) test --workspace
+
+test: setup fmt-check clippy cargo-test doc
+	@echo "make test: all checks passed"
+
+clean-mujoco:
+	rm -rf .mujoco

@@ -1,0 +1,240 @@
+//! Forward kinematics and site Jacobians of the MuJoCo model, for the IK (`imitgym-ik`'s
+//! [`Kinematics`] trait), on a scratch `MjData` that never disturbs a running simulation.
+
+use std::sync::Arc;
+
+use imitgym_ik::{IkError, Kinematics, SiteFrame};
+use mujoco_rs::prelude::*;
+use nalgebra::{Matrix3, Matrix3xX, Vector3};
+
+use crate::error::check_vector;
+use crate::layout::{Hand, JointIndex, N_JOINTS};
+use crate::scene::REST_POSTURE;
+use crate::{Scene, SimError};
+
+/// The trunk joints, in the order the chains put them.
+pub const TRUNK_JOINTS: [&str; 3] = ["B_TR", "B_TAA", "B_TFE"];
+
+/// A kinematic chain of chosen robot joints with chosen sites, evaluated by MuJoCo
+/// (`mj_kinematics`, `mj_comPos`, `mj_jacSite`). Joints outside the chain stay at a base
+/// configuration ([`REST_POSTURE`] unless set).
+#[derive(Debug)]
+pub struct MjKinematics {
+    data: MjData<Arc<MjModel>>,
+    joints: Vec<JointIndex>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    sites: Vec<(String, usize)>,
+    robot_qpos: [usize; N_JOINTS],
+    jacp: Vec<f64>,
+    jacr: Vec<f64>,
+}
+
+impl MjKinematics {
+    /// A chain of the named joints (SL names, in this order) with the named sites (trait site
+    /// index = position in `sites`).
+    pub fn new(scene: &Scene, joints: &[&str], sites: &[&str]) -> Result<Self, SimError> {
+        let layout = scene.layout();
+        let chain: Vec<JointIndex> = joints
+            .iter()
+            .map(|n| {
+                layout
+                    .joint_index(n)
+                    .map(|i| layout.joints[i].clone())
+                    .ok_or_else(|| SimError::MissingName {
+                        kind: "joint",
+                        name: n.to_string(),
+                    })
+            })
+            .collect::<Result<_, _>>()?;
+        let sites = sites
+            .iter()
+            .map(|n| {
+                scene
+                    .model()
+                    .name_to_id(MjtObjBase::mjOBJ_SITE, n)
+                    .map(|id| (n.to_string(), id))
+                    .ok_or_else(|| SimError::MissingName {
+                        kind: "site",
+                        name: n.to_string(),
+                    })
+            })
+            .collect::<Result<_, _>>()?;
+        let nv = layout.dims.1;
+        let mut k = MjKinematics {
+            data: MjData::new(scene.model().clone()),
+            lower: chain.iter().map(|j| j.range[0]).collect(),
+            upper: chain.iter().map(|j| j.range[1]).collect(),
+            joints: chain,
+            sites,
+            robot_qpos: std::array::from_fn(|i| layout.joints[i].qpos),
+            jacp: vec![0.0; 3 * nv],
+            jacr: vec![0.0; 3 * nv],
+        };
+        k.set_base_configuration(&REST_POSTURE)?;
+        Ok(k)
+    }
+
+    /// One arm (7 DOF, SFE..WAA) with its hand site.
+    pub fn arm(scene: &Scene, hand: Hand) -> Result<Self, SimError> {
+        let names = hand.arm_joints();
+        let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+        Self::new(scene, &refs, &[hand_site(hand)])
+    }
+
+    /// One arm and the trunk (10 DOF: B_TR, B_TAA, B_TFE, then the arm) with its hand site.
+    pub fn arm_and_trunk(scene: &Scene, hand: Hand) -> Result<Self, SimError> {
+        let names = hand.arm_joints();
+        let refs: Vec<&str> = TRUNK_JOINTS
+            .iter()
+            .copied()
+            .chain(names.iter().map(String::as_str))
+            .collect();
+        Self::new(scene, &refs, &[hand_site(hand)])
+    }
+
+    /// The trunk and both arms (17 DOF) with both hand sites (right = site 0, left = site 1).
+    pub fn both_arms_and_trunk(scene: &Scene) -> Result<Self, SimError> {
+        let (r, l) = (Hand::Right.arm_joints(), Hand::Left.arm_joints());
+        let refs: Vec<&str> = TRUNK_JOINTS
+            .iter()
+            .copied()
+            .chain(r.iter().map(String::as_str))
+            .chain(l.iter().map(String::as_str))
+            .collect();
+        Self::new(
+            scene,
+            &refs,
+            &[hand_site(Hand::Right), hand_site(Hand::Left)],
+        )
+    }
+
+    /// Sets the joints outside the chain (30 angles in joint order; chain entries are ignored).
+    pub fn set_base_configuration(&mut self, q: &[f64]) -> Result<(), SimError> {
+        check_vector("base configuration", q, N_JOINTS)?;
+        let addresses = self.robot_qpos;
+        let qpos = self.data.qpos_mut();
+        for (a, &v) in addresses.iter().zip(q) {
+            qpos[*a] = v;
+        }
+        Ok(())
+    }
+
+    /// The chain's joints (SL names).
+    pub fn joint_names(&self) -> Vec<&'static str> {
+        self.joints.iter().map(|j| j.name).collect()
+    }
+
+    /// Indices (0..30) of the chain's joints in the robot's joint order.
+    pub fn joint_indices(&self) -> Vec<usize> {
+        self.joints
+            .iter()
+            .map(|j| {
+                crate::JOINT_NAMES
+                    .iter()
+                    .position(|n| *n == j.name)
+                    .expect("a robot joint")
+            })
+            .collect()
+    }
+
+    /// Extracts the chain's angles from 30 robot angles.
+    pub fn chain_q(&self, q30: &[f64; N_JOINTS]) -> Vec<f64> {
+        self.joint_indices().iter().map(|&i| q30[i]).collect()
+    }
+
+    /// Writes chain angles into 30 robot angles.
+    pub fn write_chain_q(&self, q: &[f64], q30: &mut [f64; N_JOINTS]) {
+        for (&i, &v) in self.joint_indices().iter().zip(q) {
+            q30[i] = v;
+        }
+    }
+}
+
+fn hand_site(hand: Hand) -> &'static str {
+    match hand {
+        Hand::Right => "r_hand",
+        Hand::Left => "l_hand",
+    }
+}
+
+impl Kinematics for MjKinematics {
+    fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    fn lower_limits(&self) -> &[f64] {
+        &self.lower
+    }
+
+    fn upper_limits(&self) -> &[f64] {
+        &self.upper
+    }
+
+    fn frame(&mut self, q: &[f64], site: usize) -> Result<SiteFrame, IkError> {
+        if q.len() != self.joints.len() {
+            return Err(IkError::DimensionMismatch {
+                what: "q",
+                expected: self.joints.len(),
+                found: q.len(),
+            });
+        }
+        if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+            return Err(IkError::NonFinite {
+                what: "q",
+                index: i,
+                value: q[i],
+            });
+        }
+        let Some(&(_, site_id)) = self.sites.get(site) else {
+            return Err(IkError::UnknownSite {
+                site,
+                n_sites: self.sites.len(),
+            });
+        };
+        {
+            let qpos = self.data.qpos_mut();
+            for (j, &v) in self.joints.iter().zip(q) {
+                qpos[j.qpos] = v;
+            }
+        }
+        let m = self.data.model().clone();
+        // SAFETY: `data` was made from `m`; the Jacobian buffers hold 3 * nv entries each; the
+        // site id was resolved from this model. mj_kinematics and mj_comPos fill exactly what
+        // mj_jacSite reads (xpos, xmat, subtree_com, cdof).
+        unsafe {
+            let d = self.data.ffi_mut();
+            mujoco_rs::mujoco_c::mj_kinematics(m.ffi(), d);
+            mujoco_rs::mujoco_c::mj_comPos(m.ffi(), d);
+            mujoco_rs::mujoco_c::mj_jacSite(
+                m.ffi(),
+                d,
+                self.jacp.as_mut_ptr(),
+                self.jacr.as_mut_ptr(),
+                site_id as i32,
+            );
+        }
+        let nv = m.ffi().nv as usize;
+        let p = self.data.site_xpos()[site_id];
+        let r = self.data.site_xmat()[site_id];
+        let dof = self.joints.len();
+        let mut jac_pos = Matrix3xX::zeros(dof);
+        let mut jac_rot = Matrix3xX::zeros(dof);
+        for (c, j) in self.joints.iter().enumerate() {
+            for row in 0..3 {
+                jac_pos[(row, c)] = self.jacp[row * nv + j.dof];
+                jac_rot[(row, c)] = self.jacr[row * nv + j.dof];
+            }
+        }
+        Ok(SiteFrame {
+            position: Vector3::new(p[0], p[1], p[2]),
+            rotation: Matrix3::from_row_slice(&r),
+            jac_pos,
+            jac_rot,
+        })
+    }
+
+    fn site_index(&self, name: &str) -> Option<usize> {
+        self.sites.iter().position(|(n, _)| n == name)
+    }
+}

@@ -1,0 +1,274 @@
+//! The `reach` motion primitive: a hand through a list of Cartesian points, by IK, timed with a
+//! minimum-jerk profile, tracked by the controller (the paper's "reaching each of the target
+//! points in sequence by inverse kinematics", Section 4.2.1).
+
+use imitgym_ik::{
+    DampingTask, IkError, IkProblem, IkStatus, JointPositionLimit, PositionTask, PostureTask, QpIk,
+    QpIkOptions, SiteHalfSpace, VelocityLimit,
+};
+use nalgebra::Vector3;
+
+use crate::kinematics::MjKinematics;
+use crate::layout::{Hand, N_JOINTS};
+use crate::scene::REST_POSTURE;
+use crate::tracker::JointReference;
+use crate::{Command, Scene, SimError, Simulation, StepOutcome};
+
+/// IK knots per straight-line segment. Eight knots every 10 cm keep the hand within about a
+/// millimetre of the straight line between them (measured by `tests/reach.rs`).
+pub const KNOTS_PER_SEGMENT: usize = 8;
+/// IK tolerance for each knot (m).
+pub const KNOT_TOLERANCE: f64 = 5e-4;
+/// IK iteration budget per knot (each knot starts from the previous one, so few are needed).
+pub const KNOT_MAX_ITERATIONS: usize = 400;
+/// Joint speed limit inside the IK iterations (rad/s over its 10 ms tick): it bounds each
+/// iteration's step, not the robot's motion, which the timing sets.
+pub const IK_MAX_JOINT_VELOCITY: f64 = 5.0;
+
+/// A failure to plan a reach.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReachError {
+    /// Malformed input or a model problem.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// The IK rejected its input.
+    #[error("IK: {0}")]
+    Ik(#[from] IkError),
+    /// A target point cannot be reached (closer than `residual` m is impossible from here).
+    #[error("target {index} {target:?} is out of reach: IK ended {status:?} {residual:.4} m away")]
+    Unreachable {
+        /// Which target.
+        index: usize,
+        /// Its position.
+        target: [f64; 3],
+        /// How the IK ended.
+        status: IkStatus,
+        /// Remaining distance (m).
+        residual: f64,
+    },
+}
+
+/// A joint trajectory: knots at given times, interpolated by cubic Hermite splines (velocity
+/// continuous; zero velocity at the first and last knot of every segment).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointTrajectory {
+    times: Vec<f64>,
+    knots: Vec<[f64; N_JOINTS]>,
+    tangents: Vec<[f64; N_JOINTS]>,
+}
+
+impl JointTrajectory {
+    /// Duration (s).
+    pub fn duration(&self) -> f64 {
+        self.times.last().copied().unwrap_or(0.0)
+    }
+
+    /// The knots (joint configurations) and their times.
+    pub fn knots(&self) -> (&[f64], &[[f64; N_JOINTS]]) {
+        (&self.times, &self.knots)
+    }
+
+    /// Position, velocity and acceleration at time `t` (clamped to the trajectory).
+    pub fn sample(&self, t: f64) -> ([f64; N_JOINTS], [f64; N_JOINTS], [f64; N_JOINTS]) {
+        let n = self.times.len();
+        if n == 1 || t <= self.times[0] {
+            return (self.knots[0], [0.0; N_JOINTS], [0.0; N_JOINTS]);
+        }
+        if t >= self.times[n - 1] {
+            return (self.knots[n - 1], [0.0; N_JOINTS], [0.0; N_JOINTS]);
+        }
+        let k = self.times.partition_point(|&x| x <= t) - 1;
+        let h = self.times[k + 1] - self.times[k];
+        let s = (t - self.times[k]) / h;
+        let (s2, s3) = (s * s, s * s * s);
+        let (h00, h10, h01, h11) = (
+            2.0 * s3 - 3.0 * s2 + 1.0,
+            s3 - 2.0 * s2 + s,
+            -2.0 * s3 + 3.0 * s2,
+            s3 - s2,
+        );
+        let (d00, d10, d01, d11) = (
+            6.0 * s2 - 6.0 * s,
+            3.0 * s2 - 4.0 * s + 1.0,
+            -6.0 * s2 + 6.0 * s,
+            3.0 * s2 - 2.0 * s,
+        );
+        let (a00, a10, a01, a11) = (
+            12.0 * s - 6.0,
+            6.0 * s - 4.0,
+            -12.0 * s + 6.0,
+            6.0 * s - 2.0,
+        );
+        let (p0, p1, m0, m1) = (
+            &self.knots[k],
+            &self.knots[k + 1],
+            &self.tangents[k],
+            &self.tangents[k + 1],
+        );
+        let mut q = [0.0; N_JOINTS];
+        let mut qd = [0.0; N_JOINTS];
+        let mut qdd = [0.0; N_JOINTS];
+        for i in 0..N_JOINTS {
+            q[i] = h00 * p0[i] + h10 * h * m0[i] + h01 * p1[i] + h11 * h * m1[i];
+            qd[i] = (d00 * p0[i] + d10 * h * m0[i] + d01 * p1[i] + d11 * h * m1[i]) / h;
+            qdd[i] = (a00 * p0[i] + a10 * h * m0[i] + a01 * p1[i] + a11 * h * m1[i]) / (h * h);
+        }
+        (q, qd, qdd)
+    }
+
+    /// Tracks the trajectory from the simulation's current time, then holds the last knot for
+    /// `settle` seconds. Stops early if the physics diverges.
+    pub fn follow(&self, sim: &mut Simulation, settle: f64) -> Result<StepOutcome, SimError> {
+        let dt = sim.control_dt();
+        let steps = ((self.duration() + settle.max(0.0)) / dt).ceil() as usize;
+        for k in 0..steps {
+            let (q, qd, qdd) = self.sample(k as f64 * dt);
+            let out = sim.step(Command::Track(JointReference {
+                q: &q,
+                qd: Some(&qd),
+                qdd: Some(&qdd),
+            }))?;
+            if out.diverged.is_some() {
+                return Ok(out);
+            }
+        }
+        Ok(StepOutcome::default())
+    }
+}
+
+/// The minimum-jerk profile s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ (Flash & Hogan), τ ∈ [0, 1].
+pub fn minimum_jerk(tau: f64) -> f64 {
+    let t = tau.clamp(0.0, 1.0);
+    t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
+}
+
+/// Plans reaches for one hand with the QP IK (Clarabel) on that arm and, optionally, the trunk.
+pub struct ReachPlanner {
+    kin: MjKinematics,
+    ik: QpIk,
+    hand: Hand,
+}
+
+impl std::fmt::Debug for ReachPlanner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ReachPlanner")
+            .field("hand", &self.hand)
+            .field("joints", &self.kin.joint_names())
+            .finish()
+    }
+}
+
+impl ReachPlanner {
+    /// A planner for `hand`: 7 arm joints, or 10 with the trunk. The IK keeps the hand at
+    /// least [`imitgym_ik::limits::TABLE_MARGIN`] above the table top, pulls toward
+    /// [`REST_POSTURE`] in the null space, and respects the joint limits.
+    pub fn new(scene: &Scene, hand: Hand, with_trunk: bool) -> Result<Self, ReachError> {
+        let mut kin = if with_trunk {
+            MjKinematics::arm_and_trunk(scene, hand)?
+        } else {
+            MjKinematics::arm(scene, hand)?
+        };
+        let rest = kin.chain_q(&REST_POSTURE);
+        let dof = rest.len();
+        let problem = IkProblem {
+            positions: vec![PositionTask::new(0)],
+            orientations: Vec::new(),
+            posture: Some(PostureTask::new(rest)),
+            damping: Some(DampingTask::default()),
+            joint_limits: Some(JointPositionLimit::default()),
+            velocity_limits: Some(VelocityLimit::uniform(dof, IK_MAX_JOINT_VELOCITY)),
+            half_spaces: vec![SiteHalfSpace::above(0, scene.layout().table_height)],
+        };
+        let ik = QpIk::new(&mut kin, problem, QpIkOptions::default())?;
+        Ok(ReachPlanner { kin, ik, hand })
+    }
+
+    /// The hand this planner moves.
+    pub fn hand(&self) -> Hand {
+        self.hand
+    }
+
+    /// The IK solver, for other uses of the same problem.
+    pub fn kinematics_mut(&mut self) -> &mut MjKinematics {
+        &mut self.kin
+    }
+
+    /// Plans a trajectory from `q_start` (30 angles) through `targets` in order: each leg is a
+    /// straight line of the hand, followed with a minimum-jerk profile over `segment_time`
+    /// seconds, at rest at every target. Joints outside the chain keep their `q_start` values.
+    pub fn plan(
+        &mut self,
+        q_start: &[f64; N_JOINTS],
+        targets: &[[f64; 3]],
+        segment_time: f64,
+    ) -> Result<JointTrajectory, ReachError> {
+        crate::error::check_finite("q_start", q_start)?;
+        if !(segment_time.is_finite() && segment_time > 0.0) {
+            return Err(SimError::OutOfRange {
+                what: "segment_time",
+                value: segment_time.to_string(),
+                allowed: "finite and > 0 s".into(),
+            }
+            .into());
+        }
+        for t in targets {
+            crate::error::check_finite("target", t)?;
+        }
+        self.kin.set_base_configuration(q_start)?;
+        let mut q = self.kin.chain_q(q_start);
+        let mut from = imitgym_ik::Kinematics::frame(&mut self.kin, &q, 0)?.position;
+        let mut times = vec![0.0];
+        let mut knots = vec![*q_start];
+        let mut ends = vec![true];
+        for (index, target) in targets.iter().enumerate() {
+            let to = Vector3::from(*target);
+            let t0 = *times.last().expect("starts with one knot");
+            for k in 1..=KNOTS_PER_SEGMENT {
+                let tau = k as f64 / KNOTS_PER_SEGMENT as f64;
+                let p = from + (to - from) * minimum_jerk(tau);
+                let sol = self.ik.solve_to(
+                    &mut self.kin,
+                    &[p],
+                    &q,
+                    KNOT_TOLERANCE,
+                    KNOT_MAX_ITERATIONS,
+                )?;
+                if sol.status != IkStatus::Converged
+                    && (k == KNOTS_PER_SEGMENT || sol.residual > 0.01)
+                {
+                    return Err(ReachError::Unreachable {
+                        index,
+                        target: *target,
+                        status: sol.status,
+                        residual: sol.residual,
+                    });
+                }
+                q = sol.q;
+                let mut q30 = *q_start;
+                self.kin.write_chain_q(&q, &mut q30);
+                times.push(t0 + tau * segment_time);
+                knots.push(q30);
+                ends.push(k == KNOTS_PER_SEGMENT);
+            }
+            from = to;
+        }
+        // Catmull-Rom tangents inside each segment, zero where the hand stops.
+        let n = knots.len();
+        let tangents = (0..n)
+            .map(|k| {
+                if ends[k] || k == 0 || k + 1 == n {
+                    [0.0; N_JOINTS]
+                } else {
+                    let dt = times[k + 1] - times[k - 1];
+                    std::array::from_fn(|i| (knots[k + 1][i] - knots[k - 1][i]) / dt)
+                }
+            })
+            .collect();
+        Ok(JointTrajectory {
+            times,
+            knots,
+            tangents,
+        })
+    }
+}
