@@ -1,1 +1,96 @@
-fn main() {}
+//! The `imitgym` command.
+
+mod bench;
+mod demo;
+mod render;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// imitgym: the world, the demonstrator and the agent of Billard et al. (2004), headless.
+#[derive(Debug, Parser)]
+#[command(name = "imitgym", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Debug, Subcommand)]
+enum Cmd {
+    /// Render the scene (rest posture) to a PNG.
+    Render {
+        /// Camera name (overview, top, r_eye, l_eye).
+        #[arg(long, default_value = "overview")]
+        camera: String,
+        /// Width in pixels.
+        #[arg(long, default_value_t = 640)]
+        width: u32,
+        /// Height in pixels.
+        #[arg(long, default_value_t = 480)]
+        height: u32,
+        /// Output PNG.
+        #[arg(long, default_value = "scene.png")]
+        out: PathBuf,
+        /// MJCF scene to load instead of the built-in one.
+        #[arg(long)]
+        scene: Option<PathBuf>,
+    },
+    /// The main demonstration: render the scene, push a box, report what happened.
+    Demo {
+        /// Directory for the pictures.
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+        /// Which box to push (0 green, 1 pink, 2 blue).
+        #[arg(long, default_value_t = 1)]
+        target_box: usize,
+    },
+    /// Benchmarks, printed as one JSON object.
+    Bench {
+        /// What to measure.
+        #[arg(value_enum)]
+        what: BenchKind,
+        /// Print JSON only (the default prints JSON too; this silences progress).
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum BenchKind {
+    /// Raw mj_step vs Simulation::step, and OSMesa frames per second.
+    Step,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Cmd::Render {
+            camera,
+            width,
+            height,
+            out,
+            scene,
+        } => render::run(&camera, width, height, &out, scene.as_deref()),
+        Cmd::Demo { out, target_box } => demo::run(&out, target_box),
+        Cmd::Bench { what, json: _ } => {
+            let value = match what {
+                BenchKind::Step => bench::step::run(),
+            };
+            value.map(|v| {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&v).expect("JSON values serialise")
+                )
+            })
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("imitgym: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -98,6 +98,11 @@ impl Scene {
         &self.layout
     }
 
+    /// The named layout, shared.
+    pub(crate) fn layout_arc(&self) -> Arc<Layout> {
+        Arc::clone(&self.layout)
+    }
+
     /// The file the scene came from, if any.
     pub fn source(&self) -> Option<&Path> {
         self.source.as_deref()

@@ -135,7 +135,7 @@ impl Simulation {
     /// Resets to the model's initial state with the robot in [`REST_POSTURE`], at rest.
     pub fn reset(&mut self) {
         self.data.reset();
-        let layout = self.scene.layout().clone();
+        let layout = self.scene.layout_arc();
         {
             let qpos = self.data.qpos_mut();
             for (j, q) in layout.joints.iter().zip(REST_POSTURE) {
@@ -218,7 +218,7 @@ impl Simulation {
     /// Puts the robot in configuration `q` (30 finite angles) at rest, without simulating.
     pub fn set_joint_positions(&mut self, q: &[f64]) -> Result<(), SimError> {
         check_vector("joint positions", q, N_JOINTS)?;
-        let layout = self.scene.layout().clone();
+        let layout = self.scene.layout_arc();
         for (j, &v) in layout.joints.iter().zip(q) {
             self.data.qpos_mut()[j.qpos] = v;
             self.data.qvel_mut()[j.dof] = 0.0;
@@ -363,7 +363,7 @@ impl Simulation {
             Command::Torque(t) => check_vector("torque", t, N_JOINTS)?,
         }
         let dt = self.scene.timestep();
-        let layout = self.scene.layout().clone();
+        let layout = self.scene.layout_arc();
         for k in 0..FRAME_SKIP {
             self.data.step1();
             match command {

@@ -1,5 +1,3 @@
 //! `imitgym bench ...`: measurements printed as one JSON object.
 
-pub mod hmm;
-pub mod ik;
 pub mod step;
