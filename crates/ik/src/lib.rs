@@ -1,1 +1,30 @@
-//! Differential IK. (Being written.)
+#![doc = include_str!("../README.md")]
+
+mod chain;
+pub mod db;
+mod error;
+mod kinematics;
+pub mod limits;
+mod pinv;
+mod polish;
+mod problem;
+mod qp;
+mod solve;
+mod state;
+pub mod tasks;
+pub mod testing;
+
+pub use chain::{ChainSite, RevoluteJoint, SerialChain};
+pub use error::IkError;
+pub use kinematics::{Kinematics, SiteFrame};
+pub use limits::{JointPositionLimit, Limit, SiteHalfSpace, VelocityLimit};
+pub use pinv::{PINV_DAMPING, PINV_NULLSPACE_GAIN, PseudoInverseIk, PseudoInverseOptions};
+pub use polish::{POLISH_MAX_ROUNDS, POLISH_TOLERANCE};
+pub use problem::IkProblem;
+pub use qp::{QP_ITERATIVE_REFINEMENT, QP_MAX_ITERATIONS, QpIk, QpIkOptions, UpdateMode};
+pub use solve::{
+    DEFAULT_DT, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE, DifferentialIk, IkSolution, IkStatus,
+    IkStep, StepStatus, limit_violation, solve_to,
+};
+pub use state::{Frames, State};
+pub use tasks::{DampingTask, OrientationTask, PositionTask, PostureTask, Task, TaskTerms};

@@ -1,0 +1,135 @@
+//! Site orientation task: turn a site (the hand's plate) toward a target orientation.
+
+use nalgebra::{Matrix3, Rotation3, Vector3};
+
+use super::{Task, TaskTerms, validate_weight_gain};
+use crate::error::{IkError, check_finite};
+use crate::state::State;
+
+/// Weight of 1 rad of orientation error: 0.1, so that 1 rad costs as much as 10 cm of
+/// position error (the plate is 13.6 cm long) and orientation yields to reaching when both
+/// cannot hold. Measured by `tests/orientation.rs::orientation_task_converges`.
+pub const ORIENTATION_WEIGHT: f64 = 0.1;
+
+/// Orientation gain 1: a full step, like [`POSITION_GAIN`](super::POSITION_GAIN).
+pub const ORIENTATION_GAIN: f64 = 1.0;
+
+/// Turn `site` to `target`. The error is the world-frame rotation vector
+/// `e = log(R · R_targetᵀ)`; its Jacobian is `J_l⁻¹(e) · jac_rot` with `J_l` the left
+/// Jacobian of SO(3), so the task is exact to first order even for large errors.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OrientationTask {
+    /// Site index in the [`Kinematics`](crate::Kinematics).
+    pub site: usize,
+    /// Target orientation (world frame).
+    pub target: Rotation3<f64>,
+    /// Weight of 1 rad of error, the same about x, y, z.
+    pub weight: f64,
+    /// Fraction of the error to remove in one step, in `[0, 1]`.
+    pub gain: f64,
+    /// Levenberg–Marquardt factor, as for [`PositionTask`](super::PositionTask).
+    pub lm_damping: f64,
+}
+
+impl OrientationTask {
+    /// A task turning `site` toward `target` with the default weight and gain, no LM damping.
+    pub fn new(site: usize, target: Rotation3<f64>) -> Self {
+        Self {
+            site,
+            target,
+            weight: ORIENTATION_WEIGHT,
+            gain: ORIENTATION_GAIN,
+            lm_damping: 0.0,
+        }
+    }
+}
+
+/// Inverse of the left Jacobian of SO(3) at the rotation vector `phi`.
+fn left_jacobian_inverse(phi: &Vector3<f64>) -> Matrix3<f64> {
+    let theta = phi.norm();
+    let k = phi.cross_matrix();
+    // Coefficient of [φ]×²: 1/θ² − (1 + cos θ)/(2 θ sin θ), which tends to 1/12 at 0. Near π
+    // it grows without bound (the log map is singular there); cap θ a little below π.
+    let coeff = if theta < 1e-4 {
+        1.0 / 12.0 + theta * theta / 720.0
+    } else {
+        let t = theta.min(std::f64::consts::PI - 1e-3);
+        1.0 / (t * t) - (1.0 + t.cos()) / (2.0 * t * t.sin())
+    };
+    Matrix3::identity() - 0.5 * k + coeff * k * k
+}
+
+impl Task for OrientationTask {
+    fn dim(&self, _dof: usize) -> usize {
+        3
+    }
+
+    fn site(&self) -> Option<usize> {
+        Some(self.site)
+    }
+
+    fn gain(&self) -> f64 {
+        self.gain
+    }
+
+    fn lm_damping(&self) -> f64 {
+        self.lm_damping
+    }
+
+    fn validate(&self, _dof: usize) -> Result<(), IkError> {
+        check_finite("OrientationTask::target", self.target.matrix().as_slice())?;
+        validate_weight_gain("OrientationTask", self.weight, self.gain, self.lm_damping)
+    }
+
+    fn evaluate(&self, state: &State<'_>, terms: &mut TaskTerms) {
+        terms.weight.fill(self.weight);
+        match state.frames.get(self.site) {
+            Some(frame) => {
+                let relative = Rotation3::from_matrix_unchecked(
+                    frame.rotation * self.target.matrix().transpose(),
+                );
+                let phi = relative.scaled_axis();
+                terms.error.copy_from(&phi);
+                terms
+                    .jacobian
+                    .copy_from(&(left_jacobian_inverse(&phi) * &frame.jac_rot));
+            }
+            None => {
+                terms.error.fill(0.0);
+                terms.jacobian.fill(0.0);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// `J_l⁻¹(φ) · J_l(φ) = I`, with the closed-form left Jacobian.
+    #[test]
+    fn left_jacobian_inverse_inverts_left_jacobian() {
+        for phi in [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(1e-6, -2e-6, 0.5e-6),
+            Vector3::new(0.3, -0.2, 0.1),
+            Vector3::new(1.5, 1.0, -0.5),
+        ] {
+            let theta: f64 = phi.norm();
+            let k = phi.cross_matrix();
+            let jl = if theta < 1e-8 {
+                Matrix3::identity() + 0.5 * k
+            } else {
+                Matrix3::identity()
+                    + (1.0 - theta.cos()) / (theta * theta) * k
+                    + (theta - theta.sin()) / (theta * theta * theta) * k * k
+            };
+            assert_relative_eq!(
+                left_jacobian_inverse(&phi) * jl,
+                Matrix3::identity(),
+                epsilon = 1e-9
+            );
+        }
+    }
+}
