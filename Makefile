@@ -4,6 +4,9 @@
 SHELL := /bin/bash
 CARGO ?= cargo
 export CARGO_TERM_COLOR ?= never
+# Binaries find libmujoco by rpath; doc-tests are linked in a temporary directory, so they
+# need the loader path.
+export LD_LIBRARY_PATH := $(CURDIR)/.mujoco/lib$(if $(LD_LIBRARY_PATH),:$(LD_LIBRARY_PATH))
 
 .PHONY: setup demo test build fmt-check clippy doc cargo-test clean-mujoco
 

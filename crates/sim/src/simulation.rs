@@ -304,10 +304,8 @@ impl Simulation {
                 } else {
                     continue;
                 };
-                for h in 0..2 {
-                    if layout.hand_geoms[h].contains(&other) {
-                        out[h][b] = true;
-                    }
+                for (touching, geoms) in out.iter_mut().zip(&layout.hand_geoms) {
+                    touching[b] |= geoms.contains(&other);
                 }
             }
         }
