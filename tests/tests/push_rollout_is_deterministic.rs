@@ -7,7 +7,11 @@ fn push(dy: f64) -> (u64, [f64; 3]) {
     let scene = Scene::builtin().unwrap();
     let mut sim = Simulation::new(&scene);
     let b = sim.box_pose(1).unwrap().pos;
-    let pts = [[b[0] - 0.1, b[1] + dy, b[2] + 0.1], [b[0] - 0.1, b[1] + dy, b[2]], [b[0] + 0.1, b[1] + dy, b[2]]];
+    let pts = [
+        [b[0] - 0.1, b[1] + dy, b[2] + 0.1],
+        [b[0] - 0.1, b[1] + dy, b[2]],
+        [b[0] + 0.1, b[1] + dy, b[2]],
+    ];
     let mut planner = ReachPlanner::new(&scene, Hand::Right, true).unwrap();
     let traj = planner.plan(&REST_POSTURE, &pts, 0.6).unwrap();
     traj.follow(&mut sim, 0.2).unwrap();

@@ -11,7 +11,9 @@ fn render_writes_a_640x480_png_with_robot_table_and_the_three_box_colours() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("scene.png");
     let st = imitgym()
-        .args(["render", "--camera", "overview", "--width", "640", "--height", "480", "--out"])
+        .args([
+            "render", "--camera", "overview", "--width", "640", "--height", "480", "--out",
+        ])
         .arg(&out)
         .status()
         .unwrap();
@@ -30,25 +32,41 @@ fn render_writes_a_640x480_png_with_robot_table_and_the_three_box_colours() {
     let pink = count(&|r, g, b| r > 0.5 && b > 0.3 && r > 1.4 * g && b > 1.2 * g && r > b);
     let blue = count(&|r, g, b| b > 0.4 && b > 2.0 * r && b > 1.5 * g);
     let wood = count(&|r, g, b| r > 0.2 && r > 1.2 * g && g > 1.15 * b && r < 0.9);
-    let grey = count(&|r, g, b| r > 0.45 && (r - g).abs() < 0.05 && (g - b).abs() < 0.08 && b >= r - 0.02);
-    assert!(green > 150 && pink > 150 && blue > 150, "green {green} pink {pink} blue {blue}");
+    let grey =
+        count(&|r, g, b| r > 0.45 && (r - g).abs() < 0.05 && (g - b).abs() < 0.08 && b >= r - 0.02);
+    assert!(
+        green > 150 && pink > 150 && blue > 150,
+        "green {green} pink {pink} blue {blue}"
+    );
     assert!(wood > 5000 && grey > 5000, "table {wood} robot {grey}");
     // No temporary file is left beside the output.
-    let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     assert_eq!(names.len(), 1, "{names:?}");
 }
 
 #[test]
 fn bad_requests_fail_with_a_message_not_a_panic() {
-    let out = imitgym().args(["render", "--camera", "nosuchcamera", "--out", "/tmp/x.png"]).output().unwrap();
+    let out = imitgym()
+        .args(["render", "--camera", "nosuchcamera", "--out", "/tmp/x.png"])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("camera named `nosuchcamera`"), "{err}");
     assert!(!err.contains("panicked"));
-    let out = imitgym().args(["render", "--scene", "/nonexistent.xml"]).output().unwrap();
+    let out = imitgym()
+        .args(["render", "--scene", "/nonexistent.xml"])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent.xml"));
-    let out = imitgym().args(["render", "--width", "99999"]).output().unwrap();
+    let out = imitgym()
+        .args(["render", "--width", "99999"])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("frame size"));
 }
