@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{HmmError, Result};
 use crate::forward_backward::{backward_step, forward_into, scaled_weights};
 use crate::init::Init;
+use crate::log_product::LogProduct;
 use crate::model::DiscreteHmm;
 use crate::topology::Topology;
 
@@ -203,12 +204,13 @@ impl BaumWelch {
         transition_mask: &[bool],
     ) -> f64 {
         let masked = |values: &[f64], mask: &[bool]| -> f64 {
+            let mut lp = LogProduct::new();
             values
                 .iter()
                 .zip(mask)
                 .filter(|(_, ok)| **ok)
-                .map(|(p, _)| p.ln())
-                .sum()
+                .for_each(|(&p, _)| lp.push(p));
+            lp.ln()
         };
         let mut lp = 0.0;
         if self.transition_pseudo_count > 0.0 {
@@ -257,6 +259,7 @@ struct Workspace {
     scaling: Vec<f64>,
     beta: Vec<f64>,
     beta_prev: Vec<f64>,
+    /// w_t = b(o_t) ∘ β̂_t / c_t for every t (row-major T × N).
     w: Vec<f64>,
     /// Σ γ_1(i) over sequences.
     initial: Vec<f64>,
@@ -275,7 +278,7 @@ impl Workspace {
             scaling: vec![0.0; max_len],
             beta: vec![0.0; n],
             beta_prev: vec![0.0; n],
-            w: vec![0.0; n],
+            w: vec![0.0; max_len * n],
             initial: vec![0.0; n],
             xi: vec![0.0; n * n],
             emission_by_symbol: vec![0.0; m * n],
@@ -330,18 +333,12 @@ impl Workspace {
                 }
                 break;
             }
-            scaled_weights(model, seq[t], self.scaling[t], &self.beta, &mut self.w);
-            let alpha_prev = &self.alpha[(t - 1) * n..t * n];
-            for (&a, row) in alpha_prev.iter().zip(self.xi.chunks_exact_mut(n)) {
-                if a != 0.0 {
-                    for (x, &w) in row.iter_mut().zip(&self.w) {
-                        *x += a * w;
-                    }
-                }
-            }
-            backward_step(model, &self.w, &mut self.beta_prev);
+            let w_t = &mut self.w[t * n..(t + 1) * n];
+            scaled_weights(model, seq[t], self.scaling[t], &self.beta, w_t);
+            backward_step(model, w_t, &mut self.beta_prev);
             std::mem::swap(&mut self.beta, &mut self.beta_prev);
         }
+        accumulate_xi(&mut self.xi, &self.alpha, &self.w, n, t_len);
         ll
     }
 
@@ -386,6 +383,33 @@ impl Workspace {
             normalise_row(row, &model.emission()[i * m..(i + 1) * m]);
         }
         DiscreteHmm::assemble(n, m, initial, transition, emission)
+    }
+}
+
+/// `xi[i][j] += Σ_{t = T−1 … 1} α̂_{t−1}(i) w_t(j)`, four time steps per pass over a row of
+/// `xi` and in that order of t, so the result is the same as one step at a time.
+#[allow(clippy::needless_range_loop)] // indexing slices cut to `n` is what vectorises
+fn accumulate_xi(xi: &mut [f64], alpha: &[f64], w: &[f64], n: usize, t_len: usize) {
+    for i in 0..n {
+        let row = &mut xi[i * n..][..n];
+        let a = |t: usize| alpha[(t - 1) * n + i];
+        let w_row = |t: usize| &w[t * n..][..n];
+        let mut t = t_len - 1;
+        while t >= 4 {
+            let (a0, a1, a2, a3) = (a(t), a(t - 1), a(t - 2), a(t - 3));
+            let (w0, w1, w2, w3) = (w_row(t), w_row(t - 1), w_row(t - 2), w_row(t - 3));
+            for j in 0..n {
+                row[j] = row[j] + a0 * w0[j] + a1 * w1[j] + a2 * w2[j] + a3 * w3[j];
+            }
+            t -= 4;
+        }
+        while t >= 1 {
+            let (at, wt) = (a(t), w_row(t));
+            for j in 0..n {
+                row[j] += at * wt[j];
+            }
+            t -= 1;
+        }
     }
 }
 

@@ -6,6 +6,7 @@
 //! Nothing underflows for any length: every α̂_t sums to 1.
 
 use crate::error::{HmmError, Result};
+use crate::log_product::LogProduct;
 use crate::model::DiscreteHmm;
 
 /// The scaled forward and backward variables of one sequence, from
@@ -140,15 +141,21 @@ pub(crate) fn forward_rolling(
     prev: &mut [f64],
     cur: &mut [f64],
 ) -> f64 {
-    let mut ll = start(m, seq[0], prev).ln();
+    let mut ll = LogProduct::new();
+    let c = start(m, seq[0], prev);
+    ll.push(c);
+    if c == 0.0 {
+        return f64::NEG_INFINITY;
+    }
     for &o in &seq[1..] {
-        if ll == f64::NEG_INFINITY {
-            return ll;
+        let c = step(m, o, prev, cur);
+        if c == 0.0 {
+            return f64::NEG_INFINITY;
         }
-        ll += step(m, o, prev, cur).ln();
+        ll.push(c);
         prev.copy_from_slice(cur);
     }
-    ll
+    ll.ln()
 }
 
 /// The forward recursion storing α̂ (T × N, row-major) and c_t; returns ln P(O | λ) or `-inf`
@@ -162,16 +169,20 @@ pub(crate) fn forward_into(
 ) -> f64 {
     let n = m.n_states();
     scaling[0] = start(m, seq[0], &mut alpha[..n]);
-    let mut ll = scaling[0].ln();
+    if scaling[0] == 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    let mut ll = LogProduct::new();
+    ll.push(scaling[0]);
     for t in 1..seq.len() {
-        if ll == f64::NEG_INFINITY {
-            return ll;
-        }
         let (done, rest) = alpha.split_at_mut(t * n);
         scaling[t] = step(m, seq[t], &done[(t - 1) * n..], &mut rest[..n]);
-        ll += scaling[t].ln();
+        if scaling[t] == 0.0 {
+            return f64::NEG_INFINITY;
+        }
+        ll.push(scaling[t]);
     }
-    ll
+    ll.ln()
 }
 
 /// α̂_1 = π ∘ b(o_1) / c_1 into `alpha`; returns c_1 (0 if o_1 is impossible).
@@ -191,14 +202,7 @@ pub(crate) fn start(m: &DiscreteHmm, o: usize, alpha: &mut [f64]) -> f64 {
 #[inline]
 pub(crate) fn step(m: &DiscreteHmm, o: usize, prev: &[f64], cur: &mut [f64]) -> f64 {
     let n = m.n_states();
-    cur.fill(0.0);
-    for (&p, row) in prev.iter().zip(m.transition().chunks_exact(n)) {
-        if p != 0.0 {
-            for (c, &a) in cur.iter_mut().zip(row) {
-                *c += p * a;
-            }
-        }
-    }
+    combine_rows(prev, m.transition(), cur);
     let b = &m.emission_by_symbol[o * n..(o + 1) * n];
     let mut c = 0.0;
     for (x, &e) in cur.iter_mut().zip(b) {
@@ -232,13 +236,35 @@ pub(crate) fn scaled_weights(m: &DiscreteHmm, o: usize, c: f64, beta: &[f64], w:
 #[inline]
 pub(crate) fn backward_step(m: &DiscreteHmm, w: &[f64], beta_prev: &mut [f64]) {
     let n = m.n_states();
-    let beta_prev = &mut beta_prev[..n];
-    beta_prev.fill(0.0);
-    for (&wj, col) in w.iter().zip(m.transition_t.chunks_exact(n)) {
-        if wj != 0.0 {
-            for (b, &a) in beta_prev.iter_mut().zip(col) {
-                *b += wj * a;
-            }
+    combine_rows(w, &m.transition_t, &mut beta_prev[..n]);
+}
+
+/// `out = Σ_r x[r] · rows[r]` for the row-major `rows` (`x.len()` rows of `out.len()`).
+///
+/// Four rows per pass over `out`, which quarters the loads and stores of `out`; each entry is
+/// still summed row by row in order, `(((out + x₀r₀) + x₁r₁) + …)`, so the result is the same
+/// as one row at a time.
+#[inline]
+#[allow(clippy::needless_range_loop)] // indexing slices cut to `n` is what vectorises
+pub(crate) fn combine_rows(x: &[f64], rows: &[f64], out: &mut [f64]) {
+    let n = out.len();
+    out.fill(0.0);
+    let full = x.len() / 4 * 4;
+    for r in (0..full).step_by(4) {
+        let (x0, x1, x2, x3) = (x[r], x[r + 1], x[r + 2], x[r + 3]);
+        let r0 = &rows[r * n..][..n];
+        let r1 = &rows[(r + 1) * n..][..n];
+        let r2 = &rows[(r + 2) * n..][..n];
+        let r3 = &rows[(r + 3) * n..][..n];
+        for j in 0..n {
+            out[j] = out[j] + x0 * r0[j] + x1 * r1[j] + x2 * r2[j] + x3 * r3[j];
+        }
+    }
+    for r in full..x.len() {
+        let xr = x[r];
+        let row = &rows[r * n..][..n];
+        for j in 0..n {
+            out[j] += xr * row[j];
         }
     }
 }

@@ -5,6 +5,7 @@ mod error;
 pub mod fig8;
 mod forward_backward;
 mod init;
+mod log_product;
 mod model;
 mod sample;
 pub mod score;

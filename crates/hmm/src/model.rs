@@ -1,6 +1,8 @@
 //! The model: λ = (π, A, B) of a discrete HMM (Rabiner 1989, Section III), validated once at
 //! construction and immutable afterwards.
 
+use std::sync::OnceLock;
+
 use serde::{Deserialize, Serialize};
 
 use crate::error::{HmmError, Parameter, Result};
@@ -26,7 +28,7 @@ pub const ROW_SUM_TOLERANCE: f64 = 1e-9;
 /// row-major; [`DiscreteHmm::transition`] and [`DiscreteHmm::emission`] give them flat,
 /// `*_row` one row at a time. Serialises as [`HmmParams`] (nested rows) and is validated again
 /// when deserialised.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Serialize, Deserialize)]
 #[serde(try_from = "HmmParams", into = "HmmParams")]
 pub struct DiscreteHmm {
     n_states: usize,
@@ -41,12 +43,43 @@ pub struct DiscreteHmm {
     pub(crate) emission_by_symbol: Vec<f64>,
     /// Aᵀ, row-major: row j holds a_·j, so the backward recursion is a sum of scaled rows.
     pub(crate) transition_t: Vec<f64>,
+    /// The logarithms Viterbi needs, computed on first use: Baum-Welch builds a model per
+    /// iteration and never needs them.
+    logs: OnceLock<LogParams>,
+}
+
+/// ln π, ln A and ln B in the layouts the Viterbi recursion reads.
+#[derive(Debug, Clone)]
+pub(crate) struct LogParams {
     /// ln π.
-    pub(crate) log_initial: Vec<f64>,
+    pub(crate) initial: Vec<f64>,
     /// ln Aᵀ, row-major: row j holds ln a_·j (the Viterbi maximum runs over i).
-    pub(crate) log_transition_t: Vec<f64>,
+    pub(crate) transition_t: Vec<f64>,
     /// ln Bᵀ, row-major `n_symbols × n_states`.
-    pub(crate) log_emission_by_symbol: Vec<f64>,
+    pub(crate) emission_by_symbol: Vec<f64>,
+}
+
+/// Equal parameters (the derived layouts and caches follow from them).
+impl PartialEq for DiscreteHmm {
+    fn eq(&self, other: &Self) -> bool {
+        self.n_states == other.n_states
+            && self.n_symbols == other.n_symbols
+            && self.initial == other.initial
+            && self.transition == other.transition
+            && self.emission == other.emission
+    }
+}
+
+impl std::fmt::Debug for DiscreteHmm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DiscreteHmm")
+            .field("n_states", &self.n_states)
+            .field("n_symbols", &self.n_symbols)
+            .field("initial", &self.initial)
+            .field("transition", &self.transition)
+            .field("emission", &self.emission)
+            .finish()
+    }
 }
 
 /// The parameters of a [`DiscreteHmm`] as plain nested rows: the serialised form, and a way to
@@ -143,19 +176,28 @@ impl DiscreteHmm {
                 transition_t[j * n_states + i] = transition[i * n_states + j];
             }
         }
-        let ln = |v: &[f64]| v.iter().map(|p| p.ln()).collect::<Vec<_>>();
         Self {
             n_states,
             n_symbols,
-            log_initial: ln(&initial),
-            log_transition_t: ln(&transition_t),
-            log_emission_by_symbol: ln(&emission_by_symbol),
+            logs: OnceLock::new(),
             initial,
             transition,
             emission,
             emission_by_symbol,
             transition_t,
         }
+    }
+
+    /// ln π, ln Aᵀ, ln Bᵀ (computed once, on first use).
+    pub(crate) fn logs(&self) -> &LogParams {
+        self.logs.get_or_init(|| {
+            let ln = |v: &[f64]| v.iter().map(|p| p.ln()).collect::<Vec<_>>();
+            LogParams {
+                initial: ln(&self.initial),
+                transition_t: ln(&self.transition_t),
+                emission_by_symbol: ln(&self.emission_by_symbol),
+            }
+        })
     }
 
     /// The number of hidden states N.

@@ -15,7 +15,8 @@ impl DiscreteHmm {
     pub fn viterbi(&self, seq: &[usize]) -> Result<(Vec<usize>, f64)> {
         self.check_sequence(seq, 0)?;
         let n = self.n_states();
-        let log_b = |o: usize| &self.log_emission_by_symbol[o * n..(o + 1) * n];
+        let logs = self.logs();
+        let log_b = |o: usize| &logs.emission_by_symbol[o * n..(o + 1) * n];
         Ok(best_path(self, seq.len(), |t| log_b(seq[t])))
     }
 
@@ -71,11 +72,11 @@ impl DiscreteHmm {
                 n_states: n,
             });
         }
-        let log_b = |q: usize, o: usize| self.log_emission_by_symbol[o * n + q];
-        let mut lp = self.log_initial[states[0]] + log_b(states[0], symbols[0]);
+        let logs = self.logs();
+        let log_b = |q: usize, o: usize| logs.emission_by_symbol[o * n + q];
+        let mut lp = logs.initial[states[0]] + log_b(states[0], symbols[0]);
         for t in 1..states.len() {
-            lp +=
-                self.log_transition_t[states[t] * n + states[t - 1]] + log_b(states[t], symbols[t]);
+            lp += logs.transition_t[states[t] * n + states[t - 1]] + log_b(states[t], symbols[t]);
         }
         Ok(lp)
     }
@@ -89,8 +90,9 @@ fn best_path<'a>(
     log_b: impl Fn(usize) -> &'a [f64],
 ) -> (Vec<usize>, f64) {
     let n = m.n_states();
-    let mut delta: Vec<f64> = m
-        .log_initial
+    let logs = m.logs();
+    let mut delta: Vec<f64> = logs
+        .initial
         .iter()
         .zip(log_b(0))
         .map(|(p, b)| p + b)
@@ -100,7 +102,7 @@ fn best_path<'a>(
     for t in 1..len {
         let b = log_b(t);
         for j in 0..n {
-            let col = &m.log_transition_t[j * n..(j + 1) * n];
+            let col = &logs.transition_t[j * n..(j + 1) * n];
             let (mut best, mut arg) = (f64::NEG_INFINITY, 0);
             for (i, (&d, &a)) in delta.iter().zip(col).enumerate() {
                 let v = d + a;
