@@ -11,7 +11,9 @@
 //! Baum-Welch runs without pseudo-counts and from an ergodic random start on both sides, so
 //! the final log-likelihoods must agree (reported as `agrees`). Each sample times `inner` calls;
 //! the time reported is the median over samples of the time per call. If `python3 -c "import
-//! hmmlearn"` fails, `"hmmlearn"` is `null` and `"hmmlearn_reason"` says why.
+//! hmmlearn"` fails, `"hmmlearn"` is `null` and `"hmmlearn_reason"` says why. `speedup` is
+//! hmmlearn's median over ours; `speedup_of_minima` the same for the fastest samples, which
+//! is less disturbed by other work on a shared machine.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -25,7 +27,10 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::{Value, json};
 
 /// The hmmlearn side, relative to this crate.
-const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scripts/bench_hmmlearn.py");
+const SCRIPT: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../scripts/bench_hmmlearn.py"
+);
 
 enum Work {
     BaumWelch {
@@ -221,7 +226,7 @@ fn run_hmmlearn(cases: &[Case]) -> std::result::Result<Value, String> {
                 String::from_utf8_lossy(&out.stderr).trim()
             );
         }
-        Ok(serde_json::from_slice(&out.stdout).context("parsing the script's JSON")?)
+        serde_json::from_slice(&out.stdout).context("parsing the script's JSON")
     };
     run().map_err(|e| format!("{e:#}"))
 }
@@ -245,11 +250,18 @@ pub fn run() -> Result<Value> {
             .ok()
             .and_then(|t| t["cases"].get(case.name))
             .cloned();
-        let speedup = hmmlearn
-            .as_ref()
-            .and_then(|h| Some(h["median_s"].as_f64()? / ours["median_s"].as_f64()?));
+        let ratio = |key: &str| {
+            hmmlearn
+                .as_ref()
+                .and_then(|h| Some(h[key].as_f64()? / ours[key].as_f64()?))
+        };
+        let speedup = ratio("median_s");
         let agree = hmmlearn.as_ref().and_then(|h| {
-            let keys = ["final_log_likelihood", "viterbi_log_probability", "log_likelihood"];
+            let keys = [
+                "final_log_likelihood",
+                "viterbi_log_probability",
+                "log_likelihood",
+            ];
             let checks: Vec<bool> = keys
                 .iter()
                 .filter_map(|k| agrees(&ours[*k], &h[*k]))
@@ -262,6 +274,7 @@ pub fn run() -> Result<Value> {
             "imitgym_hmm": ours,
             "hmmlearn": hmmlearn,
             "speedup": speedup,
+            "speedup_of_minima": ratio("min_s"),
             "goal_speedup": case.goal,
             "meets_goal": case.goal.zip(speedup).map(|(g, s)| s >= g),
             "agrees": agree,
