@@ -46,8 +46,8 @@ pub const ARM_LIMITS: [(f64, f64); 7] = [
     (-0.39, 0.39),
     (-0.78, 0.78),
 ];
-/// Arm rest posture (rad): upper arm 29° forward and 17° out, elbow bent 80°, wrist neutral,
-/// the hand in front of the chest about 0.3 m above the table top.
+/// Arm rest posture (rad): upper arm 29° forward and 17° out, elbow bent 80°, wrist neutral;
+/// the hand is 0.47 m in front of the shoulder and 0.43 m above the table top.
 pub const ARM_REST: [f64; 7] = [0.5, -0.3, 0.0, 1.4, 0.0, 0.0, 0.0];
 /// Trunk joint names, pelvis to thorax (the order is an assumption).
 pub const TRUNK_JOINTS: [&str; 3] = ["B_TFE", "B_TAA", "B_TR"];

@@ -9,6 +9,7 @@ mod pinv;
 mod polish;
 mod problem;
 mod qp;
+mod so3;
 mod solve;
 mod state;
 pub mod tasks;

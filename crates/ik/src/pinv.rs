@@ -12,10 +12,10 @@ use crate::problem::IkProblem;
 use crate::solve::{DEFAULT_DT, DifferentialIk, IkSolution, IkStep, StepStatus, solve_to};
 use crate::state::Frames;
 
-/// Damping λ of the pseudo-inverse: 0.01 m. `λ² = 1e-4` is a thousandth of the DB arm's
-/// smallest squared position singular value at rest (so away from singularities the step is
-/// the plain pseudo-inverse), and near a singularity it bounds the step by `|e| / (2λ)`.
-/// Measured by `tests/reach.rs::pseudo_inverse_baseline_is_measured`.
+/// Damping λ of the pseudo-inverse: 0.01 m. `λ² = 1e-4` is under 0.4 % of the DB arm's
+/// smallest squared position singular value at rest (0.026 m²), so away from singularities
+/// the step is the plain pseudo-inverse, and near a singularity it bounds the step by
+/// `|e| / (2λ)`. Measured by `tests/reach.rs::pseudo_inverse_baseline_is_measured`.
 pub const PINV_DAMPING: f64 = 0.01;
 
 /// Null-space gain k: each tick offers 10 % of the way back to the rest posture. Measured by

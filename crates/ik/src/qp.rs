@@ -26,15 +26,17 @@ use crate::state::{Frames, State};
 use crate::tasks::TaskTerms;
 
 /// Interior-point iteration cap of one tick's QP: 50. Clarabel's default is 200; these QPs
-/// (≤ 17 variables) take 8–15 iterations, so a tick that needs more than 50 is numerically in
-/// trouble and is reported as [`StepStatus::SolverFailed`] instead of stalling the control
-/// loop. Iteration counts are measured by `tests/qp_properties.rs` (via `IkStep::qp_iterations`).
+/// (≤ 17 variables) take 7–8 iterations on average and at most 12 on the 200-target reaches,
+/// so a tick that needs more than 50 is numerically in trouble and is reported as
+/// [`StepStatus::SolverFailed`] instead of stalling the control loop. Measured by
+/// `tests/qp_properties.rs::polished_steps_are_kkt_points` (via `IkStep::qp_iterations`).
 pub const QP_MAX_ITERATIONS: u32 = 50;
 
-/// Clarabel's iterative refinement of each KKT solve: off. On these small QPs it takes about a
-/// third of the solve time (profiled with `perf`) and changes neither the interior-point
-/// iteration count nor the step once polished onto the active set ([`crate::POLISH_TOLERANCE`]);
-/// measured by `imitgym bench ik` (tick times) and `tests/qp_properties.rs` (exactness).
+/// Clarabel's iterative refinement of each KKT solve: off. On these small QPs it took about a
+/// third of the solve time (profiled with `perf`: 7-DOF tick 36 → 27 µs median) and changed
+/// neither the mean interior-point iteration count (7.45 on 3,000 reach ticks of the 7-DOF arm,
+/// both ways) nor the step once polished onto its active set. The exactness of the steps
+/// without it is tested by `tests/qp_properties.rs::steps_are_kkt_points`.
 pub const QP_ITERATIVE_REFINEMENT: bool = false;
 
 /// How the Clarabel problem is refreshed every tick.

@@ -14,7 +14,8 @@ pub const DEFAULT_DT: f64 = 0.01;
 pub const DEFAULT_TOLERANCE: f64 = 1e-3;
 
 /// Default iteration budget of `solve_to`: 500 ticks (5 s of control at [`DEFAULT_DT`]); the
-/// slowest of the 200 random reaches in `tests/reach.rs` needs well under half of it.
+/// slowest of the 200 random reaches in `tests/reach.rs` needs 42, and the test asserts it
+/// needs under half of the budget.
 pub const DEFAULT_MAX_ITERATIONS: usize = 500;
 
 /// Outcome of one tick.

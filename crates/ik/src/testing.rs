@@ -1,10 +1,9 @@
 //! Checks for implementations of [`Kinematics`] and [`Task`], public so that `imitgym-sim`
 //! can run them on its MuJoCo kinematics.
 
-use nalgebra::{Matrix3, Rotation3};
-
 use crate::error::{IkError, check_param};
 use crate::kinematics::{Kinematics, validate_q};
+use crate::so3::log;
 use crate::state::{Frames, State};
 use crate::tasks::{Task, TaskTerms};
 
@@ -37,8 +36,7 @@ pub fn check_jacobian_fd<K: Kinematics + ?Sized>(
         qp[j] = q[j];
         qm[j] = q[j];
         let dp = (fp.position - fm.position) / (2.0 * eps);
-        let rel: Matrix3<f64> = fp.rotation * fm.rotation.transpose();
-        let dr = Rotation3::from_matrix_unchecked(rel).scaled_axis() / (2.0 * eps);
+        let dr = log(&(fp.rotation * fm.rotation.transpose())) / (2.0 * eps);
         worst = worst.max((dp - frame.jac_pos.column(j)).amax());
         worst = worst.max((dr - frame.jac_rot.column(j)).amax());
     }

@@ -7,9 +7,9 @@ use crate::error::{IkError, check_finite, check_param};
 use crate::state::State;
 
 /// Keep the hand site 2 cm above the table top: the site sits at the end of the plate, and
-/// 2 cm covers the plate's half-thickness plus the linearisation error of one 10 ms step
-/// (under 1 mm at the default speed limit). Measured by
-/// `tests/qp_properties.rs::hand_stays_above_the_table`.
+/// 2 cm covers the plate's half-thickness plus the linearisation error of the steps (reaching
+/// for targets 20 cm under the table, the real hand ate 0.8 mm into the margin at worst).
+/// Measured by `tests/qp_properties.rs::hand_stays_above_the_table`.
 pub const TABLE_MARGIN: f64 = 0.02;
 
 /// Allow the site to cover 85 % of its remaining distance to the plane in one step, the

@@ -8,10 +8,11 @@ use crate::error::IkError;
 use crate::state::State;
 
 /// Weight of 1 rad of step: 1e-2, so `H += 1e-4 · I`. It keeps `H` positive definite without a
-/// posture task and bounds the step at singular configurations (arm stretched), while slowing
-/// convergence by about 0.1 % at the DB arm's rest (σ²_min ≈ 0.1 m²). Being a penalty on `Δq`,
-/// not on `q`, it does not bias the converged solution. Measured by
-/// `tests/reach.rs::out_of_reach_target_ends_without_nan`.
+/// posture task (which the active-set polish needs) and bounds the step at singular
+/// configurations (arm stretched), while slowing convergence by under 0.4 % at the DB arm's
+/// rest (σ²_min = 0.026 m²). Being a penalty on `Δq`, not on `q`, it does not bias the
+/// converged solution. Measured by `tests/reach.rs::out_of_reach_target_ends_without_nan`
+/// (stretched arm) and `tests/qp_properties.rs::unconstrained_problem_solves`.
 pub const DAMPING_WEIGHT: f64 = 1e-2;
 
 /// Penalise the step: error `0`, Jacobian `I`, so `H += weight² · I`, `c += 0`.

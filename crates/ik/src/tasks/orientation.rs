@@ -1,14 +1,16 @@
 //! Site orientation task: turn a site (the hand's plate) toward a target orientation.
 
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use nalgebra::Rotation3;
 
 use super::{Task, TaskTerms, validate_weight_gain};
 use crate::error::{IkError, check_finite};
+use crate::so3::{left_jacobian_inverse, log};
 use crate::state::State;
 
 /// Weight of 1 rad of orientation error: 0.1, so that 1 rad costs as much as 10 cm of
 /// position error (the plate is 13.6 cm long) and orientation yields to reaching when both
-/// cannot hold. Measured by `tests/orientation.rs::orientation_task_converges`.
+/// cannot hold. The posture pull leaves it ~1e-3 rad off at worst on reachable poses:
+/// `tests/orientation.rs::orientation_task_converges`.
 pub const ORIENTATION_WEIGHT: f64 = 0.1;
 
 /// Orientation gain 1: a full step, like [`POSITION_GAIN`](super::POSITION_GAIN).
@@ -44,21 +46,6 @@ impl OrientationTask {
     }
 }
 
-/// Inverse of the left Jacobian of SO(3) at the rotation vector `phi`.
-fn left_jacobian_inverse(phi: &Vector3<f64>) -> Matrix3<f64> {
-    let theta = phi.norm();
-    let k = phi.cross_matrix();
-    // Coefficient of [φ]×²: 1/θ² − (1 + cos θ)/(2 θ sin θ), which tends to 1/12 at 0. Near π
-    // it grows without bound (the log map is singular there); cap θ a little below π.
-    let coeff = if theta < 1e-4 {
-        1.0 / 12.0 + theta * theta / 720.0
-    } else {
-        let t = theta.min(std::f64::consts::PI - 1e-3);
-        1.0 / (t * t) - (1.0 + t.cos()) / (2.0 * t * t.sin())
-    };
-    Matrix3::identity() - 0.5 * k + coeff * k * k
-}
-
 impl Task for OrientationTask {
     fn dim(&self, _dof: usize) -> usize {
         3
@@ -85,10 +72,7 @@ impl Task for OrientationTask {
         terms.weight.fill(self.weight);
         match state.frames.get(self.site) {
             Some(frame) => {
-                let relative = Rotation3::from_matrix_unchecked(
-                    frame.rotation * self.target.matrix().transpose(),
-                );
-                let phi = relative.scaled_axis();
+                let phi = log(&(frame.rotation * self.target.matrix().transpose()));
                 terms.error.copy_from(&phi);
                 terms
                     .jacobian
@@ -98,38 +82,6 @@ impl Task for OrientationTask {
                 terms.error.fill(0.0);
                 terms.jacobian.fill(0.0);
             }
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use approx::assert_relative_eq;
-
-    /// `J_l⁻¹(φ) · J_l(φ) = I`, with the closed-form left Jacobian.
-    #[test]
-    fn left_jacobian_inverse_inverts_left_jacobian() {
-        for phi in [
-            Vector3::new(0.0, 0.0, 0.0),
-            Vector3::new(1e-6, -2e-6, 0.5e-6),
-            Vector3::new(0.3, -0.2, 0.1),
-            Vector3::new(1.5, 1.0, -0.5),
-        ] {
-            let theta: f64 = phi.norm();
-            let k = phi.cross_matrix();
-            let jl = if theta < 1e-8 {
-                Matrix3::identity() + 0.5 * k
-            } else {
-                Matrix3::identity()
-                    + (1.0 - theta.cos()) / (theta * theta) * k
-                    + (theta - theta.sin()) / (theta * theta * theta) * k * k
-            };
-            assert_relative_eq!(
-                left_jacobian_inverse(&phi) * jl,
-                Matrix3::identity(),
-                epsilon = 1e-9
-            );
         }
     }
 }

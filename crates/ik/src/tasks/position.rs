@@ -15,9 +15,12 @@ pub const POSITION_WEIGHT: f64 = 1.0;
 pub const POSITION_GAIN: f64 = 1.0;
 
 /// Levenberg–Marquardt factor of the position task: `μ = 0.1 · ‖e‖²` (e in m) is 0.025 for a
-/// 0.5 m error (a fifth of the smallest squared singular value of the DB arm's position
-/// Jacobian at rest, so far targets take shorter steps) and vanishes at the target, so it
-/// does not bias the solution. Measured by `tests/reach.rs` (iterations, out-of-reach targets).
+/// 0.5 m error, about the smallest squared singular value of the DB arm's position Jacobian
+/// at rest (0.026 m²), so far targets take shorter, better-conditioned steps; it vanishes at
+/// the target, so it does not bias the solution. With the default velocity limit bounding the
+/// step it changes nothing measurable (the same iteration counts for 0, 0.1 and 1); without
+/// one it is what keeps every reach converging:
+/// `tests/reach.rs::lm_damping_reaches_all_targets_without_velocity_limits`.
 pub const POSITION_LM_DAMPING: f64 = 0.1;
 
 /// Bring `site` to `target` (world frame, m). The error is `p − target`, the Jacobian the

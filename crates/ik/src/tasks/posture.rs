@@ -6,10 +6,10 @@ use crate::error::{IkError, check_finite, check_len};
 use crate::state::State;
 
 /// Weight of 1 rad of posture error: 1e-3 (H gets 1e-6 per joint, four orders below the DB
-/// arm's smallest squared position singular value of ~0.1 m²), so the pull acts almost only in
-/// the null space of the hand task. Its steady-state bias on the hand,
-/// ≈ w²·|q − q_rest| / σ_min, is under 0.1 mm: measured by
-/// `tests/reach.rs::posture_pull_does_not_bias_the_reach`.
+/// arm's smallest squared position singular value at rest, 0.026 m²), so the pull acts almost
+/// only in the null space of the hand task. Its steady-state bias on the hand,
+/// ≈ w²·|q − q_rest| / σ_min, is 0.023 mm at worst on 20 random reaches, far below the 1 mm
+/// tolerance: `tests/reach.rs::posture_pull_does_not_bias_the_reach` (asserts < 0.1 mm).
 pub const POSTURE_WEIGHT: f64 = 1e-3;
 
 /// Posture gain 1: the whole posture error is offered every tick; the small weight decides how
