@@ -37,9 +37,12 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-6;
 /// Reason: without it a symbol never seen in a state gets b_i(k) = 0 and any sequence that
 /// shows it there has log-likelihood −∞, which is what the paper's noise test (Fig. 8) does on
 /// purpose. With the paper's data (4 sequences of 7, so about 4 visits per state), c = 0.1
-/// gives an unseen symbol about 0.1 / 4.5 ≈ 2 %, so that one changed symbol costs a fixed,
-/// finite amount: the quasi-linear fall of Fig. 8. Measured by `tests/fig8.rs`, which also
-/// reports where the paper's threshold falls with it.
+/// gives an unseen symbol about 0.1 / 4.5 ≈ 2 %: small against the ≥ 25 % of a symbol seen
+/// once in a state, yet finite, so that one changed symbol costs a bounded amount and the
+/// score falls quasi-linearly (Fig. 8). The noise level at the paper's threshold depends on
+/// it (about 22 % at 0.05, 27 % at 0.1, 38 % at 0.2 with the Bakis model): of those, 0.1 is
+/// the one that keeps the paper's "approximately 30 %". Measured by `tests/fig8.rs`
+/// (`threshold_falls_at_about_thirty_percent_noise`, `sensitivity_of_the_noise_level`).
 pub const DEFAULT_EMISSION_PSEUDO_COUNT: f64 = 0.1;
 
 /// Default pseudo-count added to every allowed expected transition and initial count.

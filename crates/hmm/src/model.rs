@@ -536,6 +536,21 @@ mod tests {
     }
 
     #[test]
+    fn models_can_be_shared_between_threads() {
+        fn send_sync<T: Send + Sync>() {}
+        send_sync::<DiscreteHmm>();
+    }
+
+    #[test]
+    fn equality_ignores_the_log_cache() {
+        let (p, a, b) = two_state();
+        let m = DiscreteHmm::new(p, a, b).unwrap();
+        let fresh = m.clone();
+        m.viterbi(&[0, 1]).unwrap();
+        assert_eq!(m, fresh);
+    }
+
+    #[test]
     fn serde_round_trip_validates() {
         let (p, a, b) = two_state();
         let m = DiscreteHmm::new(p, a, b).unwrap();

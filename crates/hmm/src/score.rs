@@ -14,9 +14,16 @@
 //!    trained on" for every model whatever its size or how peaked it is, and −1 means each
 //!    symbol is on average M times less likely than in training: one symbol's worth of
 //!    information, the cost of a symbol drawn at random among M. With the paper's
-//!    N = 7, M = 5, T = 7, a changed symbol costs about 0.15 on this scale, and
-//!    `tests/fig8.rs` measures that the threshold −0.3 is then crossed at about 2 errors out
-//!    of 7, i.e. ≈ 30 % noise.
+//!    N = 7, M = 5, T = 7 (four training sequences, a Bakis model, the default pseudo-count),
+//!    the first changed symbol costs about 0.17 on this scale and the line through all eight
+//!    points falls 0.12 per error; `tests/fig8.rs` measures that the threshold −0.3 is crossed
+//!    at about 2 errors out of 7 (27–30 % noise, over seeds and between the curve and its
+//!    line), the paper's "approximately 30 %".
+//!
+//! That noise level is a property of the trained models, not of the scale alone: a smaller
+//! emission pseudo-count makes an error dearer and moves it down (about 22 % at 0.05), a
+//! larger one up (about 38 % at 0.2), and ergodic models give lower values than left-right
+//! ones; `tests/fig8.rs::sensitivity_of_the_noise_level` prints the table.
 
 use serde::{Deserialize, Serialize};
 
