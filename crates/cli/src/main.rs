@@ -61,6 +61,8 @@ enum Cmd {
 enum BenchKind {
     /// Raw mj_step vs Simulation::step, and OSMesa frames per second.
     Step,
+    /// Baum-Welch and Viterbi against hmmlearn (when installed), paper-sized and large.
+    Hmm,
 }
 
 fn main() -> ExitCode {
@@ -77,6 +79,7 @@ fn main() -> ExitCode {
         Cmd::Bench { what, json: _ } => {
             let value = match what {
                 BenchKind::Step => bench::step::run(),
+                BenchKind::Hmm => bench::hmm::run(),
             };
             value.map(|v| {
                 println!(
