@@ -59,6 +59,50 @@ pub struct JointTrajectory {
 }
 
 impl JointTrajectory {
+    /// A trajectory through `knots` at strictly increasing `times` (starting at 0), with
+    /// Catmull-Rom velocities inside and zero velocity at the knots flagged in `stops` (and at
+    /// both ends).
+    pub fn from_knots(
+        times: Vec<f64>,
+        knots: Vec<[f64; N_JOINTS]>,
+        stops: &[bool],
+    ) -> Result<Self, SimError> {
+        if times.is_empty() || times.len() != knots.len() || stops.len() != knots.len() {
+            return Err(SimError::Length {
+                what: "trajectory knots/times/stops",
+                expected: times.len().max(1),
+                got: knots.len(),
+            });
+        }
+        crate::error::check_finite("trajectory times", &times)?;
+        if times[0] != 0.0 || times.windows(2).any(|w| w[1] <= w[0]) {
+            return Err(SimError::OutOfRange {
+                what: "trajectory times",
+                value: format!("{:?}..", &times[..times.len().min(3)]),
+                allowed: "strictly increasing from 0".into(),
+            });
+        }
+        for k in &knots {
+            crate::error::check_finite("trajectory knot", k)?;
+        }
+        let n = knots.len();
+        let tangents = (0..n)
+            .map(|k| {
+                if stops[k] || k == 0 || k + 1 == n {
+                    [0.0; N_JOINTS]
+                } else {
+                    let dt = times[k + 1] - times[k - 1];
+                    std::array::from_fn(|i| (knots[k + 1][i] - knots[k - 1][i]) / dt)
+                }
+            })
+            .collect();
+        Ok(JointTrajectory {
+            times,
+            knots,
+            tangents,
+        })
+    }
+
     /// Duration (s).
     pub fn duration(&self) -> f64 {
         self.times.last().copied().unwrap_or(0.0)
