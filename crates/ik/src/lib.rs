@@ -14,6 +14,7 @@ mod solve;
 mod state;
 pub mod tasks;
 pub mod testing;
+pub mod workload;
 
 pub use chain::{ChainSite, RevoluteJoint, SerialChain};
 pub use error::IkError;

@@ -6,12 +6,13 @@
 mod common;
 
 use imitgym_ik::db::{DbChain, FOREARM, HAND, UPPER_ARM};
+use imitgym_ik::workload::target_sets;
 use imitgym_ik::{
     DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE, IkStatus, Kinematics, PseudoInverseIk,
     PseudoInverseOptions, QpIk, QpIkOptions, StepStatus, limit_violation,
 };
 use nalgebra::Vector3;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 const N_TARGETS: usize = 200;
@@ -20,13 +21,11 @@ const SEED: u64 = 2004;
 /// The 200 targets: hands of random configurations inside the margined limits, above the
 /// table by the margin.
 fn targets() -> Vec<Vector3<f64>> {
-    let mut chain = DbChain::RightArm.chain();
     let mut rng = ChaCha8Rng::seed_from_u64(SEED);
-    (0..N_TARGETS)
-        .map(|_| {
-            let (_, t) = common::reachable_targets(DbChain::RightArm, &mut chain, &mut rng, 0.01);
-            t[0]
-        })
+    target_sets(DbChain::RightArm, N_TARGETS, &mut || rng.random())
+        .expect("preset frames")
+        .into_iter()
+        .map(|t| t[0])
         .collect()
 }
 

@@ -2,8 +2,7 @@
 
 #![allow(dead_code)]
 
-use imitgym_ik::db::{DbChain, TABLE_TOP_HEIGHT};
-use imitgym_ik::limits::TABLE_MARGIN;
+use imitgym_ik::db::DbChain;
 use imitgym_ik::{Kinematics, SerialChain};
 use nalgebra::Vector3;
 use rand::Rng;
@@ -33,14 +32,6 @@ pub fn reachable_targets<R: Rng>(
     rng: &mut R,
     margin: f64,
 ) -> (Vec<f64>, Vec<Vector3<f64>>) {
-    loop {
-        let q = sample_q(chain, rng, margin);
-        let targets = hands(kind, chain, &q);
-        if targets
-            .iter()
-            .all(|p| p.z >= TABLE_TOP_HEIGHT + TABLE_MARGIN)
-        {
-            return (q, targets);
-        }
-    }
+    imitgym_ik::workload::reachable_targets(kind, chain, margin, &mut || rng.random())
+        .expect("preset frames")
 }
