@@ -82,14 +82,13 @@ impl IkProblem {
     pub(crate) fn set_targets(&mut self, targets: &[Vector3<f64>]) -> Result<(), IkError> {
         check_len("targets", self.positions.len(), targets.len())?;
         for (i, t) in targets.iter().enumerate() {
-            check_finite("target", t.as_slice()).map_err(|e| match e {
-                IkError::NonFinite { value, index, .. } => IkError::NonFinite {
+            if let Some(k) = t.iter().position(|v| !v.is_finite()) {
+                return Err(IkError::NonFinite {
                     what: "target",
-                    index: 3 * i + index,
-                    value,
-                },
-                other => other,
-            })?;
+                    index: 3 * i + k,
+                    value: t[k],
+                });
+            }
         }
         for (task, t) in self.positions.iter_mut().zip(targets) {
             task.target = *t;

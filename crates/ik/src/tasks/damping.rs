@@ -40,7 +40,16 @@ impl Task for DampingTask {
     }
 
     fn validate(&self, _dof: usize) -> Result<(), IkError> {
-        validate_weight_gain("DampingTask", self.weight, 0.0, 0.0)
+        validate_weight_gain(
+            [
+                "DampingTask::weight",
+                "DampingTask::gain",
+                "DampingTask::lm_damping",
+            ],
+            self.weight,
+            0.0,
+            0.0,
+        )
     }
 
     fn evaluate(&self, _state: &State<'_>, terms: &mut TaskTerms) {

@@ -91,24 +91,25 @@ impl TaskTerms {
     }
 }
 
-/// Validates the common task parameters.
+/// Validates the common task parameters; `names` are the weight's, gain's and LM factor's.
 pub(crate) fn validate_weight_gain(
-    task: &'static str,
+    names: [&'static str; 3],
     weight: f64,
     gain: f64,
     lm_damping: f64,
 ) -> Result<(), IkError> {
-    crate::error::check_param(
-        task,
+    use crate::error::check_param;
+    check_param(
+        names[0],
         weight,
         weight.is_finite() && weight >= 0.0,
-        "weight >= 0",
+        ">= 0",
     )?;
-    crate::error::check_param(task, gain, (0.0..=1.0).contains(&gain), "gain in [0, 1]")?;
-    crate::error::check_param(
-        task,
+    check_param(names[1], gain, (0.0..=1.0).contains(&gain), "in [0, 1]")?;
+    check_param(
+        names[2],
         lm_damping,
         lm_damping.is_finite() && lm_damping >= 0.0,
-        "lm_damping >= 0",
+        ">= 0",
     )
 }

@@ -65,7 +65,16 @@ impl Task for OrientationTask {
 
     fn validate(&self, _dof: usize) -> Result<(), IkError> {
         check_finite("OrientationTask::target", self.target.matrix().as_slice())?;
-        validate_weight_gain("OrientationTask", self.weight, self.gain, self.lm_damping)
+        validate_weight_gain(
+            [
+                "OrientationTask::weight",
+                "OrientationTask::gain",
+                "OrientationTask::lm_damping",
+            ],
+            self.weight,
+            self.gain,
+            self.lm_damping,
+        )
     }
 
     fn evaluate(&self, state: &State<'_>, terms: &mut TaskTerms) {

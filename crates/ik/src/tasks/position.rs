@@ -71,7 +71,16 @@ impl Task for PositionTask {
 
     fn validate(&self, _dof: usize) -> Result<(), IkError> {
         check_finite("PositionTask::target", self.target.as_slice())?;
-        validate_weight_gain("PositionTask", self.weight, self.gain, self.lm_damping)
+        validate_weight_gain(
+            [
+                "PositionTask::weight",
+                "PositionTask::gain",
+                "PositionTask::lm_damping",
+            ],
+            self.weight,
+            self.gain,
+            self.lm_damping,
+        )
     }
 
     fn evaluate(&self, state: &State<'_>, terms: &mut TaskTerms) {

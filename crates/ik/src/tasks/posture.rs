@@ -60,7 +60,16 @@ impl Task for PostureTask {
                 "weight >= 0",
             )?;
         }
-        validate_weight_gain("PostureTask", 0.0, self.gain, 0.0)
+        validate_weight_gain(
+            [
+                "PostureTask::weights",
+                "PostureTask::gain",
+                "PostureTask::lm_damping",
+            ],
+            0.0,
+            self.gain,
+            0.0,
+        )
     }
 
     fn evaluate(&self, state: &State<'_>, terms: &mut TaskTerms) {
