@@ -136,27 +136,15 @@ impl PseudoInverseIk {
         // Δq = J⁺ e + (I − J⁺J) z = z + J⁺ (e − J z), with J⁺ = Jᵀ (J Jᵀ + λ² I)⁻¹.
         let lambda2 = self.options.damping * self.options.damping;
         let gram = &jac * jac.transpose() + DMatrix::identity(rows, rows) * lambda2;
-        let Some(chol) = gram.cholesky() else {
-            return Ok(IkStep {
-                dq: vec![0.0; self.dof],
-                status: StepStatus::SolverFailed,
-                residual,
-                qp_iterations: 0,
-                clipped: 0.0,
-                polished: false,
-            });
-        };
-        let rhs = err - &jac * &z;
-        let dq = z + jac.transpose() * chol.solve(&rhs);
-        let status = if dq.iter().all(|v| v.is_finite()) {
-            StepStatus::Solved
-        } else {
-            StepStatus::SolverFailed
-        };
-        let dq = if status == StepStatus::Solved {
-            dq.as_slice().to_vec()
-        } else {
-            vec![0.0; self.dof]
+        // The Gram matrix is positive definite for λ > 0; with λ = 0 at a singularity the
+        // factorisation fails and the tick reports it.
+        let dq = gram
+            .cholesky()
+            .map(|chol| &z + jac.transpose() * chol.solve(&(err - &jac * &z)))
+            .filter(|dq| dq.iter().all(|v| v.is_finite()));
+        let (dq, status) = match dq {
+            Some(dq) => (dq.as_slice().to_vec(), StepStatus::Solved),
+            None => (vec![0.0; self.dof], StepStatus::SolverFailed),
         };
         Ok(IkStep {
             dq,

@@ -23,9 +23,23 @@ pub struct Tick {
     pub targets: Vec<Vector3<f64>>,
 }
 
-/// A configuration drawn uniformly inside the limits shrunk by `margin` on each side, and the
-/// hand positions there; drawn again until every hand is at least [`TABLE_MARGIN`] above the
-/// table top, so the default problem of `kind` can reach them.
+/// A configuration drawn uniformly inside the limits of `kin` shrunk by `margin` on each side
+/// (finite limits assumed, as on the presets).
+pub fn sample_configuration<K: Kinematics + ?Sized>(
+    kin: &K,
+    margin: f64,
+    uniform: &mut impl FnMut() -> f64,
+) -> Vec<f64> {
+    kin.lower_limits()
+        .iter()
+        .zip(kin.upper_limits())
+        .map(|(&lo, &hi)| lo + margin + (hi - lo - 2.0 * margin) * uniform())
+        .collect()
+}
+
+/// A configuration drawn by [`sample_configuration`] and the hand positions there; drawn again
+/// until every hand is at least [`TABLE_MARGIN`] above the table top, so the default problem
+/// of `kind` can reach them.
 ///
 /// # Errors
 /// An error of the chain's `frame` (none for the presets).
@@ -36,12 +50,7 @@ pub fn reachable_targets<K: Kinematics + ?Sized>(
     uniform: &mut impl FnMut() -> f64,
 ) -> Result<(Vec<f64>, Vec<Vector3<f64>>), IkError> {
     loop {
-        let q: Vec<f64> = chain
-            .lower_limits()
-            .iter()
-            .zip(chain.upper_limits())
-            .map(|(&lo, &hi)| lo + margin + (hi - lo - 2.0 * margin) * uniform())
-            .collect();
+        let q = sample_configuration(chain, margin, uniform);
         let mut targets = Vec::new();
         for site in kind.hand_sites() {
             targets.push(chain.frame(&q, site)?.position);

@@ -458,3 +458,31 @@ fn options_out_of_range() {
     let err = QpIk::new(&mut arm(), DbChain::RightArm.reach_problem(), options).unwrap_err();
     assert!(matches!(err, IkError::InvalidParameter { .. }));
 }
+
+/// The undamped pseudo-inverse at a singularity (the arm hanging straight: no radial motion)
+/// cannot factor `J Jᵀ`: a `SolverFailed` status with a zero step, not a panic or NaN.
+#[test]
+fn undamped_pseudo_inverse_at_a_singularity_is_a_status() {
+    let mut chain = arm();
+    let options = PseudoInverseOptions {
+        damping: 0.0,
+        ..Default::default()
+    };
+    let mut pinv =
+        PseudoInverseIk::new(&mut chain, &DbChain::RightArm.reach_problem(), options).unwrap();
+    let q = [0.0; 7];
+    let target = chain.frame(&q, 0).unwrap().position + Vector3::new(0.0, 0.0, 0.1);
+    let step = pinv.step(&mut chain, &q, &[target], 0.01).unwrap();
+    assert_eq!(step.status, StepStatus::SolverFailed);
+    assert!(step.dq.iter().all(|&d| d == 0.0));
+    // With the default damping the same tick is solved.
+    let mut damped = PseudoInverseIk::new(
+        &mut chain,
+        &DbChain::RightArm.reach_problem(),
+        Default::default(),
+    )
+    .unwrap();
+    let step = damped.step(&mut chain, &q, &[target], 0.01).unwrap();
+    assert_eq!(step.status, StepStatus::Solved);
+    assert!(step.dq.iter().all(|d| d.is_finite()));
+}

@@ -9,11 +9,7 @@ use rand::Rng;
 
 /// A configuration uniformly inside `[lower + margin, upper − margin]`.
 pub fn sample_q<R: Rng>(kin: &impl Kinematics, rng: &mut R, margin: f64) -> Vec<f64> {
-    kin.lower_limits()
-        .iter()
-        .zip(kin.upper_limits())
-        .map(|(&lo, &hi)| rng.random_range(lo + margin..=hi - margin))
-        .collect()
+    imitgym_ik::workload::sample_configuration(kin, margin, &mut || rng.random())
 }
 
 /// Hand positions of `q` for every hand site of `kind`.
