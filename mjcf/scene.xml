@@ -32,8 +32,8 @@
     <light name="fill" pos="-0.5 1.5 2.5" dir="0.3 -0.5 -1" diffuse="0.25 0.25 0.25" castshadow="false"/>
     <geom name="floor" type="plane" size="3 3 0.1" material="floor" contype="1" conaffinity="3"/>
 
-    <!-- The table: top surface at z = 0.95 m, front edge 0.22 m in front of the pelvis. -->
-    <body name="table" pos="0.52 0 0">
+    <!-- The table: top surface at z = 0.95 m, front edge 0.15 m in front of the pelvis. -->
+    <body name="table" pos="0.45 0 0">
       <geom name="table_top" type="box" pos="0 0 0.93" size="0.30 0.45 0.02" material="wood"
             contype="1" conaffinity="3" friction="0.4 0.005 0.0001"/>
       <geom type="box" pos="0.26 0.41 0.455" size="0.025 0.025 0.455" material="wood" contype="0" conaffinity="0"/>
@@ -44,17 +44,17 @@
     </body>
 
     <!-- Three 7 cm boxes of 300 g, in reach of both hands (mjcf/README.md). -->
-    <body name="box_green" pos="0.40 0.13 0.985">
+    <body name="box_green" pos="0.36 0.17 0.985">
       <freejoint name="box_green"/>
       <geom name="box_green" type="box" size="0.035 0.035 0.035" mass="0.3" material="green"
             contype="1" conaffinity="3" friction="0.4 0.005 0.0001"/>
     </body>
-    <body name="box_pink" pos="0.40 0 0.985">
+    <body name="box_pink" pos="0.48 0 0.985">
       <freejoint name="box_pink"/>
       <geom name="box_pink" type="box" size="0.035 0.035 0.035" mass="0.3" material="pink"
             contype="1" conaffinity="3" friction="0.4 0.005 0.0001"/>
     </body>
-    <body name="box_blue" pos="0.40 -0.13 0.985">
+    <body name="box_blue" pos="0.36 -0.17 0.985">
       <freejoint name="box_blue"/>
       <geom name="box_blue" type="box" size="0.035 0.035 0.035" mass="0.3" material="blue"
             contype="1" conaffinity="3" friction="0.4 0.005 0.0001"/>

@@ -63,6 +63,8 @@ enum BenchKind {
     Step,
     /// Baum-Welch and Viterbi against hmmlearn (when installed), paper-sized and large.
     Hmm,
+    /// QP IK ticks (in place, rebuilt) vs the pseudo-inverse at 7, 10, 17 DOF; mink if found.
+    Ik,
 }
 
 fn main() -> ExitCode {
@@ -80,6 +82,7 @@ fn main() -> ExitCode {
             let value = match what {
                 BenchKind::Step => bench::step::run(),
                 BenchKind::Hmm => bench::hmm::run(),
+                BenchKind::Ik => bench::ik::run(),
             };
             value.map(|v| {
                 println!(

@@ -247,17 +247,27 @@ impl ReachPlanner {
         targets: &[[f64; 3]],
         segment_time: f64,
     ) -> Result<JointTrajectory, ReachError> {
+        let legs: Vec<([f64; 3], f64)> = targets.iter().map(|t| (*t, segment_time)).collect();
+        self.plan_legs(q_start, &legs)
+    }
+
+    /// Like [`ReachPlanner::plan`], with a duration (s) for each leg: `(target, duration)`.
+    pub fn plan_legs(
+        &mut self,
+        q_start: &[f64; N_JOINTS],
+        legs: &[([f64; 3], f64)],
+    ) -> Result<JointTrajectory, ReachError> {
         crate::error::check_finite("q_start", q_start)?;
-        if !(segment_time.is_finite() && segment_time > 0.0) {
-            return Err(SimError::OutOfRange {
-                what: "segment_time",
-                value: segment_time.to_string(),
-                allowed: "finite and > 0 s".into(),
-            }
-            .into());
-        }
-        for t in targets {
+        for (t, segment_time) in legs {
             crate::error::check_finite("target", t)?;
+            if !(segment_time.is_finite() && *segment_time > 0.0) {
+                return Err(SimError::OutOfRange {
+                    what: "segment_time",
+                    value: segment_time.to_string(),
+                    allowed: "finite and > 0 s".into(),
+                }
+                .into());
+            }
         }
         self.kin.set_base_configuration(q_start)?;
         let mut q = self.kin.chain_q(q_start);
@@ -265,7 +275,8 @@ impl ReachPlanner {
         let mut times = vec![0.0];
         let mut knots = vec![*q_start];
         let mut ends = vec![true];
-        for (index, target) in targets.iter().enumerate() {
+        for (index, (target, segment_time)) in legs.iter().enumerate() {
+            let segment_time = *segment_time;
             let to = Vector3::from(*target);
             let t0 = *times.last().expect("starts with one knot");
             for k in 1..=KNOTS_PER_SEGMENT {

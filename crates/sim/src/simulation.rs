@@ -465,3 +465,29 @@ impl Simulation {
             .fold(0.0, f64::max)
     }
 }
+
+/// A saved point of a [`Simulation`]: its state and its recording so far, to try something and
+/// go back.
+#[derive(Debug, Clone)]
+pub struct Checkpoint {
+    state: SimState,
+    recorder: Option<Recorder>,
+    tau: [f64; N_JOINTS],
+}
+
+impl Simulation {
+    /// Saves the state and the recording so far.
+    pub fn checkpoint(&self) -> Checkpoint {
+        Checkpoint { state: self.state(), recorder: self.recorder.clone(), tau: self.tau }
+    }
+
+    /// Returns to a checkpoint of this simulation (bit-identical: stepping on from here repeats
+    /// what stepping on from the checkpoint did).
+    pub fn restore(&mut self, checkpoint: &Checkpoint) -> Result<(), SimError> {
+        self.set_state(&checkpoint.state)?;
+        self.recorder = checkpoint.recorder.clone();
+        self.tau = checkpoint.tau;
+        self.warnings_seen = self.divergence_counts();
+        Ok(())
+    }
+}

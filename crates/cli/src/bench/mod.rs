@@ -1,4 +1,5 @@
 //! `imitgym bench ...`: measurements printed as one JSON object.
 
 pub mod hmm;
+pub mod ik;
 pub mod step;

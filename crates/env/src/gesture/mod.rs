@@ -1,0 +1,56 @@
+//! The `gesture-letters` task (strategy s4, level 4 of the paper): the demonstrator draws one
+//! of the stylized capitals A, B, C, D in the air with the right arm (Fig. 5), and the paper's
+//! observation is the four joint angles of that arm, shoulder flexion, abduction and humeral
+//! rotation and elbow flexion, at 100 Hz (Section 3.2, Fig. 6).
+//!
+//! - [`letters`]: the four letters as pen paths in a unit square.
+//! - [`DrawingPlane`]: where the letters are drawn, in front of the right shoulder.
+//! - [`GestureVariation`]: what differs between repetitions (amplitude, speed, time warp,
+//!   sensor noise).
+//! - [`perform`]: the scripted demonstrator; [`reproduction_plan`]: the nominal letter for an
+//!   oracle imitator.
+//! - [`gesture_error_percent`]: the score, a shape distance with amplitude and speed free;
+//!   [`segment_points`] and [`quantize`]: the paper's N = 7, M = 5 discretisation for the HMMs.
+
+pub mod letters;
+mod perform;
+mod plane;
+mod score;
+mod variation;
+
+pub use letters::{Letter, letter_path, letter_strokes};
+pub use perform::{
+    APPROACH_KNOTS, APPROACH_TIME, BASE_DURATION, GestureDemo, KNOT_SPACING, MAX_KNOT_ERROR,
+    MIN_STROKE_KNOTS, SETTLE_TIME, perform, plan_gesture, reproduction_plan,
+};
+pub use plane::{DrawingPlane, LETTER_HEIGHT, PLANE_DROP, PLANE_FORWARD};
+pub use score::{
+    ACTIVE_SPEED, MAX_SEGMENTS, MIN_SEGMENT_SAMPLES, QUANTIZATION_LEVELS, SCORE_POINTS,
+    SEGMENT_POINTS, SMOOTHING_HALF_WINDOW, active_span, gesture_error_percent, gesture_template,
+    joint_speed, level_angle, motion_segments, quantize, segment_points, shape,
+    shape_error_percent,
+};
+pub use variation::{
+    AMPLITUDE_SPREAD, GestureVariation, JOINT_NOISE_STD, MAX_AMPLITUDE, MAX_SPEED, MAX_WARP,
+    SPEED_SPREAD, WARP_SPREAD, warp_time,
+};
+
+/// The four recorded joints, in the paper's order (Section 3.2): shoulder flexion-extension,
+/// shoulder abduction-adduction, humeral rotation, elbow flexion. The wrist joints stay where
+/// the starting posture has them.
+pub const GESTURE_JOINTS: [&str; 4] = ["R_SFE", "R_SAA", "R_HR", "R_EB"];
+
+/// Indices of [`GESTURE_JOINTS`] in the robot's joint order ([`imitgym_sim::JOINT_NAMES`]).
+pub const GESTURE_JOINT_INDICES: [usize; 4] = [3, 4, 5, 6];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn joint_indices_match_the_names() {
+        for (name, &i) in GESTURE_JOINTS.iter().zip(&GESTURE_JOINT_INDICES) {
+            assert_eq!(imitgym_sim::JOINT_NAMES[i], *name);
+        }
+    }
+}

@@ -1,0 +1,385 @@
+//! Scoring a gesture reproduction, and the paper's discretisation of joint trajectories
+//! (Section 4.2.3: θ_{i,n} at N = 7 equal time intervals, M = 5 angles).
+//!
+//! # The score
+//!
+//! The invariant of the gesture task is the letter's shape in joint space; the amplitude and
+//! the speed are free (Section 5: the HMM encoding "is normalized in time and amplitude. This
+//! allows us to vary the amplitude and speed of the gesture at will"). The score is therefore a
+//! distance between *shapes*:
+//!
+//! 1. **Motion.** The joint speed is the norm over the joints of the velocity of the trajectory
+//!    smoothed over ±[`SMOOTHING_HALF_WINDOW`] samples. A trajectory whose speed never exceeds
+//!    [`ACTIVE_SPEED`] has no motion. Runs of samples above it, at least
+//!    [`MIN_SEGMENT_SAMPLES`] long, are its motion segments.
+//! 2. **Shape.** A stretch of trajectory is resampled at [`SCORE_POINTS`] equal time steps
+//!    from its start to its end (so duration, i.e. speed, is free), each joint's mean is
+//!    removed, and the whole is divided by its RMS over all joints and points (so amplitude
+//!    is free). One scale for all joints, rather than one per joint, keeps the joints' relative
+//!    amplitudes, which are part of the letter's shape (the aspect ratio, the bowl's width),
+//!    and keeps an almost still joint from being blown up to full size by its noise.
+//! 3. **Template.** A demonstration's stretch is its *active span*, from its first to its
+//!    last moving sample. The template is the mean of the demonstrations' shapes,
+//!    renormalised to unit RMS.
+//! 4. **Error.** For a shape `S`, `100 · min(1, mean|T − S| / mean|T|)` percent, the means over
+//!    every joint and point. 0 is the template itself; an unrelated or a still trajectory is
+//!    near 100 (for independent signals of equal RMS the ratio is about √2, clipped to 1).
+//! 5. **Imitation.** The imitation is a whole episode: it may contain an approach to the
+//!    letter's first point, the letter, a return to rest. Its candidate stretches are the
+//!    unions of consecutive motion segments (from the start of one to the end of a later one,
+//!    or the same one); its error is the least over them. An imitator must therefore come to
+//!    rest (speed below [`ACTIVE_SPEED`]) before and after the letter, as the demonstrator
+//!    does, for the letter to be scored on its own. No motion scores 100.
+
+use ndarray::{Array2, ArrayView1, ArrayView2, Axis};
+
+use imitgym_sim::JOINT_RATE_HZ;
+
+/// The paper's number of segmentation points per joint trajectory, N = 7 (Section 4.2.3 and
+/// Fig. 6).
+pub const SEGMENT_POINTS: usize = 7;
+
+/// The paper's number of observation symbols (quantised angles) per joint, M = 5 (Section
+/// 4.2.3 and Fig. 6).
+pub const QUANTIZATION_LEVELS: usize = 5;
+
+/// Joint speed (rad/s, norm over the joints of the smoothed velocity) above which a trajectory
+/// is moving. The letters' joint speeds peak at 0.5–1.5 rad/s (at speed 0.8); with
+/// [`JOINT_NOISE_STD`](super::JOINT_NOISE_STD) = 3 mrad the smoothed speed of a still arm is
+/// about 0.02 rad/s, 5 times lower; 0.1 rad/s is also low enough that only the first and last
+/// few percent of each minimum-jerk stroke fall below it
+/// (`tests/gesture.rs::rest_posture_scores_high`, `varied_performances_agree`).
+pub const ACTIVE_SPEED: f64 = 0.1;
+
+/// Half-width of the moving average applied before differentiating (samples): ±5 samples
+/// (±50 ms at 100 Hz) cut the noise on the speed about tenfold while blurring a stop at a
+/// stroke end by only 50 ms.
+pub const SMOOTHING_HALF_WINDOW: usize = 5;
+
+/// Shortest motion segment (samples, 50 ms at 100 Hz): a shorter run above
+/// [`ACTIVE_SPEED`] is a twitch or noise, not a stroke.
+pub const MIN_SEGMENT_SAMPLES: usize = 5;
+
+/// Points at which shapes are compared: 50, about one every 60 ms of a 3 s letter, enough to
+/// resolve every stroke of B (the shortest, 0.7 s) with 10 points.
+pub const SCORE_POINTS: usize = 50;
+
+/// Most motion segments of an imitation that are searched: beyond 32 the segments separated by
+/// the shortest pauses are merged first, which bounds the search at 528 candidate stretches.
+pub const MAX_SEGMENTS: usize = 32;
+
+/// Smoothed joint speed of `traj` (T × J, sampled at 100 Hz), rad/s, one value per sample: the
+/// norm of the velocity of the moving average over ±[`SMOOTHING_HALF_WINDOW`] samples,
+/// differentiated over the same span (both clipped at the ends).
+pub fn joint_speed(traj: ArrayView2<f64>) -> Vec<f64> {
+    let (t, j) = traj.dim();
+    let h = SMOOTHING_HALF_WINDOW;
+    // Prefix sums for the moving average.
+    let mut prefix = Array2::<f64>::zeros((t + 1, j));
+    for i in 0..t {
+        for c in 0..j {
+            prefix[(i + 1, c)] = prefix[(i, c)] + traj[(i, c)];
+        }
+    }
+    let smooth = |i: usize, c: usize| {
+        let (a, b) = (i.saturating_sub(h), (i + h + 1).min(t));
+        (prefix[(b, c)] - prefix[(a, c)]) / (b - a) as f64
+    };
+    (0..t)
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(h), (i + h).min(t.saturating_sub(1)));
+            if b <= a {
+                return 0.0;
+            }
+            let dt = (b - a) as f64 / JOINT_RATE_HZ;
+            (0..j)
+                .map(|c| ((smooth(b, c) - smooth(a, c)) / dt).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect()
+}
+
+/// The motion segments of `traj` (T × J at 100 Hz): maximal runs of samples faster than
+/// [`ACTIVE_SPEED`], at least [`MIN_SEGMENT_SAMPLES`] long, as half-open index ranges
+/// `(start, end)`. Empty for a still (or non-finite) trajectory.
+pub fn motion_segments(traj: ArrayView2<f64>) -> Vec<(usize, usize)> {
+    if traj.iter().any(|v| !v.is_finite()) {
+        return Vec::new();
+    }
+    let speed = joint_speed(traj);
+    let mut segments = Vec::new();
+    let mut start = None;
+    for (i, &s) in speed.iter().chain(std::iter::once(&0.0)).enumerate() {
+        match (start, s > ACTIVE_SPEED) {
+            (None, true) => start = Some(i),
+            (Some(a), false) => {
+                if i - a >= MIN_SEGMENT_SAMPLES {
+                    segments.push((a, i));
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    segments
+}
+
+/// The active span of `traj`: from the start of its first motion segment to the end of its
+/// last (half-open), or `None` without motion.
+pub fn active_span(traj: ArrayView2<f64>) -> Option<(usize, usize)> {
+    let segments = motion_segments(traj);
+    Some((segments.first()?.0, segments.last()?.1))
+}
+
+/// The normalised shape of `traj[start..end]`: resampled at `points` equal time steps
+/// (linear interpolation, first and last sample included), each joint's mean removed, divided
+/// by the RMS over all entries. `None` for fewer than two samples, `points < 2` or a stretch
+/// that does not move at all.
+pub fn shape(traj: ArrayView2<f64>, (start, end): (usize, usize), points: usize) -> Option<Array2<f64>> {
+    let end = end.min(traj.nrows());
+    if end < start + 2 || points < 2 {
+        return None;
+    }
+    let j = traj.ncols();
+    let mut out = Array2::zeros((points, j));
+    let span = (end - 1 - start) as f64;
+    for k in 0..points {
+        let x = start as f64 + span * k as f64 / (points - 1) as f64;
+        let i = (x.floor() as usize).min(end - 2);
+        let f = x - i as f64;
+        for c in 0..j {
+            out[(k, c)] = (1.0 - f) * traj[(i, c)] + f * traj[(i + 1, c)];
+        }
+    }
+    normalise(out)
+}
+
+/// Removes each column's mean and divides by the RMS of the whole; `None` if that is 0 or not
+/// finite.
+fn normalise(mut a: Array2<f64>) -> Option<Array2<f64>> {
+    let mean = a.mean_axis(Axis(0))?;
+    a -= &mean;
+    let rms = (a.iter().map(|v| v * v).sum::<f64>() / a.len() as f64).sqrt();
+    if !(rms.is_finite() && rms > 0.0) {
+        return None;
+    }
+    a /= rms;
+    Some(a)
+}
+
+/// The template of a set of demonstrations (each T_i × J at 100 Hz): the mean of their
+/// active spans' shapes ([`SCORE_POINTS`] points), renormalised. Demonstrations without
+/// motion, or with another number of joints than the first usable one, are left out; `None`
+/// if none is usable.
+pub fn gesture_template(demos: &[ArrayView2<f64>]) -> Option<Array2<f64>> {
+    let shapes: Vec<Array2<f64>> = demos
+        .iter()
+        .filter_map(|d| shape(*d, active_span(*d)?, SCORE_POINTS))
+        .collect();
+    let j = shapes.first()?.ncols();
+    let same: Vec<&Array2<f64>> = shapes.iter().filter(|s| s.ncols() == j).collect();
+    let mut sum = Array2::zeros((SCORE_POINTS, j));
+    for s in &same {
+        sum += *s;
+    }
+    normalise(sum / same.len() as f64)
+}
+
+/// Error (percent) of the shape `candidate` against `template` (both as from [`shape`], same
+/// dimensions): `100 · min(1, mean|T − S| / mean|T|)`; 100 when the dimensions differ.
+pub fn shape_error_percent(template: ArrayView2<f64>, candidate: ArrayView2<f64>) -> f64 {
+    if template.dim() != candidate.dim() || template.is_empty() {
+        return 100.0;
+    }
+    let norm: f64 = template.iter().map(|v| v.abs()).sum();
+    let diff: f64 = template
+        .iter()
+        .zip(candidate.iter())
+        .map(|(a, b)| (a - b).abs())
+        .sum();
+    if !(norm > 0.0) {
+        return 100.0;
+    }
+    100.0 * (diff / norm).min(1.0)
+}
+
+/// How badly `imitation` (T × J joint angles at 100 Hz, the whole episode) reproduces the
+/// gesture of `demos` (each T_i × J at 100 Hz), in percent: 0 for the demonstrated shape at
+/// any amplitude and speed, about 100 for no motion or an unrelated one. See the [module
+/// documentation](self) for the definition and its reasons.
+///
+/// Never fails: an imitation without motion, with non-finite values or with another number of
+/// joints than the demonstrations scores 100, and so does any imitation when no demonstration
+/// moves.
+pub fn gesture_error_percent(demos: &[ArrayView2<f64>], imitation: ArrayView2<f64>) -> f64 {
+    let Some(template) = gesture_template(demos) else {
+        return 100.0;
+    };
+    if imitation.ncols() != template.ncols() {
+        return 100.0;
+    }
+    let segments = merge_segments(motion_segments(imitation), MAX_SEGMENTS);
+    let mut best: f64 = 100.0;
+    for a in 0..segments.len() {
+        for b in a..segments.len() {
+            if let Some(s) = shape(imitation, (segments[a].0, segments[b].1), SCORE_POINTS) {
+                best = best.min(shape_error_percent(template.view(), s.view()));
+            }
+        }
+    }
+    best
+}
+
+/// Merges the segments separated by the shortest pauses until at most `max` remain.
+fn merge_segments(mut segments: Vec<(usize, usize)>, max: usize) -> Vec<(usize, usize)> {
+    while segments.len() > max.max(1) {
+        let k = (0..segments.len() - 1)
+            .min_by_key(|&k| segments[k + 1].0 - segments[k].1)
+            .unwrap_or(0);
+        segments[k].1 = segments[k + 1].1;
+        segments.remove(k + 1);
+    }
+    segments
+}
+
+/// The paper's segmentation points θ_{i,n} (Section 4.2.3): the T × J trajectory sampled at
+/// `n` equally spaced times from its first to its last sample, both included (so that a
+/// spline through them starts and ends where the trajectory does), by linear interpolation;
+/// shape `n × J`. `n = 1` gives the middle sample; an empty trajectory or `n = 0` gives an
+/// empty array. To segment only the drawing, pass `joints` cut to its [`active_span`].
+pub fn segment_points(joints: ArrayView2<f64>, n: usize) -> Array2<f64> {
+    let (t, j) = joints.dim();
+    if t == 0 || n == 0 {
+        return Array2::zeros((0, j));
+    }
+    Array2::from_shape_fn((n, j), |(k, c)| {
+        let x = if n == 1 {
+            (t - 1) as f64 / 2.0
+        } else {
+            (t - 1) as f64 * k as f64 / (n - 1) as f64
+        };
+        let i = (x.floor() as usize).min(t.saturating_sub(2));
+        let f = (x - i as f64).min(1.0);
+        if t == 1 {
+            joints[(0, c)]
+        } else {
+            (1.0 - f) * joints[(i, c)] + f * joints[(i + 1, c)]
+        }
+    })
+}
+
+/// The paper's M symbols (Section 4.2.3, "mapped into a set of M angles"): each angle goes to
+/// the nearest of `m` levels evenly spaced from `lo` to `hi`, both included (level `k` is
+/// [`level_angle`]`(k, ..)`), so that the extreme demonstrated angles are reproducible
+/// exactly. Angles outside `[lo, hi]` go to the end levels, NaN to level 0; a range that is
+/// empty or not finite (`!(hi > lo)`) puts every angle in the middle level `(m - 1) / 2`.
+/// `m = 0` gives no symbols (an empty vector).
+pub fn quantize(angles: ArrayView1<f64>, m: usize, lo: f64, hi: f64) -> Vec<usize> {
+    if m == 0 {
+        return Vec::new();
+    }
+    let top = (m - 1) as f64;
+    let usable = hi > lo && lo.is_finite() && hi.is_finite();
+    angles
+        .iter()
+        .map(|&a| {
+            if !usable {
+                (m - 1) / 2
+            } else {
+                // `as` saturates: NaN becomes 0.
+                (((a - lo) / (hi - lo) * top).round().clamp(0.0, top)) as usize
+            }
+        })
+        .collect()
+}
+
+/// The angle of symbol `symbol` of [`quantize`] with `m` levels on `[lo, hi]`: `lo + symbol ·
+/// (hi − lo) / (m − 1)`, the midpoint `(lo + hi) / 2` when `m == 1` (or the range is empty),
+/// clamped to the last level for a symbol beyond it.
+pub fn level_angle(symbol: usize, m: usize, lo: f64, hi: f64) -> f64 {
+    if m <= 1 || !(hi > lo) {
+        return 0.5 * (lo + hi);
+    }
+    let k = symbol.min(m - 1) as f64;
+    lo + k * (hi - lo) / (m - 1) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::{Array1, array};
+
+    fn sine(t: usize, amp: f64, periods: f64) -> Array2<f64> {
+        Array2::from_shape_fn((t, 2), |(i, c)| {
+            let x = i as f64 / (t - 1) as f64;
+            amp * (2.0 * std::f64::consts::PI * periods * x + c as f64).sin()
+        })
+    }
+
+    #[test]
+    fn still_trajectories_have_no_motion() {
+        let still = Array2::<f64>::from_elem((300, 4), 0.3);
+        assert!(motion_segments(still.view()).is_empty());
+        assert_eq!(gesture_error_percent(&[sine(300, 0.5, 1.0).view()], still.view()), 100.0);
+    }
+
+    #[test]
+    fn amplitude_and_duration_are_free() {
+        let demo = sine(300, 0.5, 1.0);
+        let fast_small = sine(180, 0.3, 1.0);
+        let e = gesture_error_percent(&[demo.view()], fast_small.view());
+        assert!(e < 1.0, "{e}");
+        let other = sine(300, 0.5, 2.0);
+        let e = gesture_error_percent(&[demo.view()], other.view());
+        assert!(e > 50.0, "{e}");
+    }
+
+    #[test]
+    fn malformed_imitations_score_100() {
+        let demo = sine(300, 0.5, 1.0);
+        let mut nan = demo.clone();
+        nan[(10, 0)] = f64::NAN;
+        assert_eq!(gesture_error_percent(&[demo.view()], nan.view()), 100.0);
+        let wide = Array2::<f64>::zeros((300, 3));
+        assert_eq!(gesture_error_percent(&[demo.view()], wide.view()), 100.0);
+        assert_eq!(gesture_error_percent(&[], demo.view()), 100.0);
+        let empty = Array2::<f64>::zeros((0, 2));
+        assert_eq!(gesture_error_percent(&[demo.view()], empty.view()), 100.0);
+    }
+
+    #[test]
+    fn segment_points_include_both_ends() {
+        let x = Array2::from_shape_fn((61, 1), |(i, _)| i as f64);
+        let p = segment_points(x.view(), 7);
+        assert_eq!(p.column(0).to_vec(), vec![0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0]);
+        assert_eq!(segment_points(x.view(), 1)[(0, 0)], 30.0);
+        assert_eq!(segment_points(x.view(), 0).nrows(), 0);
+        let one = array![[2.0, 3.0]];
+        assert_eq!(segment_points(one.view(), 3), array![[2.0, 3.0], [2.0, 3.0], [2.0, 3.0]]);
+    }
+
+    #[test]
+    fn quantize_maps_to_nearest_level() {
+        let a = Array1::from(vec![-1.0, 0.0, 0.1, 0.24, 0.26, 1.0, 2.0, f64::NAN]);
+        let s = quantize(a.view(), 5, 0.0, 1.0);
+        assert_eq!(s, vec![0, 0, 0, 1, 1, 4, 4, 0]);
+        assert_eq!(quantize(a.view(), 5, 1.0, 1.0), vec![2; 8]);
+        assert!(quantize(a.view(), 0, 0.0, 1.0).is_empty());
+        for k in 0..5 {
+            let angle = level_angle(k, 5, -0.5, 1.5);
+            assert_eq!(quantize(Array1::from(vec![angle]).view(), 5, -0.5, 1.5), vec![k]);
+        }
+        assert_eq!(level_angle(9, 5, 0.0, 1.0), 1.0);
+        assert_eq!(level_angle(0, 1, 0.0, 1.0), 0.5);
+    }
+
+    #[test]
+    fn many_segments_are_merged() {
+        let segs: Vec<(usize, usize)> = (0..100).map(|k| (10 * k, 10 * k + 5)).collect();
+        let merged = merge_segments(segs, MAX_SEGMENTS);
+        assert_eq!(merged.len(), MAX_SEGMENTS);
+        assert_eq!(merged.first().unwrap().0, 0);
+        assert_eq!(merged.last().unwrap().1, 995);
+    }
+}

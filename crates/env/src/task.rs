@@ -1,0 +1,236 @@
+//! Task specifications (`envs/*.toml`), parsed into plain typed structs before anything touches
+//! MuJoCo.
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use crate::EnvError;
+
+/// The paper's control strategies (Section 4), and `discover` (one of the manipulation five,
+/// drawn at reset and hidden).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+pub enum StrategyKind {
+    /// s11: move one specific box.
+    #[serde(rename = "s11")]
+    S11,
+    /// s12: move the boxes in a specific sequence.
+    #[serde(rename = "s12")]
+    S12,
+    /// s21: move the boxes in a specific direction.
+    #[serde(rename = "s21")]
+    S21,
+    /// s31: use one specific hand.
+    #[serde(rename = "s31")]
+    S31,
+    /// s32: use the hand closest to the box.
+    #[serde(rename = "s32")]
+    S32,
+    /// s4: reproduce a gesture (a stylized letter).
+    #[serde(rename = "s4")]
+    S4,
+    /// One of s11, s12, s21, s31, s32, drawn at reset.
+    #[serde(rename = "discover")]
+    Discover,
+}
+
+impl StrategyKind {
+    /// The five manipulation strategies `discover` draws from.
+    pub const MANIPULATION: [StrategyKind; 5] = [
+        StrategyKind::S11,
+        StrategyKind::S12,
+        StrategyKind::S21,
+        StrategyKind::S31,
+        StrategyKind::S32,
+    ];
+
+    /// The paper's level of imitation (1..4; 0 for `discover`).
+    pub fn level(self) -> u8 {
+        match self {
+            StrategyKind::S11 | StrategyKind::S12 => 1,
+            StrategyKind::S21 => 2,
+            StrategyKind::S31 | StrategyKind::S32 => 3,
+            StrategyKind::S4 => 4,
+            StrategyKind::Discover => 0,
+        }
+    }
+
+    /// `s11`, `s12`, ...
+    pub fn name(self) -> &'static str {
+        match self {
+            StrategyKind::S11 => "s11",
+            StrategyKind::S12 => "s12",
+            StrategyKind::S21 => "s21",
+            StrategyKind::S31 => "s31",
+            StrategyKind::S32 => "s32",
+            StrategyKind::S4 => "s4",
+            StrategyKind::Discover => "discover",
+        }
+    }
+}
+
+/// How the reproduction scene differs from the demonstrations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ReproductionLayout {
+    /// Exactly the layout of the first demonstration.
+    Same,
+    /// The first demonstration's arrangement, jittered again.
+    Jittered,
+    /// A new arrangement of the boxes, jittered (the default: copying a demonstration's motion
+    /// then moves the wrong box).
+    #[default]
+    Shuffled,
+}
+
+impl ReproductionLayout {
+    /// Parses `same`, `jittered` or `shuffled`.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "same" => Some(Self::Same),
+            "jittered" => Some(Self::Jittered),
+            "shuffled" => Some(Self::Shuffled),
+            _ => None,
+        }
+    }
+}
+
+/// Where the boxes go: three slots (left, middle, right) filled by a permutation of the boxes,
+/// each jittered.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LayoutSpec {
+    /// Uniform jitter of each box in x and y (m).
+    pub jitter_m: f64,
+    /// The reproduction scene.
+    pub reproduction: ReproductionLayout,
+}
+
+/// Jitter of the box positions (m, uniform in ±): enough that no two demonstrations share a
+/// layout, small enough that the pushes stay clear of the other boxes (checked by the
+/// demonstrator on every push; `tests/demonstrations.rs`).
+pub const DEFAULT_JITTER_M: f64 = 0.015;
+
+impl Default for LayoutSpec {
+    fn default() -> Self {
+        LayoutSpec {
+            jitter_m: DEFAULT_JITTER_M,
+            reproduction: ReproductionLayout::Shuffled,
+        }
+    }
+}
+
+/// A task, as read from its TOML file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSpec {
+    /// The id (`box-goal`, ...).
+    pub id: String,
+    /// The strategy whose invariant the demonstrations share.
+    pub strategy: StrategyKind,
+    /// The paper's level (must agree with the strategy).
+    pub level: u8,
+    /// One sentence for people.
+    pub description: String,
+    /// Demonstrations per episode (the paper: five).
+    #[serde(default = "five")]
+    pub demonstrations: usize,
+    /// Length of the reproduction episode (s).
+    pub horizon_s: f64,
+    /// The box layout.
+    #[serde(default)]
+    pub layout: LayoutSpec,
+}
+
+fn five() -> usize {
+    5
+}
+
+/// The built-in tasks (`envs/*.toml`), compiled in.
+const BUILTIN: [(&str, &str); 7] = [
+    ("box-goal", include_str!("../../../envs/box-goal.toml")),
+    (
+        "box-sequence",
+        include_str!("../../../envs/box-sequence.toml"),
+    ),
+    (
+        "box-direction",
+        include_str!("../../../envs/box-direction.toml"),
+    ),
+    (
+        "hand-choice",
+        include_str!("../../../envs/hand-choice.toml"),
+    ),
+    (
+        "hand-closest",
+        include_str!("../../../envs/hand-closest.toml"),
+    ),
+    (
+        "gesture-letters",
+        include_str!("../../../envs/gesture-letters.toml"),
+    ),
+    ("discover", include_str!("../../../envs/discover.toml")),
+];
+
+impl TaskSpec {
+    /// The ids of the built-in tasks.
+    pub fn builtin_ids() -> Vec<&'static str> {
+        BUILTIN.iter().map(|(id, _)| *id).collect()
+    }
+
+    /// A built-in task by id, or a TOML file by path.
+    pub fn load(id_or_path: &str) -> Result<Self, EnvError> {
+        if let Some((_, text)) = BUILTIN.iter().find(|(id, _)| *id == id_or_path) {
+            return Self::from_toml_str(text, &format!("builtin:{id_or_path}"));
+        }
+        let path = Path::new(id_or_path);
+        if id_or_path.ends_with(".toml") || path.exists() {
+            let text = std::fs::read_to_string(path).map_err(|e| EnvError::TaskSpec {
+                source_name: id_or_path.to_string(),
+                message: e.to_string(),
+            })?;
+            return Self::from_toml_str(&text, id_or_path);
+        }
+        Err(EnvError::UnknownTask {
+            id: id_or_path.to_string(),
+            known: Self::builtin_ids().join(", "),
+        })
+    }
+
+    /// Parses and validates a task from TOML text; `source_name` names it in errors.
+    pub fn from_toml_str(text: &str, source_name: &str) -> Result<Self, EnvError> {
+        let err = |message: String| EnvError::TaskSpec {
+            source_name: source_name.to_string(),
+            message,
+        };
+        let spec: TaskSpec =
+            toml::from_str(text).map_err(|e| err(e.to_string().trim_end().to_string()))?;
+        if spec.level != spec.strategy.level() {
+            return Err(err(format!(
+                "key `level` = {} does not match strategy `{}` (level {})",
+                spec.level,
+                spec.strategy.name(),
+                spec.strategy.level()
+            )));
+        }
+        if !(2..=20).contains(&spec.demonstrations) {
+            return Err(err(format!(
+                "key `demonstrations` = {} must be in 2..=20",
+                spec.demonstrations
+            )));
+        }
+        if !(spec.horizon_s.is_finite() && spec.horizon_s > 0.0 && spec.horizon_s <= 600.0) {
+            return Err(err(format!(
+                "key `horizon_s` = {} must be in (0, 600] s",
+                spec.horizon_s
+            )));
+        }
+        if !(spec.layout.jitter_m.is_finite() && (0.0..=0.03).contains(&spec.layout.jitter_m)) {
+            return Err(err(format!(
+                "key `layout.jitter_m` = {} must be in [0, 0.03] m",
+                spec.layout.jitter_m
+            )));
+        }
+        Ok(spec)
+    }
+}
