@@ -48,6 +48,16 @@ pub const TABLE_X: [f64; 2] = [0.15, 0.75];
 /// Table top half-width in y (m).
 pub const TABLE_HALF_Y: f64 = 0.45;
 
+/// How the demonstrator's motions are sent to the controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tracking {
+    /// Position, velocity and acceleration of the planned trajectory (the demonstrator).
+    Feedforward,
+    /// Joint targets only, one per control step, as an imitator's `joint_position` actions
+    /// would be (the oracle agent).
+    Hold,
+}
+
 /// One push: which box, which way, which hand.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Push {
@@ -87,6 +97,35 @@ impl std::fmt::Debug for Demonstrator {
             .field("shoulders", &self.shoulders)
             .finish()
     }
+}
+
+/// Every push (box, direction, hand) that shows `invariant` as push number `k` of a
+/// demonstration, for boxes at `boxes`, in a fixed order (box, then direction, then hand).
+pub fn candidate_pushes(
+    invariant: &Invariant,
+    k: usize,
+    boxes: &[[f64; 3]; N_BOXES],
+    shoulders: &[[f64; 3]; 2],
+) -> Vec<(usize, Direction, Hand)> {
+    let mut all = Vec::new();
+    for b in 0..N_BOXES {
+        for d in Direction::ALL {
+            for h in Hand::BOTH {
+                let allowed = match *invariant {
+                    Invariant::Box(t) => b == t,
+                    Invariant::Sequence(order) => order.get(k) == Some(&b),
+                    Invariant::Direction(t) => d == t,
+                    Invariant::Hand(t) => h == t,
+                    Invariant::ClosestHand => is_closer(h, boxes[b], shoulders),
+                    Invariant::Letter(_) => false,
+                };
+                if allowed {
+                    all.push((b, d, h));
+                }
+            }
+        }
+    }
+    all
 }
 
 /// Distance from point `p` to the segment `a`–`b` (planar).
@@ -222,8 +261,36 @@ impl Demonstrator {
         sim.reset();
         layout.apply(sim)?;
         sim.start_recording(Recorder::new());
+        let Some((pushes, _)) =
+            self.execute_pushes(sim, n_pushes, &mut choose, Tracking::Feedforward)?
+        else {
+            sim.finish_recording();
+            return Ok(None);
+        };
+        let recording = sim.finish_recording().expect("recording was started");
+        let events = segment(&recording, &self.shoulders);
+        Ok(Some(Demonstration {
+            recording,
+            layout: layout.clone(),
+            pushes,
+            events,
+        }))
+    }
+
+    /// Performs `n_pushes` pushes from the rest posture in the current state of `sim`, each
+    /// verified physically and retried with the next candidate if it went wrong; `Ok(None)`
+    /// when some push has no clear, reachable candidate. Returns the pushes and the joint
+    /// targets sent at each control step.
+    pub fn execute_pushes(
+        &mut self,
+        sim: &mut Simulation,
+        n_pushes: usize,
+        choose: &mut dyn FnMut(usize, &[[f64; 3]; N_BOXES]) -> Vec<(usize, Direction, Hand)>,
+        tracking: Tracking,
+    ) -> Result<Option<(Vec<Push>, Vec<[f64; N_JOINTS]>)>, EnvError> {
         let mut q = REST_POSTURE;
         let mut pushes = Vec::new();
+        let mut targets = Vec::new();
         for k in 0..n_pushes {
             let boxes: [[f64; 3]; N_BOXES] =
                 std::array::from_fn(|b| sim.box_pose(b).map(|p| p.pos).unwrap_or([0.0; 3]));
@@ -245,17 +312,28 @@ impl Demonstrator {
                     &[true, true],
                 )?;
                 let mut touched = [[false; N_BOXES]; 2];
+                let mut sent = Vec::new();
                 for (t, settle) in [(&traj, 0.0), (&back, SETTLE_S)] {
                     let dt = sim.control_dt();
                     let steps = ((t.duration() + settle) / dt).ceil() as usize;
                     for s in 0..steps {
-                        let (q, qd, qdd) = t.sample(s as f64 * dt);
-                        let r = JointReference {
-                            q: &q,
-                            qd: Some(&qd),
-                            qdd: Some(&qdd),
+                        let outcome = match tracking {
+                            Tracking::Feedforward => {
+                                let (q, qd, qdd) = t.sample(s as f64 * dt);
+                                let r = JointReference {
+                                    q: &q,
+                                    qd: Some(&qd),
+                                    qdd: Some(&qdd),
+                                };
+                                sim.step(Command::Track(r))?
+                            }
+                            Tracking::Hold => {
+                                let q = t.sample((s + 1) as f64 * dt).0;
+                                sent.push(q);
+                                sim.step(Command::hold(&q))?
+                            }
                         };
-                        if let Some(div) = sim.step(Command::Track(r))?.diverged {
+                        if let Some(div) = outcome.diverged {
                             return Err(EnvError::Demonstrator {
                                 what: format!("push {k}"),
                                 reason: format!("physics diverged: {div:?}"),
@@ -279,6 +357,7 @@ impl Demonstrator {
                     continue;
                 }
                 q = REST_POSTURE;
+                targets.extend(sent);
                 pushes.push(Push {
                     box_index: b,
                     direction: d,
@@ -289,18 +368,10 @@ impl Demonstrator {
                 break;
             }
             if !done {
-                sim.finish_recording();
                 return Ok(None);
             }
         }
-        let recording = sim.finish_recording().expect("recording was started");
-        let events = segment(&recording, &self.shoulders);
-        Ok(Some(Demonstration {
-            recording,
-            layout: layout.clone(),
-            pushes,
-            events,
-        }))
+        Ok(Some((pushes, targets)))
     }
 
     /// The five (or `n`) demonstrations of a manipulation invariant, each in a fresh layout.
@@ -349,24 +420,9 @@ impl Demonstrator {
                 let mut order_rng = rand_chacha::ChaCha8Rng::from_rng(rng);
                 let inv = *invariant;
                 let choose = |k: usize, boxes: &[[f64; 3]; N_BOXES]| {
-                    let mut all: Vec<(usize, Direction, Hand)> = Vec::new();
-                    for b in 0..N_BOXES {
-                        for d in Direction::ALL {
-                            for h in Hand::BOTH {
-                                all.push((b, d, h));
-                            }
-                        }
-                    }
+                    let mut all = candidate_pushes(&inv, k, boxes, &shoulders);
                     all.shuffle(&mut order_rng);
                     let closer = |b: usize, h: Hand| is_closer(h, boxes[b], &shoulders);
-                    let allowed = |&(b, d, h): &(usize, Direction, Hand)| match inv {
-                        Invariant::Box(t) => b == t,
-                        Invariant::Sequence(order) => b == order[k],
-                        Invariant::Direction(t) => d == t,
-                        Invariant::Hand(t) => h == t,
-                        Invariant::ClosestHand => closer(b, h),
-                        Invariant::Letter(_) => false,
-                    };
                     let fresh = |&(b, d, h): &(usize, Direction, Hand)| {
                         avoid_box.is_none_or(|v| {
                             v != b || matches!(inv, Invariant::Box(_) | Invariant::Sequence(_))
@@ -379,8 +435,7 @@ impl Demonstrator {
                                     || matches!(inv, Invariant::ClosestHand)
                             })
                     };
-                    let (mut preferred, rest): (Vec<_>, Vec<_>) =
-                        all.into_iter().filter(allowed).partition(fresh);
+                    let (mut preferred, rest): (Vec<_>, Vec<_>) = all.into_iter().partition(fresh);
                     preferred.extend(rest);
                     preferred
                 };

@@ -20,15 +20,15 @@ mod variation;
 
 pub use letters::{Letter, letter_path, letter_strokes};
 pub use perform::{
-    APPROACH_KNOTS, APPROACH_TIME, BASE_DURATION, GestureDemo, KNOT_SPACING, MAX_KNOT_ERROR,
-    MIN_STROKE_KNOTS, SETTLE_TIME, perform, plan_gesture, reproduction_plan,
+    APPROACH_KNOTS, APPROACH_TIME, BASE_DURATION, GestureDemo, KNOT_SPACING, LETTER_KNOT_TOLERANCE,
+    MAX_KNOT_ERROR, MIN_STROKE_KNOTS, SETTLE_TIME, perform, plan_gesture, reproduction_plan,
 };
 pub use plane::{DrawingPlane, LETTER_HEIGHT, PLANE_DROP, PLANE_FORWARD};
 pub use score::{
-    ACTIVE_SPEED, MAX_SEGMENTS, MIN_SEGMENT_SAMPLES, QUANTIZATION_LEVELS, SCORE_POINTS,
+    ACTIVE_SPEED, DTW_BAND, MAX_SEGMENTS, MIN_SEGMENT_SAMPLES, QUANTIZATION_LEVELS, SCORE_POINTS,
     SEGMENT_POINTS, SMOOTHING_HALF_WINDOW, active_span, gesture_error_percent, gesture_template,
     joint_speed, level_angle, motion_segments, quantize, segment_points, shape,
-    shape_error_percent,
+    shape_error_percent, smooth,
 };
 pub use variation::{
     AMPLITUDE_SPREAD, GestureVariation, JOINT_NOISE_STD, MAX_AMPLITUDE, MAX_SPEED, MAX_WARP,

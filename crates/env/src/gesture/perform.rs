@@ -2,7 +2,7 @@
 //! the plan an oracle imitator can follow to draw the nominal letter.
 
 use imitgym_ik::{
-    DampingTask, IkProblem, IkStatus, JointPositionLimit, Kinematics, PositionTask, PostureTask,
+    DampingTask, IkProblem, IkStatus, StepStatus, JointPositionLimit, Kinematics, PositionTask, PostureTask,
     QpIk, QpIkOptions, VelocityLimit,
 };
 use imitgym_sim::{
@@ -52,6 +52,11 @@ pub const MIN_STROKE_KNOTS: usize = 4;
 /// invariant, so a knot the arm cannot reach to within 2 mm is a planning failure, not a
 /// small error.
 pub const MAX_KNOT_ERROR: f64 = 2e-3;
+
+/// IK tolerance at the letter's knots (m), 0.1 mm: five times tighter than the reach
+/// primitive's [`imitgym_sim::KNOT_TOLERANCE`]: where the solver stops inside its tolerance
+/// jitters from knot to knot, and the letter's shape is the invariant.
+pub const LETTER_KNOT_TOLERANCE: f64 = 1e-4;
 
 /// One performance of a letter by the demonstrator.
 #[derive(Debug, Clone, PartialEq)]
@@ -107,11 +112,27 @@ impl Knots {
     }
 }
 
-/// The 4-joint IK of the right arm (wrist joints held where the start posture has them) with
-/// a pull toward [`REST_POSTURE`] in the one-dimensional null space of the hand position.
+/// Weight of the rest-posture pull in the first phase of a letter knot's IK (see
+/// [`plan_gesture`]): 0.03, so that the posture term (0.03² = 9e-4 on the Hessian's diagonal)
+/// outweighs the damping (1e-4) ninefold and settles the arm's one redundant direction, the
+/// elbow's swivel about the shoulder–hand line, to 1e-6 rad in a few ticks. Its price, a pull
+/// of the hand off the target by a few millimetres, is removed by the second phase.
+pub const SWIVEL_POSTURE_WEIGHT: f64 = 0.03;
+
+/// Step size (rad, largest joint) below which the first phase has settled.
+pub const SWIVEL_STEP_TOLERANCE: f64 = 1e-7;
+
+/// Tick budget of the first phase (it needs about 10 from the previous knot, 60 from rest).
+pub const SWIVEL_MAX_TICKS: usize = 200;
+
+/// The 4-joint IK of the right arm (wrist joints held where the start posture has them).
 struct ArmIk {
     kin: MjKinematics,
+    /// The reach problem of [`imitgym_sim::ReachPlanner`]: hand position, a faint pull toward
+    /// [`REST_POSTURE`], damping, joint position and velocity limits.
     ik: QpIk,
+    /// The same with the posture pull at [`SWIVEL_POSTURE_WEIGHT`].
+    swivel: QpIk,
     base: [f64; N_JOINTS],
 }
 
@@ -123,16 +144,24 @@ impl ArmIk {
         let dof = rest.len();
         let problem = IkProblem {
             positions: vec![PositionTask::new(0)],
-            posture: Some(PostureTask::new(rest)),
+            posture: Some(PostureTask::new(rest.clone())),
             damping: Some(DampingTask::default()),
             joint_limits: Some(JointPositionLimit::default()),
             velocity_limits: Some(VelocityLimit::uniform(dof, IK_MAX_JOINT_VELOCITY)),
             ..Default::default()
         };
+        let mut strong = PostureTask::new(rest);
+        strong.weights.fill(SWIVEL_POSTURE_WEIGHT);
+        let swivel_problem = IkProblem {
+            posture: Some(strong),
+            ..problem.clone()
+        };
         let ik = QpIk::new(&mut kin, problem, QpIkOptions::default())?;
+        let swivel = QpIk::new(&mut kin, swivel_problem, QpIkOptions::default())?;
         Ok(ArmIk {
             kin,
             ik,
+            swivel,
             base: *base,
         })
     }
@@ -141,35 +170,67 @@ impl ArmIk {
         Ok(self.kin.frame(q, 0)?.position)
     }
 
-    /// Solves for `target` from the chain angles `q`, which it updates; returns the 30 angles.
-    fn solve(
+    fn to_q30(&self, q: &[f64]) -> [f64; N_JOINTS] {
+        let mut q30 = self.base;
+        self.kin.write_chain_q(q, &mut q30);
+        q30
+    }
+
+    /// Moves the chain angles `q` to reach `target` to `tolerance` (m) with the reach problem
+    /// (the redundancy follows the path of the iterations).
+    fn reach(
+        &mut self,
+        q: &mut Vec<f64>,
+        target: Vector3<f64>,
+        tolerance: f64,
+        what: &dyn Fn() -> String,
+    ) -> Result<(), EnvError> {
+        let sol =
+            self.ik
+                .solve_to(&mut self.kin, &[target], q, tolerance, KNOT_MAX_ITERATIONS)?;
+        if sol.status != IkStatus::Converged && sol.residual > MAX_KNOT_ERROR {
+            return Err(out_of_reach(what, target, &format!("{:?}", sol.status), sol.residual));
+        }
+        *q = sol.q;
+        Ok(())
+    }
+
+    /// A letter knot: the arm posture for `target` as a function of `target` alone, whatever
+    /// the seed `q` (updated in place) as long as it is near: first the swivel phase settles
+    /// the redundancy at the rest-posture-weighted optimum, then the reach problem removes the
+    /// posture's pull on the hand to [`LETTER_KNOT_TOLERANCE`].
+    fn letter_knot(
         &mut self,
         q: &mut Vec<f64>,
         target: Vector3<f64>,
         what: &dyn Fn() -> String,
     ) -> Result<[f64; N_JOINTS], EnvError> {
-        let sol = self.ik.solve_to(
-            &mut self.kin,
-            &[target],
-            q,
-            KNOT_TOLERANCE,
-            KNOT_MAX_ITERATIONS,
-        )?;
-        if sol.status != IkStatus::Converged && sol.residual > MAX_KNOT_ERROR {
-            return Err(EnvError::Demonstrator {
-                what: what(),
-                reason: format!(
-                    "point {:?} is out of the right arm's reach: IK ended {:?} {:.4} m away",
-                    [target.x, target.y, target.z],
-                    sol.status,
-                    sol.residual
-                ),
-            });
+        let dt = QpIkOptions::default().solve_dt;
+        for _ in 0..SWIVEL_MAX_TICKS {
+            let step = self.swivel.step(&mut self.kin, q, &[target], dt)?;
+            if step.status != StepStatus::Solved {
+                let residual = step.residual;
+                return Err(out_of_reach(what, target, &format!("{:?}", step.status), residual));
+            }
+            for (qi, dqi) in q.iter_mut().zip(&step.dq) {
+                *qi += dqi;
+            }
+            if step.dq.iter().all(|d| d.abs() < SWIVEL_STEP_TOLERANCE) {
+                break;
+            }
         }
-        *q = sol.q;
-        let mut q30 = self.base;
-        self.kin.write_chain_q(q, &mut q30);
-        Ok(q30)
+        self.reach(q, target, LETTER_KNOT_TOLERANCE, what)?;
+        Ok(self.to_q30(q))
+    }
+}
+
+fn out_of_reach(what: &dyn Fn() -> String, target: Vector3<f64>, status: &str, residual: f64) -> EnvError {
+    EnvError::Demonstrator {
+        what: what(),
+        reason: format!(
+            "point {:?} is out of the right arm's reach: IK ended {status} {residual:.4} m away",
+            [target.x, target.y, target.z],
+        ),
     }
 }
 
@@ -202,19 +263,25 @@ fn plan(
     let strokes = letter_strokes(letter);
     let world = |uv: [f64; 2]| Vector3::from(plane.to_world(uv, variation.amplitude));
 
+    // The letter's knots are a function of the hand position only (see `ArmIk::letter_knot`),
+    // so that the elbow's swivel does not drift along the path by an amount that depends on
+    // its length, which would make the joint-space shape depend on the amplitude.
+    let from = arm.hand(&q)?;
+    let mut knot_q = q.clone();
+    let first = arm.letter_knot(&mut knot_q, world(strokes[0][0]), &what)?;
+
     // Approach: a straight line of the hand to the first point, then a rest there.
     let mut approach = Knots::default();
     approach.push(0.0, *start_q, true);
-    let from = arm.hand(&q)?;
     let to = world(strokes[0][0]);
-    let mut q30 = *start_q;
-    for k in 1..=APPROACH_KNOTS {
+    for k in 1..APPROACH_KNOTS {
         let tau = k as f64 / APPROACH_KNOTS as f64;
         let p = from + (to - from) * minimum_jerk(tau);
-        q30 = arm.solve(&mut q, p, &what)?;
-        approach.push(tau * APPROACH_TIME, q30, k == APPROACH_KNOTS);
+        arm.reach(&mut q, p, KNOT_TOLERANCE, &what)?;
+        approach.push(tau * APPROACH_TIME, arm.to_q30(&q), false);
     }
-    approach.push(APPROACH_TIME + SETTLE_TIME, q30, true);
+    approach.push(APPROACH_TIME, first, true);
+    approach.push(APPROACH_TIME + SETTLE_TIME, first, true);
 
     // Drawing: every stroke with a minimum-jerk profile along its length, time shares
     // proportional to length, the whole schedule warped, the pen at rest at stroke ends.
@@ -223,7 +290,7 @@ fn plan(
     let duration = BASE_DURATION / variation.speed;
     let metres = plane.scale * variation.amplitude;
     let mut drawing = Knots::default();
-    drawing.push(0.0, q30, true);
+    drawing.push(0.0, first, true);
     let mut elapsed = 0.0;
     for (stroke, &len) in strokes.iter().zip(&lengths) {
         let share = len / total;
@@ -231,7 +298,7 @@ fn plan(
         for k in 1..=n {
             let tau = k as f64 / n as f64;
             let p = world(point_at_length(stroke, len * minimum_jerk(tau)));
-            let q30 = arm.solve(&mut q, p, &what)?;
+            let q30 = arm.letter_knot(&mut knot_q, p, &what)?;
             let nominal = elapsed + share * tau;
             drawing.push(duration * warp_time(nominal, variation.warp), q30, k == n);
         }

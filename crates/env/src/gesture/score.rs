@@ -62,29 +62,42 @@ pub const MIN_SEGMENT_SAMPLES: usize = 5;
 
 /// Points at which shapes are compared: 50, about one every 60 ms of a 3 s letter, enough to
 /// resolve every stroke of B (the shortest, 0.7 s) with 10 points.
-pub const SCORE_POINTS: usize = 50;
+pub const SCORE_POINTS: usize = 200;
+
+/// Half-width of the band of the time alignment in [`shape_error_percent`], as a fraction of
+/// the shape's length: ±20 % (±10 of the 50 points). A repetition's pacing is free within it
+/// (the time warps of [`WARP_SPREAD`](super::WARP_SPREAD) shift the pen by at most 6 %, the
+/// tracking lag at different speeds by less), while the strokes must still come in their order
+/// and at roughly their share of the letter (`tests/gesture.rs::varied_performances_agree`,
+/// `letters_are_told_apart`).
+pub const DTW_BAND: f64 = 0.2;
 
 /// Most motion segments of an imitation that are searched: beyond 32 the segments separated by
 /// the shortest pauses are merged first, which bounds the search at 528 candidate stretches.
 pub const MAX_SEGMENTS: usize = 32;
 
-/// Smoothed joint speed of `traj` (T × J, sampled at 100 Hz), rad/s, one value per sample: the
-/// norm of the velocity of the moving average over ±[`SMOOTHING_HALF_WINDOW`] samples,
-/// differentiated over the same span (both clipped at the ends).
-pub fn joint_speed(traj: ArrayView2<f64>) -> Vec<f64> {
+/// `traj` (T × J) smoothed by a moving average over ±[`SMOOTHING_HALF_WINDOW`] samples (the
+/// window shrinks at the ends).
+pub fn smooth(traj: ArrayView2<f64>) -> Array2<f64> {
     let (t, j) = traj.dim();
     let h = SMOOTHING_HALF_WINDOW;
-    // Prefix sums for the moving average.
     let mut prefix = Array2::<f64>::zeros((t + 1, j));
     for i in 0..t {
         for c in 0..j {
             prefix[(i + 1, c)] = prefix[(i, c)] + traj[(i, c)];
         }
     }
-    let smooth = |i: usize, c: usize| {
+    Array2::from_shape_fn((t, j), |(i, c)| {
         let (a, b) = (i.saturating_sub(h), (i + h + 1).min(t));
         (prefix[(b, c)] - prefix[(a, c)]) / (b - a) as f64
-    };
+    })
+}
+
+/// Joint speed (rad/s) of a trajectory already [`smooth`]ed, sampled at 100 Hz: the norm over
+/// the joints of its velocity differentiated over ±[`SMOOTHING_HALF_WINDOW`] samples.
+fn smoothed_speed(smooth: &Array2<f64>) -> Vec<f64> {
+    let (t, j) = smooth.dim();
+    let h = SMOOTHING_HALF_WINDOW;
     (0..t)
         .map(|i| {
             let (a, b) = (i.saturating_sub(h), (i + h).min(t.saturating_sub(1)));
@@ -93,11 +106,18 @@ pub fn joint_speed(traj: ArrayView2<f64>) -> Vec<f64> {
             }
             let dt = (b - a) as f64 / JOINT_RATE_HZ;
             (0..j)
-                .map(|c| ((smooth(b, c) - smooth(a, c)) / dt).powi(2))
+                .map(|c| ((smooth[(b, c)] - smooth[(a, c)]) / dt).powi(2))
                 .sum::<f64>()
                 .sqrt()
         })
         .collect()
+}
+
+/// Joint speed of `traj` (T × J, sampled at 100 Hz), rad/s, one value per sample: the norm
+/// over the joints of the velocity of [`smooth`]`(traj)`, differentiated over
+/// ±[`SMOOTHING_HALF_WINDOW`] samples (clipped at the ends).
+pub fn joint_speed(traj: ArrayView2<f64>) -> Vec<f64> {
+    smoothed_speed(&smooth(traj))
 }
 
 /// The motion segments of `traj` (T × J at 100 Hz): maximal runs of samples faster than
@@ -107,7 +127,10 @@ pub fn motion_segments(traj: ArrayView2<f64>) -> Vec<(usize, usize)> {
     if traj.iter().any(|v| !v.is_finite()) {
         return Vec::new();
     }
-    let speed = joint_speed(traj);
+    segments_of(&smoothed_speed(&smooth(traj)))
+}
+
+fn segments_of(speed: &[f64]) -> Vec<(usize, usize)> {
     let mut segments = Vec::new();
     let mut start = None;
     for (i, &s) in speed.iter().chain(std::iter::once(&0.0)).enumerate() {
@@ -132,16 +155,27 @@ pub fn active_span(traj: ArrayView2<f64>) -> Option<(usize, usize)> {
     Some((segments.first()?.0, segments.last()?.1))
 }
 
-/// The normalised shape of `traj[start..end]`: resampled at `points` equal time steps
-/// (linear interpolation, first and last sample included), each joint's mean removed, divided
-/// by the RMS over all entries. `None` for fewer than two samples, `points < 2` or a stretch
-/// that does not move at all.
-pub fn shape(traj: ArrayView2<f64>, (start, end): (usize, usize), points: usize) -> Option<Array2<f64>> {
-    let end = end.min(traj.nrows());
+/// The normalised shape of `traj[start..end]`: [`smooth`]ed (over the whole trajectory),
+/// resampled at `points` equal time steps (linear interpolation, first and last sample
+/// included), each joint's mean removed, divided by the RMS over all entries. `None` for fewer
+/// than two samples, `points < 2` or a stretch that does not move at all.
+pub fn shape(traj: ArrayView2<f64>, span: (usize, usize), points: usize) -> Option<Array2<f64>> {
+    if traj.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    resampled_shape(&smooth(traj), span, points)
+}
+
+fn resampled_shape(
+    smooth: &Array2<f64>,
+    (start, end): (usize, usize),
+    points: usize,
+) -> Option<Array2<f64>> {
+    let end = end.min(smooth.nrows());
     if end < start + 2 || points < 2 {
         return None;
     }
-    let j = traj.ncols();
+    let j = smooth.ncols();
     let mut out = Array2::zeros((points, j));
     let span = (end - 1 - start) as f64;
     for k in 0..points {
@@ -149,7 +183,7 @@ pub fn shape(traj: ArrayView2<f64>, (start, end): (usize, usize), points: usize)
         let i = (x.floor() as usize).min(end - 2);
         let f = x - i as f64;
         for c in 0..j {
-            out[(k, c)] = (1.0 - f) * traj[(i, c)] + f * traj[(i + 1, c)];
+            out[(k, c)] = (1.0 - f) * smooth[(i, c)] + f * smooth[(i + 1, c)];
         }
     }
     normalise(out)
@@ -187,21 +221,48 @@ pub fn gesture_template(demos: &[ArrayView2<f64>]) -> Option<Array2<f64>> {
 }
 
 /// Error (percent) of the shape `candidate` against `template` (both as from [`shape`], same
-/// dimensions): `100 · min(1, mean|T − S| / mean|T|)`; 100 when the dimensions differ.
+/// dimensions): the mean L1 distance between them along their best alignment in time
+/// (dynamic time warping, steps (1,0), (1,1), (0,1) with the diagonal counted twice, so that
+/// every alignment has the same total weight 2P, within a band of ±[`DTW_BAND`] of the
+/// points), relative to the template's mean L1 norm, as `100 · min(1, ·)`; 100 when the
+/// dimensions differ. Without warping this is `mean|T − S| / mean|T|`.
 pub fn shape_error_percent(template: ArrayView2<f64>, candidate: ArrayView2<f64>) -> f64 {
-    if template.dim() != candidate.dim() || template.is_empty() {
+    let (p, j) = template.dim();
+    if candidate.dim() != (p, j) || p == 0 || j == 0 {
         return 100.0;
     }
-    let norm: f64 = template.iter().map(|v| v.abs()).sum();
-    let diff: f64 = template
-        .iter()
-        .zip(candidate.iter())
-        .map(|(a, b)| (a - b).abs())
-        .sum();
+    let norm: f64 = template.iter().map(|v| v.abs()).sum::<f64>() / p as f64;
     if !(norm > 0.0) {
         return 100.0;
     }
-    100.0 * (diff / norm).min(1.0)
+    let band = ((DTW_BAND * p as f64).round() as usize).max(1);
+    let cost = |a: usize, b: usize| -> f64 {
+        template
+            .row(a)
+            .iter()
+            .zip(candidate.row(b).iter())
+            .map(|(x, y)| (x - y).abs())
+            .sum()
+    };
+    // g[a][b]: least weighted cost of aligning template[..=a] with candidate[..=b].
+    let mut g = Array2::from_elem((p, p), f64::INFINITY);
+    for a in 0..p {
+        let lo = a.saturating_sub(band);
+        let hi = (a + band).min(p - 1);
+        for b in lo..=hi {
+            let c = cost(a, b);
+            g[(a, b)] = if a == 0 && b == 0 {
+                2.0 * c
+            } else {
+                let diag = if a > 0 && b > 0 { g[(a - 1, b - 1)] + 2.0 * c } else { f64::INFINITY };
+                let up = if a > 0 { g[(a - 1, b)] + c } else { f64::INFINITY };
+                let left = if b > 0 { g[(a, b - 1)] + c } else { f64::INFINITY };
+                diag.min(up).min(left)
+            };
+        }
+    }
+    let mean_distance = g[(p - 1, p - 1)] / (2 * p) as f64;
+    100.0 * (mean_distance / norm).min(1.0)
 }
 
 /// How badly `imitation` (T × J joint angles at 100 Hz, the whole episode) reproduces the
@@ -219,11 +280,16 @@ pub fn gesture_error_percent(demos: &[ArrayView2<f64>], imitation: ArrayView2<f6
     if imitation.ncols() != template.ncols() {
         return 100.0;
     }
-    let segments = merge_segments(motion_segments(imitation), MAX_SEGMENTS);
+    if imitation.iter().any(|v| !v.is_finite()) {
+        return 100.0;
+    }
+    let smoothed = smooth(imitation);
+    let segments = merge_segments(segments_of(&smoothed_speed(&smoothed)), MAX_SEGMENTS);
     let mut best: f64 = 100.0;
     for a in 0..segments.len() {
         for b in a..segments.len() {
-            if let Some(s) = shape(imitation, (segments[a].0, segments[b].1), SCORE_POINTS) {
+            let span = (segments[a].0, segments[b].1);
+            if let Some(s) = resampled_shape(&smoothed, span, SCORE_POINTS) {
                 best = best.min(shape_error_percent(template.view(), s.view()));
             }
         }

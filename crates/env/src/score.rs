@@ -1,0 +1,275 @@
+//! Ground-truth scoring of a reproduction: the normalised error, in percent, of the invariant.
+//!
+//! Table 1 of the paper reports "the cost function averaged over the trials, in percent". Each
+//! level's error is a number in [0, 100]: 0 for a perfect reproduction of the invariant, 100
+//! for doing nothing. It is built from the imitated dataset D' (the episode's recording and its
+//! event segmentation), never from the actions.
+
+use imitgym_sim::N_BOXES;
+
+use crate::events::Event;
+use crate::invariant::Invariant;
+
+/// The displacement (m) that counts as a full reproduction of a push: the paper's |C| = 10 cm,
+/// the hand–object distance the demonstrator pushes through (a push moves a box about 14 cm).
+pub const REFERENCE_DISPLACEMENT: f64 = 0.10;
+
+/// An episode succeeds when its error is at most this (percent). The paper's simulated retrieval
+/// reached 0 % at every level and the robot 5–30 %; 10 % separates a reproduction of the
+/// invariant from a near miss (measured by `tests/episodes.rs`: oracle ≤ 5 %, do-nothing 100 %).
+pub const SUCCESS_ERROR_PERCENT: f64 = 10.0;
+
+/// The score of one episode, with every term named.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Score {
+    /// The normalised error (percent).
+    pub error_percent: f64,
+    /// `error_percent <= SUCCESS_ERROR_PERCENT`.
+    pub success: bool,
+    /// The named terms the error is the maximum of (each in [0, 1]).
+    pub terms: Vec<(&'static str, f64)>,
+}
+
+impl Score {
+    /// The error is 100 × the largest term: every part of the invariant must hold.
+    pub fn from_terms(terms: Vec<(&'static str, f64)>) -> Self {
+        let worst = terms
+            .iter()
+            .map(|(_, v)| v.clamp(0.0, 1.0))
+            .fold(0.0, f64::max);
+        let error_percent = 100.0 * worst;
+        Score {
+            error_percent,
+            success: error_percent <= SUCCESS_ERROR_PERCENT,
+            terms,
+        }
+    }
+
+    /// The episode's reward, `1 − error / 100`.
+    pub fn reward(&self) -> f64 {
+        1.0 - self.error_percent / 100.0
+    }
+}
+
+/// Edit distance between two sequences.
+fn levenshtein(a: &[usize], b: &[usize]) -> usize {
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, x) in a.iter().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, y) in b.iter().enumerate() {
+            cur[j + 1] = (prev[j] + usize::from(x != y))
+                .min(prev[j + 1] + 1)
+                .min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// Scores a manipulation reproduction from its events (levels 1–3).
+///
+/// - s11, box b: `miss` = 1 − min(1, |Δx_b| / [`REFERENCE_DISPLACEMENT`]) for box b's net
+///   planar displacement, `spill` = the fraction of the other two boxes that were hit.
+/// - s12, order o: `sequence` = edit distance between the boxes hit (in order, repeats of the
+///   same box merged) and o, over 3.
+/// - s21, direction d: `miss` = 1 − min(1, Σ over hits of max(0, Δx·d̂) / reference),
+///   `misdirected` = the fraction of hits in another compass direction.
+/// - s31, hand h / s32: `miss` = 1 if nothing was hit, `wrong_hand` = the fraction of hits by
+///   the other hand (s31) or by the farther hand (s32).
+///
+/// `box_displacement[b]` is box b's net planar displacement over the episode.
+pub fn score_manipulation(
+    invariant: &Invariant,
+    events: &[Event],
+    box_displacement: &[[f64; 2]; N_BOXES],
+) -> Score {
+    let n = events.len() as f64;
+    let frac = |pred: &dyn Fn(&Event) -> bool| {
+        if events.is_empty() {
+            0.0
+        } else {
+            events.iter().filter(|e| pred(e)).count() as f64 / n
+        }
+    };
+    let miss_if_none = if events.is_empty() { 1.0 } else { 0.0 };
+    match *invariant {
+        Invariant::Box(b) => {
+            let d = box_displacement[b][0].hypot(box_displacement[b][1]);
+            let others = (0..N_BOXES)
+                .filter(|&o| o != b && events.iter().any(|e| e.box_index == o))
+                .count();
+            Score::from_terms(vec![
+                ("miss", 1.0 - (d / REFERENCE_DISPLACEMENT).min(1.0)),
+                ("spill", others as f64 / (N_BOXES - 1) as f64),
+            ])
+        }
+        Invariant::Sequence(order) => {
+            let mut seq: Vec<usize> = events.iter().map(|e| e.box_index).collect();
+            seq.dedup();
+            Score::from_terms(vec![(
+                "sequence",
+                levenshtein(&seq, &order) as f64 / N_BOXES as f64,
+            )])
+        }
+        Invariant::Direction(d) => {
+            let u = d.unit();
+            let along: f64 = events
+                .iter()
+                .map(|e| (e.displacement[0] * u[0] + e.displacement[1] * u[1]).max(0.0))
+                .sum();
+            Score::from_terms(vec![
+                ("miss", 1.0 - (along / REFERENCE_DISPLACEMENT).min(1.0)),
+                ("misdirected", frac(&|e| e.direction != d)),
+            ])
+        }
+        Invariant::Hand(h) => Score::from_terms(vec![
+            ("miss", miss_if_none),
+            ("wrong_hand", frac(&|e| e.hand != h)),
+        ]),
+        Invariant::ClosestHand => Score::from_terms(vec![
+            ("miss", miss_if_none),
+            ("wrong_hand", frac(&|e| !e.closer)),
+        ]),
+        Invariant::Letter(_) => Score::from_terms(vec![("not_a_manipulation_task", 1.0)]),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::direction::Direction;
+    use imitgym_sim::Hand;
+
+    fn hit(b: usize, d: u8, hand: Hand, closer: bool) -> Event {
+        let dir = Direction::from_number(d).unwrap();
+        let u = dir.unit();
+        Event {
+            start: 0.0,
+            end: 1.0,
+            box_index: b,
+            direction: dir,
+            hand,
+            closer,
+            displacement: [0.14 * u[0], 0.14 * u[1]],
+        }
+    }
+
+    #[test]
+    fn both_ends_of_every_level() {
+        let none = [[0.0; 2]; 3];
+        let moved = |b: usize| {
+            let mut m = none;
+            m[b] = [0.14, 0.0];
+            m
+        };
+        // Doing nothing: 100 % everywhere.
+        for inv in [
+            Invariant::Box(1),
+            Invariant::Sequence([2, 0, 1]),
+            Invariant::Direction(Direction::ALL[3]),
+            Invariant::Hand(Hand::Left),
+            Invariant::ClosestHand,
+        ] {
+            assert_eq!(
+                score_manipulation(&inv, &[], &none).error_percent,
+                100.0,
+                "{inv:?}"
+            );
+        }
+        // Perfect: 0 %.
+        assert_eq!(
+            score_manipulation(
+                &Invariant::Box(1),
+                &[hit(1, 1, Hand::Right, true)],
+                &moved(1)
+            )
+            .error_percent,
+            0.0
+        );
+        let seq = [
+            hit(2, 1, Hand::Right, true),
+            hit(0, 5, Hand::Left, false),
+            hit(1, 3, Hand::Left, true),
+        ];
+        assert_eq!(
+            score_manipulation(&Invariant::Sequence([2, 0, 1]), &seq, &none).error_percent,
+            0.0
+        );
+        assert!(
+            (score_manipulation(&Invariant::Sequence([0, 2, 1]), &seq, &none).error_percent
+                - 66.666)
+                .abs()
+                < 0.1
+        );
+        assert_eq!(
+            score_manipulation(
+                &Invariant::Direction(Direction::ALL[4]),
+                &[hit(0, 5, Hand::Left, true)],
+                &none
+            )
+            .error_percent,
+            0.0
+        );
+        assert_eq!(
+            score_manipulation(
+                &Invariant::Hand(Hand::Left),
+                &[hit(0, 5, Hand::Left, false)],
+                &none
+            )
+            .error_percent,
+            0.0
+        );
+        assert_eq!(
+            score_manipulation(
+                &Invariant::ClosestHand,
+                &[hit(0, 5, Hand::Left, true)],
+                &none
+            )
+            .error_percent,
+            0.0
+        );
+        // Wrong: the other box, the other hand, the far hand, another direction.
+        let mut m = moved(1);
+        m[0] = [0.0, 0.14];
+        let s = score_manipulation(
+            &Invariant::Box(1),
+            &[hit(1, 1, Hand::Right, true), hit(0, 3, Hand::Right, true)],
+            &m,
+        );
+        assert_eq!(s.error_percent, 50.0);
+        assert_eq!(
+            score_manipulation(
+                &Invariant::Hand(Hand::Right),
+                &[hit(0, 5, Hand::Left, true)],
+                &none
+            )
+            .error_percent,
+            100.0
+        );
+        assert_eq!(
+            score_manipulation(
+                &Invariant::ClosestHand,
+                &[hit(0, 5, Hand::Left, false)],
+                &none
+            )
+            .error_percent,
+            100.0
+        );
+        assert_eq!(
+            score_manipulation(
+                &Invariant::Direction(Direction::ALL[0]),
+                &[hit(0, 5, Hand::Left, true)],
+                &none
+            )
+            .error_percent,
+            100.0
+        );
+    }
+
+    #[test]
+    fn edit_distance() {
+        assert_eq!(levenshtein(&[], &[1, 2, 3]), 3);
+        assert_eq!(levenshtein(&[1, 2, 3], &[1, 2, 3]), 0);
+        assert_eq!(levenshtein(&[2, 1, 3], &[1, 2, 3]), 2);
+    }
+}
