@@ -6,12 +6,14 @@ pub mod direction;
 mod env;
 mod error;
 pub mod events;
+mod export;
 mod gesture_shim;
 pub mod invariant;
 pub mod layout;
 pub mod score;
 pub mod spaces;
 pub mod task;
+mod vec_env;
 
 pub use agent::{
     Agent, DoNothingAgent, EpisodeResult, OracleAgent, ReplayAgent, run_episode, run_to_end,
@@ -21,8 +23,10 @@ pub use direction::Direction;
 pub use env::{Env, EnvConfig, Info, ResetOptions, Step, StepInfo};
 pub use error::EnvError;
 pub use events::{Event, EventCounts};
+pub use export::write_npz;
 pub use invariant::Invariant;
 pub use layout::BoxLayout;
 pub use score::Score;
 pub use spaces::{Action, ActionMode, Observation, Space};
 pub use task::{ReproductionLayout, StrategyKind, TaskSpec};
+pub use vec_env::{VecEnv, VecStep, sub_seed};

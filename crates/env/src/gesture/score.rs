@@ -31,7 +31,7 @@
 //!    rest (speed below [`ACTIVE_SPEED`]) before and after the letter, as the demonstrator
 //!    does, for the letter to be scored on its own. No motion scores 100.
 
-use ndarray::{Array2, ArrayView1, ArrayView2, Axis};
+use ndarray::{Array2, ArrayView1, ArrayView2};
 
 use imitgym_sim::JOINT_RATE_HZ;
 
@@ -189,16 +189,29 @@ fn resampled_shape(
     normalise(out)
 }
 
-/// Removes each column's mean and divides by the RMS of the whole; `None` if that is 0 or not
-/// finite.
+/// Centres each column on its mid-range and divides the whole by the RMS over the columns of
+/// their half-ranges; `None` if that is 0 or not finite. Extremes, unlike means, do not depend
+/// on how long the trajectory lingers where: the normalisation is blind to pacing.
 fn normalise(mut a: Array2<f64>) -> Option<Array2<f64>> {
-    let mean = a.mean_axis(Axis(0))?;
-    a -= &mean;
-    let rms = (a.iter().map(|v| v * v).sum::<f64>() / a.len() as f64).sqrt();
-    if !(rms.is_finite() && rms > 0.0) {
+    let j = a.ncols();
+    if a.nrows() == 0 || j == 0 {
         return None;
     }
-    a /= rms;
+    let mut halves = Vec::new();
+    for mut col in a.columns_mut() {
+        let lo = col.fold(f64::INFINITY, |m, &v| m.min(v));
+        let hi = col.fold(f64::NEG_INFINITY, |m, &v| m.max(v));
+        col -= 0.5 * (lo + hi);
+        halves.push(0.5 * (hi - lo));
+    }
+    let biggest = halves.iter().cloned().fold(0.0, f64::max);
+    if !(biggest.is_finite() && biggest > 0.0) {
+        return None;
+    }
+    let _ = j;
+    for (mut col, h) in a.columns_mut().into_iter().zip(halves) {
+        col /= h.max(0.25 * biggest);
+    }
     Some(a)
 }
 

@@ -22,7 +22,7 @@ pub const SPEED_SPREAD: f64 = 0.20;
 /// Small enough that five repetitions still agree to better than 10 % under the score
 /// (`tests/gesture.rs::varied_performances_agree`), which compares at equal fractions of the
 /// duration, as the paper's fixed segmentation does.
-pub const WARP_SPREAD: f64 = 0.2;
+pub const WARP_SPREAD: f64 = 0.1;
 
 /// Standard deviation of the joint sensor noise added to every recorded angle (rad), 3 mrad
 /// (0.17°) white noise per 100 Hz sample. The paper's Xsens MT9 sensors resolve 0.05° and

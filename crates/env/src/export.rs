@@ -1,0 +1,92 @@
+//! Writing demonstrations to a `.npz` readable by numpy (`numpy.load`).
+
+use std::fs::File;
+use std::path::Path;
+
+use ndarray::{Array1, Array2};
+use ndarray_npy::NpzWriter;
+
+use crate::EnvError;
+use crate::demonstrator::Demonstration;
+
+/// Writes `demos` to `path` as a `.npz`: for demonstration i, `demo{i}_box_time`, `_box_pos`,
+/// `_box_vel`, `_box_acc` (T×3×3, 60 Hz), `_joint_time`, `_joint_pos`, `_joint_vel`,
+/// `_joint_acc` (T×30, 100 Hz), `_hand_pos`, `_hand_vel`, `_hand_acc` (T×2×3), `_contacts`
+/// (T×2×3, uint8), `_events` (one row per hit: start, end, box, direction 1..8, hand 0 right /
+/// 1 left, closer 0/1, dx, dy) and `_pushes` (what the demonstrator did: box, direction, hand,
+/// closer); and `meta` (UTF-8 bytes of `meta_json`). Written to a temporary file, then renamed.
+pub fn write_npz(path: &Path, demos: &[Demonstration], meta_json: &str) -> Result<(), EnvError> {
+    let err = |e: &dyn std::fmt::Display| EnvError::Write {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| -> Result<(), EnvError> {
+        let file = File::create(&tmp).map_err(|e| err(&e))?;
+        let mut npz = NpzWriter::new(file);
+        for (i, d) in demos.iter().enumerate() {
+            let r = &d.recording;
+            let p = |s: &str| format!("demo{i}_{s}");
+            let add_err = |e: ndarray_npy::WriteNpzError| err(&e);
+            npz.add_array(p("box_time"), &r.box_time).map_err(add_err)?;
+            npz.add_array(p("box_pos"), &r.box_pos).map_err(add_err)?;
+            npz.add_array(p("box_vel"), &r.box_vel).map_err(add_err)?;
+            npz.add_array(p("box_acc"), &r.box_acc).map_err(add_err)?;
+            npz.add_array(p("joint_time"), &r.joint_time)
+                .map_err(add_err)?;
+            npz.add_array(p("joint_pos"), &r.joint_pos)
+                .map_err(add_err)?;
+            npz.add_array(p("joint_vel"), &r.joint_vel)
+                .map_err(add_err)?;
+            npz.add_array(p("joint_acc"), &r.joint_acc)
+                .map_err(add_err)?;
+            npz.add_array(p("hand_pos"), &r.hand_pos).map_err(add_err)?;
+            npz.add_array(p("hand_vel"), &r.hand_vel).map_err(add_err)?;
+            npz.add_array(p("hand_acc"), &r.hand_acc).map_err(add_err)?;
+            npz.add_array(p("contacts"), &r.contacts.mapv(u8::from))
+                .map_err(add_err)?;
+            let mut events = Array2::<f64>::zeros((d.events.len(), 8));
+            for (k, e) in d.events.iter().enumerate() {
+                let row = [
+                    e.start,
+                    e.end,
+                    e.box_index as f64,
+                    f64::from(e.direction.number()),
+                    e.hand.index() as f64,
+                    f64::from(u8::from(e.closer)),
+                    e.displacement[0],
+                    e.displacement[1],
+                ];
+                events.row_mut(k).assign(&Array1::from(row.to_vec()));
+            }
+            npz.add_array(p("events"), &events).map_err(add_err)?;
+            let mut pushes = Array2::<i64>::zeros((d.pushes.len(), 4));
+            for (k, q) in d.pushes.iter().enumerate() {
+                let row = [
+                    q.box_index as i64,
+                    i64::from(q.direction.number()),
+                    q.hand.index() as i64,
+                    i64::from(q.closer),
+                ];
+                pushes.row_mut(k).assign(&Array1::from(row.to_vec()));
+            }
+            npz.add_array(p("pushes"), &pushes).map_err(add_err)?;
+        }
+        npz.add_array("meta", &Array1::from(meta_json.as_bytes().to_vec()))
+            .map_err(|e| err(&e))?;
+        let file = npz.finish().map_err(|e| err(&e))?;
+        file.sync_all().map_err(|e| err(&e))?;
+        Ok(())
+    })();
+    match result {
+        Ok(()) => std::fs::rename(&tmp, path).map_err(|e| err(&e)),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
+}
