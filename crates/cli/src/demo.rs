@@ -1,142 +1,121 @@
-//! `imitgym demo`: the scene, one push of a box, and what happened, until the environment and
-//! the paper's agent land.
+//! `imitgym demo`: one imitation trial of the paper, end to end, until the paper's agent lands:
+//! the scene, five demonstrations of a hidden strategy and their events, and the reproduction
+//! scored for three reference imitators.
 
 use std::path::Path;
 
 use anyhow::Context;
-use imitgym_sim::render::{Camera, GifWriter, Renderer, save_png};
-use imitgym_sim::{
-    BOX_NAMES, Command, Hand, JointReference, REST_POSTURE, ReachPlanner, Recorder, Scene,
-    Simulation,
+use imitgym_env::{
+    Agent, DoNothingAgent, Env, EnvConfig, EventCounts, OracleAgent, ReplayAgent, ResetOptions,
+    run_episode,
 };
+use imitgym_sim::BOX_NAMES;
+use imitgym_sim::render::{Camera, GifWriter, Renderer, save_png};
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Frames per second of the GIF (one frame every 4 control steps).
 const GIF_FPS: f64 = 25.0;
-/// The paper's hand–object distance |C| (Section 3.1).
-const C: f64 = 0.10;
 
-/// Renders the scene, pushes box `target_box` with the closer hand and reports.
-pub fn run(out: &Path, target_box: usize) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        target_box < 3,
-        "--target-box must be 0 (green), 1 (pink) or 2 (blue), not {target_box}"
-    );
+/// Runs the demonstration for `task` and `seed`, writing pictures into `out`.
+pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let scene = Scene::builtin()?;
-    let mut sim = Simulation::new(&scene);
+    let mut env = Env::new(&EnvConfig::new(task))?;
     println!(
-        "imitgym demo: the DB humanoid ({:.1} kg, 30 joints) at its table with three boxes",
-        scene.robot_mass()
+        "imitgym demo: task `{task}` ({}), seed {seed}; the DB humanoid ({:.1} kg, 30 joints) at its table",
+        env.spec().description,
+        env.scene().robot_mass()
+    );
+    let spinner =
+        ProgressBar::new_spinner().with_message("the demonstrator performs the task five times");
+    spinner.enable_steady_tick(std::time::Duration::from_millis(120));
+    let t = std::time::Instant::now();
+    let (first, info) = env.reset(Some(seed), ResetOptions::default())?;
+    spinner.finish_and_clear();
+    println!(
+        "  {} demonstrations in {:.2} s (QP IK on arm and trunk, MuJoCo physics, recorded at 60/100 Hz):",
+        info.demonstrations.len(),
+        t.elapsed().as_secs_f64()
+    );
+    for (i, d) in info.demonstrations.iter().enumerate() {
+        let hits: Vec<String> = d
+            .events
+            .iter()
+            .map(|e| {
+                format!(
+                    "{} {} with the {:?} hand ({})",
+                    BOX_NAMES[e.box_index],
+                    e.direction,
+                    e.hand,
+                    if e.closer { "closer" } else { "farther" }
+                )
+            })
+            .collect();
+        println!("    {}: {}", i + 1, hits.join("; "));
+    }
+    let c = EventCounts::of(info.demonstrations.iter().flat_map(|d| d.events.iter()));
+    println!(
+        "  event counts: hits h = {:?}, directions d = {:?}, arms a = {:?}, close-far c = {:?}",
+        c.hits, c.directions, c.arms, c.close_far
+    );
+    println!(
+        "  the hidden invariant was {:?}",
+        env.ground_truth().expect("reset")
     );
 
-    let mut renderer = Renderer::new(&scene, 640, 480)?;
+    let mut renderer = Renderer::new(env.scene(), 640, 480)?;
     let overview = Camera::Named("overview".into());
     let still = out.join("scene.png");
-    save_png(&renderer.render(&mut sim, &overview)?, &still)?;
-    println!("  rendered {} (OSMesa, camera `overview`)", still.display());
-
-    let b0 = sim.box_pose(target_box)?.pos;
-    let dist = |h: Hand| {
-        let s = sim.shoulder_position(h);
-        ((s[0] - b0[0]).powi(2) + (s[1] - b0[1]).powi(2) + (s[2] - b0[2]).powi(2)).sqrt()
-    };
-    let hand = if dist(Hand::Right) <= dist(Hand::Left) {
-        Hand::Right
-    } else {
-        Hand::Left
-    };
-    // Push forward (+x, the paper's d1): from above 10 cm behind the box, through the paper's
-    // three points X_O - C, X_O, X_O + C, then lift.
-    let points = [
-        [b0[0] - C, b0[1], b0[2] + 0.10],
-        [b0[0] - C, b0[1], b0[2]],
-        b0,
-        [b0[0] + C, b0[1], b0[2]],
-        [b0[0] + C, b0[1], b0[2] + 0.10],
-    ];
-    let mut planner = ReachPlanner::new(&scene, hand, true)?;
-    let traj = planner.plan(&REST_POSTURE, &points, 0.7)?;
+    save_png(&renderer.render(env.simulation_mut(), &overview)?, &still)?;
     println!(
-        "  planned a push of {} with the {hand:?} hand: 5 points, {:.1} s (QP IK, Clarabel)",
-        BOX_NAMES[target_box],
-        traj.duration()
+        "  rendered the reproduction scene (boxes shuffled) to {}",
+        still.display()
     );
 
-    let gif_path = out.join("push.gif");
+    // The oracle's reproduction, filmed.
+    let mut oracle = OracleAgent::new(&env)?;
+    oracle.observe(&env, &info, &first)?;
+    let gif_path = out.join("reproduction.gif");
     let mut gif = GifWriter::create(&gif_path, 320, 240, GIF_FPS)?;
-    let mut small = Renderer::new(&scene, 320, 240)?;
-    sim.start_recording(Recorder::new());
-    let dt = sim.control_dt();
-    let steps = ((traj.duration() + 0.6) / dt).ceil() as usize;
-    let bar = ProgressBar::new(steps as u64).with_style(
-        ProgressStyle::with_template("  simulating {bar:30} {pos}/{len} control steps")
+    let mut small = Renderer::new(env.scene(), 320, 240)?;
+    let bar = ProgressBar::new(env.horizon() as u64).with_style(
+        ProgressStyle::with_template("  reproducing {bar:30} {pos}/{len} control steps")
             .expect("valid template"),
     );
-    let mut first_contact = None;
-    for k in 0..steps {
-        let (q, qd, qdd) = traj.sample(k as f64 * dt);
-        let outcome = sim.step(Command::Track(JointReference {
-            q: &q,
-            qd: Some(&qd),
-            qdd: Some(&qdd),
-        }))?;
-        anyhow::ensure!(
-            outcome.diverged.is_none(),
-            "the physics diverged: {:?}",
-            outcome.diverged
-        );
-        if first_contact.is_none() && sim.hand_box_contacts()[hand.index()][target_box] {
-            first_contact = Some(sim.time());
-        }
-        if k % 4 == 0 {
-            gif.push(&small.render(&mut sim, &overview)?)?;
-        }
+    let mut obs = first;
+    let score = loop {
+        let step = env.step(&oracle.act(&env, &obs)?)?;
         bar.inc(1);
-    }
+        if env.horizon() > 0 && bar.position() % 4 == 0 {
+            gif.push(&small.render(env.simulation_mut(), &overview)?)?;
+        }
+        obs = step.observation;
+        if step.terminated || step.truncated {
+            break step.info.score.expect("scored at the end");
+        }
+    };
     bar.finish_and_clear();
     let frames = gif.frames();
     gif.finish()?;
-    let rec = sim.finish_recording().expect("recording was started");
-    let b1 = sim.box_pose(target_box)?.pos;
-    let moved = ((b1[0] - b0[0]).powi(2) + (b1[1] - b0[1]).powi(2)).sqrt();
     println!(
-        "  simulated {:.2} s ({} physics steps of 2 ms, tracked at 100 Hz)",
-        sim.time(),
-        sim.steps()
+        "  wrote {} ({frames} frames) of the oracle's reproduction",
+        gif_path.display()
     );
-    match first_contact {
-        Some(t) => println!(
-            "  the {hand:?} hand first touched {} at t = {t:.2} s",
-            BOX_NAMES[target_box]
-        ),
-        None => println!(
-            "  the {hand:?} hand never touched {}",
-            BOX_NAMES[target_box]
-        ),
-    }
+    println!("  error of the invariant (Table 1's normalised cost, %), lower is better:");
     println!(
-        "  {} moved {:.1} cm: ({:.3}, {:.3}) -> ({:.3}, {:.3}) m",
-        BOX_NAMES[target_box],
-        100.0 * moved,
-        b0[0],
-        b0[1],
-        b1[0],
-        b1[1]
+        "    oracle (knows the invariant)      {:6.1} %  {:?}",
+        score.error_percent, score.terms
     );
-    for (b, name) in BOX_NAMES.iter().enumerate() {
-        if b != target_box {
-            let p0 = [rec.box_pos[[0, b, 0]], rec.box_pos[[0, b, 1]]];
-            let p1 = sim.box_pose(b)?.pos;
-            let d = ((p1[0] - p0[0]).powi(2) + (p1[1] - p0[1]).powi(2)).sqrt();
-            println!("  {name} moved {:.1} cm", 100.0 * d);
-        }
-    }
+    let mut replay = ReplayAgent::default();
+    let r = run_episode(&mut env, &mut replay, seed, ResetOptions::default())?;
     println!(
-        "  recorded {} box samples at 60 Hz and {} joint/hand samples at 100 Hz",
-        rec.box_time.len(),
-        rec.joint_time.len()
+        "    replay demonstration 1's joints   {:6.1} %  {:?}",
+        r.score.error_percent, r.score.terms
     );
-    println!("  wrote {} ({frames} frames)", gif_path.display());
+    let mut idle = DoNothingAgent::default();
+    let r = run_episode(&mut env, &mut idle, seed, ResetOptions::default())?;
+    println!(
+        "    do nothing                        {:6.1} %  {:?}",
+        r.score.error_percent, r.score.terms
+    );
     Ok(())
 }

@@ -2,6 +2,7 @@
 
 mod bench;
 mod demo;
+mod demonstrate;
 mod render;
 
 use std::path::PathBuf;
@@ -37,14 +38,31 @@ enum Cmd {
         #[arg(long)]
         scene: Option<PathBuf>,
     },
-    /// The main demonstration: render the scene, push a box, report what happened.
+    /// The main demonstration: five demonstrations of a hidden strategy, their events, and the
+    /// reproduction scored for reference imitators (pictures in --out).
     Demo {
         /// Directory for the pictures.
         #[arg(long, default_value = "out/demo")]
         out: PathBuf,
-        /// Which box to push (0 green, 1 pink, 2 blue).
+        /// Task id or TOML file.
+        #[arg(long, default_value = "discover")]
+        task: String,
+        /// Seed.
         #[arg(long, default_value_t = 1)]
-        target_box: usize,
+        seed: u64,
+    },
+    /// Run the demonstrator and write its demonstrations (arrays and events) to a .npz.
+    Demonstrate {
+        /// Task id (box-goal, box-sequence, box-direction, hand-choice, hand-closest,
+        /// gesture-letters, discover) or a task TOML file.
+        #[arg(long)]
+        task: String,
+        /// Seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output .npz.
+        #[arg(long, default_value = "demos.npz")]
+        out: PathBuf,
     },
     /// Benchmarks, printed as one JSON object.
     Bench {
@@ -61,6 +79,8 @@ enum Cmd {
 enum BenchKind {
     /// Raw mj_step vs Simulation::step, and OSMesa frames per second.
     Step,
+    /// Env reset time, step rate vs raw physics, VecEnv scaling at N = 1, 2, 4, 8.
+    Env,
     /// Baum-Welch and Viterbi against hmmlearn (when installed), paper-sized and large.
     Hmm,
     /// QP IK ticks (in place, rebuilt) vs the pseudo-inverse at 7, 10, 17 DOF; mink if found.
@@ -77,10 +97,12 @@ fn main() -> ExitCode {
             out,
             scene,
         } => render::run(&camera, width, height, &out, scene.as_deref()),
-        Cmd::Demo { out, target_box } => demo::run(&out, target_box),
+        Cmd::Demo { out, task, seed } => demo::run(&out, &task, seed),
+        Cmd::Demonstrate { task, seed, out } => demonstrate::run(&task, seed, &out),
         Cmd::Bench { what, json: _ } => {
             let value = match what {
                 BenchKind::Step => bench::step::run(),
+                BenchKind::Env => bench::env::run(),
                 BenchKind::Hmm => bench::hmm::run(),
                 BenchKind::Ik => bench::ik::run(),
             };

@@ -1,0 +1,49 @@
+//! `imitgym demonstrate`: the five demonstrations of a task and seed, to a .npz.
+
+use std::path::Path;
+
+use imitgym_env::{Env, EnvConfig, ResetOptions, write_npz};
+
+/// Runs the demonstrator for `task` and `seed` and writes `out`.
+pub fn run(task: &str, seed: u64, out: &Path) -> anyhow::Result<()> {
+    let mut env = Env::new(&EnvConfig::new(task))?;
+    let spinner = indicatif::ProgressBar::new_spinner()
+        .with_message(format!("demonstrating {task} (seed {seed})"));
+    spinner.enable_steady_tick(std::time::Duration::from_millis(120));
+    let (_, info) = env.reset(Some(seed), ResetOptions::default())?;
+    spinner.finish_and_clear();
+    let meta = serde_json::json!({
+        "task": info.task,
+        "seed": seed,
+        "demonstrations": info.demonstrations.len(),
+        "box_names": imitgym_sim::BOX_NAMES,
+        "joint_names": imitgym_sim::JOINT_NAMES,
+        "box_rate_hz": imitgym_sim::BOX_RATE_HZ,
+        "joint_rate_hz": imitgym_sim::JOINT_RATE_HZ,
+        "events_columns": ["start", "end", "box", "direction", "hand", "closer", "dx", "dy"],
+        "pushes_columns": ["box", "direction", "hand", "closer"],
+    });
+    write_npz(out, &info.demonstrations, &meta.to_string())?;
+    println!(
+        "wrote {} ({} demonstrations of {task}, seed {seed})",
+        out.display(),
+        info.demonstrations.len()
+    );
+    for (i, d) in info.demonstrations.iter().enumerate() {
+        let hits: Vec<String> = d
+            .events
+            .iter()
+            .map(|e| {
+                format!(
+                    "{} {} {:?} hand{}",
+                    imitgym_sim::BOX_NAMES[e.box_index],
+                    e.direction,
+                    e.hand,
+                    if e.closer { " (closer)" } else { " (farther)" }
+                )
+            })
+            .collect();
+        println!("  demonstration {}: {}", i + 1, hits.join("; "));
+    }
+    Ok(())
+}
