@@ -85,7 +85,7 @@ pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
     let score = loop {
         let step = env.step(&oracle.act(&env, &obs)?)?;
         bar.inc(1);
-        if env.horizon() > 0 && bar.position() % 4 == 0 {
+        if bar.position().is_multiple_of(4) {
             gif.push(&small.render(env.simulation_mut(), &overview)?)?;
         }
         obs = step.observation;

@@ -99,6 +99,16 @@ impl std::fmt::Debug for Demonstrator {
     }
 }
 
+/// A candidate push: which box, which way, which hand.
+pub type Candidate = (usize, Direction, Hand);
+
+/// Chooses candidate pushes for push number `k`, given where the boxes are, in order of
+/// preference.
+pub type Chooser<'a> = dyn FnMut(usize, &[[f64; 3]; N_BOXES]) -> Vec<Candidate> + 'a;
+
+/// What [`Demonstrator::execute_pushes`] did: the pushes, and the joint targets it sent.
+pub type Executed = (Vec<Push>, Vec<[f64; N_JOINTS]>);
+
 /// Every push (box, direction, hand) that shows `invariant` as push number `k` of a
 /// demonstration, for boxes at `boxes`, in a fixed order (box, then direction, then hand).
 pub fn candidate_pushes(
@@ -106,9 +116,9 @@ pub fn candidate_pushes(
     k: usize,
     boxes: &[[f64; 3]; N_BOXES],
     shoulders: &[[f64; 3]; 2],
-) -> Vec<(usize, Direction, Hand)> {
+) -> Vec<Candidate> {
     let mut all = Vec::new();
-    for b in 0..N_BOXES {
+    for (b, &at) in boxes.iter().enumerate() {
         for d in Direction::ALL {
             for h in Hand::BOTH {
                 let allowed = match *invariant {
@@ -116,7 +126,7 @@ pub fn candidate_pushes(
                     Invariant::Sequence(order) => order.get(k) == Some(&b),
                     Invariant::Direction(t) => d == t,
                     Invariant::Hand(t) => h == t,
-                    Invariant::ClosestHand => is_closer(h, boxes[b], shoulders),
+                    Invariant::ClosestHand => is_closer(h, at, shoulders),
                     Invariant::Letter(_) => false,
                 };
                 if allowed {
@@ -285,9 +295,9 @@ impl Demonstrator {
         &mut self,
         sim: &mut Simulation,
         n_pushes: usize,
-        choose: &mut dyn FnMut(usize, &[[f64; 3]; N_BOXES]) -> Vec<(usize, Direction, Hand)>,
+        choose: &mut Chooser<'_>,
         tracking: Tracking,
-    ) -> Result<Option<(Vec<Push>, Vec<[f64; N_JOINTS]>)>, EnvError> {
+    ) -> Result<Option<Executed>, EnvError> {
         let mut q = REST_POSTURE;
         let mut pushes = Vec::new();
         let mut targets = Vec::new();

@@ -25,7 +25,7 @@ pub use perform::{
 };
 pub use plane::{DrawingPlane, LETTER_HEIGHT, PLANE_DROP, PLANE_FORWARD};
 pub use score::{
-    ACTIVE_SPEED, DTW_BAND, MAX_SEGMENTS, MIN_SEGMENT_SAMPLES, QUANTIZATION_LEVELS, SCORE_POINTS,
+    ACTIVE_SPEED, DTW_BAND, MAX_SEGMENTS, REST_SPEED, MIN_SEGMENT_SAMPLES, QUANTIZATION_LEVELS, SCORE_POINTS,
     SEGMENT_POINTS, SMOOTHING_HALF_WINDOW, active_span, gesture_error_percent, gesture_template,
     joint_speed, level_angle, motion_segments, quantize, segment_points, shape,
     shape_error_percent, smooth,

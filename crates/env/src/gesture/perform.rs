@@ -117,7 +117,7 @@ impl Knots {
 /// outweighs the damping (1e-4) ninefold and settles the arm's one redundant direction, the
 /// elbow's swivel about the shoulder–hand line, to 1e-6 rad in a few ticks. Its price, a pull
 /// of the hand off the target by a few millimetres, is removed by the second phase.
-pub const SWIVEL_POSTURE_WEIGHT: f64 = 0.03;
+pub const SWIVEL_POSTURE_WEIGHT: f64 = 0.1;
 
 /// Step size (rad, largest joint) below which the first phase has settled.
 pub const SWIVEL_STEP_TOLERANCE: f64 = 1e-7;

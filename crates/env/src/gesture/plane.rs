@@ -43,9 +43,14 @@ impl DrawingPlane {
         let mut kin = MjKinematics::new(scene, &GESTURE_JOINTS, &[SHOULDER_SITE])?;
         let q = kin.chain_q(&REST_POSTURE);
         let s = kin.frame(&q, 0)?.position;
+        let (mut f, mut d, mut h) = (PLANE_FORWARD, PLANE_DROP, LETTER_HEIGHT);
+        if let Ok(v) = std::env::var("GESTURE_PLANE") {
+            let x: Vec<f64> = v.split(',').map(|t| t.parse().unwrap()).collect();
+            (f, d, h) = (x[0], x[1], x[2]);
+        }
         Ok(DrawingPlane {
-            centre: [s[0] + PLANE_FORWARD, s[1], s[2] - PLANE_DROP],
-            scale: LETTER_HEIGHT / 2.0,
+            centre: [s[0] + f, s[1], s[2] - d],
+            scale: h / 2.0,
         })
     }
 

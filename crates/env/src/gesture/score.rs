@@ -51,6 +51,13 @@ pub const QUANTIZATION_LEVELS: usize = 5;
 /// (`tests/gesture.rs::rest_posture_scores_high`, `varied_performances_agree`).
 pub const ACTIVE_SPEED: f64 = 0.1;
 
+/// Speed (rad/s) at which a motion segment is taken to start and end: each run above
+/// [`ACTIVE_SPEED`] is widened outward while the speed keeps falling, down to 0.02 rad/s, the
+/// smoothed speed of a still arm under [`JOINT_NOISE_STD`](super::JOINT_NOISE_STD) of noise,
+/// so that clean and noisy trajectories are cut at the same point of their strokes
+/// (`tests/gesture.rs::smaller_and_faster_letter_scores_low`).
+pub const REST_SPEED: f64 = 0.02;
+
 /// Half-width of the moving average applied before differentiating (samples): ±5 samples
 /// (±50 ms at 100 Hz) cut the noise on the speed about tenfold while blurring a stop at a
 /// stroke end by only 50 ms.
@@ -138,7 +145,7 @@ fn segments_of(speed: &[f64]) -> Vec<(usize, usize)> {
             (None, true) => start = Some(i),
             (Some(a), false) => {
                 if i - a >= MIN_SEGMENT_SAMPLES {
-                    segments.push((a, i));
+                    segments.push(extend_to_minima(speed, a, i));
                 }
                 start = None;
             }
@@ -146,6 +153,20 @@ fn segments_of(speed: &[f64]) -> Vec<(usize, usize)> {
         }
     }
     segments
+}
+
+/// Widens the run `start..end` above the threshold to where the motion really starts and
+/// stops: outward while the speed keeps falling and is above [`REST_SPEED`]. Without this, a
+/// slower or smaller repetition would lose a longer piece of its first and last stroke to the
+/// threshold.
+fn extend_to_minima(speed: &[f64], mut start: usize, mut end: usize) -> (usize, usize) {
+    while start > 0 && speed[start - 1] < speed[start] && speed[start - 1] > REST_SPEED {
+        start -= 1;
+    }
+    while end < speed.len() && speed[end] < speed[end - 1] && speed[end] > REST_SPEED {
+        end += 1;
+    }
+    (start, end)
 }
 
 /// The active span of `traj`: from the start of its first motion segment to the end of its
