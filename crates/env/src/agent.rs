@@ -170,6 +170,16 @@ impl Agent for OracleAgent {
         let invariant = env.ground_truth().ok_or(EnvError::NotRunning {
             when: "before reset",
         })?;
+        self.k = 0;
+        if let Invariant::Letter(letter) = invariant {
+            // The nominal letter, from rest.
+            let traj = crate::gesture::reproduction_plan(env.scene(), letter, &REST_POSTURE)?;
+            let steps = (traj.duration() / env.dt()).ceil() as usize;
+            self.targets = (1..=steps)
+                .map(|k| traj.sample(k as f64 * env.dt()).0)
+                .collect();
+            return Ok(());
+        }
         self.scratch.set_state(&env.simulation().state())?;
         let shoulders = info.shoulders;
         let n = if matches!(invariant, Invariant::Sequence(_)) {

@@ -82,6 +82,8 @@ pub struct Demonstration {
     pub pushes: Vec<Push>,
     /// The event segmentation of the recording.
     pub events: Vec<Event>,
+    /// For gestures: the letter's performance, with the four noisy joint recordings.
+    pub gesture: Option<crate::gesture::GestureDemo>,
 }
 
 /// Performs pushes with the reach primitive (QP IK on arm and trunk).
@@ -97,6 +99,24 @@ impl std::fmt::Debug for Demonstrator {
             .field("shoulders", &self.shoulders)
             .finish()
     }
+}
+
+/// One control step toward joint target `to` from the previous target `from`, as an
+/// imitator's `joint_position` action is executed: the reference moves from `from` to `to`
+/// at constant speed over the step (the servo interpolates between 100 Hz commands), so that
+/// a smooth stream of targets is tracked without lag and a constant target is held.
+pub fn step_toward(
+    sim: &mut Simulation,
+    from: &[f64; N_JOINTS],
+    to: &[f64; N_JOINTS],
+) -> Result<imitgym_sim::StepOutcome, EnvError> {
+    let dt = sim.control_dt();
+    let qd: [f64; N_JOINTS] = std::array::from_fn(|i| (to[i] - from[i]) / dt);
+    Ok(sim.step(Command::Track(JointReference {
+        q: from,
+        qd: Some(&qd),
+        qdd: None,
+    }))?)
 }
 
 /// A candidate push: which box, which way, which hand.
@@ -284,6 +304,7 @@ impl Demonstrator {
             layout: layout.clone(),
             pushes,
             events,
+            gesture: None,
         }))
     }
 
@@ -323,6 +344,8 @@ impl Demonstrator {
                 )?;
                 let mut touched = [[false; N_BOXES]; 2];
                 let mut sent = Vec::new();
+                // Every push starts and ends at rest, so the previous target is the rest posture.
+                let mut prev = REST_POSTURE;
                 for (t, settle) in [(&traj, 0.0), (&back, SETTLE_S)] {
                     let dt = sim.control_dt();
                     let steps = ((t.duration() + settle) / dt).ceil() as usize;
@@ -339,8 +362,10 @@ impl Demonstrator {
                             }
                             Tracking::Hold => {
                                 let q = t.sample((s + 1) as f64 * dt).0;
+                                let out = step_toward(sim, &prev, &q)?;
+                                prev = q;
                                 sent.push(q);
-                                sim.step(Command::hold(&q))?
+                                out
                             }
                         };
                         if let Some(div) = outcome.diverged {
@@ -382,6 +407,32 @@ impl Demonstrator {
             }
         }
         Ok(Some((pushes, targets)))
+    }
+
+    /// The `n` demonstrations of a letter: each from rest, with its own amplitude, speed, time
+    /// warp and sensor noise, the boxes left in their nominal places.
+    pub fn demonstrate_gesture(
+        sim: &mut Simulation,
+        letter: crate::gesture::Letter,
+        n: usize,
+        rng: &mut impl Rng,
+    ) -> Result<Vec<Demonstration>, EnvError> {
+        (0..n)
+            .map(|_| {
+                sim.reset();
+                let layout = BoxLayout::nominal();
+                layout.apply(sim)?;
+                let variation = crate::gesture::GestureVariation::sample(rng);
+                let g = crate::gesture::perform(sim, letter, &variation, rng)?;
+                Ok(Demonstration {
+                    recording: g.recording.clone(),
+                    layout,
+                    pushes: Vec::new(),
+                    events: Vec::new(),
+                    gesture: Some(g),
+                })
+            })
+            .collect()
     }
 
     /// The five (or `n`) demonstrations of a manipulation invariant, each in a fresh layout.

@@ -15,13 +15,13 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::EnvError;
-use crate::demonstrator::{Demonstration, Demonstrator};
+use crate::demonstrator::{Demonstration, Demonstrator, step_toward};
 use crate::events::segment;
 use crate::invariant::Invariant;
 use crate::layout::BoxLayout;
 use crate::score::{Score, score_manipulation};
 use crate::spaces::{Action, ActionMode, HAND_TARGET_HIGH, HAND_TARGET_LOW, Observation, Space};
-use crate::task::{ReproductionLayout, StrategyKind, TaskSpec};
+use crate::task::{ReproductionLayout, TaskSpec};
 
 /// Joint speed limit (rad/s) of the `hand_targets` mode's IK tick: a brisk human arm, and slow
 /// enough for the tracker to follow within a control step.
@@ -271,12 +271,12 @@ impl Env {
                 let mut rng = ChaCha8Rng::seed_from_u64(seed);
                 let invariant = Invariant::draw(self.spec.strategy, &mut rng);
                 let demos = match invariant {
-                    Invariant::Letter(_) => {
-                        return Err(EnvError::Option {
-                            name: "task".into(),
-                            reason: "gesture tasks are not wired into the Env yet".into(),
-                        });
-                    }
+                    Invariant::Letter(letter) => Demonstrator::demonstrate_gesture(
+                        &mut self.sim,
+                        letter,
+                        self.spec.demonstrations,
+                        &mut rng,
+                    )?,
                     _ => self.demonstrator.demonstrate(
                         &mut self.sim,
                         &invariant,
@@ -413,8 +413,10 @@ impl Env {
         }
         let outcome = match action {
             Action::JointPosition(a) => {
-                self.q_target = self.denormalize_joint_position(a);
-                self.sim.step(Command::hold(&self.q_target))?
+                let target = self.denormalize_joint_position(a);
+                let out = step_toward(&mut self.sim, &self.q_target, &target)?;
+                self.q_target = target;
+                out
             }
             Action::JointTorque(a) => {
                 let joints = &self.scene.layout().joints;
@@ -442,8 +444,11 @@ impl Env {
                     .qp
                     .step(&mut ik.kin, &chain_q, &t, self.sim.control_dt())?;
                 let next: Vec<f64> = chain_q.iter().zip(&tick.dq).map(|(q, d)| q + d).collect();
-                ik.kin.write_chain_q(&next, &mut self.q_target);
-                self.sim.step(Command::hold(&self.q_target))?
+                let mut target = self.q_target;
+                ik.kin.write_chain_q(&next, &mut target);
+                let out = step_toward(&mut self.sim, &self.q_target, &target)?;
+                self.q_target = target;
+                out
             }
         };
         self.step_count += 1;
@@ -481,11 +486,20 @@ impl Env {
             let p = self.sim.box_pose(b).map(|p| p.pos).unwrap_or([0.0; 3]);
             [p[0] - self.box_start[b][0], p[1] - self.box_start[b][1]]
         });
-        if self.spec.strategy == StrategyKind::S4 {
-            return Err(EnvError::Option {
-                name: "task".into(),
-                reason: "gesture scoring is not wired yet".into(),
-            });
+        if let Invariant::Letter(_) = invariant {
+            // Level 4: the shape of the four recorded joints against the demonstrations', with
+            // amplitude and speed free (see `gesture::gesture_error_percent`).
+            let info = self.info.as_ref().expect("set at reset");
+            let demos: Vec<_> = info
+                .demonstrations
+                .iter()
+                .filter_map(|d| d.gesture.as_ref().map(|g| g.joints.view()))
+                .collect();
+            let imitation = rec
+                .joint_pos
+                .select(ndarray::Axis(1), &crate::gesture::GESTURE_JOINT_INDICES);
+            let e = crate::gesture::gesture_error_percent(&demos, imitation.view());
+            return Ok((Score::from_terms(vec![("shape", e / 100.0)]), events));
         }
         Ok((score_manipulation(&invariant, &events, &disp), events))
     }

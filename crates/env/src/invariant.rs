@@ -5,7 +5,7 @@ use rand::Rng;
 use rand::seq::SliceRandom;
 
 use crate::direction::Direction;
-use crate::gesture_shim::Letter;
+use crate::gesture::Letter;
 use crate::task::StrategyKind;
 
 /// What to imitate.

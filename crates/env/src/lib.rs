@@ -7,7 +7,7 @@ mod env;
 mod error;
 pub mod events;
 mod export;
-mod gesture_shim;
+pub mod gesture;
 pub mod invariant;
 pub mod layout;
 pub mod score;

@@ -32,7 +32,9 @@ impl Space {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ActionMode {
     /// 30 joint targets in [−1, 1], mapped linearly onto each joint's range and tracked by the
-    /// computed-torque controller.
+    /// computed-torque controller; over the 10 ms step the reference moves at constant speed
+    /// from the previous target to this one (a stream of targets is followed without lag, a
+    /// constant target is held).
     #[default]
     JointPosition,
     /// 30 joint torques in [−1, 1], as fractions of each joint's torque limit.

@@ -6,12 +6,13 @@ use imitgym_env::{
     run_to_end,
 };
 
-const TASKS: [&str; 5] = [
+const TASKS: [&str; 6] = [
     "box-goal",
     "box-sequence",
     "box-direction",
     "hand-choice",
     "hand-closest",
+    "gesture-letters",
 ];
 /// Seeds per task for the oracle and the do-nothing agent.
 const SEEDS: u64 = 4;

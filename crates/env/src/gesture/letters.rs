@@ -18,8 +18,9 @@ use crate::EnvError;
 pub const PATH_RESOLUTION: f64 = 50.0;
 
 /// One of the paper's four stylized letters.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-#[derive(serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub enum Letter {
     /// A: up-stroke, down-stroke, back up the right leg, the bar.
     A,
@@ -120,7 +121,12 @@ pub fn letter_strokes(letter: Letter) -> Vec<Vec<[f64; 2]>> {
                 arc([stem, -0.5], [1.3, 0.5], PI / 2.0, -PI / 2.0),
             ]
         }
-        Letter::C => vec![arc([0.1, 0.0], [0.8, 1.0], 50f64.to_radians(), 310f64.to_radians())],
+        Letter::C => vec![arc(
+            [0.1, 0.0],
+            [0.8, 1.0],
+            50f64.to_radians(),
+            310f64.to_radians(),
+        )],
         Letter::D => {
             let stem = -0.6;
             vec![
@@ -154,7 +160,10 @@ pub(crate) fn point_at_length(points: &[[f64; 2]], s: f64) -> [f64; 2] {
         let d = dist(w[0], w[1]);
         if left <= d && d > 0.0 {
             let f = left / d;
-            return [w[0][0] + f * (w[1][0] - w[0][0]), w[0][1] + f * (w[1][1] - w[0][1])];
+            return [
+                w[0][0] + f * (w[1][0] - w[0][0]),
+                w[0][1] + f * (w[1][1] - w[0][1]),
+            ];
         }
         left -= d;
     }
@@ -171,7 +180,10 @@ fn line(from: [f64; 2], to: [f64; 2]) -> Vec<[f64; 2]> {
     (0..=n)
         .map(|k| {
             let f = k as f64 / n as f64;
-            [from[0] + f * (to[0] - from[0]), from[1] + f * (to[1] - from[1])]
+            [
+                from[0] + f * (to[0] - from[0]),
+                from[1] + f * (to[1] - from[1]),
+            ]
         })
         .collect()
 }
@@ -184,7 +196,10 @@ fn arc(centre: [f64; 2], radii: [f64; 2], a0: f64, a1: f64) -> Vec<[f64; 2]> {
     (0..=n)
         .map(|k| {
             let a = a0 + (a1 - a0) * k as f64 / n as f64;
-            [centre[0] + radii[0] * a.cos(), centre[1] + radii[1] * a.sin()]
+            [
+                centre[0] + radii[0] * a.cos(),
+                centre[1] + radii[1] * a.sin(),
+            ]
         })
         .collect()
 }

@@ -21,14 +21,15 @@ mod variation;
 pub use letters::{Letter, letter_path, letter_strokes};
 pub use perform::{
     APPROACH_KNOTS, APPROACH_TIME, BASE_DURATION, GestureDemo, KNOT_SPACING, LETTER_KNOT_TOLERANCE,
-    MAX_KNOT_ERROR, MIN_STROKE_KNOTS, SETTLE_TIME, perform, plan_gesture, reproduction_plan,
+    MAX_KNOT_ERROR, MIN_STROKE_KNOTS, SETTLE_TIME, SWIVEL_MAX_TICKS, SWIVEL_POSTURE_WEIGHT,
+    SWIVEL_STEP_TOLERANCE, perform, plan_gesture, reproduction_plan,
 };
 pub use plane::{DrawingPlane, LETTER_HEIGHT, PLANE_DROP, PLANE_FORWARD};
 pub use score::{
-    ACTIVE_SPEED, DTW_BAND, MAX_SEGMENTS, REST_SPEED, MIN_SEGMENT_SAMPLES, QUANTIZATION_LEVELS, SCORE_POINTS,
-    SEGMENT_POINTS, SMOOTHING_HALF_WINDOW, active_span, gesture_error_percent, gesture_template,
-    joint_speed, level_angle, motion_segments, quantize, segment_points, shape,
-    shape_error_percent, smooth,
+    ACTIVE_SPEED, DTW_BAND, MAX_SEGMENTS, MIN_RELATIVE_RANGE, MIN_SEGMENT_SAMPLES,
+    QUANTIZATION_LEVELS, REST_SPEED, SCORE_POINTS, SEGMENT_POINTS, SMOOTHING_HALF_WINDOW,
+    active_span, gesture_error_percent, gesture_template, joint_speed, level_angle,
+    motion_segments, quantize, segment_points, shape, shape_error_percent, smooth,
 };
 pub use variation::{
     AMPLITUDE_SPREAD, GestureVariation, JOINT_NOISE_STD, MAX_AMPLITUDE, MAX_SPEED, MAX_WARP,

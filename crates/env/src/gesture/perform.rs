@@ -2,8 +2,8 @@
 //! the plan an oracle imitator can follow to draw the nominal letter.
 
 use imitgym_ik::{
-    DampingTask, IkProblem, IkStatus, StepStatus, JointPositionLimit, Kinematics, PositionTask, PostureTask,
-    QpIk, QpIkOptions, VelocityLimit,
+    DampingTask, IkProblem, IkStatus, JointPositionLimit, Kinematics, PositionTask, PostureTask,
+    QpIk, QpIkOptions, StepStatus, VelocityLimit,
 };
 use imitgym_sim::{
     IK_MAX_JOINT_VELOCITY, JointTrajectory, KNOT_MAX_ITERATIONS, KNOT_TOLERANCE, MjKinematics,
@@ -19,10 +19,10 @@ use super::variation::{GestureVariation, standard_normal, warp_time};
 use super::{GESTURE_JOINT_INDICES, GESTURE_JOINTS};
 use crate::EnvError;
 
-/// Duration of one letter at speed 1 (s). About what a person takes to draw a 22 cm capital
-/// in the air; it gives hand speeds of 0.2–0.5 m/s, which the tracking controller follows
-/// within a few millimetres (`tests/gesture.rs::hand_draws_in_the_plane`). Each stroke gets a
-/// share proportional to its length.
+/// Duration of one letter at speed 1 (s), shared among its strokes in proportion to their
+/// lengths. About what a person takes to draw an 18 cm capital in the air: the pen moves 0.4
+/// to 0.6 m at up to 0.35 m/s, which the tracking controller follows within a millimetre
+/// (`tests/gesture.rs::hand_draws_the_letter_in_the_plane`).
 pub const BASE_DURATION: f64 = 3.0;
 
 /// Duration of the move from the starting posture to the letter's first point (s), a straight
@@ -42,7 +42,7 @@ pub const SETTLE_TIME: f64 = 0.3;
 /// Mean spacing of the IK knots along a stroke (m at amplitude 1). Knots are spaced evenly in
 /// time over each stroke's minimum-jerk profile, so they are closer at the stroke ends; at
 /// 1 cm (≤ 1.9 cm at peak speed) the cubic joint-space interpolation between knots keeps the
-/// hand on the letter within about a millimetre (`tests/gesture.rs::hand_draws_in_the_plane`).
+/// hand on the letter within about a millimetre (`tests/gesture.rs::hand_draws_the_letter_in_the_plane`).
 pub const KNOT_SPACING: f64 = 0.01;
 
 /// Fewest knots on a stroke, however short.
@@ -114,15 +114,23 @@ impl Knots {
 
 /// Weight of the rest-posture pull in the first phase of a letter knot's IK (see
 /// [`plan_gesture`]): 0.03, so that the posture term (0.03² = 9e-4 on the Hessian's diagonal)
-/// outweighs the damping (1e-4) ninefold and settles the arm's one redundant direction, the
-/// elbow's swivel about the shoulder–hand line, to 1e-6 rad in a few ticks. Its price, a pull
-/// of the hand off the target by a few millimetres, is removed by the second phase.
-pub const SWIVEL_POSTURE_WEIGHT: f64 = 0.1;
+/// outweighs the damping (1e-4) ninefold and the arm's one redundant direction, the elbow's
+/// swivel about the shoulder–hand line, settles at the posture optimum within a few ticks.
+/// Its price, a pull of the hand off the target (the second phase then moves the joints by
+/// up to 5 mrad), is removed by the second phase. Much larger weights make that correction,
+/// which follows the iterations' path, large enough to bring the path dependence back (at 0.1
+/// a letter drawn at 80 % amplitude scored 6 % instead of 4 % while this was chosen);
+/// `tests/gesture.rs::smaller_and_faster_letter_scores_low` measures the outcome.
+pub const SWIVEL_POSTURE_WEIGHT: f64 = 0.03;
 
-/// Step size (rad, largest joint) below which the first phase has settled.
+/// Step size (rad, largest joint) below which the first phase has settled. The phase contracts
+/// the remaining error about tenfold a tick, so what is left after it is ~1e-8 rad, whatever
+/// the seed (`letter_knots_do_not_depend_on_the_seed` below).
 pub const SWIVEL_STEP_TOLERANCE: f64 = 1e-7;
 
-/// Tick budget of the first phase (it needs about 10 from the previous knot, 60 from rest).
+/// Tick budget of the first phase: it takes 5–7 ticks from the previous knot and 13 from the
+/// rest posture; 200 only bounds the work if it does not settle (the second phase still
+/// reaches the target then).
 pub const SWIVEL_MAX_TICKS: usize = 200;
 
 /// The 4-joint IK of the right arm (wrist joints held where the start posture has them).
@@ -185,20 +193,25 @@ impl ArmIk {
         tolerance: f64,
         what: &dyn Fn() -> String,
     ) -> Result<(), EnvError> {
-        let sol =
-            self.ik
-                .solve_to(&mut self.kin, &[target], q, tolerance, KNOT_MAX_ITERATIONS)?;
+        let sol = self
+            .ik
+            .solve_to(&mut self.kin, &[target], q, tolerance, KNOT_MAX_ITERATIONS)?;
         if sol.status != IkStatus::Converged && sol.residual > MAX_KNOT_ERROR {
-            return Err(out_of_reach(what, target, &format!("{:?}", sol.status), sol.residual));
+            return Err(out_of_reach(
+                what,
+                target,
+                &format!("{:?}", sol.status),
+                sol.residual,
+            ));
         }
         *q = sol.q;
         Ok(())
     }
 
     /// A letter knot: the arm posture for `target` as a function of `target` alone, whatever
-    /// the seed `q` (updated in place) as long as it is near: first the swivel phase settles
-    /// the redundancy at the rest-posture-weighted optimum, then the reach problem removes the
-    /// posture's pull on the hand to [`LETTER_KNOT_TOLERANCE`].
+    /// the seed `q` (updated in place): first the swivel phase settles the redundancy at the
+    /// rest-posture-weighted optimum, then the reach problem removes the posture's pull on the
+    /// hand to [`LETTER_KNOT_TOLERANCE`].
     fn letter_knot(
         &mut self,
         q: &mut Vec<f64>,
@@ -210,7 +223,12 @@ impl ArmIk {
             let step = self.swivel.step(&mut self.kin, q, &[target], dt)?;
             if step.status != StepStatus::Solved {
                 let residual = step.residual;
-                return Err(out_of_reach(what, target, &format!("{:?}", step.status), residual));
+                return Err(out_of_reach(
+                    what,
+                    target,
+                    &format!("{:?}", step.status),
+                    residual,
+                ));
             }
             for (qi, dqi) in q.iter_mut().zip(&step.dq) {
                 *qi += dqi;
@@ -224,7 +242,12 @@ impl ArmIk {
     }
 }
 
-fn out_of_reach(what: &dyn Fn() -> String, target: Vector3<f64>, status: &str, residual: f64) -> EnvError {
+fn out_of_reach(
+    what: &dyn Fn() -> String,
+    target: Vector3<f64>,
+    status: &str,
+    residual: f64,
+) -> EnvError {
     EnvError::Demonstrator {
         what: what(),
         reason: format!(
@@ -263,9 +286,7 @@ fn plan(
     let strokes = letter_strokes(letter);
     let world = |uv: [f64; 2]| Vector3::from(plane.to_world(uv, variation.amplitude));
 
-    // The letter's knots are a function of the hand position only (see `ArmIk::letter_knot`),
-    // so that the elbow's swivel does not drift along the path by an amount that depends on
-    // its length, which would make the joint-space shape depend on the amplitude.
+    // The letter's knots are a function of the hand position only (see `ArmIk::letter_knot`).
     let from = arm.hand(&q)?;
     let mut knot_q = q.clone();
     let first = arm.letter_knot(&mut knot_q, world(strokes[0][0]), &what)?;
@@ -311,6 +332,20 @@ fn plan(
 /// ([`APPROACH_TIME`]), a rest ([`SETTLE_TIME`]), the letter drawn with `variation` (its
 /// `noise_std` is ignored: noise is the sensor's, not the arm's). Joints other than the four
 /// of [`GESTURE_JOINTS`] keep their `start_q` values.
+///
+/// The letter is drawn on the [`DrawingPlane`] scaled by `variation.amplitude` about its
+/// centre. Each stroke is timed with a minimum-jerk profile along its length over its share of
+/// [`BASE_DURATION`]` / speed`, the whole schedule warped by [`warp_time`], the pen at rest at
+/// every stroke end; knots are placed about every [`KNOT_SPACING`] and solved by the 4-joint
+/// QP IK (Clarabel) in two phases: a strong pull toward [`REST_POSTURE`]
+/// ([`SWIVEL_POSTURE_WEIGHT`]) settles the elbow's swivel, then the reach problem of the sim
+/// crate (the faint pull) takes the hand onto the point to [`LETTER_KNOT_TOLERANCE`]. The
+/// arm's posture on the letter is thus a function of the hand's position alone: solved from
+/// the previous knot with the faint pull only, the swivel drifts along the path by an amount
+/// that grows with the letter's size, and the joint-space shape would depend on the amplitude
+/// (knots jumped by 0.1 rad when solved from a fixed seed instead).
+///
+/// [`warp_time`]: super::warp_time
 ///
 /// # Errors
 /// [`EnvError::Option`] for a variation out of range, [`EnvError::Sim`] for a non-finite
@@ -367,7 +402,13 @@ pub fn perform(
         what: format!("gesture-letters: letter {letter}"),
         reason: format!("the physics diverged during the {part}"),
     };
-    if planned.approach.trajectory()?.follow(sim, 0.0)?.diverged.is_some() {
+    if planned
+        .approach
+        .trajectory()?
+        .follow(sim, 0.0)?
+        .diverged
+        .is_some()
+    {
         return Err(diverged("approach"));
     }
     sim.start_recording(Recorder::new());
@@ -391,4 +432,33 @@ pub fn perform(
         letter,
         variation: *variation,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn letter_knots_do_not_depend_on_the_seed() {
+        let scene = Scene::builtin().unwrap();
+        let mut arm = ArmIk::new(&scene, &REST_POSTURE).unwrap();
+        let plane = DrawingPlane::for_scene(&scene).unwrap();
+        let what = || "test".to_string();
+        let rest: Vec<f64> = GESTURE_JOINT_INDICES
+            .iter()
+            .map(|&i| REST_POSTURE[i])
+            .collect();
+        for uv in [[0.0, 0.0], [0.6, -0.8], [-0.7, 0.9]] {
+            let target = Vector3::from(plane.to_world(uv, 1.0));
+            let mut from_rest = rest.clone();
+            let a = arm.letter_knot(&mut from_rest, target, &what).unwrap();
+            let mut from_elsewhere: Vec<f64> = rest.iter().map(|v| v + 0.1).collect();
+            let b = arm.letter_knot(&mut from_elsewhere, target, &what).unwrap();
+            for (x, y) in a.iter().zip(&b) {
+                assert!((x - y).abs() < 1e-5, "{uv:?}: {a:?} vs {b:?}");
+            }
+            let hand = arm.hand(&from_rest).unwrap();
+            assert!((hand - target).norm() <= LETTER_KNOT_TOLERANCE);
+        }
+    }
 }

@@ -7,21 +7,29 @@ use super::GESTURE_JOINTS;
 use crate::EnvError;
 
 /// Distance of the drawing plane in front of the right shoulder (m, along +x). With the
-/// 0.26 m upper arm and the 0.38 m forearm-and-hand the arm reaches 0.63 m; 0.40 m keeps the
-/// elbow bent (away from the stretched-arm singularity) over the whole letter and the hand in
-/// front of the table's front edge region where a person draws in the air
-/// (`tests/gesture.rs::hand_draws_in_the_plane`).
+/// 0.26 m upper arm and the 0.38 m forearm-and-hand (wrist at rest) the arm reaches 0.63 m;
+/// at 0.40 m the elbow stays bent by 1.6–1.8 rad over the whole letter, far from the
+/// stretched-arm singularity and from the joint limits, and the hand is over the table, where
+/// the robot looks. 0.35 and 0.45 m scored alike while this was chosen
+/// (`tests/gesture.rs::hand_draws_the_letter_in_the_plane`).
 pub const PLANE_FORWARD: f64 = 0.40;
 
-/// Height of the drawing plane's centre below the right shoulder (m): chest height, 0.26 m
-/// above the table top, so that the largest letter ([`MAX_AMPLITUDE`](super::MAX_AMPLITUDE))
-/// stays 10 cm above the table (`tests/gesture.rs::hand_draws_in_the_plane`).
-pub const PLANE_DROP: f64 = 0.15;
+/// Height of the drawing plane's centre below the right shoulder (m): chest height (z = 1.31 m
+/// in the built-in scene, 0.36 m above the table top, so that the largest letter,
+/// [`MAX_AMPLITUDE`](super::MAX_AMPLITUDE), stays 24 cm above it). A plane at the shoulder's
+/// height brings the top of the letters near the shoulder's flexion limit, and one 0.25 m or
+/// more below it near the abduction limit: both made the joint-space shape depend strongly on
+/// the amplitude while this was chosen (`tests/gesture.rs::hand_draws_the_letter_in_the_plane`,
+/// `smaller_and_faster_letter_scores_low`).
+pub const PLANE_DROP: f64 = 0.10;
 
-/// Height of a letter at amplitude 1 (m): the unit square's 2 units of `v`. 22 cm, the size
-/// of a letter drawn in the air with the forearm (the paper does not give it). Width uses the
-/// same scale, so the letters are at most 20 cm wide.
-pub const LETTER_HEIGHT: f64 = 0.22;
+/// Height of a letter at amplitude 1 (m): the unit square's 2 units of `v`. The paper does not
+/// give it; 18 cm is a letter drawn in the air with the forearm. The arm's kinematics is
+/// nonlinear, so a letter drawn smaller is not the same shape in joint space, and the more so
+/// the larger the letter: at 80 % amplitude A scores about 4 % at 18 cm and 5 % at 22 cm
+/// (`tests/gesture.rs::smaller_and_faster_letter_scores_low`). Width uses the same scale, so
+/// the letters are at most 15 cm wide.
+pub const LETTER_HEIGHT: f64 = 0.18;
 
 /// The robot-side site the plane is placed relative to.
 const SHOULDER_SITE: &str = "r_shoulder";
@@ -43,14 +51,9 @@ impl DrawingPlane {
         let mut kin = MjKinematics::new(scene, &GESTURE_JOINTS, &[SHOULDER_SITE])?;
         let q = kin.chain_q(&REST_POSTURE);
         let s = kin.frame(&q, 0)?.position;
-        let (mut f, mut d, mut h) = (PLANE_FORWARD, PLANE_DROP, LETTER_HEIGHT);
-        if let Ok(v) = std::env::var("GESTURE_PLANE") {
-            let x: Vec<f64> = v.split(',').map(|t| t.parse().unwrap()).collect();
-            (f, d, h) = (x[0], x[1], x[2]);
-        }
         Ok(DrawingPlane {
-            centre: [s[0] + f, s[1], s[2] - d],
-            scale: h / 2.0,
+            centre: [s[0] + PLANE_FORWARD, s[1], s[2] - PLANE_DROP],
+            scale: LETTER_HEIGHT / 2.0,
         })
     }
 

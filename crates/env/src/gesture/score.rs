@@ -3,33 +3,43 @@
 //!
 //! # The score
 //!
-//! The invariant of the gesture task is the letter's shape in joint space; the amplitude and
-//! the speed are free (Section 5: the HMM encoding "is normalized in time and amplitude. This
-//! allows us to vary the amplitude and speed of the gesture at will"). The score is therefore a
-//! distance between *shapes*:
+//! The invariant of the gesture task is the letter's shape in joint space; amplitude, speed
+//! and pacing are free (Section 5: the HMM encoding "is normalized in time and amplitude. This
+//! allows us to vary the amplitude and speed of the gesture at will"). The score is a distance
+//! between *shapes*, [`gesture_error_percent`]:
 //!
-//! 1. **Motion.** The joint speed is the norm over the joints of the velocity of the trajectory
-//!    smoothed over ±[`SMOOTHING_HALF_WINDOW`] samples. A trajectory whose speed never exceeds
-//!    [`ACTIVE_SPEED`] has no motion. Runs of samples above it, at least
-//!    [`MIN_SEGMENT_SAMPLES`] long, are its motion segments.
-//! 2. **Shape.** A stretch of trajectory is resampled at [`SCORE_POINTS`] equal time steps
-//!    from its start to its end (so duration, i.e. speed, is free), each joint's mean is
-//!    removed, and the whole is divided by its RMS over all joints and points (so amplitude
-//!    is free). One scale for all joints, rather than one per joint, keeps the joints' relative
-//!    amplitudes, which are part of the letter's shape (the aspect ratio, the bowl's width),
-//!    and keeps an almost still joint from being blown up to full size by its noise.
-//! 3. **Template.** A demonstration's stretch is its *active span*, from its first to its
-//!    last moving sample. The template is the mean of the demonstrations' shapes,
-//!    renormalised to unit RMS.
-//! 4. **Error.** For a shape `S`, `100 · min(1, mean|T − S| / mean|T|)` percent, the means over
-//!    every joint and point. 0 is the template itself; an unrelated or a still trajectory is
-//!    near 100 (for independent signals of equal RMS the ratio is about √2, clipped to 1).
-//! 5. **Imitation.** The imitation is a whole episode: it may contain an approach to the
+//! 1. **Motion.** The trajectory is [`smooth`]ed over ±[`SMOOTHING_HALF_WINDOW`] samples; its
+//!    [`joint_speed`] is the norm over the joints of the smoothed velocity. Runs of at least
+//!    [`MIN_SEGMENT_SAMPLES`] samples faster than [`ACTIVE_SPEED`], each widened to where its
+//!    speed stops falling or reaches [`REST_SPEED`], are its [`motion_segments`]. None: no
+//!    motion.
+//! 2. **Shape.** A stretch of the smoothed trajectory is resampled at [`SCORE_POINTS`] equal
+//!    time steps from its start to its end (so its duration, i.e. the speed, is free); each
+//!    joint is centred on its mid-range and divided by its half-range (so the amplitude is
+//!    free), a joint moving less than [`MIN_RELATIVE_RANGE`] of the most-moving one being
+//!    divided by that fraction of its half-range instead. Per-joint ranges, as the paper's
+//!    per-joint HMMs normalise, absorb most of the arm's kinematic nonlinearity (a letter drawn
+//!    smaller does not shrink every joint by the same factor); ranges rather than means and
+//!    standard deviations, because they do not depend on the pacing.
+//! 3. **Template.** A demonstration's stretch is its [`active_span`], from its first motion
+//!    segment's start to its last one's end. The [`gesture_template`] is the mean of the
+//!    demonstrations' shapes, normalised again.
+//! 4. **Error.** [`shape_error_percent`]: the mean L1 distance between the template and a
+//!    shape along their best alignment in time (dynamic time warping within ±[`DTW_BAND`] of
+//!    the length, so that uneven pacing is free but the strokes must come in their order at
+//!    about their share of the letter), relative to the template's mean L1 norm, as
+//!    `100 · min(1, ·)`. 0 is the template itself; an unrelated or mirrored motion is near 100.
+//! 5. **Imitation.** The imitation is a whole episode: it may hold an approach to the
 //!    letter's first point, the letter, a return to rest. Its candidate stretches are the
-//!    unions of consecutive motion segments (from the start of one to the end of a later one,
-//!    or the same one); its error is the least over them. An imitator must therefore come to
-//!    rest (speed below [`ACTIVE_SPEED`]) before and after the letter, as the demonstrator
-//!    does, for the letter to be scored on its own. No motion scores 100.
+//!    unions of consecutive motion segments (from the start of one to the end of the same or a
+//!    later one); its error is the least over them. An imitator must therefore come to rest
+//!    (speed below [`ACTIVE_SPEED`]) before and after the letter, as the demonstrator does, for
+//!    the letter to be scored on its own. No motion scores 100.
+//!
+//! The paper's own metric J₄ = Σₙ |θᵢₙ − θ′ᵢₙ| compares the N = 7 points at fixed times
+//! directly; the paper notes that this fixed segmentation distorts the trajectories (Section
+//! 5). The score keeps its normalisation in time and amplitude but aligns in time, so that the
+//! demonstrator's pacing, which is not the invariant, does not count as an error.
 
 use ndarray::{Array2, ArrayView1, ArrayView2};
 
@@ -44,10 +54,10 @@ pub const SEGMENT_POINTS: usize = 7;
 pub const QUANTIZATION_LEVELS: usize = 5;
 
 /// Joint speed (rad/s, norm over the joints of the smoothed velocity) above which a trajectory
-/// is moving. The letters' joint speeds peak at 0.5–1.5 rad/s (at speed 0.8); with
-/// [`JOINT_NOISE_STD`](super::JOINT_NOISE_STD) = 3 mrad the smoothed speed of a still arm is
-/// about 0.02 rad/s, 5 times lower; 0.1 rad/s is also low enough that only the first and last
-/// few percent of each minimum-jerk stroke fall below it
+/// is moving. The letters' joint speeds peak at 0.5–0.9 rad/s at speed 1 (0.4 at the slowest
+/// repetition); with [`JOINT_NOISE_STD`](super::JOINT_NOISE_STD) = 3 mrad the smoothed speed of
+/// a still arm is about 0.02 rad/s, 5 times lower, so noise never starts a segment, and the
+/// pen's stops at the corners still split a letter into its strokes
 /// (`tests/gesture.rs::rest_posture_scores_high`, `varied_performances_agree`).
 pub const ACTIVE_SPEED: f64 = 0.1;
 
@@ -67,17 +77,27 @@ pub const SMOOTHING_HALF_WINDOW: usize = 5;
 /// [`ACTIVE_SPEED`] is a twitch or noise, not a stroke.
 pub const MIN_SEGMENT_SAMPLES: usize = 5;
 
-/// Points at which shapes are compared: 50, about one every 60 ms of a 3 s letter, enough to
-/// resolve every stroke of B (the shortest, 0.7 s) with 10 points.
+/// Points at which shapes are compared: 200, one every 15 ms of a 3 s letter. The time
+/// alignment can only shift by whole points, which leaves an error floor that falls with the
+/// number of points: a letter against itself warped by [`WARP_SPREAD`](super::WARP_SPREAD)
+/// scores about 10 % at 50 points and 1 % at 200 (measured while choosing; the tests measure
+/// the outcome, `tests/gesture.rs::varied_performances_agree`).
 pub const SCORE_POINTS: usize = 200;
 
 /// Half-width of the band of the time alignment in [`shape_error_percent`], as a fraction of
-/// the shape's length: ±20 % (±10 of the 50 points). A repetition's pacing is free within it
+/// the shape's length: ±20 % (±40 of the 200 points). A repetition's pacing is free within it
 /// (the time warps of [`WARP_SPREAD`](super::WARP_SPREAD) shift the pen by at most 6 %, the
 /// tracking lag at different speeds by less), while the strokes must still come in their order
 /// and at roughly their share of the letter (`tests/gesture.rs::varied_performances_agree`,
 /// `letters_are_told_apart`).
 pub const DTW_BAND: f64 = 0.2;
+
+/// Smallest range of a joint relative to the most-moving joint that the shape normalisation
+/// magnifies to full size: 1/4. All four joints move at least half as much as the most-moving
+/// one in every letter, so this never acts on the demonstrator's letters; it keeps an almost
+/// still joint (in an imitation, say) from having its noise or drift blown up to the size of a
+/// stroke.
+pub const MIN_RELATIVE_RANGE: f64 = 0.25;
 
 /// Most motion segments of an imitation that are searched: beyond 32 the segments separated by
 /// the shortest pauses are merged first, which bounds the search at 528 candidate stretches.
@@ -128,8 +148,10 @@ pub fn joint_speed(traj: ArrayView2<f64>) -> Vec<f64> {
 }
 
 /// The motion segments of `traj` (T × J at 100 Hz): maximal runs of samples faster than
-/// [`ACTIVE_SPEED`], at least [`MIN_SEGMENT_SAMPLES`] long, as half-open index ranges
-/// `(start, end)`. Empty for a still (or non-finite) trajectory.
+/// [`ACTIVE_SPEED`], at least [`MIN_SEGMENT_SAMPLES`] long, each widened outward while its
+/// speed keeps falling and is above [`REST_SPEED`], as half-open index ranges `(start, end)`
+/// in time order (two neighbours can share their boundary sample). Empty for a still (or
+/// non-finite) trajectory.
 pub fn motion_segments(traj: ArrayView2<f64>) -> Vec<(usize, usize)> {
     if traj.iter().any(|v| !v.is_finite()) {
         return Vec::new();
@@ -176,10 +198,11 @@ pub fn active_span(traj: ArrayView2<f64>) -> Option<(usize, usize)> {
     Some((segments.first()?.0, segments.last()?.1))
 }
 
-/// The normalised shape of `traj[start..end]`: [`smooth`]ed (over the whole trajectory),
-/// resampled at `points` equal time steps (linear interpolation, first and last sample
-/// included), each joint's mean removed, divided by the RMS over all entries. `None` for fewer
-/// than two samples, `points < 2` or a stretch that does not move at all.
+/// The normalised shape of `traj[start..end]` (T × J at 100 Hz, a half-open span): the
+/// trajectory [`smooth`]ed, resampled at `points` equal time steps (linear interpolation, first
+/// and last sample included), each joint centred on its mid-range and divided by its
+/// half-range (see [`MIN_RELATIVE_RANGE`]). `None` for non-finite values, fewer than two
+/// samples, `points < 2` or a stretch that does not move at all.
 pub fn shape(traj: ArrayView2<f64>, span: (usize, usize), points: usize) -> Option<Array2<f64>> {
     if traj.iter().any(|v| !v.is_finite()) {
         return None;
@@ -210,12 +233,10 @@ fn resampled_shape(
     normalise(out)
 }
 
-/// Centres each column on its mid-range and divides the whole by the RMS over the columns of
-/// their half-ranges; `None` if that is 0 or not finite. Extremes, unlike means, do not depend
-/// on how long the trajectory lingers where: the normalisation is blind to pacing.
+/// Centres each column on its mid-range and divides it by its half-range (at least
+/// [`MIN_RELATIVE_RANGE`] of the largest); `None` if nothing moves.
 fn normalise(mut a: Array2<f64>) -> Option<Array2<f64>> {
-    let j = a.ncols();
-    if a.nrows() == 0 || j == 0 {
+    if a.is_empty() {
         return None;
     }
     let mut halves = Vec::new();
@@ -229,9 +250,8 @@ fn normalise(mut a: Array2<f64>) -> Option<Array2<f64>> {
     if !(biggest.is_finite() && biggest > 0.0) {
         return None;
     }
-    let _ = j;
     for (mut col, h) in a.columns_mut().into_iter().zip(halves) {
-        col /= h.max(0.25 * biggest);
+        col /= h.max(MIN_RELATIVE_RANGE * biggest);
     }
     Some(a)
 }
@@ -254,12 +274,13 @@ pub fn gesture_template(demos: &[ArrayView2<f64>]) -> Option<Array2<f64>> {
     normalise(sum / same.len() as f64)
 }
 
-/// Error (percent) of the shape `candidate` against `template` (both as from [`shape`], same
-/// dimensions): the mean L1 distance between them along their best alignment in time
-/// (dynamic time warping, steps (1,0), (1,1), (0,1) with the diagonal counted twice, so that
-/// every alignment has the same total weight 2P, within a band of ±[`DTW_BAND`] of the
-/// points), relative to the template's mean L1 norm, as `100 · min(1, ·)`; 100 when the
-/// dimensions differ. Without warping this is `mean|T − S| / mean|T|`.
+/// Error (percent) of the shape `candidate` against `template` (both P × J, as from
+/// [`shape`]): the mean L1 distance (summed over the joints) between them along their best
+/// alignment in time, relative to the template's mean L1 norm, as `100 · min(1, ·)`; 100 when
+/// the dimensions differ or the template is zero. The alignment is dynamic time warping with
+/// steps (1,0), (0,1) and (1,1), the diagonal step counted twice so that every alignment has
+/// the same total weight 2P, within a band of ±[`DTW_BAND`]·P points; without warping the
+/// error is `mean|T − S| / mean|T|`.
 pub fn shape_error_percent(template: ArrayView2<f64>, candidate: ArrayView2<f64>) -> f64 {
     let (p, j) = template.dim();
     if candidate.dim() != (p, j) || p == 0 || j == 0 {
@@ -288,9 +309,21 @@ pub fn shape_error_percent(template: ArrayView2<f64>, candidate: ArrayView2<f64>
             g[(a, b)] = if a == 0 && b == 0 {
                 2.0 * c
             } else {
-                let diag = if a > 0 && b > 0 { g[(a - 1, b - 1)] + 2.0 * c } else { f64::INFINITY };
-                let up = if a > 0 { g[(a - 1, b)] + c } else { f64::INFINITY };
-                let left = if b > 0 { g[(a, b - 1)] + c } else { f64::INFINITY };
+                let diag = if a > 0 && b > 0 {
+                    g[(a - 1, b - 1)] + 2.0 * c
+                } else {
+                    f64::INFINITY
+                };
+                let up = if a > 0 {
+                    g[(a - 1, b)] + c
+                } else {
+                    f64::INFINITY
+                };
+                let left = if b > 0 {
+                    g[(a, b - 1)] + c
+                } else {
+                    f64::INFINITY
+                };
                 diag.min(up).min(left)
             };
         }
@@ -421,7 +454,10 @@ mod tests {
     fn still_trajectories_have_no_motion() {
         let still = Array2::<f64>::from_elem((300, 4), 0.3);
         assert!(motion_segments(still.view()).is_empty());
-        assert_eq!(gesture_error_percent(&[sine(300, 0.5, 1.0).view()], still.view()), 100.0);
+        assert_eq!(
+            gesture_error_percent(&[sine(300, 0.5, 1.0).view()], still.view()),
+            100.0
+        );
     }
 
     #[test]
@@ -430,8 +466,8 @@ mod tests {
         let fast_small = sine(180, 0.3, 1.0);
         let e = gesture_error_percent(&[demo.view()], fast_small.view());
         assert!(e < 1.0, "{e}");
-        let other = sine(300, 0.5, 2.0);
-        let e = gesture_error_percent(&[demo.view()], other.view());
+        let backwards = demo.slice(ndarray::s![..;-1, ..]).to_owned();
+        let e = gesture_error_percent(&[demo.view()], backwards.view());
         assert!(e > 50.0, "{e}");
     }
 
@@ -452,11 +488,17 @@ mod tests {
     fn segment_points_include_both_ends() {
         let x = Array2::from_shape_fn((61, 1), |(i, _)| i as f64);
         let p = segment_points(x.view(), 7);
-        assert_eq!(p.column(0).to_vec(), vec![0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0]);
+        assert_eq!(
+            p.column(0).to_vec(),
+            vec![0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0]
+        );
         assert_eq!(segment_points(x.view(), 1)[(0, 0)], 30.0);
         assert_eq!(segment_points(x.view(), 0).nrows(), 0);
         let one = array![[2.0, 3.0]];
-        assert_eq!(segment_points(one.view(), 3), array![[2.0, 3.0], [2.0, 3.0], [2.0, 3.0]]);
+        assert_eq!(
+            segment_points(one.view(), 3),
+            array![[2.0, 3.0], [2.0, 3.0], [2.0, 3.0]]
+        );
     }
 
     #[test]
@@ -468,7 +510,10 @@ mod tests {
         assert!(quantize(a.view(), 0, 0.0, 1.0).is_empty());
         for k in 0..5 {
             let angle = level_angle(k, 5, -0.5, 1.5);
-            assert_eq!(quantize(Array1::from(vec![angle]).view(), 5, -0.5, 1.5), vec![k]);
+            assert_eq!(
+                quantize(Array1::from(vec![angle]).view(), 5, -0.5, 1.5),
+                vec![k]
+            );
         }
         assert_eq!(level_angle(9, 5, 0.0, 1.0), 1.0);
         assert_eq!(level_angle(0, 1, 0.0, 1.0), 0.5);

@@ -18,11 +18,12 @@ pub const SPEED_SPREAD: f64 = 0.20;
 
 /// Largest time-warp parameter of a repetition, drawn uniformly in ±0.2: with
 /// [`warp_time`] the pen runs ahead of or behind the nominal schedule by up to
-/// 0.2/π ≈ 6 % of the letter's duration at mid-letter, the kind of uneven pacing a human has.
-/// Small enough that five repetitions still agree to better than 10 % under the score
-/// (`tests/gesture.rs::varied_performances_agree`), which compares at equal fractions of the
-/// duration, as the paper's fixed segmentation does.
-pub const WARP_SPREAD: f64 = 0.1;
+/// 0.2/π ≈ 6 % of the letter's duration at mid-letter, and 20 % faster or slower than
+/// nominal at its start and end, the kind of uneven pacing a person has. The score's time
+/// alignment absorbs it (`tests/gesture.rs::varied_performances_agree`); the paper's fixed
+/// segmentation in time ([`segment_points`](super::segment_points)) does not, which is what
+/// an HMM imitator has to cope with.
+pub const WARP_SPREAD: f64 = 0.2;
 
 /// Standard deviation of the joint sensor noise added to every recorded angle (rad), 3 mrad
 /// (0.17°) white noise per 100 Hz sample. The paper's Xsens MT9 sensors resolve 0.05° and
@@ -33,8 +34,8 @@ pub const WARP_SPREAD: f64 = 0.1;
 /// (`tests/gesture.rs::rest_posture_scores_high` and `varied_performances_agree`).
 pub const JOINT_NOISE_STD: f64 = 0.003;
 
-/// Largest amplitude [`GestureVariation::validate`] accepts: the letter, 22 cm × 1.3 = 29 cm
-/// tall, still lies inside the 4-joint arm's reach with the wrist at rest
+/// Largest amplitude [`GestureVariation::validate`] accepts: the letter, 18 cm × 1.3 = 23 cm
+/// tall, still lies well inside the 4-joint arm's reach with the wrist at rest
 /// (`tests/gesture.rs::extreme_variation_is_drawable`).
 pub const MAX_AMPLITUDE: f64 = 1.3;
 
@@ -111,7 +112,12 @@ impl GestureVariation {
             s > 0.0 && s <= MAX_SPEED,
             &format!("in (0, {MAX_SPEED}]"),
         )?;
-        check("warp", w, w.abs() <= MAX_WARP, &format!("|warp| <= {MAX_WARP}"))?;
+        check(
+            "warp",
+            w,
+            w.abs() <= MAX_WARP,
+            &format!("|warp| <= {MAX_WARP}"),
+        )?;
         check("noise_std", n, n >= 0.0, ">= 0 rad")
     }
 }
@@ -172,13 +178,34 @@ mod tests {
     #[test]
     fn validate_rejects_out_of_range() {
         let bad = [
-            GestureVariation { amplitude: 0.0, ..GestureVariation::NOMINAL },
-            GestureVariation { amplitude: f64::NAN, ..GestureVariation::NOMINAL },
-            GestureVariation { speed: -1.0, ..GestureVariation::NOMINAL },
-            GestureVariation { speed: MAX_SPEED * 2.0, ..GestureVariation::NOMINAL },
-            GestureVariation { warp: 0.9, ..GestureVariation::NOMINAL },
-            GestureVariation { noise_std: -0.1, ..GestureVariation::NOMINAL },
-            GestureVariation { noise_std: f64::INFINITY, ..GestureVariation::NOMINAL },
+            GestureVariation {
+                amplitude: 0.0,
+                ..GestureVariation::NOMINAL
+            },
+            GestureVariation {
+                amplitude: f64::NAN,
+                ..GestureVariation::NOMINAL
+            },
+            GestureVariation {
+                speed: -1.0,
+                ..GestureVariation::NOMINAL
+            },
+            GestureVariation {
+                speed: MAX_SPEED * 2.0,
+                ..GestureVariation::NOMINAL
+            },
+            GestureVariation {
+                warp: 0.9,
+                ..GestureVariation::NOMINAL
+            },
+            GestureVariation {
+                noise_std: -0.1,
+                ..GestureVariation::NOMINAL
+            },
+            GestureVariation {
+                noise_std: f64::INFINITY,
+                ..GestureVariation::NOMINAL
+            },
         ];
         for v in bad {
             assert!(v.validate().is_err(), "{v:?}");
@@ -192,6 +219,9 @@ mod tests {
         let xs: Vec<f64> = (0..n).map(|_| standard_normal(&mut rng)).collect();
         let mean = xs.iter().sum::<f64>() / n as f64;
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
-        assert!(mean.abs() < 0.03 && (var - 1.0).abs() < 0.05, "{mean} {var}");
+        assert!(
+            mean.abs() < 0.03 && (var - 1.0).abs() < 0.05,
+            "{mean} {var}"
+        );
     }
 }
