@@ -23,6 +23,8 @@ pub use reach::{
 };
 pub use recorder::{BOX_RATE_HZ, Frame, JOINT_RATE_HZ, Recorder, Recording, derivative};
 pub use scene::{REST_POSTURE, Scene};
-pub use simulation::{BoxPose, Checkpoint, Command, Divergence, FRAME_SKIP, Simulation, StepOutcome};
+pub use simulation::{
+    BoxPose, Checkpoint, Command, Divergence, FRAME_SKIP, Simulation, StepOutcome,
+};
 pub use state::SimState;
 pub use tracker::{JointReference, KD, KP, TrajectoryTracker};

@@ -309,21 +309,6 @@ impl ReachPlanner {
             from = to;
         }
         // Catmull-Rom tangents inside each segment, zero where the hand stops.
-        let n = knots.len();
-        let tangents = (0..n)
-            .map(|k| {
-                if ends[k] || k == 0 || k + 1 == n {
-                    [0.0; N_JOINTS]
-                } else {
-                    let dt = times[k + 1] - times[k - 1];
-                    std::array::from_fn(|i| (knots[k + 1][i] - knots[k - 1][i]) / dt)
-                }
-            })
-            .collect();
-        Ok(JointTrajectory {
-            times,
-            knots,
-            tangents,
-        })
+        Ok(JointTrajectory::from_knots(times, knots, &ends)?)
     }
 }

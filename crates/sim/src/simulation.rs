@@ -478,7 +478,11 @@ pub struct Checkpoint {
 impl Simulation {
     /// Saves the state and the recording so far.
     pub fn checkpoint(&self) -> Checkpoint {
-        Checkpoint { state: self.state(), recorder: self.recorder.clone(), tau: self.tau }
+        Checkpoint {
+            state: self.state(),
+            recorder: self.recorder.clone(),
+            tau: self.tau,
+        }
     }
 
     /// Returns to a checkpoint of this simulation (bit-identical: stepping on from here repeats
