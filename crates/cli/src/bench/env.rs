@@ -1,16 +1,20 @@
 //! `imitgym bench env`: reset time, env step rate against raw physics, VecEnv scaling.
+//!
+//! Every rate is the best of [`ROUNDS`] rounds, the variants alternating within each round, so
+//! that a busy moment of the machine does not favour one of them.
 
 use std::time::Instant;
 
 use imitgym_env::{Action, Env, EnvConfig, ResetOptions, VecEnv};
-use imitgym_sim::bench::step_throughput;
-use imitgym_sim::{FRAME_SKIP, REST_POSTURE};
+use imitgym_sim::{Command, FRAME_SKIP, REST_POSTURE, Simulation};
 use serde_json::{Value, json};
 
 /// The task benchmarked: one push per demonstration, the common case.
 const TASK: &str = "box-goal";
 /// Control steps timed per measurement.
-const STEPS: usize = 400;
+const STEPS: usize = 300;
+/// Rounds; the best of each variant is kept.
+const ROUNDS: usize = 5;
 /// Batch sizes of the VecEnv scaling measurement.
 const BATCH: [usize; 4] = [1, 2, 4, 8];
 
@@ -29,48 +33,78 @@ pub fn run() -> anyhow::Result<Value> {
     let cached_reset_s = t.elapsed().as_secs_f64();
 
     let hold = Action::JointPosition(env.normalize_joint_position(&REST_POSTURE));
-    let mut best = f64::INFINITY;
-    for _ in 0..3 {
+    // Raw physics of the same scene, its controls set to the torques that hold the rest posture
+    // (so that it stays put like the env's robot does).
+    let mut raw_sim = Simulation::new(env.scene());
+    raw_sim.set_state(&env.simulation().state())?;
+    for _ in 0..10 {
+        raw_sim.step(Command::hold(&REST_POSTURE))?;
+    }
+    let raw_start = raw_sim.state();
+    let mut venvs: Vec<VecEnv> = BATCH
+        .iter()
+        .map(|&n| VecEnv::new(&cfg, n))
+        .collect::<Result<_, _>>()?;
+    let mut pair = vec![Env::new(&cfg)?, Env::new(&cfg)?];
+    let (mut best_env, mut best_raw, mut best_pair) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    let mut best_vec = [f64::INFINITY; BATCH.len()];
+    for _ in 0..ROUNDS {
         env.reset(Some(1000), ResetOptions::default())?;
         let t = Instant::now();
-        for _ in 0..STEPS.min(env.horizon() - 1) {
+        for _ in 0..STEPS {
             env.step(&hold)?;
         }
-        best = best.min(t.elapsed().as_secs_f64() / STEPS.min(env.horizon() - 1) as f64);
-    }
-    let env_steps_per_s = 1.0 / best;
-    let raw = step_throughput(env.scene(), 5, 200)?;
-    let raw_control_steps_per_s = raw.raw_mj_steps_per_s / FRAME_SKIP as f64;
-
-    let mut scaling = Vec::new();
-    let mut base_rate = 0.0;
-    for n in BATCH {
-        let mut venv = VecEnv::new(&cfg, n)?;
-        venv.reset(7, ResetOptions::default())?;
-        let actions = vec![hold.clone(); n];
-        let steps = 200;
+        best_env = best_env.min(t.elapsed().as_secs_f64());
+        raw_sim.set_state(&raw_start)?;
         let t = Instant::now();
-        for _ in 0..steps {
-            venv.step(&actions)?;
+        raw_sim.raw_mj_steps(STEPS * FRAME_SKIP);
+        best_raw = best_raw.min(t.elapsed().as_secs_f64());
+        // The ceiling for two envs: two threads stepping their own env, never synchronising.
+        for e in &mut pair {
+            e.reset(Some(7), ResetOptions::default())?;
         }
-        let rate = (n * steps) as f64 / t.elapsed().as_secs_f64();
-        if n == 1 {
-            base_rate = rate;
+        let t = Instant::now();
+        std::thread::scope(|s| {
+            for e in &mut pair {
+                let hold = &hold;
+                s.spawn(move || (0..STEPS).try_for_each(|_| e.step(hold).map(|_| ())));
+            }
+        });
+        best_pair = best_pair.min(t.elapsed().as_secs_f64());
+        for (k, venv) in venvs.iter_mut().enumerate() {
+            venv.reset(7, ResetOptions::default())?;
+            let actions = vec![hold.clone(); venv.len()];
+            let t = Instant::now();
+            for _ in 0..STEPS {
+                venv.step(&actions)?;
+            }
+            best_vec[k] = best_vec[k].min(t.elapsed().as_secs_f64());
         }
-        scaling.push(
-            json!({"num_envs": n, "env_steps_per_s": rate, "speedup_vs_1": rate / base_rate}),
-        );
     }
+    let env_rate = STEPS as f64 / best_env;
+    let raw_rate = STEPS as f64 / best_raw;
+    let base = STEPS as f64 / best_vec[0];
+    let scaling: Vec<Value> = BATCH
+        .iter()
+        .zip(best_vec)
+        .map(|(&n, t)| {
+            let rate = (n * STEPS) as f64 / t;
+            json!({"num_envs": n, "env_steps_per_s": rate, "speedup_vs_1": rate / base})
+        })
+        .collect();
     Ok(json!({
         "benchmark": "env",
         "task": TASK,
         "threads": rayon::current_num_threads(),
+        "rounds": ROUNDS,
+        "steps_per_measurement": STEPS,
         "reset_with_demonstrations_s": reset_s,
         "reset_cached_s": cached_reset_s,
-        "env_control_steps_per_s": env_steps_per_s,
-        "raw_physics_control_steps_per_s": raw_control_steps_per_s,
-        "env_over_raw_ratio": env_steps_per_s / raw_control_steps_per_s,
-        "env_overhead_percent": 100.0 * (raw_control_steps_per_s / env_steps_per_s - 1.0),
+        "env_control_steps_per_s": env_rate,
+        "raw_physics_control_steps_per_s": raw_rate,
+        "env_over_raw_ratio": env_rate / raw_rate,
+        "env_overhead_percent": 100.0 * (raw_rate / env_rate - 1.0),
         "vec_env": scaling,
+        "two_unsynchronised_threads_speedup_vs_1": (2 * STEPS) as f64 / best_pair / base,
     }))
 }
