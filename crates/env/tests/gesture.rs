@@ -25,6 +25,7 @@ use rayon::prelude::*;
 /// Demonstrations per letter, as the task gives them.
 const N_DEMOS: usize = 5;
 
+/// The scene, loaded once. (It never uses rayon, so filling it from a worker is safe.)
 fn scene() -> &'static Scene {
     static SCENE: OnceLock<Scene> = OnceLock::new();
     SCENE.get_or_init(|| Scene::builtin().expect("the built-in scene loads"))
@@ -168,11 +169,14 @@ fn smaller_and_faster_letter_scores_low() {
         speed: 1.25,
         ..GestureVariation::NOMINAL
     };
+    // (Shared data is fetched outside the parallel loop: a rayon worker waiting on a
+    // `OnceLock` that is being filled by another parallel loop would deadlock.)
+    let demos = demos();
     let errors: Vec<f64> = Letter::ALL
         .par_iter()
         .map(|&l| {
             let plan = plan_gesture(scene(), l, &variation, &REST_POSTURE).unwrap();
-            gesture_error_percent(&views(&demos()[l.index()]), follow_from_rest(&plan).view())
+            gesture_error_percent(&views(&demos[l.index()]), follow_from_rest(&plan).view())
         })
         .collect();
     println!("drawn at 80 % amplitude, 1.25x speed: {errors:.2?}");
@@ -199,7 +203,7 @@ fn joint_space_amplitude_and_speed_are_free() {
         let e = gesture_error_percent(&views(&demos()[i]), fast_small.view());
         let e0 = gesture_error_percent(&views(&demos()[i]), r.view());
         println!("{letter}: scaled in joint space {e:.2} % (unscaled {e0:.2} %)");
-        assert!(e <= e0 + 1.0, "{letter}: {e:.2} % vs {e0:.2} %");
+        assert!(e <= 5.0 && e <= e0 + 1.0, "{letter}: {e:.2} % vs {e0:.2} %");
     }
 }
 
@@ -211,13 +215,14 @@ fn extreme_variation_is_drawable() {
         warp: MAX_WARP,
         noise_std: JOINT_NOISE_STD,
     };
+    let demos = demos();
     let errors: Vec<f64> = Letter::ALL
         .par_iter()
         .map(|&l| {
             let mut sim = Simulation::new(scene());
             let mut rng = ChaCha8Rng::seed_from_u64(9);
             let d = perform(&mut sim, l, &variation, &mut rng).expect("drawable");
-            gesture_error_percent(&views(&demos()[l.index()]), d.joints.view())
+            gesture_error_percent(&views(&demos[l.index()]), d.joints.view())
         })
         .collect();
     println!("largest amplitude, speed and warp: {errors:.2?}");
@@ -252,11 +257,14 @@ fn hand_draws_the_letter_in_the_plane() {
         (plane.centre[1] - shoulder[1]).abs() < 1e-9,
         "centred on the shoulder's y"
     );
-    let (mut off_plane, mut off_letter): (f64, f64) = (0.0, 0.0);
+    let (mut off_plane, mut off_letter, mut speed): (f64, f64, f64) = (0.0, 0.0, 0.0);
     for (i, letter) in Letter::ALL.into_iter().enumerate() {
         let path = letter_path(letter);
         for d in &demos()[i] {
             let hands = d.recording.hand_pos.slice(s![.., 0, ..]);
+            for v in d.recording.hand_vel.slice(s![.., 0, ..]).rows() {
+                speed = speed.max(v.dot(&v).sqrt());
+            }
             for p in hands.rows() {
                 let (uv, depth) = plane.to_letter([p[0], p[1], p[2]], d.variation.amplitude);
                 off_plane = off_plane.max(depth.abs());
@@ -271,7 +279,7 @@ fn hand_draws_the_letter_in_the_plane() {
         }
     }
     println!(
-        "hand off the plane ≤ {:.2} mm, off the letter ≤ {:.2} mm",
+        "hand off the plane ≤ {:.2} mm, off the letter ≤ {:.2} mm, speed ≤ {speed:.2} m/s",
         off_plane * 1e3,
         off_letter * 1e3
     );

@@ -13,7 +13,7 @@ use std::str::FromStr;
 use crate::EnvError;
 
 /// Points per unit of path length in [`letter_strokes`]: the curved strokes are polylines with
-/// a vertex every 0.02 units (2.2 mm at [`LETTER_HEIGHT`](super::LETTER_HEIGHT)), far finer
+/// a vertex every 0.02 units (2 mm at [`LETTER_HEIGHT`](super::LETTER_HEIGHT)), far finer
 /// than the knots the demonstrator places on them ([`KNOT_SPACING`](super::KNOT_SPACING)).
 pub const PATH_RESOLUTION: f64 = 50.0;
 

@@ -9,13 +9,14 @@
 //!   sensor noise).
 //! - [`perform`]: the scripted demonstrator; [`reproduction_plan`]: the nominal letter for an
 //!   oracle imitator.
-//! - [`gesture_error_percent`]: the score, a shape distance with amplitude and speed free;
-//!   [`segment_points`] and [`quantize`]: the paper's N = 7, M = 5 discretisation for the HMMs.
+//! - [`score`]: [`gesture_error_percent`], a distance between shapes with amplitude, speed
+//!   and pacing free; [`segment_points`] and [`quantize`], the paper's N = 7, M = 5
+//!   discretisation for the HMMs.
 
 pub mod letters;
 mod perform;
 mod plane;
-mod score;
+pub mod score;
 mod variation;
 
 pub use letters::{Letter, letter_path, letter_strokes};
@@ -28,8 +29,8 @@ pub use plane::{DrawingPlane, LETTER_HEIGHT, PLANE_DROP, PLANE_FORWARD};
 pub use score::{
     ACTIVE_SPEED, DTW_BAND, MAX_SEGMENTS, MIN_RELATIVE_RANGE, MIN_SEGMENT_SAMPLES,
     QUANTIZATION_LEVELS, REST_SPEED, SCORE_POINTS, SEGMENT_POINTS, SMOOTHING_HALF_WINDOW,
-    active_span, gesture_error_percent, gesture_template, joint_speed, level_angle,
-    motion_segments, quantize, segment_points, shape, shape_error_percent, smooth,
+    TEMPLATE_ALIGNMENT_ROUNDS, active_span, gesture_error_percent, gesture_template, joint_speed,
+    level_angle, motion_segments, quantize, segment_points, shape, shape_error_percent, smooth,
 };
 pub use variation::{
     AMPLITUDE_SPREAD, GestureVariation, JOINT_NOISE_STD, MAX_AMPLITUDE, MAX_SPEED, MAX_WARP,

@@ -20,8 +20,9 @@ use super::{GESTURE_JOINT_INDICES, GESTURE_JOINTS};
 use crate::EnvError;
 
 /// Duration of one letter at speed 1 (s), shared among its strokes in proportion to their
-/// lengths. About what a person takes to draw an 18 cm capital in the air: the pen moves 0.4
-/// to 0.6 m at up to 0.35 m/s, which the tracking controller follows within a millimetre
+/// lengths. About what a person takes to draw a 20 cm capital in the air: the pen moves 0.40
+/// (C) to 0.76 m (B) at up to 0.5 m/s (0.62 m/s for the fastest, largest repetition), which
+/// the tracking controller follows within a millimetre
 /// (`tests/gesture.rs::hand_draws_the_letter_in_the_plane`).
 pub const BASE_DURATION: f64 = 3.0;
 
@@ -42,7 +43,8 @@ pub const SETTLE_TIME: f64 = 0.3;
 /// Mean spacing of the IK knots along a stroke (m at amplitude 1). Knots are spaced evenly in
 /// time over each stroke's minimum-jerk profile, so they are closer at the stroke ends; at
 /// 1 cm (≤ 1.9 cm at peak speed) the cubic joint-space interpolation between knots keeps the
-/// hand on the letter within about a millimetre (`tests/gesture.rs::hand_draws_the_letter_in_the_plane`).
+/// hand on the letter within about a millimetre
+/// (`tests/gesture.rs::hand_draws_the_letter_in_the_plane`).
 pub const KNOT_SPACING: f64 = 0.01;
 
 /// Fewest knots on a stroke, however short.

@@ -16,7 +16,7 @@ pub const PLANE_FORWARD: f64 = 0.40;
 
 /// Height of the drawing plane's centre below the right shoulder (m): chest height (z = 1.31 m
 /// in the built-in scene, 0.36 m above the table top, so that the largest letter,
-/// [`MAX_AMPLITUDE`](super::MAX_AMPLITUDE), stays 24 cm above it). A plane at the shoulder's
+/// [`MAX_AMPLITUDE`](super::MAX_AMPLITUDE), stays 23 cm above it). A plane at the shoulder's
 /// height brings the top of the letters near the shoulder's flexion limit, and one 0.25 m or
 /// more below it near the abduction limit: both made the joint-space shape depend strongly on
 /// the amplitude while this was chosen (`tests/gesture.rs::hand_draws_the_letter_in_the_plane`,
@@ -24,12 +24,13 @@ pub const PLANE_FORWARD: f64 = 0.40;
 pub const PLANE_DROP: f64 = 0.10;
 
 /// Height of a letter at amplitude 1 (m): the unit square's 2 units of `v`. The paper does not
-/// give it; 18 cm is a letter drawn in the air with the forearm. The arm's kinematics is
-/// nonlinear, so a letter drawn smaller is not the same shape in joint space, and the more so
-/// the larger the letter: at 80 % amplitude A scores about 4 % at 18 cm and 5 % at 22 cm
-/// (`tests/gesture.rs::smaller_and_faster_letter_scores_low`). Width uses the same scale, so
-/// the letters are at most 15 cm wide.
-pub const LETTER_HEIGHT: f64 = 0.18;
+/// give it; 20 cm is a letter drawn in the air with the forearm. The arm's kinematics is
+/// nonlinear, so a letter drawn smaller is not quite the same shape in joint space, the more
+/// so the larger the letter: drawn at 80 % amplitude, A scored 3.2 % at 18 cm, 3.5 % at 20 cm
+/// and 3.8 % at 22 cm while this was chosen
+/// (`tests/gesture.rs::smaller_and_faster_letter_scores_low`).
+/// Width uses the same scale, so the letters are at most 15 cm wide.
+pub const LETTER_HEIGHT: f64 = 0.20;
 
 /// The robot-side site the plane is placed relative to.
 const SHOULDER_SITE: &str = "r_shoulder";

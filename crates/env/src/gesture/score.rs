@@ -23,12 +23,15 @@
 //!    standard deviations, because they do not depend on the pacing.
 //! 3. **Template.** A demonstration's stretch is its [`active_span`], from its first motion
 //!    segment's start to its last one's end. The [`gesture_template`] is the mean of the
-//!    demonstrations' shapes, normalised again.
+//!    demonstrations' shapes, each aligned in time to the mean first (as in step 4), normalised
+//!    again.
 //! 4. **Error.** [`shape_error_percent`]: the mean L1 distance between the template and a
 //!    shape along their best alignment in time (dynamic time warping within ±[`DTW_BAND`] of
 //!    the length, so that uneven pacing is free but the strokes must come in their order at
-//!    about their share of the letter), relative to the template's mean L1 norm, as
-//!    `100 · min(1, ·)`. 0 is the template itself; an unrelated or mirrored motion is near 100.
+//!    about their share of the letter), after re-centring each joint by its median difference
+//!    along the alignment (a joint's mid-range moves a little with the amplitude, through the
+//!    arm's nonlinearity), relative to the template's mean L1 norm, as `100 · min(1, ·)`. 0 is
+//!    the template itself; an unrelated or reversed motion is near 100.
 //! 5. **Imitation.** The imitation is a whole episode: it may hold an approach to the
 //!    letter's first point, the letter, a return to rest. Its candidate stretches are the
 //!    unions of consecutive motion segments (from the start of one to the end of the same or a
@@ -54,10 +57,10 @@ pub const SEGMENT_POINTS: usize = 7;
 pub const QUANTIZATION_LEVELS: usize = 5;
 
 /// Joint speed (rad/s, norm over the joints of the smoothed velocity) above which a trajectory
-/// is moving. The letters' joint speeds peak at 0.5–0.9 rad/s at speed 1 (0.4 at the slowest
-/// repetition); with [`JOINT_NOISE_STD`](super::JOINT_NOISE_STD) = 3 mrad the smoothed speed of
-/// a still arm is about 0.02 rad/s, 5 times lower, so noise never starts a segment, and the
-/// pen's stops at the corners still split a letter into its strokes
+/// is moving. The letters' joint speeds peak at 0.5 (C) to 1.1 rad/s (B) at speed 1 (0.4 at
+/// the slowest repetition of C); with [`JOINT_NOISE_STD`](super::JOINT_NOISE_STD) = 3 mrad
+/// the smoothed speed of a still arm is about 0.02 rad/s, 5 times lower, so noise never
+/// starts a segment, and the pen's stops at the corners still split a letter into its strokes
 /// (`tests/gesture.rs::rest_posture_scores_high`, `varied_performances_agree`).
 pub const ACTIVE_SPEED: f64 = 0.1;
 
@@ -68,9 +71,10 @@ pub const ACTIVE_SPEED: f64 = 0.1;
 /// (`tests/gesture.rs::smaller_and_faster_letter_scores_low`).
 pub const REST_SPEED: f64 = 0.02;
 
-/// Half-width of the moving average applied before differentiating (samples): ±5 samples
-/// (±50 ms at 100 Hz) cut the noise on the speed about tenfold while blurring a stop at a
-/// stroke end by only 50 ms.
+/// Half-width of the moving average applied before differentiating and comparing (samples):
+/// ±5 samples (±50 ms at 100 Hz) cut the noise on the speed about twentyfold (differentiated
+/// over the same ±5 samples) and on the angles threefold, while blurring a stop at a stroke
+/// end by only 50 ms. ±8 and ±12 scored within 0.3 % of it while this was chosen.
 pub const SMOOTHING_HALF_WINDOW: usize = 5;
 
 /// Shortest motion segment (samples, 50 ms at 100 Hz): a shorter run above
@@ -79,9 +83,10 @@ pub const MIN_SEGMENT_SAMPLES: usize = 5;
 
 /// Points at which shapes are compared: 200, one every 15 ms of a 3 s letter. The time
 /// alignment can only shift by whole points, which leaves an error floor that falls with the
-/// number of points: a letter against itself warped by [`WARP_SPREAD`](super::WARP_SPREAD)
-/// scores about 10 % at 50 points and 1 % at 200 (measured while choosing; the tests measure
-/// the outcome, `tests/gesture.rs::varied_performances_agree`).
+/// number of points: a smooth test signal against itself warped as by
+/// [`WARP_SPREAD`](super::WARP_SPREAD) scored 6 % at 50 points and 1.9 % at 200, the letters
+/// about 1 % at 200, while this was chosen (`tests/gesture.rs::varied_performances_agree`
+/// measures the outcome).
 pub const SCORE_POINTS: usize = 200;
 
 /// Half-width of the band of the time alignment in [`shape_error_percent`], as a fraction of
@@ -92,11 +97,18 @@ pub const SCORE_POINTS: usize = 200;
 /// `letters_are_told_apart`).
 pub const DTW_BAND: f64 = 0.2;
 
+/// Rounds of aligning the demonstrations to their running mean in [`gesture_template`]: two.
+/// The first removes the blur of averaging repetitions paced differently (the oracle's B
+/// scored 3.1 % without it, 1.4 % with it, while this was chosen); later rounds change the
+/// scores by under 0.1 % (`tests/gesture.rs::varied_performances_agree`,
+/// `reproduction_plan_scores_low`).
+pub const TEMPLATE_ALIGNMENT_ROUNDS: usize = 2;
+
 /// Smallest range of a joint relative to the most-moving joint that the shape normalisation
-/// magnifies to full size: 1/4. All four joints move at least half as much as the most-moving
-/// one in every letter, so this never acts on the demonstrator's letters; it keeps an almost
-/// still joint (in an imitation, say) from having its noise or drift blown up to the size of a
-/// stroke.
+/// magnifies to full size: 1/4. All four joints move at least two thirds as much as the
+/// most-moving one in every letter, so this never acts on the demonstrator's letters; it
+/// keeps an almost still joint (in an imitation, say) from having its noise or drift blown up
+/// to the size of a stroke.
 pub const MIN_RELATIVE_RANGE: f64 = 0.25;
 
 /// Most motion segments of an imitation that are searched: beyond 32 the segments separated by
@@ -257,7 +269,10 @@ fn normalise(mut a: Array2<f64>) -> Option<Array2<f64>> {
 }
 
 /// The template of a set of demonstrations (each T_i × J at 100 Hz): the mean of their
-/// active spans' shapes ([`SCORE_POINTS`] points), renormalised. Demonstrations without
+/// active spans' shapes ([`SCORE_POINTS`] points), each first aligned in time to the running
+/// mean by the same time warping as [`shape_error_percent`] ([`TEMPLATE_ALIGNMENT_ROUNDS`]
+/// rounds, DTW barycentre averaging), then normalised again. Without the alignment, averaging
+/// repetitions paced differently would blur the corners of the letter. Demonstrations without
 /// motion, or with another number of joints than the first usable one, are left out; `None`
 /// if none is usable.
 pub fn gesture_template(demos: &[ArrayView2<f64>]) -> Option<Array2<f64>> {
@@ -266,12 +281,33 @@ pub fn gesture_template(demos: &[ArrayView2<f64>]) -> Option<Array2<f64>> {
         .filter_map(|d| shape(*d, active_span(*d)?, SCORE_POINTS))
         .collect();
     let j = shapes.first()?.ncols();
-    let same: Vec<&Array2<f64>> = shapes.iter().filter(|s| s.ncols() == j).collect();
+    let shapes: Vec<&Array2<f64>> = shapes.iter().filter(|s| s.ncols() == j).collect();
     let mut sum = Array2::zeros((SCORE_POINTS, j));
-    for s in &same {
+    for s in &shapes {
         sum += *s;
     }
-    normalise(sum / same.len() as f64)
+    let mut template = normalise(sum / shapes.len() as f64)?;
+    for _ in 0..TEMPLATE_ALIGNMENT_ROUNDS {
+        let mut sum = Array2::<f64>::zeros((SCORE_POINTS, j));
+        for s in &shapes {
+            let (_, path) = align(template.view(), s.view())?;
+            // Each template point gets the mean of the shape's points aligned to it.
+            let mut count = vec![0usize; SCORE_POINTS];
+            let mut acc = Array2::<f64>::zeros((SCORE_POINTS, j));
+            for &(a, b) in &path {
+                count[a] += 1;
+                let mut row = acc.row_mut(a);
+                row += &s.row(b);
+            }
+            for (a, &n) in count.iter().enumerate() {
+                let mut row = acc.row_mut(a);
+                row /= n.max(1) as f64;
+            }
+            sum += &acc;
+        }
+        template = normalise(sum / shapes.len() as f64)?;
+    }
+    Some(template)
 }
 
 /// Error (percent) of the shape `candidate` against `template` (both P × J, as from
@@ -280,15 +316,49 @@ pub fn gesture_template(demos: &[ArrayView2<f64>]) -> Option<Array2<f64>> {
 /// the dimensions differ or the template is zero. The alignment is dynamic time warping with
 /// steps (1,0), (0,1) and (1,1), the diagonal step counted twice so that every alignment has
 /// the same total weight 2P, within a band of ±[`DTW_BAND`]·P points; without warping the
-/// error is `mean|T − S| / mean|T|`.
+/// error is `mean|T − S| / mean|T|`. Each joint of the candidate is then shifted by the median
+/// of its differences from the template along the alignment (the offset that minimises the L1
+/// distance) and aligned again; the lower cost counts. The shift is worth about a third of
+/// the error of a letter drawn at 80 % amplitude, whose joints' mid-ranges move by a few
+/// hundredths of their ranges (`tests/gesture.rs::smaller_and_faster_letter_scores_low`).
 pub fn shape_error_percent(template: ArrayView2<f64>, candidate: ArrayView2<f64>) -> f64 {
-    let (p, j) = template.dim();
-    if candidate.dim() != (p, j) || p == 0 || j == 0 {
+    let p = template.nrows();
+    let norm: f64 = template.iter().map(|v| v.abs()).sum::<f64>() / p.max(1) as f64;
+    let Some((first, path)) = align(template, candidate) else {
+        return 100.0;
+    };
+    if norm.is_nan() || norm <= 0.0 {
         return 100.0;
     }
-    let norm: f64 = template.iter().map(|v| v.abs()).sum::<f64>() / p as f64;
-    if !(norm > 0.0) {
-        return 100.0;
+    // Re-centre each joint by the median of its differences along the alignment (the offset
+    // that minimises the L1 distance), then align again.
+    let mut shifted = candidate.to_owned();
+    for (c, mut col) in shifted.columns_mut().into_iter().enumerate() {
+        let mut diffs: Vec<f64> = path
+            .iter()
+            .map(|&(a, b)| template[(a, c)] - candidate[(b, c)])
+            .collect();
+        diffs.sort_by(f64::total_cmp);
+        col += diffs[diffs.len() / 2];
+    }
+    let cost = match align(template, shifted.view()) {
+        Some((second, _)) => first.min(second),
+        None => first,
+    };
+    100.0 * (cost / (2 * p) as f64 / norm).min(1.0)
+}
+
+/// The time warping of [`shape_error_percent`]: the least weighted cost of aligning
+/// `candidate` to `template` (same shape, P ≥ 1 rows) and the alignment, as (template,
+/// candidate) index pairs from (0, 0) to (P − 1, P − 1). `None` for mismatched or empty
+/// shapes.
+fn align(
+    template: ArrayView2<f64>,
+    candidate: ArrayView2<f64>,
+) -> Option<(f64, Vec<(usize, usize)>)> {
+    let (p, j) = template.dim();
+    if candidate.dim() != (p, j) || p == 0 || j == 0 {
+        return None;
     }
     let band = ((DTW_BAND * p as f64).round() as usize).max(1);
     let cost = |a: usize, b: usize| -> f64 {
@@ -299,43 +369,54 @@ pub fn shape_error_percent(template: ArrayView2<f64>, candidate: ArrayView2<f64>
             .map(|(x, y)| (x - y).abs())
             .sum()
     };
-    // g[a][b]: least weighted cost of aligning template[..=a] with candidate[..=b].
+    // g[a][b]: least weighted cost of aligning template[..=a] with candidate[..=b]; `from`
+    // the step that reached it (0 diagonal, 1 from a − 1, 2 from b − 1).
     let mut g = Array2::from_elem((p, p), f64::INFINITY);
+    let mut from = Array2::<u8>::zeros((p, p));
     for a in 0..p {
-        let lo = a.saturating_sub(band);
-        let hi = (a + band).min(p - 1);
-        for b in lo..=hi {
+        for b in a.saturating_sub(band)..=(a + band).min(p - 1) {
             let c = cost(a, b);
-            g[(a, b)] = if a == 0 && b == 0 {
-                2.0 * c
-            } else {
-                let diag = if a > 0 && b > 0 {
-                    g[(a - 1, b - 1)] + 2.0 * c
-                } else {
-                    f64::INFINITY
-                };
-                let up = if a > 0 {
-                    g[(a - 1, b)] + c
-                } else {
-                    f64::INFINITY
-                };
-                let left = if b > 0 {
-                    g[(a, b - 1)] + c
-                } else {
-                    f64::INFINITY
-                };
-                diag.min(up).min(left)
-            };
+            if a == 0 && b == 0 {
+                g[(a, b)] = 2.0 * c;
+                continue;
+            }
+            let steps = [
+                (a > 0 && b > 0).then(|| g[(a - 1, b - 1)] + 2.0 * c),
+                (a > 0).then(|| g[(a - 1, b)] + c),
+                (b > 0).then(|| g[(a, b - 1)] + c),
+            ];
+            for (k, v) in steps.into_iter().enumerate() {
+                if let Some(v) = v
+                    && v < g[(a, b)]
+                {
+                    g[(a, b)] = v;
+                    from[(a, b)] = k as u8;
+                }
+            }
         }
     }
-    let mean_distance = g[(p - 1, p - 1)] / (2 * p) as f64;
-    100.0 * (mean_distance / norm).min(1.0)
+    let total = g[(p - 1, p - 1)];
+    if !total.is_finite() {
+        return None;
+    }
+    let mut path = vec![(p - 1, p - 1)];
+    let (mut a, mut b) = (p - 1, p - 1);
+    while (a, b) != (0, 0) {
+        match from[(a, b)] {
+            0 => (a, b) = (a - 1, b - 1),
+            1 => a -= 1,
+            _ => b -= 1,
+        }
+        path.push((a, b));
+    }
+    path.reverse();
+    Some((total, path))
 }
 
 /// How badly `imitation` (T × J joint angles at 100 Hz, the whole episode) reproduces the
 /// gesture of `demos` (each T_i × J at 100 Hz), in percent: 0 for the demonstrated shape at
 /// any amplitude and speed, about 100 for no motion or an unrelated one. See the [module
-/// documentation](self) for the definition and its reasons.
+/// documentation](crate::gesture::score) for the definition and its reasons.
 ///
 /// Never fails: an imitation without motion, with non-finite values or with another number of
 /// joints than the demonstrations scores 100, and so does any imitation when no demonstration
@@ -431,7 +512,7 @@ pub fn quantize(angles: ArrayView1<f64>, m: usize, lo: f64, hi: f64) -> Vec<usiz
 /// (hi − lo) / (m − 1)`, the midpoint `(lo + hi) / 2` when `m == 1` (or the range is empty),
 /// clamped to the last level for a symbol beyond it.
 pub fn level_angle(symbol: usize, m: usize, lo: f64, hi: f64) -> f64 {
-    if m <= 1 || !(hi > lo) {
+    if m <= 1 || hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         return 0.5 * (lo + hi);
     }
     let k = symbol.min(m - 1) as f64;

@@ -34,7 +34,7 @@ pub const WARP_SPREAD: f64 = 0.2;
 /// (`tests/gesture.rs::rest_posture_scores_high` and `varied_performances_agree`).
 pub const JOINT_NOISE_STD: f64 = 0.003;
 
-/// Largest amplitude [`GestureVariation::validate`] accepts: the letter, 18 cm × 1.3 = 23 cm
+/// Largest amplitude [`GestureVariation::validate`] accepts: the letter, 20 cm × 1.3 = 26 cm
 /// tall, still lies well inside the 4-joint arm's reach with the wrist at rest
 /// (`tests/gesture.rs::extreme_variation_is_drawable`).
 pub const MAX_AMPLITUDE: f64 = 1.3;
