@@ -172,8 +172,20 @@ impl Agent for OracleAgent {
         })?;
         self.k = 0;
         if let Invariant::Letter(letter) = invariant {
-            // The nominal letter, from rest.
-            let traj = crate::gesture::reproduction_plan(env.scene(), letter, &REST_POSTURE)?;
+            // The letter at the demonstrations' mean amplitude and speed (a generalisation over
+            // them, as the paper's Fig. 9), unwarped and noise-free, from rest.
+            let vars: Vec<_> = info
+                .demonstrations
+                .iter()
+                .filter_map(|d| d.gesture.as_ref().map(|g| g.variation))
+                .collect();
+            let mut v = crate::gesture::GestureVariation::NOMINAL;
+            if !vars.is_empty() {
+                let n = vars.len() as f64;
+                v.amplitude = vars.iter().map(|x| x.amplitude).sum::<f64>() / n;
+                v.speed = vars.iter().map(|x| x.speed).sum::<f64>() / n;
+            }
+            let traj = crate::gesture::plan_gesture(env.scene(), letter, &v, &REST_POSTURE)?;
             let steps = (traj.duration() / env.dt()).ceil() as usize;
             self.targets = (1..=steps)
                 .map(|k| traj.sample(k as f64 * env.dt()).0)
@@ -203,7 +215,13 @@ impl Agent for OracleAgent {
     }
 
     fn act(&mut self, env: &Env, _: &Observation) -> Result<Action, EnvError> {
-        let q = self.targets.get(self.k).copied().unwrap_or(REST_POSTURE);
+        // After the plan, hold its last target (a return to rest would be one more motion).
+        let q = self
+            .targets
+            .get(self.k)
+            .or(self.targets.last())
+            .copied()
+            .unwrap_or(REST_POSTURE);
         self.k += 1;
         Ok(Action::JointPosition(env.normalize_joint_position(&q)))
     }
