@@ -6,13 +6,14 @@ use imitgym_env::{
     run_to_end,
 };
 
-const TASKS: [&str; 6] = [
+const TASKS: [&str; 7] = [
     "box-goal",
     "box-sequence",
     "box-direction",
     "hand-choice",
     "hand-closest",
     "gesture-letters",
+    "discover",
 ];
 /// Seeds per task for the oracle and the do-nothing agent.
 const SEEDS: u64 = 4;
