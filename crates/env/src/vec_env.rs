@@ -1,9 +1,24 @@
-//! N environments stepped in parallel (rayon), with batched actions and auto-reset.
+//! N environments stepped in parallel, with batched actions and auto-reset.
+//!
+//! A control step of one env takes about 0.1 ms, so the cost of handing work to another thread
+//! matters: with rayon, waking a sleeping worker for every step ate the whole gain on this
+//! 2-vCPU machine (1.0–1.1× at N = 2, while two threads stepping their own envs reached 1.9×,
+//! `imitgym bench env`). The envs are therefore split into shards, one per worker thread, each
+//! shard owned by its thread for the VecEnv's lifetime; the caller's thread steps shard 0
+//! itself, and the workers wait for the next step spinning briefly before they sleep.
 
-use rayon::prelude::*;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 use crate::spaces::{Action, Observation};
 use crate::{Env, EnvConfig, EnvError, Info, ResetOptions, Step};
+
+/// How long an idle worker spins for the next step before it sleeps (s): a few control steps,
+/// so that a training loop that steps continuously never pays a thread wake-up.
+pub const WORKER_SPIN_S: f64 = 0.002;
 
 /// The seed of sub-env `index`'s episode number `episode` (0, 1, ...) under `base`: every
 /// sub-env and episode gets its own seed, independent of timing and thread scheduling.
@@ -27,48 +42,230 @@ pub struct VecStep {
     pub reset: Option<(Observation, Info)>,
 }
 
-/// A batch of environments of one task.
-#[derive(Debug)]
-pub struct VecEnv {
+/// Some of the envs, with their global indices and episode counters.
+struct Shard {
     envs: Vec<Env>,
-    base: u64,
+    indices: Vec<usize>,
     episodes: Vec<u64>,
+    base: u64,
     options: ResetOptions,
 }
 
+enum Job {
+    Reset(u64, ResetOptions),
+    Step(Arc<Vec<Action>>),
+    Stop,
+}
+
+enum Done {
+    Reset(Vec<(usize, (Observation, Info))>),
+    Step(Vec<(usize, VecStep)>),
+}
+
+impl Shard {
+    fn run(&mut self, job: &Job) -> Result<Done, EnvError> {
+        match job {
+            Job::Reset(base, options) => {
+                self.base = *base;
+                self.options = *options;
+                self.episodes.iter_mut().for_each(|e| *e = 0);
+                let mut out = Vec::with_capacity(self.envs.len());
+                for (env, &i) in self.envs.iter_mut().zip(&self.indices) {
+                    out.push((i, env.reset(Some(sub_seed(*base, i, 0)), *options)?));
+                }
+                Ok(Done::Reset(out))
+            }
+            Job::Step(actions) => {
+                let mut out = Vec::with_capacity(self.envs.len());
+                for ((env, &i), episode) in self
+                    .envs
+                    .iter_mut()
+                    .zip(&self.indices)
+                    .zip(self.episodes.iter_mut())
+                {
+                    let step = env.step(&actions[i])?;
+                    let reset = if step.terminated || step.truncated {
+                        *episode += 1;
+                        Some(env.reset(Some(sub_seed(self.base, i, *episode)), self.options)?)
+                    } else {
+                        None
+                    };
+                    out.push((i, VecStep { step, reset }));
+                }
+                Ok(Done::Step(out))
+            }
+            Job::Stop => Ok(Done::Step(Vec::new())),
+        }
+    }
+}
+
+/// The mailbox between the caller and one worker.
+struct Mailbox {
+    /// Incremented by the caller for every job posted.
+    posted: AtomicU64,
+    /// Set by the worker to the number of the job it finished.
+    finished: AtomicU64,
+    job: Mutex<Option<Job>>,
+    result: Mutex<Option<Result<Done, EnvError>>>,
+}
+
+struct Worker {
+    mailbox: Arc<Mailbox>,
+    handle: Option<JoinHandle<()>>,
+}
+
+fn worker_loop(mut shard: Shard, mailbox: Arc<Mailbox>) {
+    let mut seen = 0;
+    loop {
+        // Wait for the next job: spin, then sleep in short naps.
+        let start = Instant::now();
+        while mailbox.posted.load(Ordering::Acquire) == seen {
+            if start.elapsed().as_secs_f64() < WORKER_SPIN_S {
+                std::hint::spin_loop();
+            } else {
+                std::thread::park_timeout(Duration::from_millis(1));
+            }
+        }
+        seen = mailbox.posted.load(Ordering::Acquire);
+        let job = mailbox.job.lock().map(|mut j| j.take()).unwrap_or(None);
+        let Some(job) = job else { continue };
+        let stop = matches!(job, Job::Stop);
+        let result = catch_unwind(AssertUnwindSafe(|| shard.run(&job))).unwrap_or_else(|_| {
+            Err(EnvError::Option {
+                name: "vec_env".into(),
+                reason: "a sub-env panicked in its worker thread".into(),
+            })
+        });
+        if let Ok(mut r) = mailbox.result.lock() {
+            *r = Some(result);
+        }
+        mailbox.finished.store(seen, Ordering::Release);
+        if stop {
+            return;
+        }
+    }
+}
+
+/// A batch of environments of one task.
+pub struct VecEnv {
+    local: Shard,
+    workers: Vec<Worker>,
+    n: usize,
+}
+
+impl std::fmt::Debug for VecEnv {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("VecEnv")
+            .field("num_envs", &self.n)
+            .field("threads", &(self.workers.len() + 1))
+            .finish()
+    }
+}
+
 impl VecEnv {
-    /// `n` environments of `config` (n ≥ 1).
+    /// `n` environments of `config` (n ≥ 1), on as many threads as the machine has cores (at
+    /// most n).
     pub fn new(config: &EnvConfig, n: usize) -> Result<Self, EnvError> {
+        let threads = std::thread::available_parallelism().map_or(1, |p| p.get());
+        Self::with_threads(config, n, threads)
+    }
+
+    /// `n` environments on `threads` threads (the caller's included).
+    pub fn with_threads(config: &EnvConfig, n: usize, threads: usize) -> Result<Self, EnvError> {
         if n == 0 {
             return Err(EnvError::Option {
                 name: "num_envs".into(),
                 reason: "must be at least 1".into(),
             });
         }
-        let envs = (0..n)
-            .map(|_| Env::new(config))
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(VecEnv {
-            envs,
-            base: 0,
-            episodes: vec![0; n],
-            options: ResetOptions::default(),
-        })
+        let threads = threads.clamp(1, n);
+        let mut shards: Vec<Shard> = (0..threads)
+            .map(|_| Shard {
+                envs: Vec::new(),
+                indices: Vec::new(),
+                episodes: Vec::new(),
+                base: 0,
+                options: ResetOptions::default(),
+            })
+            .collect();
+        for i in 0..n {
+            let s = &mut shards[i % threads];
+            s.envs.push(Env::new(config)?);
+            s.indices.push(i);
+            s.episodes.push(0);
+        }
+        let local = shards.remove(0);
+        let mut workers = Vec::with_capacity(shards.len());
+        for (w, shard) in shards.into_iter().enumerate() {
+            let mailbox = Arc::new(Mailbox {
+                posted: AtomicU64::new(0),
+                finished: AtomicU64::new(0),
+                job: Mutex::new(None),
+                result: Mutex::new(None),
+            });
+            let mb = Arc::clone(&mailbox);
+            let handle = std::thread::Builder::new()
+                .name(format!("imitgym-vecenv-{}", w + 1))
+                .spawn(move || worker_loop(shard, mb))
+                .map_err(|e| EnvError::Option {
+                    name: "vec_env".into(),
+                    reason: format!("cannot start a worker thread: {e}"),
+                })?;
+            workers.push(Worker {
+                mailbox,
+                handle: Some(handle),
+            });
+        }
+        Ok(VecEnv { local, workers, n })
     }
 
     /// Number of sub-envs.
     pub fn len(&self) -> usize {
-        self.envs.len()
+        self.n
     }
 
     /// Always false (there is at least one sub-env).
     pub fn is_empty(&self) -> bool {
-        self.envs.is_empty()
+        self.n == 0
     }
 
-    /// The sub-envs.
-    pub fn envs(&self) -> &[Env] {
-        &self.envs
+    /// Posts `job` to every worker, runs it on the local shard, and gathers the results.
+    fn run(&mut self, job: impl Fn() -> Job) -> Result<Vec<Done>, EnvError> {
+        for w in &self.workers {
+            if let Ok(mut slot) = w.mailbox.job.lock() {
+                *slot = Some(job());
+            }
+            w.mailbox.posted.fetch_add(1, Ordering::AcqRel);
+            if let Some(h) = &w.handle {
+                h.thread().unpark();
+            }
+        }
+        let mut done = vec![self.local.run(&job())];
+        for w in &self.workers {
+            let want = w.mailbox.posted.load(Ordering::Acquire);
+            let start = Instant::now();
+            while w.mailbox.finished.load(Ordering::Acquire) != want {
+                if start.elapsed().as_secs_f64() < WORKER_SPIN_S {
+                    std::hint::spin_loop();
+                } else {
+                    std::thread::yield_now();
+                }
+            }
+            let r = w
+                .mailbox
+                .result
+                .lock()
+                .ok()
+                .and_then(|mut r| r.take())
+                .unwrap_or_else(|| {
+                    Err(EnvError::Option {
+                        name: "vec_env".into(),
+                        reason: "a worker thread returned no result".into(),
+                    })
+                });
+            done.push(r);
+        }
+        done.into_iter().collect()
     }
 
     /// Resets every sub-env: sub-env i starts episode 0 with [`sub_seed`]`(base, i, 0)`.
@@ -77,40 +274,47 @@ impl VecEnv {
         base: u64,
         options: ResetOptions,
     ) -> Result<Vec<(Observation, Info)>, EnvError> {
-        self.base = base;
-        self.options = options;
-        self.episodes.iter_mut().for_each(|e| *e = 0);
-        self.envs
-            .par_iter_mut()
-            .enumerate()
-            .map(|(i, env)| env.reset(Some(sub_seed(base, i, 0)), options))
-            .collect()
+        let mut all: Vec<(usize, (Observation, Info))> = Vec::with_capacity(self.n);
+        for d in self.run(|| Job::Reset(base, options))? {
+            if let Done::Reset(v) = d {
+                all.extend(v);
+            }
+        }
+        all.sort_by_key(|(i, _)| *i);
+        Ok(all.into_iter().map(|(_, r)| r).collect())
     }
 
-    /// Steps every sub-env with its action (in parallel). A sub-env whose episode ends is
-    /// reset at once with its next seed.
+    /// Steps every sub-env with its action, in parallel. A sub-env whose episode ends is reset
+    /// at once with its next seed.
     pub fn step(&mut self, actions: &[Action]) -> Result<Vec<VecStep>, EnvError> {
-        if actions.len() != self.envs.len() {
+        if actions.len() != self.n {
             return Err(EnvError::Action {
-                reason: format!("{} actions for {} envs", actions.len(), self.envs.len()),
+                reason: format!("{} actions for {} envs", actions.len(), self.n),
             });
         }
-        let (base, options) = (self.base, self.options);
-        self.envs
-            .par_iter_mut()
-            .zip(self.episodes.par_iter_mut())
-            .zip(actions.par_iter())
-            .enumerate()
-            .map(|(i, ((env, episode), action))| {
-                let step = env.step(action)?;
-                let reset = if step.terminated || step.truncated {
-                    *episode += 1;
-                    Some(env.reset(Some(sub_seed(base, i, *episode)), options)?)
-                } else {
-                    None
-                };
-                Ok(VecStep { step, reset })
-            })
-            .collect()
+        let actions = Arc::new(actions.to_vec());
+        let mut all: Vec<(usize, VecStep)> = Vec::with_capacity(self.n);
+        for d in self.run(|| Job::Step(Arc::clone(&actions)))? {
+            if let Done::Step(v) = d {
+                all.extend(v);
+            }
+        }
+        all.sort_by_key(|(i, _)| *i);
+        Ok(all.into_iter().map(|(_, r)| r).collect())
+    }
+}
+
+impl Drop for VecEnv {
+    fn drop(&mut self) {
+        for w in &mut self.workers {
+            if let Ok(mut slot) = w.mailbox.job.lock() {
+                *slot = Some(Job::Stop);
+            }
+            w.mailbox.posted.fetch_add(1, Ordering::AcqRel);
+            if let Some(h) = w.handle.take() {
+                h.thread().unpark();
+                let _ = h.join();
+            }
+        }
     }
 }

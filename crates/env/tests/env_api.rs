@@ -218,3 +218,39 @@ fn layout_options_and_npz_export() {
     )
     .unwrap();
 }
+
+#[test]
+fn vec_env_auto_resets_with_the_next_sub_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("short.toml");
+    std::fs::write(
+        &path,
+        "id = \"short\"\nstrategy = \"s31\"\nlevel = 3\ndescription = \"five steps\"\nhorizon_s = 0.05\n",
+    )
+    .unwrap();
+    let cfg = EnvConfig::new(path.to_str().unwrap());
+    let mut venv = VecEnv::with_threads(&cfg, 3, 2).unwrap();
+    venv.reset(9, ResetOptions::default()).unwrap();
+    let hold = Action::JointPosition(vec![0.0; 30]);
+    for k in 1..=5 {
+        let out = venv.step(&vec![hold.clone(); 3]).unwrap();
+        for (i, s) in out.iter().enumerate() {
+            assert_eq!(s.step.truncated, k == 5);
+            match &s.reset {
+                Some((_, info)) => {
+                    assert_eq!(k, 5);
+                    assert_eq!(info.seed, sub_seed(9, i, 1));
+                    assert!(s.step.info.score.is_some());
+                }
+                None => assert!(k < 5),
+            }
+        }
+    }
+    // The new episodes run on.
+    assert!(
+        venv.step(&vec![hold; 3])
+            .unwrap()
+            .iter()
+            .all(|s| s.reset.is_none())
+    );
+}

@@ -46,6 +46,8 @@ pub fn run() -> anyhow::Result<Value> {
         .map(|&n| VecEnv::new(&cfg, n))
         .collect::<Result<_, _>>()?;
     let mut pair = vec![Env::new(&cfg)?, Env::new(&cfg)?];
+    let mut raw_pair = vec![Simulation::new(env.scene()), Simulation::new(env.scene())];
+    let mut best_raw_pair = f64::INFINITY;
     let (mut best_env, mut best_raw, mut best_pair) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
     let mut best_vec = [f64::INFINITY; BATCH.len()];
     for _ in 0..ROUNDS {
@@ -71,6 +73,17 @@ pub fn run() -> anyhow::Result<Value> {
             }
         });
         best_pair = best_pair.min(t.elapsed().as_secs_f64());
+        // And for bare physics: two threads of raw mj_step, no env at all.
+        for r in &mut raw_pair {
+            r.set_state(&raw_start)?;
+        }
+        let t = Instant::now();
+        std::thread::scope(|s| {
+            for r in &mut raw_pair {
+                s.spawn(move || r.raw_mj_steps(STEPS * FRAME_SKIP));
+            }
+        });
+        best_raw_pair = best_raw_pair.min(t.elapsed().as_secs_f64());
         for (k, venv) in venvs.iter_mut().enumerate() {
             venv.reset(7, ResetOptions::default())?;
             let actions = vec![hold.clone(); venv.len()];
@@ -95,7 +108,7 @@ pub fn run() -> anyhow::Result<Value> {
     Ok(json!({
         "benchmark": "env",
         "task": TASK,
-        "threads": rayon::current_num_threads(),
+        "threads": std::thread::available_parallelism().map_or(1, |p| p.get()),
         "rounds": ROUNDS,
         "steps_per_measurement": STEPS,
         "reset_with_demonstrations_s": reset_s,
@@ -106,5 +119,6 @@ pub fn run() -> anyhow::Result<Value> {
         "env_overhead_percent": 100.0 * (raw_rate / env_rate - 1.0),
         "vec_env": scaling,
         "two_unsynchronised_threads_speedup_vs_1": (2 * STEPS) as f64 / best_pair / base,
+        "raw_physics_two_threads_speedup": 2.0 * best_raw / best_raw_pair,
     }))
 }
