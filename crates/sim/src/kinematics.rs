@@ -26,6 +26,8 @@ pub struct MjKinematics {
     upper: Vec<f64>,
     sites: Vec<(String, usize)>,
     robot_qpos: [usize; N_JOINTS],
+    /// The chain's joints' indices (0..30) in the robot's joint order.
+    indices: Vec<usize>,
     jacp: Vec<f64>,
     jacr: Vec<f64>,
 }
@@ -35,18 +37,16 @@ impl MjKinematics {
     /// index = position in `sites`).
     pub fn new(scene: &Scene, joints: &[&str], sites: &[&str]) -> Result<Self, SimError> {
         let layout = scene.layout();
-        let chain: Vec<JointIndex> = joints
+        let indices: Vec<usize> = joints
             .iter()
             .map(|n| {
-                layout
-                    .joint_index(n)
-                    .map(|i| layout.joints[i].clone())
-                    .ok_or_else(|| SimError::MissingName {
-                        kind: "joint",
-                        name: n.to_string(),
-                    })
+                layout.joint_index(n).ok_or_else(|| SimError::MissingName {
+                    kind: "joint",
+                    name: n.to_string(),
+                })
             })
             .collect::<Result<_, _>>()?;
+        let chain: Vec<JointIndex> = indices.iter().map(|&i| layout.joints[i].clone()).collect();
         let sites = sites
             .iter()
             .map(|n| {
@@ -68,6 +68,7 @@ impl MjKinematics {
             joints: chain,
             sites,
             robot_qpos: std::array::from_fn(|i| layout.joints[i].qpos),
+            indices,
             jacp: vec![0.0; 3 * nv],
             jacr: vec![0.0; 3 * nv],
         };
@@ -126,26 +127,18 @@ impl MjKinematics {
     }
 
     /// Indices (0..30) of the chain's joints in the robot's joint order.
-    pub fn joint_indices(&self) -> Vec<usize> {
-        self.joints
-            .iter()
-            .map(|j| {
-                crate::JOINT_NAMES
-                    .iter()
-                    .position(|n| *n == j.name)
-                    .expect("a robot joint")
-            })
-            .collect()
+    pub fn joint_indices(&self) -> &[usize] {
+        &self.indices
     }
 
     /// Extracts the chain's angles from 30 robot angles.
     pub fn chain_q(&self, q30: &[f64; N_JOINTS]) -> Vec<f64> {
-        self.joint_indices().iter().map(|&i| q30[i]).collect()
+        self.indices.iter().map(|&i| q30[i]).collect()
     }
 
     /// Writes chain angles into 30 robot angles.
     pub fn write_chain_q(&self, q: &[f64], q30: &mut [f64; N_JOINTS]) {
-        for (&i, &v) in self.joint_indices().iter().zip(q) {
+        for (&i, &v) in self.indices.iter().zip(q) {
             q30[i] = v;
         }
     }
