@@ -36,6 +36,7 @@ impl MjKinematics {
     /// A chain of the named joints (SL names, in this order) with the named sites (trait site
     /// index = position in `sites`).
     pub fn new(scene: &Scene, joints: &[&str], sites: &[&str]) -> Result<Self, SimError> {
+        crate::init();
         let layout = scene.layout();
         let indices: Vec<usize> = joints
             .iter()

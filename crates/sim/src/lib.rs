@@ -4,6 +4,7 @@ pub mod bench;
 mod error;
 mod kinematics;
 mod layout;
+mod mujoco_log;
 mod reach;
 mod recorder;
 pub mod render;
@@ -17,6 +18,7 @@ pub use kinematics::{MjKinematics, TRUNK_JOINTS};
 pub use layout::{
     ARM_JOINTS, BOX_NAMES, BoxIndex, Hand, JOINT_NAMES, JointIndex, Layout, N_BOXES, N_JOINTS,
 };
+pub use mujoco_log::init;
 pub use reach::{
     IK_MAX_JOINT_VELOCITY, JointTrajectory, KNOT_MAX_ITERATIONS, KNOT_TOLERANCE, KNOTS_PER_SEGMENT,
     ReachError, ReachPlanner, minimum_jerk,

@@ -39,6 +39,7 @@ pub struct Scene {
 impl Scene {
     /// The scene shipped with imitgym: the DB humanoid, the table and three boxes.
     pub fn builtin() -> Result<Self, SimError> {
+        crate::init();
         let mut vfs = MjVfs::new();
         for (name, text) in [("scene.xml", SCENE_XML), ("db_humanoid.xml", ROBOT_XML)] {
             vfs.add_from_buffer(name, text.as_bytes())
@@ -57,6 +58,7 @@ impl Scene {
 
     /// Loads an MJCF file (its `<include>`s are resolved relative to it).
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, SimError> {
+        crate::init();
         let path = path.as_ref();
         // MuJoCo's message for a missing file is terse; say which file and why.
         std::fs::metadata(path).map_err(|e| SimError::ModelFile {
@@ -72,6 +74,7 @@ impl Scene {
 
     /// Compiles a self-contained MJCF string (no `<include>` of other files).
     pub fn from_xml_string(xml: &str) -> Result<Self, SimError> {
+        crate::init();
         let model = MjModel::from_xml_string(xml).map_err(|e| SimError::ModelCompile {
             path: None,
             message: model_error(e),

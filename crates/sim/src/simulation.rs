@@ -1,6 +1,6 @@
 //! The running simulation: MuJoCo data, the tracking controller, read-outs and recording.
 
-use std::sync::{Arc, Once};
+use std::sync::Arc;
 
 use mujoco_rs::prelude::*;
 
@@ -71,20 +71,6 @@ const DIVERGENCE_WARNINGS: [(MjtWarning, &str); 4] = [
     (MjtWarning::mjWARN_BADCTRL, "bad ctrl"),
 ];
 
-static QUIET_LOG: Once = Once::new();
-
-/// MuJoCo's warnings go to stderr and a `MUJOCO_LOG.TXT` in the working directory by default;
-/// a library run thousands of times must do neither. The warnings that matter are still counted
-/// in `mjData.warning` and reported as [`Divergence`].
-fn quiet_mujoco_log() {
-    fn drop_message(_: &mujoco_rs::wrappers::mj_logging::MjLogMessage) {}
-    QUIET_LOG.call_once(|| {
-        // SAFETY: `Once` runs this exactly once; it only replaces MuJoCo's global log hook, and
-        // it runs before this process's first `Simulation` steps.
-        unsafe { mujoco_rs::logging::set_log_handler(drop_message) };
-    });
-}
-
 /// One simulated world: the robot under computed-torque control, the table and the boxes.
 ///
 /// `Send` (the model is shared through an `Arc`), so simulations can run on worker threads.
@@ -104,7 +90,7 @@ pub struct Simulation {
 impl Simulation {
     /// A simulation of `scene`, reset to the rest posture.
     pub fn new(scene: &Scene) -> Self {
-        quiet_mujoco_log();
+        crate::init();
         let data = MjData::new(scene.model().clone());
         let nv = scene.layout().dims.1;
         let mut sim = Simulation {

@@ -81,6 +81,7 @@ pub struct Renderer {
 impl Renderer {
     /// A renderer of `width` × `height` pixels for `scene`, on the back end `IMITGYM_GL` selects.
     pub fn new(scene: &Scene, width: u32, height: u32) -> Result<Self, SimError> {
+        crate::init();
         let (max_w, max_h) = scene.max_frame_size();
         if width == 0 || height == 0 || width > max_w || height > max_h {
             return Err(SimError::OutOfRange {
