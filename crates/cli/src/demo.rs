@@ -65,7 +65,7 @@ pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
     let mut renderer = Renderer::new(env.scene(), 640, 480)?;
     let overview = Camera::Named("overview".into());
     let still = out.join("scene.png");
-    save_png(&renderer.render(env.simulation_mut(), &overview)?, &still)?;
+    save_png(&renderer.render(env.simulation(), &overview)?, &still)?;
     println!(
         "  rendered the reproduction scene (boxes shuffled) to {}",
         still.display()
@@ -86,7 +86,7 @@ pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
         let step = env.step(&oracle.act(&env, &obs)?)?;
         bar.inc(1);
         if bar.position().is_multiple_of(4) {
-            gif.push(&small.render(env.simulation_mut(), &overview)?)?;
+            gif.push(&small.render(env.simulation(), &overview)?)?;
         }
         obs = step.observation;
         if step.terminated || step.truncated {

@@ -17,9 +17,9 @@ pub fn run(
         Some(path) => Scene::from_file(path)?,
         None => Scene::builtin()?,
     };
-    let mut sim = Simulation::new(&scene);
+    let sim = Simulation::new(&scene);
     let mut renderer = Renderer::new(&scene, width, height)?;
-    let img = renderer.render(&mut sim, &Camera::Named(camera.to_string()))?;
+    let img = renderer.render(&sim, &Camera::Named(camera.to_string()))?;
     save_png(&img, out)?;
     println!(
         "wrote {} ({width}x{height}, camera {camera})",

@@ -58,13 +58,13 @@ pub fn step_throughput(
 
 /// OSMesa frames per second at `width` × `height` from camera `overview`, over `frames` frames.
 pub fn render_fps(scene: &Scene, width: u32, height: u32, frames: usize) -> Result<f64, SimError> {
-    let mut sim = Simulation::new(scene);
+    let sim = Simulation::new(scene);
     let mut r = crate::render::Renderer::new(scene, width, height)?;
     let cam = crate::render::Camera::Named("overview".into());
-    r.render(&mut sim, &cam)?; // warm-up: shader compilation, texture upload
+    r.render(&sim, &cam)?; // warm-up: shader compilation, texture upload
     let t = Instant::now();
     for _ in 0..frames {
-        r.render(&mut sim, &cam)?;
+        r.render(&sim, &cam)?;
     }
     Ok(frames as f64 / t.elapsed().as_secs_f64())
 }

@@ -73,6 +73,15 @@ pub enum SimError {
         /// The allowed range, in words.
         allowed: String,
     },
+    /// Two MuJoCo models that must be the same (or structurally compatible) are not, such as
+    /// a simulation handed to a renderer made for another scene.
+    #[error("the simulation's model does not match {what}: {reason}")]
+    ModelMismatch {
+        /// What the simulation's model was compared with.
+        what: &'static str,
+        /// mujoco-rs' description of the difference.
+        reason: String,
+    },
     /// The OpenGL back end could not be set up or used.
     #[error("rendering failed ({backend}): {reason}")]
     Render {

@@ -415,9 +415,9 @@ impl Simulation {
         (!finite).then_some(Divergence::NonFinite)
     }
 
-    /// The MuJoCo data, for the renderer and the kinematics in this crate.
-    pub(crate) fn data_mut(&mut self) -> &mut MjData<Arc<MjModel>> {
-        &mut self.data
+    /// The MuJoCo data, for the renderer to copy.
+    pub(crate) fn data(&self) -> &MjData<Arc<MjModel>> {
+        &self.data
     }
 }
 

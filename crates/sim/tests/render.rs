@@ -36,9 +36,9 @@ fn grey(r: f32, g: f32, b: f32) -> bool {
 #[test]
 fn overview_shows_robot_table_and_three_box_colours() -> Result<(), SimError> {
     let scene = Scene::builtin()?;
-    let mut sim = Simulation::new(&scene);
+    let sim = Simulation::new(&scene);
     let mut renderer = Renderer::new(&scene, 640, 480)?;
-    let img = renderer.render(&mut sim, &Camera::Named("overview".into()))?;
+    let img = renderer.render(&sim, &Camera::Named("overview".into()))?;
     assert_eq!(img.dimensions(), (640, 480));
     let (g, p, b) = (count(&img, green), count(&img, pink), count(&img, blue));
     let (wood, robot) = (count(&img, brown), count(&img, grey));
@@ -60,17 +60,17 @@ fn overview_shows_robot_table_and_three_box_colours() -> Result<(), SimError> {
 #[test]
 fn identical_state_renders_identical_pixels_and_a_moved_box_does_not() -> Result<(), SimError> {
     let scene = Scene::builtin()?;
-    let mut a = Simulation::new(&scene);
+    let a = Simulation::new(&scene);
     let mut b = Simulation::new(&scene);
     let mut renderer = Renderer::new(&scene, 320, 240)?;
     let cam = Camera::Named("top".into());
-    let ia = renderer.render(&mut a, &cam)?;
-    let ib = renderer.render(&mut b, &cam)?;
+    let ia = renderer.render(&a, &cam)?;
+    let ib = renderer.render(&b, &cam)?;
     assert!(ia == ib, "same state, different pixels");
     let mut pose = b.box_pose(0)?;
     pose.pos[1] -= 0.1;
     b.set_box_pose(0, &pose)?;
-    let ic = renderer.render(&mut b, &cam)?;
+    let ic = renderer.render(&b, &cam)?;
     assert!(ia != ic);
     Ok(())
 }
@@ -78,7 +78,7 @@ fn identical_state_renders_identical_pixels_and_a_moved_box_does_not() -> Result
 #[test]
 fn depth_free_camera_eye_cameras_and_gif() -> Result<(), SimError> {
     let scene = Scene::builtin()?;
-    let mut sim = Simulation::new(&scene);
+    let sim = Simulation::new(&scene);
     let mut renderer = Renderer::new(&scene, 160, 120)?;
     let free = Camera::Free {
         lookat: [0.4, 0.0, 0.95],
@@ -86,18 +86,18 @@ fn depth_free_camera_eye_cameras_and_gif() -> Result<(), SimError> {
         azimuth: 180.0,
         elevation: -30.0,
     };
-    let depth = renderer.render_depth(&mut sim, &free)?;
+    let depth = renderer.render_depth(&sim, &free)?;
     assert_eq!(depth.dim(), (120, 160));
     let centre = depth[[60, 80]];
     // The table is 1.5 m from the camera along the view axis, give or take the box in front.
     assert!((1.2..1.6).contains(&centre), "depth at centre {centre} m");
-    let eye = renderer.render(&mut sim, &Camera::Named("r_eye".into()))?;
+    let eye = renderer.render(&sim, &Camera::Named("r_eye".into()))?;
     // Looking down at the table, the right eye sees wood.
     assert!(count(&eye, brown) > 1000, "the eye camera sees the table");
     let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("rollout.gif");
     let mut gif = GifWriter::create(&path, 160, 120, 25.0)?;
     for _ in 0..3 {
-        gif.push(&renderer.render(&mut sim, &free)?)?;
+        gif.push(&renderer.render(&sim, &free)?)?;
     }
     assert!(gif.push(&RgbImage::new(10, 10)).is_err());
     gif.finish()?;
@@ -109,7 +109,7 @@ fn depth_free_camera_eye_cameras_and_gif() -> Result<(), SimError> {
 #[test]
 fn bad_render_requests_are_typed_errors() {
     let scene = Scene::builtin().unwrap();
-    let mut sim = Simulation::new(&scene);
+    let sim = Simulation::new(&scene);
     assert!(matches!(
         Renderer::new(&scene, 5000, 100),
         Err(SimError::OutOfRange { .. })
@@ -119,7 +119,7 @@ fn bad_render_requests_are_typed_errors() {
         Err(SimError::OutOfRange { .. })
     ));
     let mut r = Renderer::new(&scene, 64, 48).unwrap();
-    match r.render(&mut sim, &Camera::Named("nope".into())) {
+    match r.render(&sim, &Camera::Named("nope".into())) {
         Err(SimError::MissingName {
             kind: "camera",
             name,
@@ -133,7 +133,38 @@ fn bad_render_requests_are_typed_errors() {
         elevation: 0.0,
     };
     assert!(matches!(
-        r.render(&mut sim, &bad),
+        r.render(&sim, &bad),
         Err(SimError::NonFinite { .. })
     ));
+}
+
+#[test]
+fn a_renderer_draws_any_load_of_its_model_and_refuses_another_model() -> Result<(), SimError> {
+    let mjcf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../mjcf");
+    let builtin = Scene::builtin()?;
+    let mut renderer = Renderer::new(&builtin, 64, 48)?;
+    let cam = Camera::Named("overview".into());
+    // The same MJCF loaded again: another model, structurally the same, drawn the same.
+    let same = Simulation::new(&Scene::from_file(mjcf.join("scene.xml"))?);
+    let reference = renderer.render(&Simulation::new(&builtin), &cam)?;
+    assert!(renderer.render(&same, &cam)? == reference);
+    // One more geom: a different model.
+    let dir = tempfile::tempdir().unwrap();
+    let xml = std::fs::read_to_string(mjcf.join("scene.xml")).unwrap().replacen(
+        "<worldbody>",
+        r#"<worldbody><geom name="extra" type="sphere" size="0.05" pos="0 0 3"/>"#,
+        1,
+    );
+    std::fs::write(dir.path().join("scene.xml"), xml).unwrap();
+    std::fs::copy(
+        mjcf.join("db_humanoid.xml"),
+        dir.path().join("db_humanoid.xml"),
+    )
+    .unwrap();
+    let other = Simulation::new(&Scene::from_file(dir.path().join("scene.xml"))?);
+    assert!(matches!(
+        renderer.render(&other, &cam),
+        Err(SimError::ModelMismatch { .. })
+    ));
+    Ok(())
 }

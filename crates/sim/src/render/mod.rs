@@ -4,6 +4,7 @@ mod gif_writer;
 mod osmesa;
 
 use std::path::Path;
+use std::sync::Arc;
 
 use image::RgbImage;
 use mujoco_rs::prelude::*;
@@ -60,12 +61,19 @@ pub enum Camera {
 }
 
 /// An off-screen renderer. It owns an OpenGL context, which is current on the thread that
-/// created it: a `Renderer` is not `Send`, so make one per thread.
+/// created it: a `Renderer` is not `Send`, so make one per thread (or use [`render_rgb`], which
+/// keeps one per thread).
+///
+/// It draws from a `&Simulation`: each frame copies the simulation's state into the
+/// renderer's own `MjData` (`mjv_copyData`) and builds the MuJoCo scene from that copy.
 #[derive(Debug)]
 pub struct Renderer {
     // Field order matters: the MuJoCo context must be freed while the GL context exists.
     mjr: MjrContext,
-    scene: MjvScene,
+    mjv: MjvScene,
+    /// The renderer's copy of the simulation's data, which `mjv_updateScene` may write to.
+    data: MjData<Arc<MjModel>>,
+    scene: Scene,
     option: MjvOption,
     perturb: MjvPerturb,
     width: u32,
@@ -112,8 +120,10 @@ impl Renderer {
         let map = &model.vis().map;
         let extent = model.stat().extent;
         Ok(Renderer {
-            scene: MjvScene::new(model, MAX_GEOMS),
+            mjv: MjvScene::new(model, MAX_GEOMS),
             mjr,
+            data: MjData::new(Arc::clone(model)),
+            scene: scene.clone(),
             option: MjvOption::default(),
             perturb: MjvPerturb::default(),
             width,
@@ -132,9 +142,14 @@ impl Renderer {
         (self.width, self.height)
     }
 
-    fn draw(&mut self, sim: &mut Simulation, camera: &Camera) -> Result<MjrRectangle, SimError> {
+    /// The scene this renderer was made for.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    fn draw(&mut self, sim: &Simulation, camera: &Camera) -> Result<MjrRectangle, SimError> {
         let mut cam = match camera {
-            Camera::Named(name) => MjvCamera::new_fixed(sim.scene().camera_id(name)?),
+            Camera::Named(name) => MjvCamera::new_fixed(self.scene.camera_id(name)?),
             Camera::Free {
                 lookat,
                 distance,
@@ -146,7 +161,7 @@ impl Renderer {
                     "camera distance/azimuth/elevation",
                     &[*distance, *azimuth, *elevation],
                 )?;
-                let mut c = MjvCamera::new_free(sim.scene().model());
+                let mut c = MjvCamera::new_free(self.scene.model());
                 c.lookat = *lookat;
                 c.distance = *distance;
                 c.azimuth = *azimuth;
@@ -154,17 +169,25 @@ impl Renderer {
                 c
             }
         };
+        // The whole state the scene is built from, positions as the simulation last computed
+        // them (so a frame shows exactly what drawing the simulation's own data showed).
+        sim.data()
+            .copy_visual_to(&mut self.data)
+            .map_err(|e| SimError::ModelMismatch {
+                what: "the renderer's scene",
+                reason: e.to_string(),
+            })?;
         self.gl.make_current()?;
         self.mjr.offscreen();
-        self.scene
-            .update(sim.data_mut(), &self.option, &self.perturb, &mut cam);
+        self.mjv
+            .update(&mut self.data, &self.option, &self.perturb, &mut cam);
         let viewport = MjrRectangle::new(0, 0, self.width as i32, self.height as i32);
-        self.scene.render(&viewport, &self.mjr);
+        self.mjv.render(&viewport, &self.mjr);
         Ok(viewport)
     }
 
     /// Renders an RGB image (rows top to bottom).
-    pub fn render(&mut self, sim: &mut Simulation, camera: &Camera) -> Result<RgbImage, SimError> {
+    pub fn render(&mut self, sim: &Simulation, camera: &Camera) -> Result<RgbImage, SimError> {
         let viewport = self.draw(sim, camera)?;
         self.mjr
             .read_pixels(Some(&mut self.rgb), None, &viewport)
@@ -186,7 +209,7 @@ impl Renderer {
     /// to bottom.
     pub fn render_depth(
         &mut self,
-        sim: &mut Simulation,
+        sim: &Simulation,
         camera: &Camera,
     ) -> Result<Array2<f32>, SimError> {
         let viewport = self.draw(sim, camera)?;
