@@ -150,11 +150,13 @@ fn a_renderer_draws_any_load_of_its_model_and_refuses_another_model() -> Result<
     assert!(renderer.render(&same, &cam)? == reference);
     // One more geom: a different model.
     let dir = tempfile::tempdir().unwrap();
-    let xml = std::fs::read_to_string(mjcf.join("scene.xml")).unwrap().replacen(
-        "<worldbody>",
-        r#"<worldbody><geom name="extra" type="sphere" size="0.05" pos="0 0 3"/>"#,
-        1,
-    );
+    let xml = std::fs::read_to_string(mjcf.join("scene.xml"))
+        .unwrap()
+        .replacen(
+            "<worldbody>",
+            r#"<worldbody><geom name="extra" type="sphere" size="0.05" pos="0 0 3"/>"#,
+            1,
+        );
     std::fs::write(dir.path().join("scene.xml"), xml).unwrap();
     std::fs::copy(
         mjcf.join("db_humanoid.xml"),
@@ -166,5 +168,28 @@ fn a_renderer_draws_any_load_of_its_model_and_refuses_another_model() -> Result<
         renderer.render(&other, &cam),
         Err(SimError::ModelMismatch { .. })
     ));
+    Ok(())
+}
+
+/// A renderer frees its MuJoCo context with its own GL context current (mujoco-rs' contract:
+/// MuJoCo deletes GL objects by name in whichever context is current), so dropping renderers in
+/// any order leaves the others on the thread drawing as before.
+#[test]
+fn renderers_dropped_in_any_order_leave_the_others_on_the_thread_drawing() -> Result<(), SimError> {
+    let scene = Scene::builtin()?;
+    let sim = Simulation::new(&scene);
+    let cam = Camera::Named("overview".into());
+    let first = Renderer::new(&scene, 96, 72)?;
+    let mut second = Renderer::new(&scene, 96, 72)?;
+    let before = second.render(&sim, &cam)?;
+    // `second`'s context is current now.
+    drop(first);
+    let after = second.render(&sim, &cam)?;
+    assert!(before == after, "the other renderer's frame changed");
+    for _ in 0..3 {
+        let mut r = Renderer::new(&scene, 32, 24)?;
+        r.render(&sim, &cam)?;
+    }
+    assert!(second.render(&sim, &cam)? == before);
     Ok(())
 }

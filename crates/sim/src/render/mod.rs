@@ -3,6 +3,7 @@
 mod gif_writer;
 mod osmesa;
 
+use std::mem::ManuallyDrop;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -68,8 +69,9 @@ pub enum Camera {
 /// renderer's own `MjData` (`mjv_copyData`) and builds the MuJoCo scene from that copy.
 #[derive(Debug)]
 pub struct Renderer {
-    // Field order matters: the MuJoCo context must be freed while the GL context exists.
-    mjr: MjrContext,
+    /// Freed in `Drop`, with the GL context made current first (MuJoCo's `mjr_freeContext`
+    /// deletes GL objects); `gl` itself drops after it.
+    mjr: ManuallyDrop<MjrContext>,
     mjv: MjvScene,
     /// The renderer's copy of the simulation's data, which `mjv_updateScene` may write to.
     data: MjData<Arc<MjModel>>,
@@ -113,15 +115,16 @@ impl Renderer {
         }
         let gl = osmesa::OsMesaContext::new(width, height)?;
         let model = scene.model();
-        // SAFETY: the OSMesa context was just made current on this thread and outlives `mjr`
-        // (field order), and the renderer never leaves this thread (it is not Send).
+        // SAFETY: the OSMesa context was just made current on this thread; `Drop` makes it
+        // current again before freeing `mjr` and only then destroys it; the renderer never
+        // leaves this thread (it is not Send).
         let mut mjr = unsafe { MjrContext::new(model) };
         mjr.offscreen();
         let map = &model.vis().map;
         let extent = model.stat().extent;
         Ok(Renderer {
             mjv: MjvScene::new(model, MAX_GEOMS),
-            mjr,
+            mjr: ManuallyDrop::new(mjr),
             data: MjData::new(Arc::clone(model)),
             scene: scene.clone(),
             option: MjvOption::default(),
@@ -231,6 +234,20 @@ impl Renderer {
     /// The scene's extent (m), for framing free cameras.
     pub fn model_extent(&self) -> f64 {
         self.model_extent
+    }
+}
+
+impl Drop for Renderer {
+    fn drop(&mut self) {
+        // mujoco-rs' contract for `MjrContext`: its GL context is current when it is freed.
+        // Making it current cannot fail for a live context with its own buffer; if it ever
+        // did, leaking the MuJoCo context is safe and freeing it without one is not.
+        if self.gl.make_current().is_ok() {
+            // SAFETY: `mjr` is dropped exactly once, here, and never used afterwards; the GL
+            // context it was made on is current on this thread (the renderer is not Send) and
+            // is destroyed only after this, when the `gl` field drops.
+            unsafe { ManuallyDrop::drop(&mut self.mjr) };
+        }
     }
 }
 
