@@ -1,7 +1,7 @@
 //! Headless OSMesa rendering shows the robot, the table and the three coloured boxes.
 
 use image::RgbImage;
-use imitgym_sim::render::{Camera, GifWriter, Renderer, save_png};
+use imitgym_sim::render::{Camera, GifWriter, Renderer, render_rgb, save_png};
 use imitgym_sim::{Scene, SimError, Simulation};
 
 /// Pixels whose colour is closest to `target` among the scene's distinctive colours, and
@@ -191,5 +191,62 @@ fn renderers_dropped_in_any_order_leave_the_others_on_the_thread_drawing() -> Re
         r.render(&sim, &cam)?;
     }
     assert!(second.render(&sim, &cam)? == before);
+    Ok(())
+}
+
+#[test]
+fn render_rgb_repeats_frames_and_follows_size_scene_state_and_thread() -> Result<(), SimError> {
+    let scene = Scene::builtin()?;
+    let mut sim = Simulation::new(&scene);
+    let cam = Camera::Named("overview".into());
+    let a = render_rgb(&sim, &cam, 160, 120)?;
+    let b = render_rgb(&sim, &cam, 160, 120)?;
+    assert_eq!(a.dimensions(), (160, 120));
+    assert!(a == b, "two calls on the same state gave different frames");
+    // The same frame as a renderer of its own.
+    assert!(Renderer::new(&scene, 160, 120)?.render(&sim, &cam)? == a);
+    let small = render_rgb(&sim, &cam, 80, 60)?;
+    assert_eq!(small.dimensions(), (80, 60));
+    assert!(count(&small, grey) > 100, "the robot at 80x60");
+    // Another scene (another model): rebuilt, same picture.
+    let again = Simulation::new(&Scene::builtin()?);
+    assert!(render_rgb(&again, &cam, 160, 120)? == a);
+    // The state is read at every call.
+    let mut pose = sim.box_pose(0)?;
+    pose.pos[1] -= 0.1;
+    sim.set_box_pose(0, &pose)?;
+    assert!(render_rgb(&sim, &cam, 160, 120)? != a);
+    // On another thread: a renderer of its own, the same frame.
+    let sim = Simulation::new(&scene);
+    let other = std::thread::scope(|s| s.spawn(|| render_rgb(&sim, &cam, 160, 120)).join())
+        .expect("render thread")?;
+    assert!(other == a);
+    Ok(())
+}
+
+#[test]
+fn render_rgb_rejects_an_empty_or_oversized_frame() -> Result<(), SimError> {
+    let scene = Scene::builtin()?;
+    let sim = Simulation::new(&scene);
+    let cam = Camera::Named("overview".into());
+    let (max_w, max_h) = scene.max_frame_size();
+    for (w, h) in [(0, 48), (64, 0), (max_w + 1, 48), (64, max_h + 1)] {
+        assert!(
+            matches!(
+                render_rgb(&sim, &cam, w, h),
+                Err(SimError::OutOfRange {
+                    what: "frame size",
+                    ..
+                })
+            ),
+            "{w}x{h}"
+        );
+    }
+    // A failed call leaves the thread able to render.
+    assert_eq!(render_rgb(&sim, &cam, 64, 48)?.dimensions(), (64, 48));
+    assert!(matches!(
+        render_rgb(&sim, &Camera::Named("nope".into()), 64, 48),
+        Err(SimError::MissingName { .. })
+    ));
     Ok(())
 }

@@ -2,6 +2,7 @@
 
 mod gif_writer;
 mod osmesa;
+mod per_thread;
 
 use std::mem::ManuallyDrop;
 use std::path::Path;
@@ -12,6 +13,7 @@ use mujoco_rs::prelude::*;
 use ndarray::Array2;
 
 pub use gif_writer::GifWriter;
+pub use per_thread::render_rgb;
 
 use crate::{Scene, SimError, Simulation};
 
