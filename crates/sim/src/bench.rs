@@ -56,6 +56,7 @@ pub fn step_throughput(
     })
 }
 
+#[cfg(feature = "render")]
 /// OSMesa frames per second at `width` × `height` from camera `overview`, over `frames` frames.
 pub fn render_fps(scene: &Scene, width: u32, height: u32, frames: usize) -> Result<f64, SimError> {
     let sim = Simulation::new(scene);

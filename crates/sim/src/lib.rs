@@ -7,6 +7,7 @@ mod layout;
 mod mujoco_log;
 mod reach;
 mod recorder;
+#[cfg(feature = "render")]
 pub mod render;
 mod scene;
 mod simulation;

@@ -416,6 +416,7 @@ impl Simulation {
     }
 
     /// The MuJoCo data, for the renderer to copy.
+    #[cfg(feature = "render")]
     pub(crate) fn data(&self) -> &MjData<Arc<MjModel>> {
         &self.data
     }

@@ -1,4 +1,5 @@
 //! Headless OSMesa rendering shows the robot, the table and the three coloured boxes.
+#![cfg(feature = "render")]
 
 use image::RgbImage;
 use imitgym_sim::render::{Camera, GifWriter, Renderer, render_rgb, save_png};
