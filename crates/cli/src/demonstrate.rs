@@ -10,12 +10,15 @@ pub fn run(task: &str, seed: u64, out: &Path) -> anyhow::Result<()> {
     let spinner = indicatif::ProgressBar::new_spinner()
         .with_message(format!("demonstrating {task} (seed {seed})"));
     spinner.enable_steady_tick(std::time::Duration::from_millis(120));
-    let (_, info) = env.reset(Some(seed), ResetOptions::default())?;
+    let (_, observed) = env.reset(Some(seed), ResetOptions::default())?;
     spinner.finish_and_clear();
+    let truth = env.ground_truth().expect("reset").clone();
     let meta = serde_json::json!({
-        "task": info.task,
+        "task": truth.task,
         "seed": seed,
-        "demonstrations": info.demonstrations.len(),
+        "demonstrations": observed.demonstrations.len(),
+        "invariant": truth.invariant,
+        "gesture_joint_names": imitgym_env::gesture::GESTURE_JOINTS,
         "box_names": imitgym_sim::BOX_NAMES,
         "joint_names": imitgym_sim::JOINT_NAMES,
         "box_rate_hz": imitgym_sim::BOX_RATE_HZ,
@@ -23,22 +26,38 @@ pub fn run(task: &str, seed: u64, out: &Path) -> anyhow::Result<()> {
         "events_columns": ["start", "end", "box", "direction", "hand", "closer", "dx", "dy"],
         "pushes_columns": ["box", "direction", "hand", "closer"],
     });
-    write_npz(out, &info.demonstrations, &meta.to_string())?;
+    write_npz(
+        out,
+        &observed.demonstrations,
+        Some(&truth.demonstrations),
+        &meta.to_string(),
+    )?;
     println!(
-        "wrote {} ({} demonstrations of {task}, seed {seed})",
+        "wrote {} ({} demonstrations of {task}, seed {seed}; the demonstrator's truth is in \
+         the pushes/letter keys)",
         out.display(),
-        info.demonstrations.len()
+        observed.demonstrations.len()
     );
-    for (i, d) in info.demonstrations.iter().enumerate() {
+    for (i, d) in observed.demonstrations.iter().enumerate() {
+        if let Some(g) = &truth.demonstrations[i].gesture {
+            println!(
+                "  demonstration {}: the letter {} at amplitude {:.2}, speed {:.2}",
+                i + 1,
+                g.letter,
+                g.variation.amplitude,
+                g.variation.speed
+            );
+            continue;
+        }
         let hits: Vec<String> = d
-            .events
+            .events()
             .iter()
             .map(|e| {
                 format!(
-                    "{} {} {:?} hand{}",
+                    "{} {} {} hand{}",
                     imitgym_sim::BOX_NAMES[e.box_index],
                     e.direction,
-                    e.hand,
+                    imitgym_env::events::hand_name(e.hand),
                     if e.closer { " (closer)" } else { " (farther)" }
                 )
             })

@@ -69,9 +69,28 @@ enum Cmd {
         /// What to measure.
         #[arg(value_enum)]
         what: BenchKind,
-        /// Print JSON only (the default prints JSON too; this silences progress).
+        /// Print JSON only (the default prints JSON too; this silences progress and tables).
         #[arg(long)]
         json: bool,
+        /// `agents`: task ids, comma-separated (default: every built-in task).
+        #[arg(long, value_delimiter = ',')]
+        tasks: Vec<String>,
+        /// `agents`: agent names, comma-separated (default: oracle, replay, modal-copy, random,
+        /// do-nothing).
+        #[arg(long, value_delimiter = ',')]
+        agents: Vec<String>,
+        /// `agents`: trials per task.
+        #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+        trials: u64,
+        /// `agents`: the benchmark seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// `agents`: worker threads (0: one per core).
+        #[arg(long, default_value_t = 0)]
+        workers: usize,
+        /// `agents`: run on one worker first too, and report the speed-up.
+        #[arg(long)]
+        speedup: bool,
     },
 }
 
@@ -85,6 +104,8 @@ enum BenchKind {
     Hmm,
     /// QP IK ticks (in place, rebuilt) vs the pseudo-inverse at 7, 10, 17 DOF; mink if found.
     Ik,
+    /// The reference agents scored by the benchmark harness (Table 1's JSON shape).
+    Agents,
 }
 
 fn main() -> ExitCode {
@@ -99,8 +120,26 @@ fn main() -> ExitCode {
         } => render::run(&camera, width, height, &out, scene.as_deref()),
         Cmd::Demo { out, task, seed } => demo::run(&out, &task, seed),
         Cmd::Demonstrate { task, seed, out } => demonstrate::run(&task, seed, &out),
-        Cmd::Bench { what, json: _ } => {
+        Cmd::Bench {
+            what,
+            json,
+            tasks,
+            agents,
+            trials,
+            seed,
+            workers,
+            speedup,
+        } => {
             let value = match what {
+                BenchKind::Agents => bench::agents::run(&bench::agents::Args {
+                    tasks,
+                    agents,
+                    trials: trials as usize,
+                    seed,
+                    workers,
+                    speedup,
+                    quiet: json,
+                }),
                 BenchKind::Step => bench::step::run(),
                 BenchKind::Env => bench::env::run(),
                 BenchKind::Hmm => bench::hmm::run(),

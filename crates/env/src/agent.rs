@@ -1,228 +1,152 @@
-//! The `Agent` trait, an episode runner, and reference agents: an oracle that knows the
-//! invariant (an upper bound), one that does nothing, and one that replays a demonstration.
+//! The imitator's side of the benchmark: the [`Agent`] trait (what an imitator under evaluation
+//! gets and returns), [`PrivilegedAgent`] (reference agents that take the ground truth), and
+//! [`Discovery`], what an agent reports it found.
+//!
+//! An [`Agent`] never receives the [`Env`](crate::Env): it gets the [`Observed`] view once per
+//! episode and an [`Observation`] per step, as the paper's robot did. The episode runner and
+//! the benchmark harness live in the `imitgym-agents` crate.
 
-use imitgym_sim::{N_BOXES, N_JOINTS, REST_POSTURE, Simulation};
+use std::collections::BTreeMap;
 
-use crate::demonstrator::{Demonstrator, Tracking, candidate_pushes};
+use imitgym_sim::Simulation;
+use serde::Serialize;
+
+use crate::gesture::Letter;
 use crate::invariant::Invariant;
-use crate::score::Score;
+use crate::observed::{GroundTruth, Observed};
 use crate::spaces::{Action, Observation};
-use crate::{Env, EnvError, Info, ResetOptions};
+use crate::task::StrategyKind;
 
-/// An imitator: watches the demonstrations, then acts at every control step.
-pub trait Agent {
-    /// Called once per episode, after reset, with the demonstrations.
-    fn observe(&mut self, env: &Env, info: &Info, first: &Observation) -> Result<(), EnvError>;
+/// The error an agent may return: any error type (the harness records its message with the
+/// agent's name and the step).
+pub type AgentError = Box<dyn std::error::Error + Send + Sync + 'static>;
+
+/// An imitator under evaluation.
+///
+/// Once per episode, after the reset, [`observe`](Agent::observe) gets the demonstrations as
+/// perceived ([`Observed`]) and the first observation; then [`act`](Agent::act) is called at
+/// every control step until the episode ends; then [`report`](Agent::report) says what the
+/// agent discovered. An agent that reports nothing counts as wrong in the retrieval error.
+pub trait Agent: Send {
+    /// Watches the demonstrations of a new episode.
+    fn observe(&mut self, observed: &Observed, first: &Observation) -> Result<(), AgentError>;
     /// The action for this observation.
-    fn act(&mut self, env: &Env, observation: &Observation) -> Result<Action, EnvError>;
+    fn act(&mut self, observation: &Observation) -> Result<Action, AgentError>;
+    /// What the agent discovered in this episode's demonstrations.
+    fn report(&self) -> Option<Discovery>;
 }
 
-/// The result of one episode.
-#[derive(Debug, Clone, PartialEq)]
-pub struct EpisodeResult {
-    /// The episode's seed.
-    pub seed: u64,
-    /// The final score.
-    pub score: Score,
-    /// Control steps taken.
-    pub steps: usize,
-    /// Whether the physics diverged.
-    pub diverged: bool,
-    /// Sum of rewards.
-    pub total_reward: f64,
-    /// The event segmentation of the reproduction (manipulation tasks).
-    pub events: Vec<crate::events::Event>,
+/// A reference agent that is given the ground truth and the simulator (to rehearse on a copy
+/// of the world): an oracle, a ceiling. Every report labels its results privileged.
+pub trait PrivilegedAgent: Send {
+    /// Watches a new episode, knowing its truth; `world` is the reproduction scene as it is now.
+    fn observe(
+        &mut self,
+        observed: &Observed,
+        truth: &GroundTruth,
+        world: &Simulation,
+        first: &Observation,
+    ) -> Result<(), AgentError>;
+    /// The action for this observation.
+    fn act(&mut self, observation: &Observation) -> Result<Action, AgentError>;
+    /// What the agent reports (an oracle reports the truth).
+    fn report(&self) -> Option<Discovery>;
 }
 
-/// Resets `env` with `seed` and runs `agent` until the episode ends.
-pub fn run_episode(
-    env: &mut Env,
-    agent: &mut dyn Agent,
-    seed: u64,
-    options: ResetOptions,
-) -> Result<EpisodeResult, EnvError> {
-    let (obs, info) = env.reset(Some(seed), options)?;
-    agent.observe(env, &info, &obs)?;
-    run_to_end(env, agent, seed, obs)
+/// A recognised gesture: one of the known letters, or a new one (no model passed the
+/// recognition threshold).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Recognition {
+    /// A known letter.
+    Letter(Letter),
+    /// None of the known gestures: a new model was made.
+    New,
 }
 
-/// Runs an episode that has just been reset (and observed) to its end.
-pub fn run_to_end(
-    env: &mut Env,
-    agent: &mut dyn Agent,
-    seed: u64,
-    first: Observation,
-) -> Result<EpisodeResult, EnvError> {
-    let mut obs = first;
-    let mut steps = 0;
-    let mut total_reward = 0.0;
-    loop {
-        let action = agent.act(env, &obs)?;
-        let step = env.step(&action)?;
-        steps += 1;
-        total_reward += step.reward;
-        obs = step.observation;
-        if step.terminated || step.truncated {
-            let score = step.info.score.expect("the last step is scored");
-            let events = step.info.events;
-            return Ok(EpisodeResult {
-                seed,
-                score,
-                steps,
-                diverged: step.info.diverged,
-                total_reward,
-                events,
-            });
+/// The probability of each of the paper's strategies in one episode (eq. 5–8 for s11, s21,
+/// s31, s32, and the agent's own definitions for s12 and s4).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct StrategyProbabilities {
+    /// P(s11): move one specific box.
+    pub s11: f64,
+    /// P(s12): move the boxes in a specific sequence.
+    pub s12: f64,
+    /// P(s21): move the boxes in a specific direction.
+    pub s21: f64,
+    /// P(s31): use one specific hand.
+    pub s31: f64,
+    /// P(s32): use the hand closest to the box.
+    pub s32: f64,
+    /// P(s4): reproduce a gesture.
+    pub s4: f64,
+}
+
+impl StrategyProbabilities {
+    /// The probability of `strategy` (0 for `discover`, which is not a strategy).
+    pub fn get(&self, strategy: StrategyKind) -> f64 {
+        match strategy {
+            StrategyKind::S11 => self.s11,
+            StrategyKind::S12 => self.s12,
+            StrategyKind::S21 => self.s21,
+            StrategyKind::S31 => self.s31,
+            StrategyKind::S32 => self.s32,
+            StrategyKind::S4 => self.s4,
+            StrategyKind::Discover => 0.0,
+        }
+    }
+
+    /// Sets the probability of `strategy` (ignored for `discover`).
+    pub fn set(&mut self, strategy: StrategyKind, p: f64) {
+        match strategy {
+            StrategyKind::S11 => self.s11 = p,
+            StrategyKind::S12 => self.s12 = p,
+            StrategyKind::S21 => self.s21 = p,
+            StrategyKind::S31 => self.s31 = p,
+            StrategyKind::S32 => self.s32 = p,
+            StrategyKind::S4 => self.s4 = p,
+            StrategyKind::Discover => {}
         }
     }
 }
 
-/// Holds the rest posture: the floor of every task.
-#[derive(Debug, Default)]
-pub struct DoNothingAgent {
-    hold: Vec<f64>,
+/// What an agent reports it discovered in an episode's demonstrations.
+///
+/// The harness compares `strategy` and `invariant` with the ground truth: the retrieval error
+/// (Table 1's "simulation retrieval") is the share of episodes in which either differs, or
+/// in which the agent reported nothing.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct Discovery {
+    /// The strategy the agent found (s11 ... s4).
+    pub strategy: Option<StrategyKind>,
+    /// The invariant it found (for gestures, the letter it recognised).
+    pub invariant: Option<Invariant>,
+    /// For gestures: the recognised letter, or a new gesture.
+    pub recognised: Option<Recognition>,
+    /// The probability of each strategy.
+    pub probabilities: Option<StrategyProbabilities>,
+    /// Named weights of the metric (the paper's w_{1&2}, w_3 of eq. 2–3, ...).
+    pub weights: BTreeMap<String, f64>,
+    /// Named values of the metric J (eq. 1) the agent computed, if any.
+    pub metric: BTreeMap<String, f64>,
 }
 
-impl Agent for DoNothingAgent {
-    fn observe(&mut self, env: &Env, _: &Info, _: &Observation) -> Result<(), EnvError> {
-        self.hold = env.normalize_joint_position(&REST_POSTURE);
-        Ok(())
-    }
-
-    fn act(&mut self, _: &Env, _: &Observation) -> Result<Action, EnvError> {
-        Ok(Action::JointPosition(self.hold.clone()))
-    }
-}
-
-/// Replays the joint trajectory of one demonstration (by default the first), sample by sample:
-/// the naive imitator that copies the whole demonstration instead of its invariant.
-#[derive(Debug, Default)]
-pub struct ReplayAgent {
-    /// Which demonstration to replay.
-    pub demonstration: usize,
-    frames: Vec<[f64; N_JOINTS]>,
-    k: usize,
-}
-
-impl Agent for ReplayAgent {
-    fn observe(&mut self, _: &Env, info: &Info, _: &Observation) -> Result<(), EnvError> {
-        let d = info
-            .demonstrations
-            .get(self.demonstration)
-            .ok_or_else(|| EnvError::Option {
-                name: "demonstration".into(),
-                reason: format!("{} of {}", self.demonstration, info.demonstrations.len()),
-            })?;
-        let q = &d.recording.joint_pos;
-        self.frames = (0..q.nrows())
-            .map(|t| std::array::from_fn(|j| q[[t, j]]))
-            .collect();
-        self.k = 1; // sample 0 is the start, at t = 0; the first action aims at t = 10 ms
-        Ok(())
-    }
-
-    fn act(&mut self, env: &Env, _: &Observation) -> Result<Action, EnvError> {
-        let q = self
-            .frames
-            .get(self.k)
-            .or(self.frames.last())
-            .copied()
-            .unwrap_or(REST_POSTURE);
-        self.k += 1;
-        Ok(Action::JointPosition(env.normalize_joint_position(&q)))
-    }
-}
-
-/// Knows the invariant (from [`Env::ground_truth`]) and performs it in the reproduction scene
-/// with the demonstrator's own motions: the ceiling of every manipulation task.
-pub struct OracleAgent {
-    demonstrator: Demonstrator,
-    scratch: Simulation,
-    targets: Vec<[f64; N_JOINTS]>,
-    k: usize,
-}
-
-impl std::fmt::Debug for OracleAgent {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("OracleAgent")
-            .field("targets", &self.targets.len())
-            .finish()
-    }
-}
-
-impl OracleAgent {
-    /// An oracle for `env`'s scene.
-    pub fn new(env: &Env) -> Result<Self, EnvError> {
-        Ok(OracleAgent {
-            demonstrator: Demonstrator::new(env.scene())?,
-            scratch: Simulation::new(env.scene()),
-            targets: Vec::new(),
-            k: 0,
-        })
-    }
-}
-
-impl Agent for OracleAgent {
-    /// Rehearses the invariant on a copy of the reproduction scene (the same state, bit for
-    /// bit), with the demonstrator's verified pushes sent as joint targets, exactly as it will
-    /// act; then replays those targets.
-    fn observe(&mut self, env: &Env, info: &Info, _: &Observation) -> Result<(), EnvError> {
-        let invariant = env.ground_truth().ok_or(EnvError::NotRunning {
-            when: "before reset",
-        })?;
-        self.k = 0;
-        if let Invariant::Letter(letter) = invariant {
-            // The letter at the demonstrations' mean amplitude and speed (a generalisation over
-            // them, as the paper's Fig. 9), unwarped and noise-free, from rest.
-            let vars: Vec<_> = info
-                .demonstrations
-                .iter()
-                .filter_map(|d| d.gesture.as_ref().map(|g| g.variation))
-                .collect();
-            let mut v = crate::gesture::GestureVariation::NOMINAL;
-            if !vars.is_empty() {
-                let n = vars.len() as f64;
-                v.amplitude = vars.iter().map(|x| x.amplitude).sum::<f64>() / n;
-                v.speed = vars.iter().map(|x| x.speed).sum::<f64>() / n;
-            }
-            let traj = crate::gesture::plan_gesture(env.scene(), letter, &v, &REST_POSTURE)?;
-            let steps = (traj.duration() / env.dt()).ceil() as usize;
-            self.targets = (1..=steps)
-                .map(|k| traj.sample(k as f64 * env.dt()).0)
-                .collect();
-            return Ok(());
+impl Discovery {
+    /// A report of exactly this invariant (and its strategy), nothing else.
+    pub fn of(invariant: Invariant) -> Self {
+        let recognised = match invariant {
+            Invariant::Letter(l) => Some(Recognition::Letter(l)),
+            _ => None,
+        };
+        Discovery {
+            strategy: Some(invariant.strategy()),
+            invariant: Some(invariant),
+            recognised,
+            ..Discovery::default()
         }
-        self.scratch.set_state(&env.simulation().state())?;
-        let shoulders = info.shoulders;
-        let n = if matches!(invariant, Invariant::Sequence(_)) {
-            N_BOXES
-        } else {
-            1
-        };
-        let mut choose = |k: usize, boxes: &[[f64; 3]; N_BOXES]| {
-            candidate_pushes(&invariant, k, boxes, &shoulders)
-        };
-        let (_, targets) = self
-            .demonstrator
-            .execute_pushes(&mut self.scratch, n, &mut choose, Tracking::Hold)?
-            .ok_or_else(|| EnvError::Demonstrator {
-                what: format!("the oracle's {invariant:?}"),
-                reason: "no clear, reachable push in this layout".into(),
-            })?;
-        self.targets = targets;
-        self.k = 0;
-        Ok(())
     }
 
-    fn act(&mut self, env: &Env, _: &Observation) -> Result<Action, EnvError> {
-        // After the plan, hold its last target (a return to rest would be one more motion).
-        let q = self
-            .targets
-            .get(self.k)
-            .or(self.targets.last())
-            .copied()
-            .unwrap_or(REST_POSTURE);
-        self.k += 1;
-        Ok(Action::JointPosition(env.normalize_joint_position(&q)))
+    /// Whether this report retrieves `truth`: the right strategy and the right invariant.
+    pub fn retrieves(&self, truth: &Invariant) -> bool {
+        self.strategy == Some(truth.strategy()) && self.invariant.as_ref() == Some(truth)
     }
 }

@@ -6,13 +6,16 @@ use imitgym_sim::{
     ReachPlanner, Recorder, Recording, Scene, Simulation,
 };
 use rand::Rng;
+use rand::SeedableRng;
 use rand::seq::SliceRandom;
+use std::collections::BTreeSet;
 
 use crate::EnvError;
 use crate::direction::Direction;
 use crate::events::{Event, is_closer, segment};
 use crate::invariant::Invariant;
 use crate::layout::BoxLayout;
+use crate::observed::{DemonstrationTruth, GestureTruth, ObservedDemonstration};
 
 /// The paper's hand–object distance |C| (m): "three points, located 10 cm to the right of the
 /// box, at the center of the box and 10 cm to the left of the box" (Section 3.1).
@@ -38,9 +41,11 @@ pub const CLEARANCE: f64 = 0.10;
 /// A box that moved less than this (m) during someone else's push was left alone (well below
 /// the segmentation's hit threshold).
 pub const UNTOUCHED_TOLERANCE: f64 = 0.005;
-/// Layouts the demonstrator tries for one demonstration before giving up (a fixed direction or
-/// order is not always clear and reachable in every arrangement).
-pub const MAX_LAYOUT_ATTEMPTS: usize = 12;
+/// Layouts the demonstrator tries for one demonstration before giving up: a fixed direction or
+/// order is not always clear and reachable in every arrangement, and the last demonstration
+/// must also give every nuisance a second value (`crates/agents/tests/benchmark.rs` runs 50
+/// seeds of every task through it).
+pub const MAX_LAYOUT_ATTEMPTS: usize = 24;
 /// Margin (m) between a pushed box's final centre and the table's edges.
 pub const TABLE_EDGE_MARGIN: f64 = 0.06;
 /// Table top extent in x and y (m), from `mjcf/scene.xml`.
@@ -86,6 +91,108 @@ pub struct Demonstration {
     pub gesture: Option<crate::gesture::GestureDemo>,
 }
 
+/// A property of the pushes that is not the invariant: it must take at least two values within
+/// every episode, so that the invariant is the one thing all five demonstrations share (the
+/// unique maximum of the paper's eq. 5–8, and of the sequence frequency for s12).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Nuisance {
+    /// Which box was moved.
+    Box,
+    /// The compass direction it was moved in.
+    Direction,
+    /// The hand that moved it.
+    Hand,
+    /// Whether that hand was the closer one.
+    CloseFar,
+    /// The order in which a demonstration moved the three boxes.
+    Order,
+}
+
+impl Nuisance {
+    /// The nuisances of `invariant`: everything a demonstration does that the invariant leaves
+    /// free.
+    pub fn of(invariant: &Invariant) -> &'static [Nuisance] {
+        use Nuisance::*;
+        match invariant {
+            Invariant::Box(_) | Invariant::Sequence(_) => &[Direction, Hand, CloseFar],
+            // With one push per demonstration there is no order to vary (see
+            // `pushes_per_demonstration`).
+            Invariant::Direction(_) => &[Box, Hand, CloseFar],
+            Invariant::Hand(_) => &[Box, Direction, CloseFar],
+            Invariant::ClosestHand => &[Box, Direction, Hand],
+            Invariant::Letter(_) => &[],
+        }
+    }
+
+    /// The distinct values this nuisance takes over `demos` (the pushes of each
+    /// demonstration). An order is only counted for a demonstration that moved all three boxes.
+    pub fn values<'a>(self, demos: impl IntoIterator<Item = &'a [Push]>) -> BTreeSet<usize> {
+        let mut values = BTreeSet::new();
+        for pushes in demos {
+            match self {
+                Nuisance::Order => {
+                    if pushes.len() == N_BOXES {
+                        values.insert(pushes.iter().fold(0, |acc, p| acc * N_BOXES + p.box_index));
+                    }
+                }
+                _ => values.extend(pushes.iter().map(|p| match self {
+                    Nuisance::Box => p.box_index,
+                    Nuisance::Direction => p.direction.index(),
+                    Nuisance::Hand => p.hand.index(),
+                    _ => usize::from(p.closer),
+                })),
+            }
+        }
+        values
+    }
+
+    /// The nuisances of `invariant` that take fewer than two values over `demos`.
+    pub fn unvaried<'a>(
+        invariant: &Invariant,
+        demos: impl IntoIterator<Item = &'a [Push]> + Clone,
+    ) -> Vec<Nuisance> {
+        Self::of(invariant)
+            .iter()
+            .copied()
+            .filter(|n| n.values(demos.clone()).len() < 2)
+            .collect()
+    }
+}
+
+impl Demonstration {
+    /// Splits the demonstration into what the imitator perceived and what was true.
+    pub fn split(self) -> (ObservedDemonstration, DemonstrationTruth) {
+        match self.gesture {
+            Some(g) => (
+                ObservedDemonstration::Gesture {
+                    time: g.time,
+                    joints: g.joints,
+                },
+                DemonstrationTruth {
+                    layout: self.layout,
+                    pushes: self.pushes,
+                    gesture: Some(GestureTruth {
+                        letter: g.letter,
+                        variation: g.variation,
+                        recording: g.recording,
+                    }),
+                },
+            ),
+            None => (
+                ObservedDemonstration::Manipulation {
+                    recording: self.recording,
+                    events: self.events,
+                },
+                DemonstrationTruth {
+                    layout: self.layout,
+                    pushes: self.pushes,
+                    gesture: None,
+                },
+            ),
+        }
+    }
+}
+
 /// Performs pushes with the reach primitive (QP IK on arm and trunk).
 pub struct Demonstrator {
     planners: [ReachPlanner; 2],
@@ -119,26 +226,73 @@ pub fn step_toward(
     }))?)
 }
 
+/// A planned push: the hand's legs from rest through the paper's three points and back above
+/// the hand's rest position, then the joint-space return to the exact rest posture.
+#[derive(Debug, Clone)]
+pub struct PushPlan {
+    /// The push and the return above the table.
+    pub push: JointTrajectory,
+    /// The last stretch back to [`REST_POSTURE`] ([`LEG_TIME_S`]).
+    pub back: JointTrajectory,
+}
+
+impl PushPlan {
+    /// The joint targets of the plan, one per control step of `dt`, as an imitator's
+    /// `joint_position` actions send them (each the plan's posture at the end of its step),
+    /// then [`SETTLE_S`] more at rest: exactly what the oracle's rehearsal sends.
+    pub fn targets(&self, dt: f64) -> Vec<[f64; N_JOINTS]> {
+        let mut out = Vec::new();
+        for (t, settle) in [(&self.push, 0.0), (&self.back, SETTLE_S)] {
+            let steps = ((t.duration() + settle) / dt).ceil() as usize;
+            out.extend((0..steps).map(|s| t.sample((s + 1) as f64 * dt).0));
+        }
+        out
+    }
+}
+
 /// A candidate push: which box, which way, which hand.
 pub type Candidate = (usize, Direction, Hand);
 
-/// Chooses candidate pushes for push number `k`, given where the boxes are, in order of
-/// preference.
-pub type Chooser<'a> = dyn FnMut(usize, &[[f64; 3]; N_BOXES]) -> Vec<Candidate> + 'a;
+/// Chooses candidate pushes for push number `k`, given where the boxes are and the pushes done
+/// so far in this demonstration, in order of preference.
+pub type Chooser<'a> = dyn FnMut(usize, &[[f64; 3]; N_BOXES], &[Push]) -> Vec<Candidate> + 'a;
 
 /// What [`Demonstrator::execute_pushes`] did: the pushes, and the joint targets it sent.
 pub type Executed = (Vec<Push>, Vec<[f64; N_JOINTS]>);
 
+/// Pushes in one demonstration of `invariant`: three for the sequence (s12), one otherwise.
+///
+/// The paper's demonstrator "moves all boxes" for the direction and hand–box strategies
+/// (Section 3); three pushes per demonstration for s21, s31 and s32 were built and measured
+/// (this function returning 3 for them) but are not on: they made a reset cost 18–34 s
+/// (box-direction, hand-closest, seed 1) instead of 0.5 s, and the demonstrator found no
+/// clear, reachable, verified third push of box-direction's d6 in 24 layouts for seed 0. They
+/// wait for the demonstrator's speed-up (the performance issue).
+pub fn pushes_per_demonstration(invariant: &Invariant) -> usize {
+    match invariant {
+        Invariant::Sequence(_) => N_BOXES,
+        Invariant::Letter(_) => 0,
+        _ => 1,
+    }
+}
+
 /// Every push (box, direction, hand) that shows `invariant` as push number `k` of a
-/// demonstration, for boxes at `boxes`, in a fixed order (box, then direction, then hand).
+/// demonstration, for boxes at `boxes`, after the pushes `done` of the same demonstration, in a
+/// fixed order (box, then direction, then hand). When every box is to be moved, the boxes
+/// already pushed are left out.
 pub fn candidate_pushes(
     invariant: &Invariant,
     k: usize,
     boxes: &[[f64; 3]; N_BOXES],
     shoulders: &[[f64; 3]; 2],
+    done: &[Push],
 ) -> Vec<Candidate> {
+    let all_boxes = pushes_per_demonstration(invariant) == N_BOXES;
     let mut all = Vec::new();
     for (b, &at) in boxes.iter().enumerate() {
+        if all_boxes && done.iter().any(|p| p.box_index == b) {
+            continue;
+        }
         for d in Direction::ALL {
             for h in Hand::BOTH {
                 let allowed = match *invariant {
@@ -276,6 +430,28 @@ impl Demonstrator {
         }
     }
 
+    /// [`Demonstrator::plan_push`], then the last few millimetres back to the exact rest
+    /// posture in joint space; `Ok(None)` if the IK cannot reach a point.
+    pub fn plan_push_and_return(
+        &mut self,
+        q_start: &[f64; N_JOINTS],
+        box_pos: [f64; 3],
+        d: Direction,
+        hand: Hand,
+    ) -> Result<Option<PushPlan>, EnvError> {
+        let Some(push) = self.plan_push(q_start, box_pos, d, hand)? else {
+            return Ok(None);
+        };
+        let (_, knots) = push.knots();
+        let q_end = *knots.last().expect("a trajectory has knots");
+        let back = JointTrajectory::from_knots(
+            vec![0.0, LEG_TIME_S],
+            vec![q_end, REST_POSTURE],
+            &[true, true],
+        )?;
+        Ok(Some(PushPlan { push, back }))
+    }
+
     /// Performs one demonstration in `layout`: pushes chosen one after another by `choose`,
     /// which gets the current box positions and returns candidate (box, direction, hand)
     /// triples in order of preference; the first one that is clear and reachable is done.
@@ -286,7 +462,7 @@ impl Demonstrator {
         sim: &mut Simulation,
         layout: &BoxLayout,
         n_pushes: usize,
-        mut choose: impl FnMut(usize, &[[f64; 3]; N_BOXES]) -> Vec<(usize, Direction, Hand)>,
+        mut choose: impl FnMut(usize, &[[f64; 3]; N_BOXES], &[Push]) -> Vec<Candidate>,
     ) -> Result<Option<Demonstration>, EnvError> {
         sim.reset();
         layout.apply(sim)?;
@@ -326,22 +502,16 @@ impl Demonstrator {
             let boxes: [[f64; 3]; N_BOXES] =
                 std::array::from_fn(|b| sim.box_pose(b).map(|p| p.pos).unwrap_or([0.0; 3]));
             let mut done = false;
-            for (b, d, hand) in choose(k, &boxes) {
+            for (b, d, hand) in choose(k, &boxes, &pushes) {
                 if !Self::push_is_clear(&boxes, b, d) {
                     continue;
                 }
-                let Some(traj) = self.plan_push(&q, boxes[b], d, hand)? else {
+                let Some(PushPlan { push: traj, back }) =
+                    self.plan_push_and_return(&q, boxes[b], d, hand)?
+                else {
                     continue;
                 };
                 let saved = sim.checkpoint();
-                let (_, knots) = traj.knots();
-                let q_end = *knots.last().expect("a trajectory has knots");
-                // The last few millimetres back to the exact rest posture, in joint space.
-                let back = JointTrajectory::from_knots(
-                    vec![0.0, LEG_TIME_S],
-                    vec![q_end, REST_POSTURE],
-                    &[true, true],
-                )?;
                 let mut touched = [[false; N_BOXES]; 2];
                 let mut sent = Vec::new();
                 // Every push starts and ends at rest, so the previous target is the rest posture.
@@ -369,10 +539,9 @@ impl Demonstrator {
                             }
                         };
                         if let Some(div) = outcome.diverged {
-                            return Err(EnvError::Demonstrator {
-                                what: format!("push {k}"),
-                                reason: format!("physics diverged: {div:?}"),
-                            });
+                            return Err(EnvError::demonstrator(format!(
+                                "push {k}: the physics diverged ({div:?})"
+                            )));
                         }
                         let now = sim.hand_box_contacts();
                         for h in 0..2 {
@@ -436,8 +605,11 @@ impl Demonstrator {
     }
 
     /// The five (or `n`) demonstrations of a manipulation invariant, each in a fresh layout.
-    /// Nuisance factors are drawn at random; on the last demonstration, a factor that has so far
-    /// taken one value only is forced to change, so every nuisance varies within the set.
+    /// Nuisance factors ([`Nuisance::of`]) are drawn at random; the last demonstration is made
+    /// to give every nuisance that has so far taken a single value a second one: its pushes
+    /// prefer candidates that do, and its final push must complete the set. When no verified
+    /// push in a layout can, a new layout is drawn (up to [`MAX_LAYOUT_ATTEMPTS`]); there is no
+    /// fallback, so in every episode every nuisance takes at least two values.
     pub fn demonstrate(
         &mut self,
         sim: &mut Simulation,
@@ -448,57 +620,44 @@ impl Demonstrator {
     ) -> Result<Vec<Demonstration>, EnvError> {
         let mut demos: Vec<Demonstration> = Vec::with_capacity(n);
         let shoulders = self.shoulders;
+        let inv = *invariant;
+        let n_pushes = pushes_per_demonstration(&inv);
         for i in 0..n {
+            let last = i + 1 == n;
             let mut attempt = 0;
             loop {
                 attempt += 1;
                 let layout = BoxLayout::shuffled(rng, jitter);
-                let last = i + 1 == n;
-                let seen: Vec<Push> = demos
-                    .iter()
-                    .flat_map(|d| d.pushes.iter().copied())
-                    .collect();
-                let single = |f: &dyn Fn(&Push) -> usize| -> Option<usize> {
-                    let first = seen.first().map(f)?;
-                    seen.iter().all(|p| f(p) == first).then_some(first)
-                };
-                // Values a forced change must avoid (None: free).
-                let (avoid_box, avoid_dir, avoid_hand, avoid_close) = if last {
-                    (
-                        single(&|p| p.box_index),
-                        single(&|p| p.direction.index()),
-                        single(&|p| p.hand.index()),
-                        single(&|p| usize::from(p.closer)),
-                    )
-                } else {
-                    (None, None, None, None)
-                };
-                let n_pushes = if matches!(invariant, Invariant::Sequence(_)) {
-                    N_BOXES
-                } else {
-                    1
-                };
                 let mut order_rng = rand_chacha::ChaCha8Rng::from_rng(rng);
-                let inv = *invariant;
-                let choose = |k: usize, boxes: &[[f64; 3]; N_BOXES]| {
-                    let mut all = candidate_pushes(&inv, k, boxes, &shoulders);
+                let before: Vec<&[Push]> = demos.iter().map(|d| d.pushes.as_slice()).collect();
+                let choose = |k: usize, boxes: &[[f64; 3]; N_BOXES], done: &[Push]| {
+                    let mut all = candidate_pushes(&inv, k, boxes, &shoulders, done);
                     all.shuffle(&mut order_rng);
-                    let closer = |b: usize, h: Hand| is_closer(h, boxes[b], &shoulders);
-                    let fresh = |&(b, d, h): &(usize, Direction, Hand)| {
-                        avoid_box.is_none_or(|v| {
-                            v != b || matches!(inv, Invariant::Box(_) | Invariant::Sequence(_))
-                        }) && avoid_dir.is_none_or(|v| {
-                            v != d.index() || matches!(inv, Invariant::Direction(_))
-                        }) && avoid_hand
-                            .is_none_or(|v| v != h.index() || matches!(inv, Invariant::Hand(_)))
-                            && avoid_close.is_none_or(|v| {
-                                v != usize::from(closer(b, h))
-                                    || matches!(inv, Invariant::ClosestHand)
-                            })
+                    if !last {
+                        return all;
+                    }
+                    // How many nuisances would still take one value with this candidate.
+                    let unvaried = |&(b, d, h): &Candidate| {
+                        let mut these = done.to_vec();
+                        these.push(Push {
+                            box_index: b,
+                            direction: d,
+                            hand: h,
+                            closer: is_closer(h, boxes[b], &shoulders),
+                        });
+                        let sets = before.iter().copied().chain([these.as_slice()]);
+                        Nuisance::unvaried(&inv, sets)
+                            .into_iter()
+                            .filter(|n| *n != Nuisance::Order || k + 1 == n_pushes)
+                            .count()
                     };
-                    let (mut preferred, rest): (Vec<_>, Vec<_>) = all.into_iter().partition(fresh);
-                    preferred.extend(rest);
-                    preferred
+                    let mut scored: Vec<(usize, Candidate)> =
+                        all.into_iter().map(|c| (unvaried(&c), c)).collect();
+                    if k + 1 == n_pushes {
+                        scored.retain(|(u, _)| *u == 0);
+                    }
+                    scored.sort_by_key(|(u, _)| *u);
+                    scored.into_iter().map(|(_, c)| c).collect()
                 };
                 match self.perform(sim, &layout, n_pushes, choose)? {
                     Some(d) => {
@@ -507,18 +666,28 @@ impl Demonstrator {
                     }
                     None if attempt < MAX_LAYOUT_ATTEMPTS => continue,
                     None => {
-                        return Err(EnvError::Demonstrator {
-                            what: format!("demonstration {} of {inv:?}", i + 1),
-                            reason: format!(
-                                "no clear, reachable way in {MAX_LAYOUT_ATTEMPTS} layouts"
-                            ),
-                        });
+                        return Err(EnvError::demonstrator(format!(
+                            "demonstration {} of `{inv}`: no clear, reachable, verified way in \
+                             {MAX_LAYOUT_ATTEMPTS} layouts{}",
+                            i + 1,
+                            if last {
+                                " that also varies every nuisance"
+                            } else {
+                                ""
+                            }
+                        )));
                     }
                 }
             }
         }
+        let unvaried = Nuisance::unvaried(&inv, demos.iter().map(|d| d.pushes.as_slice()));
+        if !unvaried.is_empty() {
+            // The last push of the last demonstration must complete the set, so this cannot
+            // happen; it is checked rather than assumed.
+            return Err(EnvError::demonstrator(format!(
+                "`{inv}`: the nuisances {unvaried:?} took a single value"
+            )));
+        }
         Ok(demos)
     }
 }
-
-use rand::SeedableRng;

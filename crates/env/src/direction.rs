@@ -1,10 +1,8 @@
 //! The eight compass directions of a box's planar displacement, d(1..8) of the paper.
 
-use serde::{Deserialize, Serialize};
-
 /// A compass direction in the table plane: d1 = +x (away from the robot), counter-clockwise
 /// by 45° (d3 = +y, the robot's left; d5 = −x; d7 = −y).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Direction(u8);
 
 impl Direction {
@@ -53,6 +51,13 @@ impl Direction {
         }
         let sector = (dy.atan2(dx) / std::f64::consts::FRAC_PI_4).round() as i64;
         Some(Direction(sector.rem_euclid(8) as u8))
+    }
+}
+
+/// Serialised as the paper's number, 1..=8.
+impl serde::Serialize for Direction {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_u8(self.number())
     }
 }
 

@@ -8,19 +8,26 @@ use imitgym_ik::{
     SiteHalfSpace, VelocityLimit,
 };
 use imitgym_sim::{
-    Command, Hand, MjKinematics, N_BOXES, N_JOINTS, REST_POSTURE, Recorder, Scene, Simulation,
+    Command, Hand, MjKinematics, N_BOXES, N_JOINTS, REST_POSTURE, Recorder, Recording, Scene,
+    Simulation,
 };
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::EnvError;
-use crate::demonstrator::{Demonstration, Demonstrator, step_toward};
-use crate::events::segment;
+use crate::demonstrator::{Demonstrator, step_toward};
+use crate::events::{Event, segment};
 use crate::invariant::Invariant;
 use crate::layout::BoxLayout;
+use crate::observed::{
+    DemonstrationTruth, EpisodeKind, GroundTruth, Observed, ObservedDemonstration,
+    denormalize_joint_position, normalize_joint_position,
+};
 use crate::score::{Score, score_manipulation};
-use crate::spaces::{Action, ActionMode, HAND_TARGET_HIGH, HAND_TARGET_LOW, Observation, Space};
+use crate::spaces::{
+    Action, ActionMode, BoxSpace, DictSpace, HAND_TARGET_HIGH, HAND_TARGET_LOW, Observation,
+};
 use crate::task::{ReproductionLayout, TaskSpec};
 
 /// Joint speed limit (rad/s) of the `hand_targets` mode's IK tick: a brisk human arm, and slow
@@ -56,34 +63,45 @@ pub struct ResetOptions {
     pub layout: Option<ReproductionLayout>,
 }
 
-/// What `reset` tells the imitator besides the first observation.
-#[derive(Debug, Clone)]
-pub struct Info {
-    /// The task id.
-    pub task: String,
-    /// The seed of this episode.
-    pub seed: u64,
-    /// The demonstrations (shared, cheap to clone).
-    pub demonstrations: Arc<Vec<Demonstration>>,
-    /// Shoulder positions at rest (right, left), the reference of close-far.
-    pub shoulders: [[f64; 3]; 2],
-    /// Control period (s).
-    pub dt: f64,
-    /// Control steps in the episode.
-    pub horizon: usize,
+/// The reproduction's own dataset D′, handed back at the end of the episode: its recording
+/// (boxes at 60 Hz, joints, hands and contacts at 100 Hz, with derivatives) and its event
+/// segmentation, as the demonstrations were recorded, so that an agent or a harness can compute
+/// the paper's metric J on it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reproduction {
+    /// What the recorder saw from the reset to the last step.
+    pub recording: Recording,
+    /// Its event segmentation.
+    pub events: Vec<Event>,
+}
+
+impl serde::Serialize for Reproduction {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        struct Rec<'a>(&'a Recording);
+        impl serde::Serialize for Rec<'_> {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                crate::observed::serialize_recording(self.0, s)
+            }
+        }
+        let mut s = serializer.serialize_struct("Reproduction", 2)?;
+        s.serialize_field("recording", &Rec(&self.recording))?;
+        s.serialize_field("events", &self.events)?;
+        s.end()
+    }
 }
 
 /// What `step` reports besides the observation and reward.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct StepInfo {
-    /// The physics diverged (the episode is terminated).
+    /// The physics diverged (the episode is terminated and scores 100 %).
     pub diverged: bool,
-    /// The reward's terms by name; the reward is their sum.
-    pub reward_terms: Vec<(&'static str, f64)>,
-    /// At the end of the episode, the score of the reproduction.
+    /// At the end of the episode, the score of the reproduction: the error and its named
+    /// terms. The reward of that step is `1 − error / 100`, i.e. `1 − max(terms)` (see
+    /// [`Score`] for why the maximum); before the end the reward is 0.
     pub score: Option<Score>,
-    /// At the end of a manipulation episode, the event segmentation of the reproduction.
-    pub events: Vec<crate::events::Event>,
+    /// At the end of the episode, the reproduction's recording and events.
+    pub reproduction: Option<Arc<Reproduction>>,
 }
 
 /// The outcome of one step.
@@ -101,19 +119,34 @@ pub struct Step {
     pub info: StepInfo,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Phase {
-    Fresh,
-    Running,
-    Done,
-}
-
 struct HandIk {
     kin: MjKinematics,
     qp: QpIk,
 }
 
+/// The demonstrations of one seed, kept so that resetting with it again skips the demonstrator.
+struct Demonstrated {
+    invariant: Invariant,
+    observed: Arc<[ObservedDemonstration]>,
+    truth: Arc<[DemonstrationTruth]>,
+    /// The RNG as the demonstrator left it, so that what follows is the same.
+    rng: ChaCha8Rng,
+}
+
+/// The state of the episode under way.
+struct Episode {
+    observed: Observed,
+    truth: GroundTruth,
+    step_count: usize,
+    q_target: [f64; N_JOINTS],
+    box_start: [[f64; 2]; N_BOXES],
+    done: bool,
+}
+
 /// The imitation environment.
+///
+/// `Send + Sync`: an env can be moved to, or shared with, another thread (one thread steps it
+/// at a time: `step` takes `&mut self`).
 pub struct Env {
     spec: TaskSpec,
     action_mode: ActionMode,
@@ -122,15 +155,11 @@ pub struct Env {
     demonstrator: Demonstrator,
     hand_ik: Option<HandIk>,
     seed_source: ChaCha8Rng,
-    cache: HashMap<u64, (Invariant, Arc<Vec<Demonstration>>, ChaCha8Rng)>,
-    invariant: Option<Invariant>,
-    seed: u64,
-    info: Option<Info>,
-    phase: Phase,
-    step_count: usize,
+    cache: HashMap<u64, Demonstrated>,
+    episode: Option<Episode>,
     horizon: usize,
-    q_target: [f64; N_JOINTS],
-    box_start: [[f64; 2]; N_BOXES],
+    joint_ranges: Vec<[f64; 2]>,
+    observation_space: DictSpace,
 }
 
 impl std::fmt::Debug for Env {
@@ -138,7 +167,7 @@ impl std::fmt::Debug for Env {
         f.debug_struct("Env")
             .field("task", &self.spec.id)
             .field("mode", &self.action_mode)
-            .field("phase", &self.phase)
+            .field("running", &self.episode.as_ref().map(|e| !e.done))
             .finish()
     }
 }
@@ -164,6 +193,9 @@ impl Env {
             None
         };
         let horizon = (spec.horizon_s / sim.control_dt()).round() as usize;
+        let joint_ranges: Vec<[f64; 2]> = scene.layout().joints.iter().map(|j| j.range).collect();
+        let observation_space =
+            Observation::space(&joint_ranges, &demonstrator.shoulders(), spec.horizon_s);
         Ok(Env {
             spec,
             action_mode,
@@ -172,14 +204,10 @@ impl Env {
             hand_ik,
             seed_source: ChaCha8Rng::seed_from_u64(0),
             cache: HashMap::new(),
-            invariant: None,
-            seed: 0,
-            info: None,
-            phase: Phase::Fresh,
-            step_count: 0,
+            episode: None,
             horizon,
-            q_target: REST_POSTURE,
-            box_start: [[0.0; 2]; N_BOXES],
+            joint_ranges,
+            observation_space,
             scene,
         })
     }
@@ -221,13 +249,14 @@ impl Env {
     }
 
     /// The action space.
-    pub fn action_space(&self) -> Space {
+    pub fn action_space(&self) -> BoxSpace {
         self.action_mode.space()
     }
 
-    /// The observation space.
-    pub fn observation_space(&self) -> Space {
-        Observation::space()
+    /// The observation space: a dict of named boxes ([`Observation::space`]); its
+    /// [`flat`](DictSpace::flat) variant matches [`Observation::to_vec`].
+    pub fn observation_space(&self) -> &DictSpace {
+        &self.observation_space
     }
 
     /// Control steps per episode.
@@ -240,98 +269,145 @@ impl Env {
         self.sim.control_dt()
     }
 
-    /// The true invariant of the current episode. This is the answer: for oracles, tests and
-    /// reports, not for agents under evaluation.
-    pub fn ground_truth(&self) -> Option<Invariant> {
-        self.invariant
+    /// The current episode as an imitator may see it (`None` before the first reset).
+    pub fn observed(&self) -> Option<&Observed> {
+        self.episode.as_ref().map(|e| &e.observed)
     }
 
-    /// The simulation (read-only), e.g. for rendering a copy of the state.
+    /// The truth of the current episode: the answer, for the harness and for privileged
+    /// reference agents, never for an agent under evaluation.
+    pub fn ground_truth(&self) -> Option<&GroundTruth> {
+        self.episode.as_ref().map(|e| &e.truth)
+    }
+
+    /// The simulation (read-only): the world, for the harness and privileged agents.
     pub fn simulation(&self) -> &Simulation {
         &self.sim
     }
 
-    /// The simulation, mutable: for rendering (which reads the state) only.
-    pub fn simulation_mut(&mut self) -> &mut Simulation {
-        &mut self.sim
+    /// Renders the current state as an RGB frame from `camera` (OSMesa, headless).
+    #[cfg(feature = "render")]
+    pub fn render(
+        &self,
+        camera: &imitgym_sim::render::Camera,
+        width: u32,
+        height: u32,
+    ) -> Result<image::RgbImage, EnvError> {
+        Ok(imitgym_sim::render::render_rgb(
+            &self.sim, camera, width, height,
+        )?)
+    }
+
+    /// The demonstrations of `seed`: from the cache, or performed now.
+    fn demonstrations(&mut self, seed: u64) -> Result<&Demonstrated, EnvError> {
+        if !self.cache.contains_key(&seed) {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let invariant = Invariant::draw(self.spec.strategy, &mut rng);
+            let demos = match invariant {
+                Invariant::Letter(letter) => Demonstrator::demonstrate_gesture(
+                    &mut self.sim,
+                    letter,
+                    self.spec.demonstrations,
+                    &mut rng,
+                ),
+                _ => self.demonstrator.demonstrate(
+                    &mut self.sim,
+                    &invariant,
+                    self.spec.demonstrations,
+                    self.spec.layout.jitter_m,
+                    &mut rng,
+                ),
+            }
+            .map_err(|e| e.in_episode(&self.spec.id, seed))?;
+            let (observed, truth): (Vec<_>, Vec<_>) = demos.into_iter().map(|d| d.split()).unzip();
+            if self.cache.len() >= DEMONSTRATION_CACHE {
+                self.cache.clear();
+            }
+            self.cache.insert(
+                seed,
+                Demonstrated {
+                    invariant,
+                    observed: observed.into(),
+                    truth: truth.into(),
+                    rng,
+                },
+            );
+        }
+        Ok(&self.cache[&seed])
     }
 
     /// Starts an episode: runs (or reuses) the five demonstrations of `seed`, then sets up the
-    /// reproduction scene. With `seed = None`, the next seed of the env's own sequence.
+    /// reproduction scene. With `seed = None`, the next seed of the env's own sequence. Returns
+    /// the first observation and what the imitator may see of the episode.
     pub fn reset(
         &mut self,
         seed: Option<u64>,
         options: ResetOptions,
-    ) -> Result<(Observation, Info), EnvError> {
+    ) -> Result<(Observation, Observed), EnvError> {
         let seed = seed.unwrap_or_else(|| self.seed_source.random());
-        let (invariant, demos, mut rng) = match self.cache.get(&seed) {
-            // The RNG is kept as the demonstrator left it, so that what follows is the same.
-            Some((inv, demos, rng)) => (*inv, Arc::clone(demos), rng.clone()),
-            None => {
-                let mut rng = ChaCha8Rng::seed_from_u64(seed);
-                let invariant = Invariant::draw(self.spec.strategy, &mut rng);
-                let demos = match invariant {
-                    Invariant::Letter(letter) => Demonstrator::demonstrate_gesture(
-                        &mut self.sim,
-                        letter,
-                        self.spec.demonstrations,
-                        &mut rng,
-                    )?,
-                    _ => self.demonstrator.demonstrate(
-                        &mut self.sim,
-                        &invariant,
-                        self.spec.demonstrations,
-                        self.spec.layout.jitter_m,
-                        &mut rng,
-                    )?,
-                };
-                let demos = Arc::new(demos);
-                if self.cache.len() >= DEMONSTRATION_CACHE {
-                    self.cache.clear();
-                }
-                self.cache
-                    .insert(seed, (invariant, Arc::clone(&demos), rng.clone()));
-                (invariant, demos, rng)
-            }
-        };
+        let jitter = self.spec.layout.jitter_m;
+        let demonstrated = self.demonstrations(seed)?;
+        let (invariant, observed_demos, truth_demos) = (
+            demonstrated.invariant,
+            Arc::clone(&demonstrated.observed),
+            Arc::clone(&demonstrated.truth),
+        );
+        let mut rng = demonstrated.rng.clone();
         let layout_mode = options.layout.unwrap_or(self.spec.layout.reproduction);
-        let first = &demos[0].layout;
+        let first = &truth_demos[0].layout;
         let layout = match layout_mode {
             ReproductionLayout::Same => first.clone(),
-            ReproductionLayout::Jittered => first.rejittered(&mut rng, self.spec.layout.jitter_m),
-            ReproductionLayout::Shuffled => {
-                BoxLayout::shuffled(&mut rng, self.spec.layout.jitter_m)
-            }
+            ReproductionLayout::Jittered => first.rejittered(&mut rng, jitter),
+            ReproductionLayout::Shuffled => BoxLayout::shuffled(&mut rng, jitter),
+            ReproductionLayout::Relocated => BoxLayout::relocated(&mut rng, jitter),
         };
         self.sim.reset();
         layout.apply(&mut self.sim)?;
         self.sim.start_recording(Recorder::new());
-        self.box_start = std::array::from_fn(|b| {
+        let box_start = std::array::from_fn(|b| {
             let p = self.sim.box_pose(b).map(|p| p.pos).unwrap_or([0.0; 3]);
             [p[0], p[1]]
         });
-        self.invariant = Some(invariant);
-        self.seed = seed;
-        self.phase = Phase::Running;
-        self.step_count = 0;
-        self.q_target = REST_POSTURE;
-        let info = Info {
-            task: self.spec.id.clone(),
-            seed,
-            demonstrations: demos,
+        let kind = if matches!(invariant, Invariant::Letter(_)) {
+            EpisodeKind::Gesture
+        } else {
+            EpisodeKind::Manipulation
+        };
+        let observed = Observed {
+            kind,
+            demonstrations: observed_demos,
             shoulders: self.demonstrator.shoulders(),
+            joint_ranges: self.joint_ranges.clone(),
             dt: self.sim.control_dt(),
             horizon: self.horizon,
+            action_mode: self.action_mode,
+            action_space: self.action_mode.space(),
+            observation_space: self.observation_space.clone(),
         };
-        self.info = Some(info.clone());
-        Ok((self.observe(), info))
+        let truth = GroundTruth {
+            task: self.spec.id.clone(),
+            seed,
+            invariant,
+            demonstrations: truth_demos,
+            reproduction_layout: layout,
+        };
+        self.episode = Some(Episode {
+            observed: observed.clone(),
+            truth,
+            step_count: 0,
+            q_target: REST_POSTURE,
+            box_start,
+            done: false,
+        });
+        Ok((self.observe(), observed))
     }
 
-    /// The current observation.
+    /// The current observation, clipped into the observation space.
     pub fn observe(&self) -> Observation {
         let sim = &self.sim;
+        let steps = self.episode.as_ref().map_or(0, |e| e.step_count);
         Observation {
-            time: self.step_count as f64 * sim.control_dt(),
+            time: steps as f64 * sim.control_dt(),
             joint_pos: sim.joint_positions(),
             joint_vel: sim.joint_velocities(),
             hand_pos: [
@@ -339,83 +415,53 @@ impl Env {
                 sim.hand_position(Hand::Left),
             ],
             box_pose: std::array::from_fn(|b| {
-                let p = sim.box_pose(b).expect("three boxes");
+                let p = sim.box_pose(b).unwrap_or(imitgym_sim::BoxPose {
+                    pos: [0.0; 3],
+                    quat: [1.0, 0.0, 0.0, 0.0],
+                });
                 [
                     p.pos[0], p.pos[1], p.pos[2], p.quat[0], p.quat[1], p.quat[2], p.quat[3],
                 ]
             }),
-            box_vel: std::array::from_fn(|b| sim.box_velocity(b).expect("three boxes")),
+            box_vel: std::array::from_fn(|b| sim.box_velocity(b).unwrap_or([0.0; 6])),
         }
+        .clipped(&self.observation_space)
     }
 
     /// Maps a `joint_position` action in [−1, 1] to joint angles (values outside are clipped).
     pub fn denormalize_joint_position(&self, a: &[f64]) -> [f64; N_JOINTS] {
-        let joints = &self.scene.layout().joints;
-        std::array::from_fn(|i| {
-            let [lo, hi] = joints[i].range;
-            lo + (a[i].clamp(-1.0, 1.0) + 1.0) * 0.5 * (hi - lo)
-        })
+        denormalize_joint_position(&self.joint_ranges, a)
     }
 
     /// The inverse of [`Env::denormalize_joint_position`].
     pub fn normalize_joint_position(&self, q: &[f64; N_JOINTS]) -> Vec<f64> {
-        let joints = &self.scene.layout().joints;
-        (0..N_JOINTS)
-            .map(|i| {
-                let [lo, hi] = joints[i].range;
-                (2.0 * (q[i] - lo) / (hi - lo) - 1.0).clamp(-1.0, 1.0)
-            })
-            .collect()
+        normalize_joint_position(&self.joint_ranges, q)
     }
 
     /// Advances one control step (10 ms).
     pub fn step(&mut self, action: &Action) -> Result<Step, EnvError> {
-        match self.phase {
-            Phase::Fresh => {
-                return Err(EnvError::NotRunning {
-                    when: "before reset",
-                });
-            }
-            Phase::Done => {
-                return Err(EnvError::NotRunning {
-                    when: "after the episode ended",
-                });
-            }
-            Phase::Running => {}
+        let Some(episode) = self.episode.as_mut() else {
+            return Err(EnvError::NotRunning {
+                when: "before reset",
+            });
+        };
+        if episode.done {
+            return Err(EnvError::NotRunning {
+                when: "after the episode ended",
+            });
         }
         if action.mode() != self.action_mode {
-            return Err(EnvError::Action {
-                reason: format!(
-                    "a {} action sent to an env in {} mode",
-                    action.mode().name(),
-                    self.action_mode.name()
-                ),
+            return Err(EnvError::ActionMode {
+                expected: self.action_mode.name(),
+                got: action.mode().name(),
             });
         }
-        let flat: Vec<f64> = match action {
-            Action::JointPosition(v) | Action::JointTorque(v) => v.clone(),
-            Action::HandTargets(h) => h.iter().flatten().copied().collect(),
-        };
-        let want = self.action_mode.space().shape[0];
-        if flat.len() != want {
-            return Err(EnvError::Action {
-                reason: format!(
-                    "{} action has length {}, expected {want}",
-                    self.action_mode.name(),
-                    flat.len()
-                ),
-            });
-        }
-        if let Some(i) = flat.iter().position(|v| !v.is_finite()) {
-            return Err(EnvError::Action {
-                reason: format!("action[{i}] is {}", flat[i]),
-            });
-        }
+        action.check()?;
         let outcome = match action {
             Action::JointPosition(a) => {
-                let target = self.denormalize_joint_position(a);
-                let out = step_toward(&mut self.sim, &self.q_target, &target)?;
-                self.q_target = target;
+                let target = denormalize_joint_position(&self.joint_ranges, a);
+                let out = step_toward(&mut self.sim, &episode.q_target, &target)?;
+                episode.q_target = target;
                 out
             }
             Action::JointTorque(a) => {
@@ -428,8 +474,11 @@ impl Env {
                 self.sim.step(Command::Torque(&tau))?
             }
             Action::HandTargets(targets) => {
-                let ik = self.hand_ik.as_mut().expect("made with the mode");
-                let q_now = self.q_target;
+                let ik = self.hand_ik.as_mut().ok_or(EnvError::ActionMode {
+                    expected: self.action_mode.name(),
+                    got: ActionMode::HandTargets.name(),
+                })?;
+                let q_now = episode.q_target;
                 let chain_q = ik.kin.chain_q(&q_now);
                 ik.kin.set_base_configuration(&q_now)?;
                 let t: Vec<Vector3<f64>> = targets
@@ -444,30 +493,27 @@ impl Env {
                     .qp
                     .step(&mut ik.kin, &chain_q, &t, self.sim.control_dt())?;
                 let next: Vec<f64> = chain_q.iter().zip(&tick.dq).map(|(q, d)| q + d).collect();
-                let mut target = self.q_target;
+                let mut target = episode.q_target;
                 ik.kin.write_chain_q(&next, &mut target);
-                let out = step_toward(&mut self.sim, &self.q_target, &target)?;
-                self.q_target = target;
+                let out = step_toward(&mut self.sim, &episode.q_target, &target)?;
+                episode.q_target = target;
                 out
             }
         };
-        self.step_count += 1;
+        episode.step_count += 1;
         let diverged = outcome.diverged.is_some();
-        let truncated = !diverged && self.step_count >= self.horizon;
+        let truncated = !diverged && episode.step_count >= self.horizon;
         let mut info = StepInfo {
             diverged,
             ..StepInfo::default()
         };
         let mut reward = 0.0;
         if diverged || truncated {
-            self.phase = Phase::Done;
-            let (score, events) = self.score_episode()?;
-            info.events = events;
+            episode.done = true;
+            let (score, reproduction) = self.score_episode(diverged);
             reward = score.reward();
-            info.reward_terms.push(("invariant", reward));
             info.score = Some(score);
-        } else {
-            info.reward_terms.push(("invariant", 0.0));
+            info.reproduction = reproduction.map(Arc::new);
         }
         Ok(Step {
             observation: self.observe(),
@@ -478,29 +524,55 @@ impl Env {
         })
     }
 
-    fn score_episode(&mut self) -> Result<(Score, Vec<crate::events::Event>), EnvError> {
-        let rec = self.sim.finish_recording().expect("recording since reset");
-        let invariant = self.invariant.expect("set at reset");
-        let events = segment(&rec, &self.demonstrator.shoulders());
-        let disp: [[f64; 2]; N_BOXES] = std::array::from_fn(|b| {
-            let p = self.sim.box_pose(b).map(|p| p.pos).unwrap_or([0.0; 3]);
-            [p[0] - self.box_start[b][0], p[1] - self.box_start[b][1]]
+    /// Scores the episode that just ended, from its own recording.
+    fn score_episode(&mut self, diverged: bool) -> (Score, Option<Reproduction>) {
+        let recording = self.sim.finish_recording();
+        let Some(episode) = self.episode.as_ref() else {
+            return (Score::diverged(), None);
+        };
+        let reproduction = recording.map(|recording| Reproduction {
+            events: segment(&recording, &self.demonstrator.shoulders()),
+            recording,
         });
-        if let Invariant::Letter(_) = invariant {
-            // Level 4: the shape of the four recorded joints against the demonstrations', with
-            // amplitude and speed free (see `gesture::gesture_error_percent`).
-            let info = self.info.as_ref().expect("set at reset");
-            let demos: Vec<_> = info
-                .demonstrations
-                .iter()
-                .filter_map(|d| d.gesture.as_ref().map(|g| g.joints.view()))
-                .collect();
-            let imitation = rec
-                .joint_pos
-                .select(ndarray::Axis(1), &crate::gesture::GESTURE_JOINT_INDICES);
-            let e = crate::gesture::gesture_error_percent(&demos, imitation.view());
-            return Ok((Score::from_terms(vec![("shape", e / 100.0)]), events));
+        if diverged {
+            // MuJoCo reset the state when it diverged: what is in the scene now is not the
+            // imitator's doing, so it is not scored.
+            return (Score::diverged(), reproduction);
         }
-        Ok((score_manipulation(&invariant, &events, &disp), events))
+        let Some(rep) = reproduction.as_ref() else {
+            return (Score::diverged(), None);
+        };
+        let score = match episode.truth.invariant {
+            Invariant::Letter(_) => {
+                // Level 4: the shape of the four recorded joints against the demonstrations',
+                // amplitude and speed free, over the whole motion (see `gesture::gesture_terms`).
+                let demos: Vec<_> = episode
+                    .observed
+                    .demonstrations
+                    .iter()
+                    .filter_map(|d| match d {
+                        ObservedDemonstration::Gesture { joints, .. } => Some(joints.view()),
+                        ObservedDemonstration::Manipulation { .. } => None,
+                    })
+                    .collect();
+                let imitation = rep
+                    .recording
+                    .joint_pos
+                    .select(ndarray::Axis(1), &crate::gesture::GESTURE_JOINT_INDICES);
+                let t = crate::gesture::gesture_terms(&demos, imitation.view());
+                Score::from_terms(vec![("shape", t.shape), ("extra_motion", t.extra_motion)])
+            }
+            ref invariant => {
+                let disp: [[f64; 2]; N_BOXES] = std::array::from_fn(|b| {
+                    let p = self.sim.box_pose(b).map(|p| p.pos).unwrap_or([0.0; 3]);
+                    [
+                        p[0] - episode.box_start[b][0],
+                        p[1] - episode.box_start[b][1],
+                    ]
+                });
+                score_manipulation(invariant, &rep.events, &disp)
+            }
+        };
+        (score, reproduction)
     }
 }

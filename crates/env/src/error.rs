@@ -3,6 +3,10 @@
 use imitgym_sim::{ReachError, SimError};
 
 /// Everything that can go wrong in `imitgym-env`, with the offending value named.
+///
+/// Each kind of mistake is its own variant with structured fields, so that a caller (the Python
+/// layer, say) can map it one-to-one onto its own exceptions. Numerical outcomes (a diverged
+/// physics step, a failed reproduction) are not errors: they are reported in `Ok` values.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum EnvError {
@@ -22,19 +26,49 @@ pub enum EnvError {
         /// The parser's message, with line, column and key.
         message: String,
     },
-    /// An action of the wrong length, mode or content.
-    #[error("bad action: {reason}")]
-    Action {
-        /// What is wrong.
-        reason: String,
+    /// An action with the wrong number of values for its mode.
+    #[error("a {mode} action has {expected} values, got {got}")]
+    ActionLength {
+        /// The action mode.
+        mode: &'static str,
+        /// Values the mode takes.
+        expected: usize,
+        /// Values given.
+        got: usize,
     },
-    /// An option passed to `reset` is unknown or out of range.
-    #[error("bad option `{name}`: {reason}")]
+    /// An action with a NaN or infinite value.
+    #[error("action[{index}] is {value}: actions must be finite")]
+    ActionNotFinite {
+        /// Position of the first non-finite value in the flat action.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// An action of another mode than the env's.
+    #[error("a {got} action sent to an env in {expected} mode")]
+    ActionMode {
+        /// The env's mode.
+        expected: &'static str,
+        /// The action's mode.
+        got: &'static str,
+    },
+    /// A batch of actions of the wrong size for a vector env.
+    #[error("{got} actions for {expected} envs")]
+    BatchSize {
+        /// Number of sub-envs.
+        expected: usize,
+        /// Actions given.
+        got: usize,
+    },
+    /// An option is unknown or out of range.
+    #[error("bad option `{name}` = {value}: {allowed}")]
     Option {
         /// The option.
-        name: String,
-        /// What is wrong.
-        reason: String,
+        name: &'static str,
+        /// The value given.
+        value: String,
+        /// What is allowed.
+        allowed: String,
     },
     /// `step` was called before `reset`, or after the episode ended.
     #[error("step() called {when}: call reset() first")]
@@ -42,13 +76,23 @@ pub enum EnvError {
         /// `before reset` or `after the episode ended`.
         when: &'static str,
     },
-    /// The demonstrator could not perform the task in this layout after its retries.
-    #[error("the demonstrator could not perform {what}: {reason}")]
+    /// The demonstrator could not perform the task for this seed after its retries.
+    #[error("the demonstrator failed on task `{task}`, seed {seed}: {what}")]
     Demonstrator {
-        /// What it tried.
+        /// The task id (empty when the demonstrator was driven directly, not by an env).
+        task: String,
+        /// The episode's seed (0 when driven directly).
+        seed: u64,
+        /// What it tried and why it failed.
         what: String,
-        /// Why it failed.
-        reason: String,
+    },
+    /// A worker thread (of a vector env or of the benchmark harness) panicked.
+    #[error("worker thread {worker} panicked: {message}")]
+    WorkerPanicked {
+        /// The worker's number.
+        worker: usize,
+        /// The panic's message.
+        message: String,
     },
     /// A simulator error.
     #[error(transparent)]
@@ -67,4 +111,39 @@ pub enum EnvError {
         /// What failed.
         reason: String,
     },
+}
+
+impl EnvError {
+    /// A demonstrator failure outside an episode (the env fills in the task and seed).
+    pub(crate) fn demonstrator(what: impl Into<String>) -> Self {
+        EnvError::Demonstrator {
+            task: String::new(),
+            seed: 0,
+            what: what.into(),
+        }
+    }
+
+    /// This error, with the task and seed of the episode it happened in (for demonstrator
+    /// failures; other errors are returned as they are).
+    pub(crate) fn in_episode(self, task: &str, seed: u64) -> Self {
+        match self {
+            EnvError::Demonstrator { what, .. } => EnvError::Demonstrator {
+                task: task.to_string(),
+                seed,
+                what,
+            },
+            other => other,
+        }
+    }
+}
+
+/// The message of a caught panic payload.
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "a panic without a message".to_string()
+    }
 }

@@ -3,6 +3,8 @@
 
 use imitgym_sim::{Hand, N_BOXES, Recording};
 
+use serde::Serialize;
+
 use crate::direction::Direction;
 
 /// A box is moving when its planar speed exceeds this (m/s). The tracker's noise floor at rest
@@ -20,7 +22,7 @@ pub const MIN_HIT_DISPLACEMENT: f64 = 0.03;
 pub const CONTACT_LEAD_S: f64 = 0.1;
 
 /// One hit: a displacement of a box by a hand.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Event {
     /// When the box started moving (s).
     pub start: f64,
@@ -31,6 +33,7 @@ pub struct Event {
     /// The compass direction of its net planar displacement.
     pub direction: Direction,
     /// The hand that touched it.
+    #[serde(serialize_with = "serialize_hand")]
     pub hand: Hand,
     /// Whether that hand's shoulder was the closer one to the box (c1) or not (c2).
     pub closer: bool,
@@ -39,7 +42,7 @@ pub struct Event {
 }
 
 /// The paper's counters over a set of events.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 pub struct EventCounts {
     /// h(i): hits of box i.
     pub hits: [usize; N_BOXES],
@@ -62,6 +65,19 @@ impl EventCounts {
             c.close_far[usize::from(!e.closer)] += 1;
         }
         c
+    }
+}
+
+/// Serialises a hand as `"right"` or `"left"`.
+pub fn serialize_hand<S: serde::Serializer>(hand: &Hand, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(hand_name(*hand))
+}
+
+/// `"right"` or `"left"`.
+pub fn hand_name(hand: Hand) -> &'static str {
+    match hand {
+        Hand::Right => "right",
+        Hand::Left => "left",
     }
 }
 

@@ -10,23 +10,41 @@ mod export;
 pub mod gesture;
 pub mod invariant;
 pub mod layout;
+pub mod observed;
 pub mod score;
 pub mod spaces;
 pub mod task;
 mod vec_env;
 
 pub use agent::{
-    Agent, DoNothingAgent, EpisodeResult, OracleAgent, ReplayAgent, run_episode, run_to_end,
+    Agent, AgentError, Discovery, PrivilegedAgent, Recognition, StrategyProbabilities,
 };
-pub use demonstrator::{Demonstration, Demonstrator, Push};
+pub use demonstrator::{Demonstration, Demonstrator, Nuisance, Push};
 pub use direction::Direction;
-pub use env::{Env, EnvConfig, Info, ResetOptions, Step, StepInfo};
-pub use error::EnvError;
+pub use env::{Env, EnvConfig, Reproduction, ResetOptions, Step, StepInfo};
+pub use error::{EnvError, panic_message};
 pub use events::{Event, EventCounts};
 pub use export::write_npz;
 pub use invariant::Invariant;
 pub use layout::BoxLayout;
+pub use observed::{
+    DemonstrationTruth, EpisodeKind, GestureTruth, GroundTruth, Observed, ObservedDemonstration,
+};
 pub use score::Score;
-pub use spaces::{Action, ActionMode, Observation, Space};
+pub use spaces::{Action, ActionMode, BoxSpace, DictSpace, Observation};
 pub use task::{ReproductionLayout, StrategyKind, TaskSpec};
 pub use vec_env::{VecEnv, VecStep, sub_seed};
+
+#[cfg(test)]
+mod thread_model {
+    fn send_sync<T: Send + Sync>() {}
+
+    /// An env and a vector env can be moved to and shared with other threads.
+    #[test]
+    fn env_and_vec_env_are_send_and_sync() {
+        send_sync::<crate::Env>();
+        send_sync::<crate::VecEnv>();
+        send_sync::<crate::Observed>();
+        send_sync::<crate::GroundTruth>();
+    }
+}

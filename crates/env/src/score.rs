@@ -20,17 +20,38 @@ pub const REFERENCE_DISPLACEMENT: f64 = 0.10;
 pub const SUCCESS_ERROR_PERCENT: f64 = 10.0;
 
 /// The score of one episode, with every term named.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// The error is 100 × the *largest* term, not their sum or mean: each term is one part of the
+/// invariant (the right box moved, and no other box; the right direction, and no other), and
+/// every part must hold. A mean would give half marks for moving all three boxes when one was
+/// asked for, and would let a large failure in one part hide behind success in another. The
+/// episode's reward is `1 − error / 100`, so it too is set by the worst term; the terms are
+/// reported by name so an agent or a harness can see which part failed.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Score {
     /// The normalised error (percent).
     pub error_percent: f64,
     /// `error_percent <= SUCCESS_ERROR_PERCENT`.
     pub success: bool,
     /// The named terms the error is the maximum of (each in [0, 1]).
+    #[serde(serialize_with = "terms_as_map")]
     pub terms: Vec<(&'static str, f64)>,
 }
 
+fn terms_as_map<S: serde::Serializer>(
+    terms: &[(&'static str, f64)],
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    s.collect_map(terms.iter().map(|(k, v)| (*k, *v)))
+}
+
 impl Score {
+    /// The score of an episode whose physics diverged: 100 %, with the single term `diverged`
+    /// (never the state MuJoCo reset itself to).
+    pub fn diverged() -> Self {
+        Score::from_terms(vec![("diverged", 1.0)])
+    }
+
     /// The error is 100 × the largest term: every part of the invariant must hold.
     pub fn from_terms(terms: Vec<(&'static str, f64)>) -> Self {
         let worst = terms

@@ -2,29 +2,77 @@
 
 use imitgym_sim::{Hand, N_BOXES, N_JOINTS};
 
+use serde::Serialize;
+
 use crate::EnvError;
 
-/// A box-shaped space: shape, element-wise bounds and dtype (`float64`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Space {
-    /// Shape (one dimension here).
+/// A named box-shaped space: shape, element-wise bounds (row-major) and dtype (`float64`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BoxSpace {
+    /// The entry's name (`joint_pos`, ...).
+    pub name: &'static str,
+    /// Shape.
     pub shape: Vec<usize>,
-    /// Lower bounds (−inf where unbounded).
+    /// Lower bounds, one per element (−inf where physics gives no bound).
     pub low: Vec<f64>,
-    /// Upper bounds (+inf where unbounded).
+    /// Upper bounds.
     pub high: Vec<f64>,
     /// Element type, as numpy names it.
     pub dtype: &'static str,
 }
 
-impl Space {
-    fn bounded(low: Vec<f64>, high: Vec<f64>) -> Self {
-        Space {
-            shape: vec![low.len()],
+impl BoxSpace {
+    fn new(name: &'static str, shape: Vec<usize>, low: Vec<f64>, high: Vec<f64>) -> Self {
+        debug_assert_eq!(shape.iter().product::<usize>(), low.len());
+        debug_assert_eq!(low.len(), high.len());
+        BoxSpace {
+            name,
+            shape,
             low,
             high,
             dtype: "float64",
         }
+    }
+
+    /// Number of elements.
+    pub fn len(&self) -> usize {
+        self.low.len()
+    }
+
+    /// Whether the space has no elements.
+    pub fn is_empty(&self) -> bool {
+        self.low.is_empty()
+    }
+
+    /// Whether `values` (flat, row-major) lie within the bounds.
+    pub fn contains(&self, values: &[f64]) -> bool {
+        values.len() == self.len()
+            && values
+                .iter()
+                .zip(self.low.iter().zip(&self.high))
+                .all(|(v, (lo, hi))| *v >= *lo && *v <= *hi)
+    }
+}
+
+/// A dict of named boxes, in a fixed order (gymnasium's `Dict` of `Box`es), and its flat
+/// variant (the boxes concatenated in that order, as [`Observation::to_vec`] lays them out).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DictSpace {
+    /// The entries, in order.
+    pub entries: Vec<BoxSpace>,
+}
+
+impl DictSpace {
+    /// The entry called `name`.
+    pub fn get(&self, name: &str) -> Option<&BoxSpace> {
+        self.entries.iter().find(|e| e.name == name)
+    }
+
+    /// The flat variant: one box of all the entries' elements, in entry order.
+    pub fn flat(&self) -> BoxSpace {
+        let low: Vec<f64> = self.entries.iter().flat_map(|e| e.low.clone()).collect();
+        let high: Vec<f64> = self.entries.iter().flat_map(|e| e.high.clone()).collect();
+        BoxSpace::new("flat", vec![low.len()], low, high)
     }
 }
 
@@ -44,6 +92,13 @@ pub enum ActionMode {
     HandTargets,
 }
 
+/// Serialised as its name (`joint_position`, ...).
+impl Serialize for ActionMode {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
 impl ActionMode {
     /// Parses `joint_position`, `joint_torque` or `hand_targets`.
     pub fn parse(s: &str) -> Result<Self, EnvError> {
@@ -52,10 +107,9 @@ impl ActionMode {
             "joint_torque" => Ok(Self::JointTorque),
             "hand_targets" => Ok(Self::HandTargets),
             other => Err(EnvError::Option {
-                name: "action_mode".into(),
-                reason: format!(
-                    "`{other}` is not one of joint_position, joint_torque, hand_targets"
-                ),
+                name: "action_mode",
+                value: other.to_string(),
+                allowed: "one of joint_position, joint_torque, hand_targets".into(),
             }),
         }
     }
@@ -69,17 +123,30 @@ impl ActionMode {
         }
     }
 
-    /// The action space.
-    pub fn space(self) -> Space {
+    /// Number of values an action of this mode has.
+    #[allow(clippy::len_without_is_empty)] // a mode is not a container
+    pub fn len(self) -> usize {
         match self {
-            Self::JointPosition | Self::JointTorque => {
-                Space::bounded(vec![-1.0; N_JOINTS], vec![1.0; N_JOINTS])
-            }
-            Self::HandTargets => {
-                let lo = HAND_TARGET_LOW.repeat(2);
-                let hi = HAND_TARGET_HIGH.repeat(2);
-                Space::bounded(lo, hi)
-            }
+            Self::JointPosition | Self::JointTorque => N_JOINTS,
+            Self::HandTargets => 6,
+        }
+    }
+
+    /// The action space: one box named after the mode.
+    pub fn space(self) -> BoxSpace {
+        match self {
+            Self::JointPosition | Self::JointTorque => BoxSpace::new(
+                self.name(),
+                vec![N_JOINTS],
+                vec![-1.0; N_JOINTS],
+                vec![1.0; N_JOINTS],
+            ),
+            Self::HandTargets => BoxSpace::new(
+                self.name(),
+                vec![2, 3],
+                HAND_TARGET_LOW.repeat(2),
+                HAND_TARGET_HIGH.repeat(2),
+            ),
         }
     }
 }
@@ -111,31 +178,81 @@ impl Action {
         }
     }
 
-    /// An action of `mode` from a flat vector (as the Python layer sends).
-    pub fn from_flat(mode: ActionMode, values: &[f64]) -> Result<Self, EnvError> {
-        let want = mode.space().shape[0];
-        if values.len() != want {
-            return Err(EnvError::Action {
-                reason: format!(
-                    "{} action has length {}, expected {want}",
-                    mode.name(),
-                    values.len()
-                ),
-            });
+    /// The action's values, flat (hand targets: right x, y, z, then left).
+    pub fn values(&self) -> &[f64] {
+        match self {
+            Action::JointPosition(v) | Action::JointTorque(v) => v,
+            Action::HandTargets(h) => h.as_flattened(),
         }
-        Ok(match mode {
+    }
+
+    /// An action of `mode` from a flat vector (as the Python layer sends), checked: the right
+    /// length and every value finite.
+    pub fn from_flat(mode: ActionMode, values: &[f64]) -> Result<Self, EnvError> {
+        let action = match mode {
             ActionMode::JointPosition => Action::JointPosition(values.to_vec()),
             ActionMode::JointTorque => Action::JointTorque(values.to_vec()),
-            ActionMode::HandTargets => Action::HandTargets([
-                [values[0], values[1], values[2]],
-                [values[3], values[4], values[5]],
-            ]),
+            ActionMode::HandTargets => {
+                check_length(mode, values.len())?;
+                Action::HandTargets([
+                    [values[0], values[1], values[2]],
+                    [values[3], values[4], values[5]],
+                ])
+            }
+        };
+        action.check()?;
+        Ok(action)
+    }
+
+    /// Checks the length and that every value is finite.
+    pub fn check(&self) -> Result<(), EnvError> {
+        let v = self.values();
+        check_length(self.mode(), v.len())?;
+        match v.iter().position(|x| !x.is_finite()) {
+            Some(index) => Err(EnvError::ActionNotFinite {
+                index,
+                value: v[index],
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
+fn check_length(mode: ActionMode, got: usize) -> Result<(), EnvError> {
+    if got == mode.len() {
+        Ok(())
+    } else {
+        Err(EnvError::ActionLength {
+            mode: mode.name(),
+            expected: mode.len(),
+            got,
         })
     }
 }
 
+/// How far (rad) an observed joint angle may lie outside the joint's range: MuJoCo's joint
+/// limits are soft constraints, which a joint pushed at its full torque limit penetrates by a
+/// few milliradians (`tests/env_api.rs::observations_stay_in_the_space` slams every joint at
+/// full torque and measures it). Angles beyond are clipped.
+pub const JOINT_RANGE_MARGIN: f64 = 0.05;
+/// Bound of the observed joint speeds (rad/s): far above anything the tracking controller
+/// commands (the IK's 2 rad/s, a fast letter's 1.1 rad/s) and above what full-torque actions
+/// reach before the joint limits stop them (measured by the same test); faster values are
+/// clipped.
+pub const MAX_OBSERVED_JOINT_SPEED: f64 = 50.0;
+/// Half-width of the box around the midpoint of the shoulders in which the hands are observed
+/// (m): the arm (0.2577 + 0.2408 + 0.136 m) plus what the trunk's three joints move the
+/// shoulders by, with margin.
+pub const HAND_REACH: f64 = 1.2;
+/// Bound of the observed box positions (m, |x|, |y| and z): the floor plane of the scene is
+/// 3 m in half-extent; a box further away has been thrown, and is clipped there.
+pub const ROOM_HALF_EXTENT: f64 = 3.0;
+/// Bound of the observed box speeds: 10 m/s linear, 100 rad/s angular; pushes move boxes at
+/// up to 0.4 m/s.
+pub const MAX_OBSERVED_BOX_SPEED: [f64; 2] = [10.0, 100.0];
+
 /// What the imitator observes at each step.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Observation {
     /// Time in the episode (s).
     pub time: f64,
@@ -155,7 +272,8 @@ pub struct Observation {
 pub const OBSERVATION_LEN: usize = 2 * N_JOINTS + 6 + 7 * N_BOXES + 6 * N_BOXES + 1;
 
 impl Observation {
-    /// Flattened, in field order: joint_pos, joint_vel, hand_pos, box_pose, box_vel, time.
+    /// Flattened, in the order of [`Observation::space`]'s entries: joint_pos, joint_vel,
+    /// hand_pos, box_pose, box_vel, time.
     pub fn to_vec(&self) -> Vec<f64> {
         let mut v = Vec::with_capacity(OBSERVATION_LEN);
         v.extend_from_slice(&self.joint_pos);
@@ -167,12 +285,89 @@ impl Observation {
         v
     }
 
-    /// The observation space (unbounded, float64).
-    pub fn space() -> Space {
-        Space::bounded(
-            vec![f64::NEG_INFINITY; OBSERVATION_LEN],
-            vec![f64::INFINITY; OBSERVATION_LEN],
-        )
+    /// The observation space of a robot with these joint ranges, shoulders at rest (right,
+    /// left) and episode length: a dict of named boxes with the bounds physics gives (joint
+    /// ranges with [`JOINT_RANGE_MARGIN`], [`MAX_OBSERVED_JOINT_SPEED`], the hands' reach, the
+    /// room, [`MAX_OBSERVED_BOX_SPEED`], the horizon). Observations are clipped into it.
+    pub fn space(
+        joint_ranges: &[[f64; 2]],
+        shoulders: &[[f64; 3]; 2],
+        horizon_s: f64,
+    ) -> DictSpace {
+        let centre: [f64; 3] = std::array::from_fn(|k| 0.5 * (shoulders[0][k] + shoulders[1][k]));
+        let hand_lo: Vec<f64> = (0..6).map(|i| centre[i % 3] - HAND_REACH).collect();
+        let hand_hi: Vec<f64> = (0..6).map(|i| centre[i % 3] + HAND_REACH).collect();
+        let pose_bound = |hi: bool| -> Vec<f64> {
+            let s = if hi { 1.0 } else { -1.0 };
+            let one = [
+                s * ROOM_HALF_EXTENT,
+                s * ROOM_HALF_EXTENT,
+                if hi { ROOM_HALF_EXTENT } else { -0.1 },
+                s,
+                s,
+                s,
+                s,
+            ];
+            one.repeat(N_BOXES)
+        };
+        let [v, w] = MAX_OBSERVED_BOX_SPEED;
+        let vel_hi = [v, v, v, w, w, w].repeat(N_BOXES);
+        DictSpace {
+            entries: vec![
+                BoxSpace::new(
+                    "joint_pos",
+                    vec![N_JOINTS],
+                    joint_ranges
+                        .iter()
+                        .map(|r| r[0] - JOINT_RANGE_MARGIN)
+                        .collect(),
+                    joint_ranges
+                        .iter()
+                        .map(|r| r[1] + JOINT_RANGE_MARGIN)
+                        .collect(),
+                ),
+                BoxSpace::new(
+                    "joint_vel",
+                    vec![N_JOINTS],
+                    vec![-MAX_OBSERVED_JOINT_SPEED; N_JOINTS],
+                    vec![MAX_OBSERVED_JOINT_SPEED; N_JOINTS],
+                ),
+                BoxSpace::new("hand_pos", vec![2, 3], hand_lo, hand_hi),
+                BoxSpace::new(
+                    "box_pose",
+                    vec![N_BOXES, 7],
+                    pose_bound(false),
+                    pose_bound(true),
+                ),
+                BoxSpace::new(
+                    "box_vel",
+                    vec![N_BOXES, 6],
+                    vel_hi.iter().map(|x| -x).collect(),
+                    vel_hi,
+                ),
+                BoxSpace::new("time", vec![1], vec![0.0], vec![horizon_s]),
+            ],
+        }
+    }
+
+    /// This observation with every value clipped into `space` (as [`Observation::space`]
+    /// made it).
+    pub fn clipped(mut self, space: &DictSpace) -> Self {
+        let clip = |x: &mut f64, lo: f64, hi: f64| *x = x.clamp(lo, hi);
+        let at = |name: &str, values: &mut [f64]| {
+            if let Some(e) = space.get(name) {
+                for (k, x) in values.iter_mut().enumerate() {
+                    clip(x, e.low[k], e.high[k]);
+                }
+            }
+        };
+        at("joint_pos", &mut self.joint_pos);
+        at("joint_vel", &mut self.joint_vel);
+        at("hand_pos", self.hand_pos.as_flattened_mut());
+        at("box_pose", self.box_pose.as_flattened_mut());
+        at("box_vel", self.box_vel.as_flattened_mut());
+        at("time", std::slice::from_mut(&mut self.time));
+        self
     }
 
     /// Hand position of `hand`.

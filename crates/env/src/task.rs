@@ -9,7 +9,9 @@ use crate::EnvError;
 
 /// The paper's control strategies (Section 4), and `discover` (one of the manipulation five,
 /// drawn at reset and hidden).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Deserialize, serde::Serialize,
+)]
 pub enum StrategyKind {
     /// s11: move one specific box.
     #[serde(rename = "s11")]
@@ -44,6 +46,25 @@ impl StrategyKind {
         StrategyKind::S32,
     ];
 
+    /// The six strategies an agent may report, in the paper's order (s11, s12, s21, s31,
+    /// s32, s4).
+    pub const ALL: [StrategyKind; 6] = [
+        StrategyKind::S11,
+        StrategyKind::S12,
+        StrategyKind::S21,
+        StrategyKind::S31,
+        StrategyKind::S32,
+        StrategyKind::S4,
+    ];
+
+    /// Parses `s11`, `s12`, `s21`, `s31`, `s32`, `s4` or `discover`.
+    pub fn parse(s: &str) -> Option<Self> {
+        [Self::Discover]
+            .into_iter()
+            .chain(Self::ALL)
+            .find(|k| k.name() == s)
+    }
+
     /// The paper's level of imitation (1..4; 0 for `discover`).
     pub fn level(self) -> u8 {
         match self {
@@ -77,20 +98,42 @@ pub enum ReproductionLayout {
     Same,
     /// The first demonstration's arrangement, jittered again.
     Jittered,
-    /// A new arrangement of the boxes, jittered (the default: copying a demonstration's motion
-    /// then moves the wrong box).
+    /// A new arrangement of the boxes over the demonstrations' slots, jittered: copying a
+    /// demonstration's motion moves whatever box stands where the demonstrated one stood
+    /// (the default).
     #[default]
     Shuffled,
+    /// The boxes, shuffled and jittered, on slots that no demonstration used
+    /// ([`crate::layout::RELOCATED_SLOTS`]). Not yet the default: measured on 2 seeds per
+    /// task, a replayed box-direction demonstration still pushed a relocated box far enough
+    /// to pass (the strokes run 10 cm past the demonstrations' slots), and the oracle's
+    /// rehearsal there needed many retried pushes (20–50 s an episode).
+    Relocated,
 }
 
 impl ReproductionLayout {
-    /// Parses `same`, `jittered` or `shuffled`.
-    pub fn parse(s: &str) -> Option<Self> {
+    /// Parses `same`, `jittered`, `shuffled` or `relocated`.
+    pub fn parse(s: &str) -> Result<Self, EnvError> {
         match s {
-            "same" => Some(Self::Same),
-            "jittered" => Some(Self::Jittered),
-            "shuffled" => Some(Self::Shuffled),
-            _ => None,
+            "same" => Ok(Self::Same),
+            "jittered" => Ok(Self::Jittered),
+            "shuffled" => Ok(Self::Shuffled),
+            "relocated" => Ok(Self::Relocated),
+            other => Err(EnvError::Option {
+                name: "layout",
+                value: other.to_string(),
+                allowed: "one of same, jittered, shuffled, relocated".into(),
+            }),
+        }
+    }
+
+    /// The layout's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Same => "same",
+            Self::Jittered => "jittered",
+            Self::Shuffled => "shuffled",
+            Self::Relocated => "relocated",
         }
     }
 }

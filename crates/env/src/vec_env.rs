@@ -14,7 +14,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crate::spaces::{Action, Observation};
-use crate::{Env, EnvConfig, EnvError, Info, ResetOptions, Step};
+use crate::{Env, EnvConfig, EnvError, Observed, ResetOptions, Step, panic_message};
 
 /// How long an idle worker spins for the next step before it sleeps (s): a few control steps,
 /// so that a training loop that steps continuously never pays a thread wake-up.
@@ -39,7 +39,7 @@ pub struct VecStep {
     pub step: Step,
     /// When the episode ended: the first observation and info of the next episode, which the
     /// next action applies to.
-    pub reset: Option<(Observation, Info)>,
+    pub reset: Option<(Observation, Observed)>,
 }
 
 /// Some of the envs, with their global indices and episode counters.
@@ -58,7 +58,7 @@ enum Job {
 }
 
 enum Done {
-    Reset(Vec<(usize, (Observation, Info))>),
+    Reset(Vec<(usize, (Observation, Observed))>),
     Step(Vec<(usize, VecStep)>),
 }
 
@@ -114,7 +114,7 @@ struct Worker {
     handle: Option<JoinHandle<()>>,
 }
 
-fn worker_loop(mut shard: Shard, mailbox: Arc<Mailbox>) {
+fn worker_loop(worker: usize, mut shard: Shard, mailbox: Arc<Mailbox>) {
     let mut seen = 0;
     loop {
         // Wait for the next job: spin, then sleep in short naps.
@@ -130,10 +130,10 @@ fn worker_loop(mut shard: Shard, mailbox: Arc<Mailbox>) {
         let job = mailbox.job.lock().map(|mut j| j.take()).unwrap_or(None);
         let Some(job) = job else { continue };
         let stop = matches!(job, Job::Stop);
-        let result = catch_unwind(AssertUnwindSafe(|| shard.run(&job))).unwrap_or_else(|_| {
-            Err(EnvError::Option {
-                name: "vec_env".into(),
-                reason: "a sub-env panicked in its worker thread".into(),
+        let result = catch_unwind(AssertUnwindSafe(|| shard.run(&job))).unwrap_or_else(|p| {
+            Err(EnvError::WorkerPanicked {
+                worker,
+                message: panic_message(p.as_ref()),
             })
         });
         if let Ok(mut r) = mailbox.result.lock() {
@@ -174,8 +174,9 @@ impl VecEnv {
     pub fn with_threads(config: &EnvConfig, n: usize, threads: usize) -> Result<Self, EnvError> {
         if n == 0 {
             return Err(EnvError::Option {
-                name: "num_envs".into(),
-                reason: "must be at least 1".into(),
+                name: "num_envs",
+                value: n.to_string(),
+                allowed: "at least 1".into(),
             });
         }
         let threads = threads.clamp(1, n);
@@ -206,10 +207,10 @@ impl VecEnv {
             let mb = Arc::clone(&mailbox);
             let handle = std::thread::Builder::new()
                 .name(format!("imitgym-vecenv-{}", w + 1))
-                .spawn(move || worker_loop(shard, mb))
-                .map_err(|e| EnvError::Option {
-                    name: "vec_env".into(),
-                    reason: format!("cannot start a worker thread: {e}"),
+                .spawn(move || worker_loop(w + 1, shard, mb))
+                .map_err(|e| EnvError::WorkerPanicked {
+                    worker: w + 1,
+                    message: format!("the thread could not be started: {e}"),
                 })?;
             workers.push(Worker {
                 mailbox,
@@ -241,7 +242,7 @@ impl VecEnv {
             }
         }
         let mut done = vec![self.local.run(&job())];
-        for w in &self.workers {
+        for (k, w) in self.workers.iter().enumerate() {
             let want = w.mailbox.posted.load(Ordering::Acquire);
             let start = Instant::now();
             while w.mailbox.finished.load(Ordering::Acquire) != want {
@@ -258,9 +259,9 @@ impl VecEnv {
                 .ok()
                 .and_then(|mut r| r.take())
                 .unwrap_or_else(|| {
-                    Err(EnvError::Option {
-                        name: "vec_env".into(),
-                        reason: "a worker thread returned no result".into(),
+                    Err(EnvError::WorkerPanicked {
+                        worker: k + 1,
+                        message: "the worker returned no result".into(),
                     })
                 });
             done.push(r);
@@ -273,8 +274,8 @@ impl VecEnv {
         &mut self,
         base: u64,
         options: ResetOptions,
-    ) -> Result<Vec<(Observation, Info)>, EnvError> {
-        let mut all: Vec<(usize, (Observation, Info))> = Vec::with_capacity(self.n);
+    ) -> Result<Vec<(Observation, Observed)>, EnvError> {
+        let mut all: Vec<(usize, (Observation, Observed))> = Vec::with_capacity(self.n);
         for d in self.run(|| Job::Reset(base, options))? {
             if let Done::Reset(v) = d {
                 all.extend(v);
@@ -288,8 +289,9 @@ impl VecEnv {
     /// at once with its next seed.
     pub fn step(&mut self, actions: &[Action]) -> Result<Vec<VecStep>, EnvError> {
         if actions.len() != self.n {
-            return Err(EnvError::Action {
-                reason: format!("{} actions for {} envs", actions.len(), self.n),
+            return Err(EnvError::BatchSize {
+                expected: self.n,
+                got: actions.len(),
             });
         }
         let actions = Arc::new(actions.to_vec());

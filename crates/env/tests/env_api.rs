@@ -1,8 +1,8 @@
 //! The Env API: determinism, typed errors for bad input, action modes, VecEnv, export.
 
 use imitgym_env::{
-    Action, ActionMode, Env, EnvConfig, EnvError, ReplayAgent, ReproductionLayout, ResetOptions,
-    TaskSpec, VecEnv, run_episode, sub_seed, write_npz,
+    Action, ActionMode, Env, EnvConfig, EnvError, ReproductionLayout, ResetOptions, TaskSpec,
+    VecEnv, sub_seed, write_npz,
 };
 
 fn digest(env: &Env) -> u64 {
@@ -16,10 +16,8 @@ fn same_seed_same_demonstrations_and_bit_identical_rollouts_different_seed_diffe
     let (oa, ia) = a.reset(Some(11), ResetOptions::default()).unwrap();
     let (ob, ib) = b.reset(Some(11), ResetOptions::default()).unwrap();
     assert_eq!(oa, ob);
-    for (x, y) in ia.demonstrations.iter().zip(ib.demonstrations.iter()) {
-        assert_eq!(x.recording, y.recording);
-        assert_eq!(x.pushes, y.pushes);
-    }
+    assert_eq!(ia, ib);
+    assert_eq!(a.ground_truth(), b.ground_truth());
     // A cached reset (same seed again) is the same episode too.
     let (oc, _) = a.reset(Some(11), ResetOptions::default()).unwrap();
     assert_eq!(oa, oc);
@@ -34,8 +32,8 @@ fn same_seed_same_demonstrations_and_bit_identical_rollouts_different_seed_diffe
     let (od, idd) = b.reset(Some(12), ResetOptions::default()).unwrap();
     assert_ne!(od.box_pose, oa.box_pose);
     assert_ne!(
-        idd.demonstrations[0].recording.box_pos,
-        ia.demonstrations[0].recording.box_pos
+        idd.demonstrations[0].recording().unwrap().box_pos,
+        ia.demonstrations[0].recording().unwrap().box_pos
     );
 }
 
@@ -75,19 +73,43 @@ fn bad_input_is_a_typed_error() {
     env.reset(Some(1), ResetOptions::default()).unwrap();
     assert!(matches!(
         env.step(&Action::JointPosition(vec![0.0; 29])),
-        Err(EnvError::Action { .. })
+        Err(EnvError::ActionLength {
+            mode: "joint_position",
+            expected: 30,
+            got: 29
+        })
     ));
     assert!(matches!(
         env.step(&Action::JointTorque(vec![0.0; 30])),
-        Err(EnvError::Action { .. })
+        Err(EnvError::ActionMode {
+            expected: "joint_position",
+            got: "joint_torque"
+        })
     ));
     let mut nan = vec![0.0; 30];
     nan[7] = f64::NAN;
     match env.step(&Action::JointPosition(nan)) {
-        Err(EnvError::Action { reason }) => assert!(reason.contains("action[7]"), "{reason}"),
+        Err(EnvError::ActionNotFinite { index, value }) => {
+            assert_eq!(index, 7);
+            assert!(value.is_nan());
+        }
         other => panic!("{other:?}"),
     }
-    assert!(Action::from_flat(ActionMode::HandTargets, &[0.0; 5]).is_err());
+    assert!(matches!(
+        Action::from_flat(ActionMode::HandTargets, &[0.0; 5]),
+        Err(EnvError::ActionLength {
+            expected: 6,
+            got: 5,
+            ..
+        })
+    ));
+    assert!(matches!(
+        Action::from_flat(
+            ActionMode::HandTargets,
+            &[0.0, 0.0, f64::INFINITY, 0.0, 0.0, 0.0]
+        ),
+        Err(EnvError::ActionNotFinite { index: 2, .. })
+    ));
     // Run out the episode, then one step too many.
     let hold = Action::JointPosition(env.normalize_joint_position(&imitgym_sim::REST_POSTURE));
     for _ in 0..env.horizon() {
@@ -99,7 +121,78 @@ fn bad_input_is_a_typed_error() {
             when: "after the episode ended"
         })
     ));
-    assert!(ActionMode::parse("fly").is_err());
+    assert!(matches!(
+        ActionMode::parse("fly"),
+        Err(EnvError::Option {
+            name: "action_mode",
+            ..
+        })
+    ));
+    assert!(matches!(
+        ReproductionLayout::parse("sideways"),
+        Err(EnvError::Option { name: "layout", .. })
+    ));
+}
+
+/// Every observation lies in the observation space, also when every joint is slammed at its
+/// full torque (the bounds' constants say this test measures them), and the flat space
+/// matches `Observation::to_vec`.
+#[test]
+fn observations_stay_in_the_space() {
+    let mut env = Env::new(&EnvConfig {
+        task: "box-goal".into(),
+        action_mode: ActionMode::JointTorque,
+    })
+    .unwrap();
+    let (o, observed) = env.reset(Some(3), ResetOptions::default()).unwrap();
+    let flat = env.observation_space().flat();
+    assert_eq!(flat.len(), o.to_vec().len());
+    assert_eq!(&observed.observation_space, env.observation_space());
+    assert!(flat.low.iter().zip(&flat.high).all(|(l, h)| l < h));
+    let names: Vec<&str> = env
+        .observation_space()
+        .entries
+        .iter()
+        .map(|e| e.name)
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "joint_pos",
+            "joint_vel",
+            "hand_pos",
+            "box_pose",
+            "box_vel",
+            "time"
+        ]
+    );
+    // The joint ranges are finite bounds (with the documented margin).
+    let jp = env.observation_space().get("joint_pos").unwrap();
+    assert!(jp.low.iter().chain(&jp.high).all(|v| v.is_finite()));
+    let (mut worst_range, mut worst_speed) = (0.0f64, 0.0f64);
+    let ranges = observed.joint_ranges.clone();
+    for k in 0..400 {
+        // Full torque, flipping every 0.5 s: each joint is driven into both of its limits.
+        let sign = if (k / 50) % 2 == 0 { 1.0 } else { -1.0 };
+        let s = env.step(&Action::JointTorque(vec![sign; 30])).unwrap();
+        assert!(flat.contains(&s.observation.to_vec()), "step {k}");
+        for (j, q) in s.observation.joint_pos.iter().enumerate() {
+            let out = (ranges[j][0] - q).max(q - ranges[j][1]);
+            worst_range = worst_range.max(out);
+        }
+        let v = s
+            .observation
+            .joint_vel
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        worst_speed = worst_speed.max(v);
+        if s.terminated {
+            break;
+        }
+    }
+    println!("full torque: {worst_range:.4} rad past a limit, {worst_speed:.1} rad/s at most");
+    assert!(worst_range < imitgym_env::spaces::JOINT_RANGE_MARGIN);
+    assert!(worst_speed < imitgym_env::spaces::MAX_OBSERVED_JOINT_SPEED);
 }
 
 #[test]
@@ -142,7 +235,7 @@ fn vec_env_of_4_equals_4_sequential_envs() {
             .reset(Some(sub_seed(100, i, 0)), ResetOptions::default())
             .unwrap();
         assert_eq!(o, starts[i].0);
-        assert_eq!(info.seed, starts[i].1.seed);
+        assert_eq!(info, starts[i].1);
     }
     for k in 0..60 {
         let actions: Vec<Action> = (0..4)
@@ -181,13 +274,20 @@ fn layout_options_and_npz_export() {
             },
         )
         .unwrap();
-    let first = &info.demonstrations[0].layout;
+    let first = &env.ground_truth().unwrap().demonstrations[0].layout.clone();
     for b in 0..3 {
         assert!((same.box_pose[b][0] - first.positions[b][0]).abs() < 1e-9);
     }
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("demos.npz");
-    write_npz(&path, &info.demonstrations, "{\"task\":\"box-direction\"}").unwrap();
+    let truth = env.ground_truth().unwrap().clone();
+    write_npz(
+        &path,
+        &info.demonstrations,
+        Some(&truth.demonstrations),
+        "{\"task\":\"box-direction\"}",
+    )
+    .unwrap();
     let mut npz = ndarray_npy::NpzReader::new(std::fs::File::open(&path).unwrap()).unwrap();
     let names = npz.names().unwrap();
     assert!(
@@ -196,9 +296,11 @@ fn layout_options_and_npz_export() {
     );
     let q: ndarray::Array2<f64> = npz.by_name("demo0_joint_pos").unwrap();
     assert_eq!(q.ncols(), 30);
-    assert_eq!(q, info.demonstrations[0].recording.joint_pos);
+    assert_eq!(q, info.demonstrations[0].recording().unwrap().joint_pos);
     let ev: ndarray::Array2<f64> = npz.by_name("demo0_events").unwrap();
-    assert_eq!(ev.nrows(), info.demonstrations[0].events.len());
+    assert_eq!(ev.nrows(), info.demonstrations[0].events().len());
+    let pushes: ndarray::Array2<i64> = npz.by_name("demo0_pushes").unwrap();
+    assert_eq!(pushes.nrows(), truth.demonstrations[0].pushes.len());
     // Nothing but the file itself in the directory (no temporary left).
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     // An unwritable destination is an error, not a panic.
@@ -206,17 +308,11 @@ fn layout_options_and_npz_export() {
         write_npz(
             std::path::Path::new("/nonexistent/dir/x.npz"),
             &info.demonstrations,
+            None,
             "{}"
         )
         .is_err()
     );
-    let _ = run_episode(
-        &mut env,
-        &mut ReplayAgent::default(),
-        5,
-        ResetOptions::default(),
-    )
-    .unwrap();
 }
 
 #[test]
@@ -237,9 +333,13 @@ fn vec_env_auto_resets_with_the_next_sub_seed() {
         for (i, s) in out.iter().enumerate() {
             assert_eq!(s.step.truncated, k == 5);
             match &s.reset {
-                Some((_, info)) => {
+                Some((first, observed)) => {
                     assert_eq!(k, 5);
-                    assert_eq!(info.seed, sub_seed(9, i, 1));
+                    let mut alone = Env::new(&cfg).unwrap();
+                    let expected = alone
+                        .reset(Some(sub_seed(9, i, 1)), ResetOptions::default())
+                        .unwrap();
+                    assert_eq!((first, observed), (&expected.0, &expected.1));
                     assert!(s.step.info.score.is_some());
                 }
                 None => assert!(k < 5),

@@ -1,5 +1,6 @@
 //! `imitgym bench ...`: measurements printed as one JSON object.
 
+pub mod agents;
 pub mod env;
 pub mod hmm;
 pub mod ik;

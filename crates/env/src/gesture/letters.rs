@@ -81,8 +81,9 @@ impl FromStr for Letter {
             _ => None,
         }
         .ok_or_else(|| EnvError::Option {
-            name: "letter".into(),
-            reason: format!("`{s}` is not one of A, B, C, D"),
+            name: "letter",
+            value: s.to_string(),
+            allowed: "one of A, B, C, D".into(),
         })
     }
 }

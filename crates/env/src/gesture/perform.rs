@@ -250,13 +250,11 @@ fn out_of_reach(
     status: &str,
     residual: f64,
 ) -> EnvError {
-    EnvError::Demonstrator {
-        what: what(),
-        reason: format!(
-            "point {:?} is out of the right arm's reach: IK ended {status} {residual:.4} m away",
-            [target.x, target.y, target.z],
-        ),
-    }
+    EnvError::demonstrator(format!(
+        "{}: point {:?} is out of the right arm's reach: IK ended {status} {residual:.4} m away",
+        what(),
+        [target.x, target.y, target.z],
+    ))
 }
 
 /// The two parts of a planned performance: approach (ending with the settle) and drawing
@@ -400,9 +398,10 @@ pub fn perform(
     let start_q = sim.joint_positions();
     let scene = sim.scene().clone();
     let planned = plan(&scene, letter, variation, &start_q)?;
-    let diverged = |part: &str| EnvError::Demonstrator {
-        what: format!("gesture-letters: letter {letter}"),
-        reason: format!("the physics diverged during the {part}"),
+    let diverged = |part: &str| {
+        EnvError::demonstrator(format!(
+            "gesture-letters: letter {letter}: the physics diverged during the {part}"
+        ))
     };
     if planned
         .approach

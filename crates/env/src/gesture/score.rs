@@ -35,9 +35,11 @@
 //! 5. **Imitation.** The imitation is a whole episode: it may hold an approach to the
 //!    letter's first point, the letter, a return to rest. Its candidate stretches are the
 //!    unions of consecutive motion segments (from the start of one to the end of the same or a
-//!    later one); its error is the least over them. An imitator must therefore come to rest
+//!    later one); each is scored on its shape and on the extra motion outside it
+//!    ([`gesture_terms`]), and the best stretch counts. An imitator must therefore come to rest
 //!    (speed below [`ACTIVE_SPEED`]) before and after the letter, as the demonstrator does, for
-//!    the letter to be scored on its own. No motion scores 100.
+//!    the letter to be scored on its own, and must not draw anything else. No motion scores
+//!    100.
 //!
 //! The paper's own metric J₄ = Σₙ |θᵢₙ − θ′ᵢₙ| compares the N = 7 points at fixed times
 //! directly; the paper notes that this fixed segmentation distorts the trajectories (Section
@@ -413,36 +415,128 @@ fn align(
     Some((total, path))
 }
 
-/// How badly `imitation` (T × J joint angles at 100 Hz, the whole episode) reproduces the
-/// gesture of `demos` (each T_i × J at 100 Hz), in percent: 0 for the demonstrated shape at
-/// any amplitude and speed, about 100 for no motion or an unrelated one. See the [module
-/// documentation](crate::gesture::score) for the definition and its reasons.
+/// How much longer than the direct (straight, joint-space) way there and back the motion
+/// outside the scored stretch may be before it counts as extra motion: twice as long. An
+/// approach from rest to the letter's first point planned as a straight line in Cartesian
+/// space curves in joint space (the elbow swivels): measured with 5 % of the letter's length
+/// as the only allowance, the oracle's approach counted as 38 % of a letter, and with 60 %
+/// still 17 % on two of eight seeds. A second letter
+/// drawn after the first is all extra, since it starts and ends near the same point.
+pub const EXTRA_MOTION_ALLOWANCE: f64 = 1.0;
+
+/// The two terms of a gesture reproduction's score, each in [0, 1]: `shape`, how far the
+/// scored stretch of the motion is from the demonstrated letter ([`shape_error_percent`] /
+/// 100), and `extra_motion`, how much the arm moved outside that stretch beyond going there
+/// and back.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GestureTerms {
+    /// Shape error of the scored stretch (0 the template, 1 unrelated or no motion).
+    pub shape: f64,
+    /// Extra motion outside the stretch beyond the direct way there and back (with
+    /// [`EXTRA_MOTION_ALLOWANCE`]), as a share of the stretch's path length (clipped to 1).
+    pub extra_motion: f64,
+}
+
+impl GestureTerms {
+    /// The error (percent): 100 × the larger term.
+    pub fn error_percent(&self) -> f64 {
+        100.0 * self.shape.max(self.extra_motion)
+    }
+}
+
+/// Joint-space path length of `smooth[a..b]` (sum of the Euclidean norms of its steps).
+fn path_length(smooth: &Array2<f64>, a: usize, b: usize) -> f64 {
+    (a + 1..b.min(smooth.nrows()))
+        .map(|i| {
+            smooth
+                .row(i)
+                .iter()
+                .zip(smooth.row(i - 1).iter())
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .sum()
+}
+
+fn distance(smooth: &Array2<f64>, a: usize, b: usize) -> f64 {
+    smooth
+        .row(a)
+        .iter()
+        .zip(smooth.row(b).iter())
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// How well `imitation` (T × J joint angles at 100 Hz, the whole episode) reproduces the
+/// gesture of `demos` (each T_i × J at 100 Hz), scored on the *whole* motion.
+///
+/// Every stretch of the imitation from the start of one motion segment to the end of the same
+/// or a later one is a candidate for the letter. For each, `shape` is its
+/// [`shape_error_percent`] against the demonstrations' template, and `extra_motion` is the
+/// joint-space path length of everything outside it (before and after) minus the direct
+/// distances from where the episode started to the stretch's start and from the stretch's end
+/// to where the episode ended (times 1 + [`EXTRA_MOTION_ALLOWANCE`]), relative to the stretch's
+/// own path length (clipped to [0, 1]). So an approach to the letter and a return
+/// are free, but a second letter, a repeated stroke or any wandering before or after the
+/// letter is not: drawing all four letters in the horizon scores like none of them. The
+/// stretch with the smallest larger term is scored.
 ///
 /// Never fails: an imitation without motion, with non-finite values or with another number of
-/// joints than the demonstrations scores 100, and so does any imitation when no demonstration
-/// moves.
-pub fn gesture_error_percent(demos: &[ArrayView2<f64>], imitation: ArrayView2<f64>) -> f64 {
-    let Some(template) = gesture_template(demos) else {
-        return 100.0;
+/// joints than the demonstrations scores `shape = 1`, and so does any imitation when no
+/// demonstration moves.
+pub fn gesture_terms(demos: &[ArrayView2<f64>], imitation: ArrayView2<f64>) -> GestureTerms {
+    let worst = GestureTerms {
+        shape: 1.0,
+        extra_motion: 0.0,
     };
-    if imitation.ncols() != template.ncols() {
-        return 100.0;
+    let Some(template) = gesture_template(demos) else {
+        return worst;
+    };
+    if imitation.ncols() != template.ncols() || imitation.nrows() < 2 {
+        return worst;
     }
     if imitation.iter().any(|v| !v.is_finite()) {
-        return 100.0;
+        return worst;
     }
     let smoothed = smooth(imitation);
+    let last = smoothed.nrows() - 1;
     let segments = merge_segments(segments_of(&smoothed_speed(&smoothed)), MAX_SEGMENTS);
-    let mut best: f64 = 100.0;
+    let mut best = worst;
     for a in 0..segments.len() {
         for b in a..segments.len() {
             let span = (segments[a].0, segments[b].1);
-            if let Some(s) = resampled_shape(&smoothed, span, SCORE_POINTS) {
-                best = best.min(shape_error_percent(template.view(), s.view()));
+            let Some(s) = resampled_shape(&smoothed, span, SCORE_POINTS) else {
+                continue;
+            };
+            let (start, end) = (span.0, span.1.min(smoothed.nrows()) - 1);
+            let inside = path_length(&smoothed, start, end + 1);
+            let outside =
+                path_length(&smoothed, 0, start + 1) + path_length(&smoothed, end, last + 1);
+            let direct = distance(&smoothed, 0, start) + distance(&smoothed, end, last);
+            let extra = if inside > 0.0 {
+                ((outside - (1.0 + EXTRA_MOTION_ALLOWANCE) * direct) / inside).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            let terms = GestureTerms {
+                shape: shape_error_percent(template.view(), s.view()) / 100.0,
+                extra_motion: extra,
+            };
+            if terms.shape.max(terms.extra_motion) < best.shape.max(best.extra_motion) {
+                best = terms;
             }
         }
     }
     best
+}
+
+/// The error (percent) of [`gesture_terms`]: 0 for the demonstrated shape at any amplitude
+/// and speed with no other motion, about 100 for no motion or an unrelated one. See the
+/// [module documentation](crate::gesture::score) for the shape's definition and its reasons.
+pub fn gesture_error_percent(demos: &[ArrayView2<f64>], imitation: ArrayView2<f64>) -> f64 {
+    gesture_terms(demos, imitation).error_percent()
 }
 
 /// Merges the segments separated by the shortest pauses until at most `max` remain.

@@ -89,13 +89,14 @@ impl GestureVariation {
     /// Checks the ranges: amplitude in (0, [`MAX_AMPLITUDE`]], speed in (0, [`MAX_SPEED`]],
     /// |warp| ≤ [`MAX_WARP`], noise ≥ 0, all finite.
     pub fn validate(&self) -> Result<(), EnvError> {
-        let check = |name: &str, value: f64, ok: bool, allowed: &str| {
+        let check = |name: &'static str, value: f64, ok: bool, allowed: &str| {
             if value.is_finite() && ok {
                 Ok(())
             } else {
                 Err(EnvError::Option {
-                    name: format!("gesture.{name}"),
-                    reason: format!("{value} is out of range: {allowed}"),
+                    name,
+                    value: value.to_string(),
+                    allowed: allowed.to_string(),
                 })
             }
         };

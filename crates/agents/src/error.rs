@@ -1,0 +1,39 @@
+//! The harness's error type.
+
+use imitgym_env::EnvError;
+
+/// What can go wrong in setting up a benchmark (a failing episode is not an error: it is
+/// recorded in its [`EpisodeRecord`](crate::EpisodeRecord)).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum HarnessError {
+    /// No reference agent has this name.
+    #[error("unknown agent `{name}` (reference agents: {known})")]
+    UnknownAgent {
+        /// What was asked for.
+        name: String,
+        /// The reference agents' names, comma-separated.
+        known: String,
+    },
+    /// A benchmark option is out of range.
+    #[error("bad benchmark option `{name}` = {value}: {allowed}")]
+    Option {
+        /// The option.
+        name: &'static str,
+        /// The value given.
+        value: String,
+        /// What is allowed.
+        allowed: String,
+    },
+    /// An env could not be made (unknown task, unreadable task file, ...).
+    #[error(transparent)]
+    Env(#[from] EnvError),
+    /// Writing the report failed; nothing half-written is left at `path`.
+    #[error("cannot write {path}: {reason}")]
+    Write {
+        /// The destination.
+        path: std::path::PathBuf,
+        /// What failed.
+        reason: String,
+    },
+}

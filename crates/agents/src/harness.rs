@@ -1,0 +1,338 @@
+//! The benchmark harness: any agents × tasks × seeds → a [`Report`].
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::Path;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use imitgym_env::{Env, EnvConfig, ResetOptions, TaskSpec, sub_seed};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde::Serialize;
+
+use crate::HarnessError;
+use crate::registry::{AgentContext, AgentSpec};
+use crate::runner::{EpisodeRecord, Failure, run_episode};
+
+/// How to run a benchmark.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchmarkOptions {
+    /// The benchmark's seed: trial k of every task has seed [`episode_seed`]`(seed, k)`.
+    pub seed: u64,
+    /// Trials (episodes) per task and agent.
+    pub trials: usize,
+    /// Worker threads (0: one per core). Results do not depend on it.
+    pub workers: usize,
+    /// Reset options of every episode (the task's reproduction layout by default).
+    pub reset: ResetOptions,
+    /// Show a progress bar on stderr.
+    pub progress: bool,
+}
+
+impl Default for BenchmarkOptions {
+    fn default() -> Self {
+        BenchmarkOptions {
+            seed: 0,
+            trials: 10,
+            workers: 0,
+            reset: ResetOptions::default(),
+            progress: true,
+        }
+    }
+}
+
+/// The seed of trial `trial` under the benchmark seed `seed` (the same for every task).
+pub fn episode_seed(seed: u64, trial: usize) -> u64 {
+    sub_seed(seed, 0, trial as u64)
+}
+
+/// One agent's results on one task.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AgentSummary {
+    /// The agent read the ground truth: its numbers are a ceiling, not a result.
+    pub privileged: bool,
+    /// Mean reproduction error over the scored episodes (percent; `None` if none was scored).
+    pub reproduction_error_percent: Option<f64>,
+    /// Share of scored episodes whose reported strategy or invariant was wrong, or missing
+    /// (percent).
+    pub retrieval_error_percent: Option<f64>,
+    /// Share of scored episodes with an error of at most 10 % (0..1).
+    pub success_rate: Option<f64>,
+    /// Episodes that counted (all but those whose demonstrations failed).
+    pub scored_episodes: usize,
+    /// Episodes whose demonstrations (or reset) failed: recorded, left out of the means.
+    pub demonstrator_failures: usize,
+    /// Episodes in which the agent failed (error, bad action, panic): scored 100 %.
+    pub agent_failures: usize,
+    /// Every episode, in trial order.
+    pub episodes: Vec<EpisodeRecord>,
+}
+
+impl AgentSummary {
+    fn of(privileged: bool, episodes: Vec<EpisodeRecord>) -> Self {
+        let scored: Vec<&EpisodeRecord> = episodes
+            .iter()
+            .filter(|e| !matches!(e.failure, Some(Failure::Demonstrator(_))))
+            .collect();
+        let n = scored.len();
+        let mean = |f: &dyn Fn(&EpisodeRecord) -> f64| {
+            (n > 0).then(|| scored.iter().map(|e| f(e)).sum::<f64>() / n as f64)
+        };
+        AgentSummary {
+            privileged,
+            reproduction_error_percent: mean(&|e| e.error_percent),
+            retrieval_error_percent: mean(&|e| if e.retrieved { 0.0 } else { 100.0 }),
+            success_rate: mean(&|e| f64::from(u8::from(e.success))),
+            scored_episodes: n,
+            demonstrator_failures: episodes.len() - n,
+            agent_failures: scored
+                .iter()
+                .filter(|e| matches!(e.failure, Some(Failure::Agent(_))))
+                .count(),
+            episodes,
+        }
+    }
+}
+
+/// One task's results.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TaskReport {
+    /// The paper's level (0 for `discover`).
+    pub level: u8,
+    /// Per agent, by name.
+    pub agents: BTreeMap<String, AgentSummary>,
+}
+
+/// A benchmark's results: `{"seed", "trials", "tasks": {task: {"level", "agents": {agent:
+/// {"privileged", "reproduction_error_percent", "retrieval_error_percent", "success_rate",
+/// "episodes": [...]}}}}}`, the shape Table 1's JSON uses too.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    /// The benchmark seed.
+    pub seed: u64,
+    /// Trials per task and agent.
+    pub trials: usize,
+    /// Worker threads used.
+    pub workers: usize,
+    /// Wall time of the whole run (s).
+    pub wall_time_s: f64,
+    /// Per task, by id.
+    pub tasks: BTreeMap<String, TaskReport>,
+}
+
+impl Report {
+    /// The summary of `agent` on `task`.
+    pub fn summary(&self, task: &str, agent: &str) -> Option<&AgentSummary> {
+        self.tasks.get(task)?.agents.get(agent)
+    }
+
+    /// The report as pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a report serialises")
+    }
+
+    /// Writes the JSON to `path` through a temporary file and a rename.
+    pub fn write_json(&self, path: &Path) -> Result<(), HarnessError> {
+        let err = |e: &dyn std::fmt::Display| HarnessError::Write {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        };
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+        let result = std::fs::write(&tmp, self.to_json())
+            .and_then(|()| std::fs::File::open(&tmp)?.sync_all())
+            .and_then(|()| std::fs::rename(&tmp, path));
+        result.map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            err(&e)
+        })
+    }
+}
+
+/// Runs every agent on every task for `options.trials` seeded episodes and gathers a [`Report`].
+///
+/// The unit of work is one (task, trial): a worker resets its env of that task with the trial's
+/// seed once, then runs each agent in turn on the same episode (the demonstrations are computed
+/// once and reused from the env's cache, the reproduction scene is rebuilt identically for
+/// each agent), each agent made fresh by its factory. Workers take units in order from a shared
+/// counter; every record depends only on its task, seed and agent, never on which worker ran it
+/// or when (`tests/harness.rs` compares 1 and 2 workers). A demonstrator failure, an agent
+/// error or an agent's panic is recorded in its episode's record; the run goes on.
+pub fn benchmark(
+    agents: &[AgentSpec],
+    tasks: &[String],
+    options: &BenchmarkOptions,
+) -> Result<Report, HarnessError> {
+    if options.trials == 0 {
+        return Err(HarnessError::Option {
+            name: "trials",
+            value: "0".into(),
+            allowed: "at least 1".into(),
+        });
+    }
+    if agents.is_empty() || tasks.is_empty() {
+        return Err(HarnessError::Option {
+            name: if agents.is_empty() { "agents" } else { "tasks" },
+            value: "[]".into(),
+            allowed: "at least one".into(),
+        });
+    }
+    let specs: Vec<TaskSpec> = tasks
+        .iter()
+        .map(|t| TaskSpec::load(t))
+        .collect::<Result<_, _>>()?;
+    let t0 = Instant::now();
+    let units = tasks.len() * options.trials;
+    let workers = match options.workers {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        w => w,
+    }
+    .clamp(1, units);
+    let bar = if options.progress {
+        ProgressBar::with_draw_target(Some(units as u64), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} {bar:30} {pos}/{len} episodes ({msg}) eta {eta}",
+        )
+        .expect("a valid template"),
+    );
+    let next = AtomicUsize::new(0);
+    // results[unit] = (privileged flag, record) per agent, in agent order.
+    let results: Mutex<Vec<Option<Vec<(bool, EpisodeRecord)>>>> = Mutex::new(vec![None; units]);
+    let first_error: Mutex<Option<HarnessError>> = Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| {
+                let mut envs: HashMap<usize, Env> = HashMap::new();
+                loop {
+                    let unit = next.fetch_add(1, Ordering::Relaxed);
+                    if unit >= units {
+                        break;
+                    }
+                    let (task, trial) = (unit / options.trials, unit % options.trials);
+                    if let std::collections::hash_map::Entry::Vacant(v) = envs.entry(task) {
+                        match Env::new(&EnvConfig::new(&tasks[task])) {
+                            Ok(env) => {
+                                v.insert(env);
+                            }
+                            Err(e) => {
+                                first_error
+                                    .lock()
+                                    .expect("not poisoned")
+                                    .get_or_insert(e.into());
+                                break;
+                            }
+                        }
+                    }
+                    let env = envs.get_mut(&task).expect("made above");
+                    let seed = episode_seed(options.seed, trial);
+                    let mut row = Vec::with_capacity(agents.len());
+                    for spec in agents {
+                        let cx = AgentContext {
+                            scene: env.scene(),
+                            trial,
+                        };
+                        let made = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                            (spec.factory)(&cx)
+                        }));
+                        let record = match made {
+                            Ok(Ok(mut agent)) => {
+                                let privileged = agent.privileged();
+                                let r =
+                                    run_episode(env, &mut agent, &spec.name, seed, options.reset);
+                                (privileged, r)
+                            }
+                            Ok(Err(e)) => (
+                                false,
+                                failed(&specs[task], seed, &spec.name, &e.to_string()),
+                            ),
+                            Err(p) => (
+                                false,
+                                failed(
+                                    &specs[task],
+                                    seed,
+                                    &spec.name,
+                                    &format!(
+                                        "panicked: {}",
+                                        imitgym_env::panic_message(p.as_ref())
+                                    ),
+                                ),
+                            ),
+                        };
+                        row.push(record);
+                    }
+                    results.lock().expect("not poisoned")[unit] = Some(row);
+                    bar.set_message(tasks[task].clone());
+                    bar.inc(1);
+                }
+            });
+        }
+    });
+    bar.finish_and_clear();
+    if let Some(e) = first_error.into_inner().expect("not poisoned") {
+        return Err(e);
+    }
+    let mut results = results.into_inner().expect("not poisoned");
+    let mut report = Report {
+        seed: options.seed,
+        trials: options.trials,
+        workers,
+        wall_time_s: 0.0,
+        tasks: BTreeMap::new(),
+    };
+    for (t, task) in tasks.iter().enumerate() {
+        let mut per_agent: Vec<(bool, Vec<EpisodeRecord>)> =
+            vec![(false, Vec::new()); agents.len()];
+        for trial in 0..options.trials {
+            let row = results[t * options.trials + trial]
+                .take()
+                .expect("every unit ran");
+            for (a, (privileged, record)) in row.into_iter().enumerate() {
+                per_agent[a].0 |= privileged;
+                per_agent[a].1.push(record);
+            }
+        }
+        let agents_report = agents
+            .iter()
+            .zip(per_agent)
+            .map(|(spec, (p, eps))| (spec.name.clone(), AgentSummary::of(p, eps)))
+            .collect();
+        report.tasks.insert(
+            task.clone(),
+            TaskReport {
+                level: specs[t].level,
+                agents: agents_report,
+            },
+        );
+    }
+    report.wall_time_s = t0.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// The record of an episode whose agent could not even be made.
+fn failed(spec: &TaskSpec, seed: u64, agent: &str, why: &str) -> EpisodeRecord {
+    EpisodeRecord {
+        task: spec.id.clone(),
+        level: spec.strategy.level(),
+        seed,
+        true_strategy: None,
+        true_invariant: None,
+        discovery: None,
+        retrieved: false,
+        error_percent: 100.0,
+        success: false,
+        score: None,
+        steps: 0,
+        diverged: false,
+        wall_time_s: 0.0,
+        failure: Some(Failure::Agent(format!(
+            "agent `{agent}` could not be made: {why}"
+        ))),
+    }
+}

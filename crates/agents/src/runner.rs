@@ -1,0 +1,205 @@
+//! Running one agent through one episode, and the record of it.
+
+use std::time::Instant;
+
+use imitgym_env::{
+    Action, Agent, AgentError, Discovery, Env, EnvError, Invariant, Observation, PrivilegedAgent,
+    ResetOptions, Score, StrategyKind,
+};
+use serde::Serialize;
+
+/// An agent of either kind, as the harness holds it.
+pub enum AnyAgent {
+    /// An agent under evaluation: it sees the observed episode only.
+    Plain(Box<dyn Agent>),
+    /// A reference agent that is given the ground truth and the simulator.
+    Privileged(Box<dyn PrivilegedAgent>),
+}
+
+impl std::fmt::Debug for AnyAgent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.privileged() {
+            "AnyAgent::Privileged"
+        } else {
+            "AnyAgent::Plain"
+        })
+    }
+}
+
+impl AnyAgent {
+    /// Whether the agent reads the ground truth (its results are labelled so).
+    pub fn privileged(&self) -> bool {
+        matches!(self, AnyAgent::Privileged(_))
+    }
+
+    fn observe(&mut self, env: &Env, first: &Observation) -> Result<(), AgentError> {
+        let observed = env.observed().ok_or("observe called before reset")?;
+        match self {
+            AnyAgent::Plain(a) => a.observe(observed, first),
+            AnyAgent::Privileged(a) => {
+                let truth = env.ground_truth().ok_or("observe called before reset")?;
+                a.observe(observed, truth, env.simulation(), first)
+            }
+        }
+    }
+
+    fn act(&mut self, observation: &Observation) -> Result<Action, AgentError> {
+        match self {
+            AnyAgent::Plain(a) => a.act(observation),
+            AnyAgent::Privileged(a) => a.act(observation),
+        }
+    }
+
+    fn report(&self) -> Option<Discovery> {
+        match self {
+            AnyAgent::Plain(a) => a.report(),
+            AnyAgent::Privileged(a) => a.report(),
+        }
+    }
+}
+
+/// The record of one episode of one agent.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EpisodeRecord {
+    /// The task id.
+    pub task: String,
+    /// The paper's level of the true strategy (1..4).
+    pub level: u8,
+    /// The episode's seed.
+    pub seed: u64,
+    /// The true strategy (for `discover`, the one drawn).
+    pub true_strategy: Option<StrategyKind>,
+    /// The true invariant.
+    pub true_invariant: Option<Invariant>,
+    /// What the agent reported (`None`: nothing).
+    pub discovery: Option<Discovery>,
+    /// Whether the report retrieves the true strategy and invariant.
+    pub retrieved: bool,
+    /// The reproduction's normalised error (percent; 100 when the agent failed).
+    pub error_percent: f64,
+    /// `error_percent <= SUCCESS_ERROR_PERCENT`.
+    pub success: bool,
+    /// The score and its named terms (`None` when the episode was not scored).
+    pub score: Option<Score>,
+    /// Control steps taken.
+    pub steps: usize,
+    /// The physics diverged.
+    pub diverged: bool,
+    /// Wall time of the episode (s), demonstrations excluded when they were cached.
+    pub wall_time_s: f64,
+    /// Why the episode failed, if it did: a demonstrator failure (the env's fault, left out of
+    /// the aggregates) or an agent error (the agent's fault: scored 100 %, not retrieved).
+    pub failure: Option<Failure>,
+}
+
+/// Why an episode did not run to its end.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", content = "message", rename_all = "snake_case")]
+pub enum Failure {
+    /// The demonstrator (or the env's reset) failed: the episode does not count.
+    Demonstrator(String),
+    /// The agent returned an error, a malformed action, or panicked.
+    Agent(String),
+}
+
+/// Resets `env` with `seed` and runs `agent` (called `name` in messages) to the end of the
+/// episode. Never fails: a reset that fails, an agent error, a malformed action (wrong length,
+/// NaN: named with the agent and the step) and an agent's panic are all recorded in the
+/// [`EpisodeRecord`].
+pub fn run_episode(
+    env: &mut Env,
+    agent: &mut AnyAgent,
+    name: &str,
+    seed: u64,
+    options: ResetOptions,
+) -> EpisodeRecord {
+    let t0 = Instant::now();
+    let mut record = EpisodeRecord {
+        task: env.spec().id.clone(),
+        level: env.spec().strategy.level(),
+        seed,
+        true_strategy: None,
+        true_invariant: None,
+        discovery: None,
+        retrieved: false,
+        error_percent: 100.0,
+        success: false,
+        score: None,
+        steps: 0,
+        diverged: false,
+        wall_time_s: 0.0,
+        failure: None,
+    };
+    let first = match env.reset(Some(seed), options) {
+        Ok((first, _)) => first,
+        Err(e) => {
+            record.failure = Some(Failure::Demonstrator(e.to_string()));
+            record.wall_time_s = t0.elapsed().as_secs_f64();
+            return record;
+        }
+    };
+    if let Some(truth) = env.ground_truth() {
+        record.true_strategy = Some(truth.strategy());
+        record.true_invariant = Some(truth.invariant);
+        record.level = truth.strategy().level();
+    }
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        drive(env, agent, name, first, &mut record)
+    }));
+    let failure = match outcome {
+        Ok(Ok(())) => None,
+        Ok(Err(message)) => Some(Failure::Agent(message)),
+        Err(p) => Some(Failure::Agent(format!(
+            "agent `{name}` panicked: {}",
+            imitgym_env::panic_message(p.as_ref())
+        ))),
+    };
+    if failure.is_none() {
+        record.discovery = agent.report();
+        record.retrieved = match (&record.discovery, &record.true_invariant) {
+            (Some(d), Some(t)) => d.retrieves(t),
+            _ => false,
+        };
+    }
+    record.failure = failure;
+    record.wall_time_s = t0.elapsed().as_secs_f64();
+    record
+}
+
+fn drive(
+    env: &mut Env,
+    agent: &mut AnyAgent,
+    name: &str,
+    first: Observation,
+    record: &mut EpisodeRecord,
+) -> Result<(), String> {
+    agent
+        .observe(env, &first)
+        .map_err(|e| format!("agent `{name}` failed to observe the demonstrations: {e}"))?;
+    let mut obs = first;
+    loop {
+        let step_no = record.steps;
+        let action = agent
+            .act(&obs)
+            .map_err(|e| format!("agent `{name}` failed at step {step_no}: {e}"))?;
+        let step = env.step(&action).map_err(|e| match e {
+            EnvError::ActionLength { .. }
+            | EnvError::ActionNotFinite { .. }
+            | EnvError::ActionMode { .. } => {
+                format!("agent `{name}` sent a bad action at step {step_no}: {e}")
+            }
+            other => format!("the env failed at step {step_no} of agent `{name}`: {other}"),
+        })?;
+        record.steps += 1;
+        obs = step.observation;
+        if step.terminated || step.truncated {
+            record.diverged = step.info.diverged;
+            if let Some(score) = step.info.score {
+                record.error_percent = score.error_percent;
+                record.success = score.success;
+                record.score = Some(score);
+            }
+            return Ok(());
+        }
+    }
+}

@@ -1,0 +1,270 @@
+//! One harness run of every task, shared by every assertion that needs many episodes (CI
+//! time): the demonstrations of each (task, seed) are computed once and every
+//! agent, the inspector below included, runs on them.
+//!
+//! - Demonstrations: the event segmentation recovers exactly what the demonstrator did; every
+//!   push shows the invariant; in every episode every nuisance takes at least two values, so
+//!   that the invariant is the unique maximum of eq. 5–8 (and of the sequence frequency).
+//! - Retrieval error from reports: oracle 0 %, every non-reporting agent 100 %.
+//! - The oracle's mean error is at most 5 % on every manipulation task and at most 2 % on
+//!   gestures; doing nothing scores 100 %.
+//!
+//! Not asserted, because it does not hold yet (see the crate README): that replaying a
+//! demonstration succeeds in at most 10 % of the episodes (it passes box-direction under the
+//! shuffled layout).
+
+use std::sync::{Arc, Mutex};
+
+use imitgym_agents::{
+    AgentSpec, AnyAgent, BenchmarkOptions, REFERENCE_AGENTS, Report, benchmark, reference_agent,
+};
+use imitgym_env::{
+    Action, AgentError, Discovery, EventCounts, GroundTruth, Invariant, Nuisance, Observation,
+    Observed, PrivilegedAgent, StrategyKind, TaskSpec,
+};
+use imitgym_sim::{REST_POSTURE, Simulation};
+
+/// Trials per task: 10 in CI (the 50-seed table in the README comes from `imitgym bench agents
+/// --trials 50 --seed 0`, the same harness and seeds).
+const TRIALS: usize = 10;
+const SEED: u64 = 0;
+
+type Findings = Arc<Mutex<Vec<(String, u64, Vec<String>)>>>;
+
+/// Checks an episode's demonstrations in `observe`, then holds still. Its findings go into
+/// the shared list, with the task and seed.
+struct Inspector {
+    findings: Findings,
+    hold: Vec<f64>,
+}
+
+/// The paper's eq. 5–8, and P(s12) as the share of the demonstrations that moved all three
+/// boxes whose order is the most common one.
+fn probabilities(observed: &Observed) -> [(StrategyKind, f64); 5] {
+    let all = observed
+        .demonstrations
+        .iter()
+        .flat_map(|d| d.events().iter());
+    let c = EventCounts::of(all);
+    let p = |v: &[usize]| {
+        let s: usize = v.iter().sum();
+        if s == 0 {
+            0.0
+        } else {
+            *v.iter().max().unwrap() as f64 / s as f64
+        }
+    };
+    let orders: Vec<Vec<usize>> = observed
+        .demonstrations
+        .iter()
+        .map(|d| {
+            let mut o = Vec::new();
+            for e in d.events() {
+                if !o.contains(&e.box_index) {
+                    o.push(e.box_index);
+                }
+            }
+            o
+        })
+        .filter(|o| o.len() == 3)
+        .collect();
+    let s12 = orders
+        .iter()
+        .map(|o| orders.iter().filter(|x| *x == o).count())
+        .max()
+        .map_or(0.0, |m| m as f64 / orders.len() as f64);
+    [
+        (StrategyKind::S11, p(&c.hits)),
+        (StrategyKind::S12, s12),
+        (StrategyKind::S21, p(&c.directions)),
+        (StrategyKind::S31, p(&c.arms)),
+        (StrategyKind::S32, p(&c.close_far)),
+    ]
+}
+
+fn inspect(observed: &Observed, truth: &GroundTruth) -> Vec<String> {
+    let mut problems = Vec::new();
+    let inv = truth.invariant;
+    if matches!(inv, Invariant::Letter(_)) {
+        return problems;
+    }
+    for (i, (d, t)) in observed
+        .demonstrations
+        .iter()
+        .zip(truth.demonstrations.iter())
+        .enumerate()
+    {
+        let seen: Vec<_> = d
+            .events()
+            .iter()
+            .map(|e| (e.box_index, e.direction, e.hand, e.closer))
+            .collect();
+        let did: Vec<_> = t
+            .pushes
+            .iter()
+            .map(|p| (p.box_index, p.direction, p.hand, p.closer))
+            .collect();
+        if seen != did {
+            problems.push(format!("demo {i}: events {seen:?} but pushes {did:?}"));
+        }
+        for p in &t.pushes {
+            let ok = match inv {
+                Invariant::Box(b) => p.box_index == b,
+                Invariant::Direction(dir) => p.direction == dir,
+                Invariant::Hand(h) => p.hand == h,
+                Invariant::ClosestHand => p.closer,
+                Invariant::Sequence(_) | Invariant::Letter(_) => true,
+            };
+            if !ok {
+                problems.push(format!("demo {i}: push {p:?} does not show {inv}"));
+            }
+        }
+        if let Invariant::Sequence(order) = inv {
+            let boxes: Vec<usize> = t.pushes.iter().map(|p| p.box_index).collect();
+            if boxes != order.to_vec() {
+                problems.push(format!("demo {i}: order {boxes:?}, not {order:?}"));
+            }
+        }
+    }
+    let unvaried = Nuisance::unvaried(
+        &inv,
+        truth.demonstrations.iter().map(|d| d.pushes.as_slice()),
+    );
+    if !unvaried.is_empty() {
+        problems.push(format!("nuisances {unvaried:?} took a single value"));
+    }
+    let probs = probabilities(observed);
+    for (s, p) in probs {
+        let is_true = s == inv.strategy();
+        if (is_true && p < 1.0) || (!is_true && p >= 1.0) {
+            problems.push(format!(
+                "P({}) = {p} in a {} episode: {probs:?}",
+                s.name(),
+                inv.strategy().name()
+            ));
+        }
+    }
+    problems
+}
+
+impl PrivilegedAgent for Inspector {
+    fn observe(
+        &mut self,
+        observed: &Observed,
+        truth: &GroundTruth,
+        _: &Simulation,
+        _: &Observation,
+    ) -> Result<(), AgentError> {
+        let problems = inspect(observed, truth);
+        self.findings
+            .lock()
+            .unwrap()
+            .push((truth.task.clone(), truth.seed, problems));
+        self.hold = observed.normalize_joint_position(&REST_POSTURE);
+        Ok(())
+    }
+
+    fn act(&mut self, _: &Observation) -> Result<Action, AgentError> {
+        Ok(Action::JointPosition(self.hold.clone()))
+    }
+
+    fn report(&self) -> Option<Discovery> {
+        None
+    }
+}
+
+#[test]
+fn fifty_seeds_of_every_task() {
+    let findings: Findings = Arc::new(Mutex::new(Vec::new()));
+    let f = Arc::clone(&findings);
+    let mut agents: Vec<AgentSpec> = REFERENCE_AGENTS
+        .iter()
+        .map(|n| reference_agent(n).unwrap())
+        .collect();
+    agents.push(AgentSpec::new("inspector", move |_| {
+        Ok(AnyAgent::Privileged(Box::new(Inspector {
+            findings: Arc::clone(&f),
+            hold: Vec::new(),
+        })))
+    }));
+    let tasks: Vec<String> = TaskSpec::builtin_ids()
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let report = benchmark(
+        &agents,
+        &tasks,
+        &BenchmarkOptions {
+            seed: SEED,
+            trials: TRIALS,
+            progress: false,
+            ..BenchmarkOptions::default()
+        },
+    )
+    .unwrap();
+    let names: Vec<String> = agents.iter().map(|a| a.name.clone()).collect();
+    println!("{}", table(&report, &tasks, &names));
+
+    // Demonstrations, per episode.
+    let findings = findings.lock().unwrap();
+    assert_eq!(
+        findings.len(),
+        tasks.len() * TRIALS,
+        "every episode inspected"
+    );
+    let bad: Vec<_> = findings.iter().filter(|(_, _, p)| !p.is_empty()).collect();
+    assert!(
+        bad.is_empty(),
+        "{} episodes with problems: {bad:#?}",
+        bad.len()
+    );
+
+    for task in &tasks {
+        let manipulation = task != "gesture-letters";
+        for agent in &names {
+            let s = report.summary(task, agent).unwrap();
+            let why = s.episodes.iter().find_map(|e| e.failure.clone());
+            assert_eq!(s.demonstrator_failures, 0, "{task} {agent}: {why:?}");
+            assert_eq!(s.agent_failures, 0, "{task} {agent}: {why:?}");
+            let retrieval = s.retrieval_error_percent.unwrap();
+            if agent == "oracle" {
+                assert!(s.privileged);
+                assert_eq!(retrieval, 0.0, "{task}: the oracle reports the truth");
+                let e = s.reproduction_error_percent.unwrap();
+                let bound = if manipulation { 5.0 } else { 2.0 };
+                assert!(e <= bound, "{task}: oracle {e:.2} % > {bound} %");
+            } else if agent != "inspector" {
+                assert!(!s.privileged, "{agent}");
+                assert_eq!(retrieval, 100.0, "{task} {agent} reports nothing");
+            }
+            if agent == "do-nothing" {
+                assert_eq!(s.reproduction_error_percent, Some(100.0), "{task}");
+            }
+        }
+    }
+}
+
+fn table(report: &Report, tasks: &[String], agents: &[String]) -> String {
+    let mut out = String::from(
+        "| task | agent | reproduction error (%) | retrieval error (%) | success |\n\
+         | --- | --- | --- | --- | --- |\n",
+    );
+    for t in tasks {
+        for a in agents {
+            let s = report.summary(t, a).unwrap();
+            let max = s
+                .episodes
+                .iter()
+                .map(|e| e.error_percent)
+                .fold(0.0, f64::max);
+            out += &format!(
+                "| {t} | {a}{} | {:.1} (max {max:.1}) | {:.0} | {:.0} % |\n",
+                if s.privileged { " (privileged)" } else { "" },
+                s.reproduction_error_percent.unwrap_or(f64::NAN),
+                s.retrieval_error_percent.unwrap_or(f64::NAN),
+                100.0 * s.success_rate.unwrap_or(f64::NAN),
+            );
+        }
+    }
+    out
+}
