@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 
 mod chain;
+#[cfg(feature = "testing")]
 pub mod db;
 mod error;
 mod kinematics;
@@ -13,7 +14,9 @@ mod so3;
 mod solve;
 mod state;
 pub mod tasks;
+#[cfg(feature = "testing")]
 pub mod testing;
+#[cfg(feature = "testing")]
 pub mod workload;
 
 pub use chain::{ChainSite, RevoluteJoint, SerialChain};

@@ -1,5 +1,6 @@
 #![doc = include_str!("../README.md")]
 
+#[cfg(feature = "testing")]
 pub mod bench;
 mod error;
 mod kinematics;

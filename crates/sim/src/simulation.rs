@@ -425,7 +425,7 @@ impl Simulation {
 impl Simulation {
     /// Advances `n` plain `mj_step`s with the controls as they are: no controller, no checks, no
     /// recording. For measuring the controller's overhead (`imitgym bench step`), not for use.
-    #[doc(hidden)]
+    #[cfg(feature = "testing")]
     pub fn raw_mj_steps(&mut self, n: usize) {
         for _ in 0..n {
             self.data.step();
