@@ -1,7 +1,7 @@
 //! `SerialChain`: an analytic chain (or tree) of revolute joints with hand-written forward
 //! kinematics and geometric Jacobian. It implements [`Kinematics`] so the solvers can be tested
-//! and benchmarked without MuJoCo; `db` (feature `testing`) builds the DB humanoid's arms and trunk with
-//! it.
+//! and benchmarked without MuJoCo; `db` (feature `testing`) builds the DB humanoid's arms and
+//! trunk with it.
 
 use nalgebra::{Matrix3, Matrix3xX, Rotation3, Unit, Vector3};
 
@@ -43,9 +43,9 @@ pub struct ChainSite {
 
 /// A kinematic tree of revolute joints with analytic forward kinematics and Jacobians.
 ///
-/// With every parent the previous joint it is a serial chain; the two-arm presets in
-/// `db` (feature `testing`) branch at the trunk. Columns of a site's Jacobian for joints that are not its
-/// ancestors are zero.
+/// With every parent the previous joint it is a serial chain; the two-arm presets in `db`
+/// (feature `testing`) branch at the trunk. Columns of a site's Jacobian for joints that are not
+/// its ancestors are zero.
 #[derive(Debug, Clone)]
 pub struct SerialChain {
     base: Vector3<f64>,

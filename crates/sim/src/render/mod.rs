@@ -191,7 +191,15 @@ impl Renderer {
         Ok(viewport)
     }
 
-    /// Renders an RGB image (rows top to bottom).
+    /// Renders `sim` as it is now, from `camera`, as an RGB image (rows top to bottom).
+    ///
+    /// `sim` may be any simulation of this renderer's model or of a structurally identical one
+    /// (the same MJCF loaded again); named cameras are looked up in the renderer's scene.
+    ///
+    /// # Errors
+    /// [`SimError::MissingName`] for an unknown camera, [`SimError::NonFinite`] for a free
+    /// camera with NaN or infinite parameters, [`SimError::ModelMismatch`] for a simulation of
+    /// another model, [`SimError::Render`] if OpenGL fails.
     pub fn render(&mut self, sim: &Simulation, camera: &Camera) -> Result<RgbImage, SimError> {
         let viewport = self.draw(sim, camera)?;
         self.mjr
@@ -210,8 +218,8 @@ impl Renderer {
         Ok(img)
     }
 
-    /// Renders a depth image in metres from the camera plane, shape (height, width), rows top
-    /// to bottom.
+    /// Renders `sim` as a depth image in metres from the camera plane, shape (height, width),
+    /// rows top to bottom. Errors as [`Renderer::render`].
     pub fn render_depth(
         &mut self,
         sim: &Simulation,
