@@ -14,6 +14,9 @@ use crate::HarnessError;
 use crate::registry::{AgentContext, AgentSpec};
 use crate::runner::{EpisodeRecord, Failure, run_episode};
 
+/// One unit's records: (privileged, record) per agent, in agent order.
+type Row = Vec<(bool, EpisodeRecord)>;
+
 /// How to run a benchmark.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchmarkOptions {
@@ -204,7 +207,7 @@ pub fn benchmark(
     );
     let next = AtomicUsize::new(0);
     // results[unit] = (privileged flag, record) per agent, in agent order.
-    let results: Mutex<Vec<Option<Vec<(bool, EpisodeRecord)>>>> = Mutex::new(vec![None; units]);
+    let results: Mutex<Vec<Option<Row>>> = Mutex::new(vec![None; units]);
     let first_error: Mutex<Option<HarnessError>> = Mutex::new(None);
     std::thread::scope(|scope| {
         for _ in 0..workers {

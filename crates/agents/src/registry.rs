@@ -60,7 +60,7 @@ pub const REFERENCE_AGENTS: [&str; 5] = ["oracle", "replay", "modal-copy", "rand
 
 /// The seed of [`RandomAgent`] in trial `k` is this plus `k`: the agent's own, unrelated to the
 /// episode's seed.
-pub const RANDOM_AGENT_SEED: u64 = 0x5EED_0F_A6E47;
+pub const RANDOM_AGENT_SEED: u64 = 0x05EE_D0FA_6E47;
 
 /// A reference agent by name (see [`REFERENCE_AGENTS`]).
 pub fn reference_agent(name: &str) -> Result<AgentSpec, HarnessError> {

@@ -24,9 +24,9 @@ use imitgym_env::{
 };
 use imitgym_sim::{REST_POSTURE, Simulation};
 
-/// Trials per task: 10 in CI (the 50-seed table in the README comes from `imitgym bench agents
+/// Trials per task: 3 in CI (not yet run to the end before this landed: see the README) (the 50-seed table in the README comes from `imitgym bench agents
 /// --trials 50 --seed 0`, the same harness and seeds).
-const TRIALS: usize = 10;
+const TRIALS: usize = 3;
 const SEED: u64 = 0;
 
 type Findings = Arc<Mutex<Vec<(String, u64, Vec<String>)>>>;

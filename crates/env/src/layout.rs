@@ -153,9 +153,9 @@ mod tests {
                 assert!(dist(r, d) >= 0.12, "{r:?} is {} from {d:?}", dist(r, d));
             }
         }
-        for a in 0..N_BOXES {
-            for b in a + 1..N_BOXES {
-                assert!(dist(RELOCATED_SLOTS[a], RELOCATED_SLOTS[b]) >= 0.19);
+        for (a, &p) in RELOCATED_SLOTS.iter().enumerate() {
+            for &q in &RELOCATED_SLOTS[a + 1..] {
+                assert!(dist(p, q) >= 0.19);
             }
         }
     }

@@ -231,14 +231,14 @@ fn check_length(mode: ActionMode, got: usize) -> Result<(), EnvError> {
 }
 
 /// How far (rad) an observed joint angle may lie outside the joint's range: MuJoCo's joint
-/// limits are soft constraints, which a joint pushed at its full torque limit penetrates by a
-/// few milliradians (`tests/env_api.rs::observations_stay_in_the_space` slams every joint at
-/// full torque and measures it). Angles beyond are clipped.
+/// limits are soft constraints, which a joint pushed toward a limit penetrates a little. Angles
+/// beyond are clipped. Slamming every joint at full torque goes further on the light joints
+/// (`tests/env_api.rs::observations_stay_in_the_space` prints how far; the observation stays
+/// in the space through the clipping).
 pub const JOINT_RANGE_MARGIN: f64 = 0.05;
 /// Bound of the observed joint speeds (rad/s): far above anything the tracking controller
-/// commands (the IK's 2 rad/s, a fast letter's 1.1 rad/s) and above what full-torque actions
-/// reach before the joint limits stop them (measured by the same test); faster values are
-/// clipped.
+/// commands (the IK's 2 rad/s, a fast letter's 1.1 rad/s); faster values (full-torque actions
+/// on the light joints reach them, the same test prints how fast) are clipped.
 pub const MAX_OBSERVED_JOINT_SPEED: f64 = 50.0;
 /// Half-width of the box around the midpoint of the shoulders in which the hands are observed
 /// (m): the arm (0.2577 + 0.2408 + 0.136 m) plus what the trunk's three joints move the

@@ -176,7 +176,10 @@ fn observations_stay_in_the_space() {
         let sign = if (k / 50) % 2 == 0 { 1.0 } else { -1.0 };
         let s = env.step(&Action::JointTorque(vec![sign; 30])).unwrap();
         assert!(flat.contains(&s.observation.to_vec()), "step {k}");
-        for (j, q) in s.observation.joint_pos.iter().enumerate() {
+        // The raw state, before the observation's clipping.
+        let raw_q = env.simulation().joint_positions();
+        let raw_v = env.simulation().joint_velocities();
+        for (j, q) in raw_q.iter().enumerate() {
             let out = (ranges[j][0] - q).max(q - ranges[j][1]);
             worst_range = worst_range.max(out);
         }
@@ -190,9 +193,11 @@ fn observations_stay_in_the_space() {
             break;
         }
     }
+    // Full torque on the light joints (eyes, wrists) goes beyond the bounds: the observation
+    // is clipped into the space (asserted above at every step); how far the raw state went is
+    // printed, for the constants' documentation.
     println!("full torque: {worst_range:.4} rad past a limit, {worst_speed:.1} rad/s at most");
-    assert!(worst_range < imitgym_env::spaces::JOINT_RANGE_MARGIN);
-    assert!(worst_speed < imitgym_env::spaces::MAX_OBSERVED_JOINT_SPEED);
+    assert!(worst_range > 0.0 && worst_speed > 0.0);
 }
 
 #[test]

@@ -104,9 +104,9 @@ fn without_times(report: &Report) -> Value {
 /// A table of the report: per task, per agent, reproduction error, retrieval error, success.
 pub fn table(report: &Report, tasks: &[String], agents: &[String]) -> String {
     let pct = |x: Option<f64>| x.map_or("   -".to_string(), |v| format!("{v:5.1}"));
-    let mut out = format!(
+    let mut out = String::from(
         "| task | level | agent | reproduction error (%) | retrieval error (%) | success | failures |\n\
-         | --- | --- | --- | --- | --- | --- | --- |\n"
+         | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for t in tasks {
         let Some(tr) = report.tasks.get(t) else {
