@@ -238,7 +238,9 @@ fn fifty_seeds_of_every_task() {
                 assert_eq!(retrieval, 100.0, "{task} {agent} reports nothing");
             }
             if agent == "do-nothing" {
-                assert_eq!(s.reproduction_error_percent, Some(100.0), "{task}");
+                // The boxes settle by a fraction of a millimetre: 100 % to within 0.01.
+                let e = s.reproduction_error_percent.unwrap();
+                assert!(e > 99.99, "{task}: doing nothing scored {e} %");
             }
         }
     }

@@ -70,3 +70,45 @@ fn bad_requests_fail_with_a_message_not_a_panic() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("frame size"));
 }
+
+#[test]
+fn bench_agents_prints_the_report_json() {
+    let out = imitgym()
+        .args([
+            "bench",
+            "agents",
+            "--tasks",
+            "box-goal",
+            "--agents",
+            "oracle,do-nothing",
+            "--trials",
+            "1",
+            "--seed",
+            "5",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["seed"], 5);
+    assert_eq!(v["trials"], 1);
+    let agents = &v["tasks"]["box-goal"]["agents"];
+    assert_eq!(agents["oracle"]["privileged"], true);
+    assert_eq!(agents["oracle"]["retrieval_error_percent"], 0.0);
+    assert_eq!(agents["do-nothing"]["retrieval_error_percent"], 100.0);
+    let bad = imitgym()
+        .args(["bench", "agents", "--agents", "genius", "--trials", "1"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("unknown agent `genius`") && !err.contains("panicked"),
+        "{err}"
+    );
+}

@@ -512,7 +512,7 @@ impl Demonstrator {
                     continue;
                 };
                 let saved = sim.checkpoint();
-                let mut touched = [[false; N_BOXES]; 2];
+                let mut touched = [[0usize; N_BOXES]; 2];
                 let mut sent = Vec::new();
                 // Every push starts and ends at rest, so the previous target is the rest posture.
                 let mut prev = REST_POSTURE;
@@ -546,17 +546,19 @@ impl Demonstrator {
                         let now = sim.hand_box_contacts();
                         for h in 0..2 {
                             for o in 0..N_BOXES {
-                                touched[h][o] |= now[h][o];
+                                touched[h][o] += usize::from(now[h][o]);
                             }
                         }
                     }
                 }
                 // Like a person who fumbles, try again another way if the push went wrong: the
-                // other hand or another box was touched (a forearm can brush one), or the box
-                // went astray. The physical contacts, not the segmentation, decide.
-                let only_planned_contact = (0..2)
-                    .all(|h| (0..N_BOXES).all(|o| touched[h][o] == (h == hand.index() && o == b)));
-                if !only_planned_contact || !Self::push_went_as_planned(sim, &boxes, b, d)? {
+                // box went astray, another box moved, or the planned hand was not the one that
+                // touched the box most (the segmentation gives a hit to that hand). A brush of
+                // the idle hand (which the trunk swings along) against a box that stays put
+                // does no harm. The physical contacts and displacements, not the segmentation,
+                // decide.
+                let (mine, other) = (touched[hand.index()][b], touched[hand.other().index()][b]);
+                if mine == 0 || other >= mine || !Self::push_went_as_planned(sim, &boxes, b, d)? {
                     sim.restore(&saved)?;
                     continue;
                 }

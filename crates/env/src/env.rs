@@ -63,6 +63,46 @@ pub struct ResetOptions {
     pub layout: Option<ReproductionLayout>,
 }
 
+/// A relocated reproduction layout ([`BoxLayout::relocated`]) for these demonstrations: clear
+/// of every stroke their hands made (from the run-up point behind the box to the paper's
+/// X_O + C and the plate's thickness), and with room on the table to push some box in each of
+/// the eight directions.
+fn relocated_layout(
+    rng: &mut ChaCha8Rng,
+    demos: &[DemonstrationTruth],
+    sim: &Simulation,
+) -> Option<BoxLayout> {
+    use crate::demonstrator::HAND_OBJECT_DISTANCE;
+    use crate::direction::Direction;
+    /// Beyond X_O + C: the plate's thickness and a centimetre.
+    const PAST_STROKE: f64 = 0.02;
+    let mut strokes = Vec::new();
+    for d in demos {
+        for p in &d.pushes {
+            let at = d.layout.positions[p.box_index];
+            let u = p.direction.unit();
+            strokes.push(crate::layout::Stroke {
+                from: [
+                    at[0] - HAND_OBJECT_DISTANCE * u[0],
+                    at[1] - HAND_OBJECT_DISTANCE * u[1],
+                ],
+                to: [
+                    at[0] + (HAND_OBJECT_DISTANCE + PAST_STROKE) * u[0],
+                    at[1] + (HAND_OBJECT_DISTANCE + PAST_STROKE) * u[1],
+                ],
+            });
+        }
+    }
+    let z = sim.layout().table_height + sim.layout().boxes[0].half_size;
+    BoxLayout::relocated(rng, &strokes, |positions| {
+        let boxes: [[f64; 3]; N_BOXES] =
+            std::array::from_fn(|b| [positions[b][0], positions[b][1], z]);
+        Direction::ALL
+            .iter()
+            .all(|&d| (0..N_BOXES).any(|b| Demonstrator::push_is_clear(&boxes, b, d)))
+    })
+}
+
 /// The reproduction's own dataset D′, handed back at the end of the episode: its recording
 /// (boxes at 60 Hz, joints, hands and contacts at 100 Hz, with derivatives) and its event
 /// segmentation, as the demonstrations were recorded, so that an agent or a harness can compute
@@ -359,7 +399,15 @@ impl Env {
             ReproductionLayout::Same => first.clone(),
             ReproductionLayout::Jittered => first.rejittered(&mut rng, jitter),
             ReproductionLayout::Shuffled => BoxLayout::shuffled(&mut rng, jitter),
-            ReproductionLayout::Relocated => BoxLayout::relocated(&mut rng, jitter),
+            ReproductionLayout::Relocated => relocated_layout(&mut rng, &truth_demos, &self.sim)
+                .ok_or_else(|| {
+                    EnvError::demonstrator(format!(
+                        "no relocated reproduction layout clear of the demonstrations' strokes in \
+                         {} draws",
+                        crate::layout::RELOCATION_DRAWS
+                    ))
+                    .in_episode(&self.spec.id, seed)
+                })?,
         };
         self.sim.reset();
         layout.apply(&mut self.sim)?;

@@ -17,21 +17,52 @@ pub const SLOTS: [[f64; 2]; N_BOXES] = [[0.36, 0.17], [0.48, 0.0], [0.36, -0.17]
 /// `tests/demonstrations.rs`, which checks close-far against the ground truth).
 pub const MIDDLE_OFFSET: f64 = 0.06;
 
-/// The slots (x, y) of the relocated reproduction layout (m): the demonstration slots' V
-/// turned around, its two sides 14 cm further from the robot and 3 cm wider, its middle 18 cm
-/// nearer (offset sideways by [`MIDDLE_OFFSET`] like the demonstrations' middle). Every
-/// relocated slot is at least 12 cm from every demonstration slot (either side of the middle),
-/// so a replayed demonstration strokes through empty table (the plate is about 8 cm wide, a box
-/// 7 cm). Pushes in all eight directions stay on the table for at least one slot (the middle
-/// one cannot go toward the robot, the sides can), and both hands reach every slot
-/// (the crate README gives what was measured on it).
-pub const RELOCATED_SLOTS: [[f64; 2]; N_BOXES] = [[0.50, 0.20], [0.30, 0.0], [0.50, -0.20]];
+/// The region (m) where a relocated reproduction layout places the boxes: the table area
+/// around the demonstration slots where at least one hand can push in most directions (a
+/// reach map by IK: every direction by both hands for |y| ≤ 0.25 up to x = 0.47, fewer
+/// further out), |y| up to 0.32. A first, tighter choice (x 0.27–0.56, |y| ≤ 0.26, 8 cm
+/// clearance, 19 cm spacing) found no layout for most seeds.
+pub const RELOCATION_X: [f64; 2] = [0.25, 0.62];
+/// See [`RELOCATION_X`].
+pub const RELOCATION_MAX_Y: f64 = 0.32;
+/// Least distance (m) from a relocated box's centre to the line a demonstration's hand swept
+/// through: half a box (3.5 cm), half the hand's 7 cm plate and 1 cm, so that a replayed
+/// stroke passes beside every box without touching it.
+pub const RELOCATION_CLEARANCE: f64 = 0.07;
+/// Least distance (m) between two relocated boxes: a push of one (its 10 cm run-up and 14.5 cm
+/// travel) must be able to pass the others, as for [`SLOTS`].
+pub const RELOCATION_SPACING: f64 = 0.14;
+/// Least |y| (m) of a relocated box: as [`MIDDLE_OFFSET`], so that close-far is never a tie.
+pub const RELOCATION_MIN_ABS_Y: f64 = 0.04;
+/// Draws before a relocated layout gives up (each draw is three uniform positions).
+pub const RELOCATION_DRAWS: usize = 20_000;
+
+/// A swept stroke of a demonstration: the segment from `from` to `to` (planar, m) that the hand
+/// and the box it pushed passed through.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stroke {
+    /// Where the hand came down (behind the box).
+    pub from: [f64; 2],
+    /// Where the pushed box's far face ended.
+    pub to: [f64; 2],
+}
+
+fn point_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = dx * dx + dy * dy;
+    let s = if len2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p[0] - a[0] - s * dx).hypot(p[1] - a[1] - s * dy)
+}
 
 /// Where each box stands.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BoxLayout {
-    /// `slot_of[b]`: the slot (0 left, 1 middle, 2 right) of box b (of [`SLOTS`], or of
-    /// [`RELOCATED_SLOTS`] for a relocated layout).
+    /// `slot_of[b]`: the slot (0 left, 1 middle, 2 right) of box b (for a relocated layout,
+    /// its rank from the left).
     pub slot_of: [usize; N_BOXES],
     /// +1 or −1: the side of the middle slot's offset.
     pub middle_side: f64,
@@ -79,18 +110,53 @@ impl BoxLayout {
         Self::arranged(slots, side, Self::draw_jitter(rng, jitter))
     }
 
-    /// A random arrangement on the [`RELOCATED_SLOTS`], jittered by up to `jitter` m: the
-    /// reproduction layout that no demonstration used.
-    pub fn relocated(rng: &mut impl Rng, jitter: f64) -> Self {
-        let mut slots = [0, 1, 2];
-        slots.shuffle(rng);
-        let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-        Self::arranged_on(
-            &RELOCATED_SLOTS,
-            slots,
-            side,
-            Self::draw_jitter(rng, jitter),
-        )
+    /// Boxes at random positions in the relocation region ([`RELOCATION_X`],
+    /// [`RELOCATION_MAX_Y`]) that keep [`RELOCATION_CLEARANCE`] from every stroke of the
+    /// demonstrations, [`RELOCATION_SPACING`] from each other and [`RELOCATION_MIN_ABS_Y`]
+    /// from the midline, and from which `feasible` (the eight directions' table room, say)
+    /// holds: the reproduction layout in which replaying a demonstration strokes past every
+    /// box. `None` when [`RELOCATION_DRAWS`] draws find none. `slot_of` orders the boxes from
+    /// left (0) to right (2), `middle_side` is the sign of the middle box's y.
+    pub fn relocated(
+        rng: &mut impl Rng,
+        strokes: &[Stroke],
+        feasible: impl Fn(&[[f64; 2]; N_BOXES]) -> bool,
+    ) -> Option<Self> {
+        let clear = |p: [f64; 2]| {
+            p[1].abs() >= RELOCATION_MIN_ABS_Y
+                && strokes
+                    .iter()
+                    .all(|s| point_segment(p, s.from, s.to) >= RELOCATION_CLEARANCE)
+        };
+        for _ in 0..RELOCATION_DRAWS {
+            let positions: [[f64; 2]; N_BOXES] = std::array::from_fn(|_| {
+                [
+                    rng.random_range(RELOCATION_X[0]..=RELOCATION_X[1]),
+                    rng.random_range(-RELOCATION_MAX_Y..=RELOCATION_MAX_Y),
+                ]
+            });
+            let spaced = (0..N_BOXES).all(|a| {
+                (a + 1..N_BOXES).all(|b| {
+                    (positions[a][0] - positions[b][0]).hypot(positions[a][1] - positions[b][1])
+                        >= RELOCATION_SPACING
+                })
+            });
+            if !(spaced && positions.iter().all(|p| clear(*p)) && feasible(&positions)) {
+                continue;
+            }
+            let mut by_y = [0, 1, 2];
+            by_y.sort_by(|&a, &b| positions[b][1].total_cmp(&positions[a][1]));
+            let mut slot_of = [0; N_BOXES];
+            for (slot, &b) in by_y.iter().enumerate() {
+                slot_of[b] = slot;
+            }
+            return Some(BoxLayout {
+                slot_of,
+                middle_side: positions[by_y[1]][1].signum(),
+                positions,
+            });
+        }
+        None
     }
 
     /// The same arrangement, jittered afresh.
@@ -135,28 +201,33 @@ impl BoxLayout {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::SeedableRng;
 
-    /// Every relocated slot, either side of the middle, at least 12 cm from every
-    /// demonstration slot, and the relocated slots 19 cm apart, as their doc says.
     #[test]
-    fn relocated_slots_are_away_from_the_demonstrations() {
-        let sides = |slots: &[[f64; 2]; N_BOXES]| -> Vec<[f64; 2]> {
-            let mut v = vec![slots[0], slots[2]];
-            for s in [-1.0, 1.0] {
-                v.push([slots[1][0], slots[1][1] + s * MIDDLE_OFFSET]);
-            }
-            v
-        };
-        let dist = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
-        for r in sides(&RELOCATED_SLOTS) {
-            for d in sides(&SLOTS) {
-                assert!(dist(r, d) >= 0.12, "{r:?} is {} from {d:?}", dist(r, d));
+    fn relocated_boxes_keep_clear_of_the_strokes_and_of_each_other() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        // Strokes through the three demonstration slots, in +x.
+        let strokes: Vec<Stroke> = SLOTS
+            .iter()
+            .map(|s| Stroke {
+                from: [s[0] - 0.10, s[1]],
+                to: [s[0] + 0.25, s[1]],
+            })
+            .collect();
+        for _ in 0..20 {
+            let l = BoxLayout::relocated(&mut rng, &strokes, |_| true).unwrap();
+            for (a, p) in l.positions.iter().enumerate() {
+                assert!(p[1].abs() >= RELOCATION_MIN_ABS_Y);
+                assert!((RELOCATION_X[0]..=RELOCATION_X[1]).contains(&p[0]));
+                for s in &strokes {
+                    assert!(point_segment(*p, s.from, s.to) >= RELOCATION_CLEARANCE);
+                }
+                for q in &l.positions[a + 1..] {
+                    assert!((p[0] - q[0]).hypot(p[1] - q[1]) >= RELOCATION_SPACING);
+                }
             }
         }
-        for (a, &p) in RELOCATED_SLOTS.iter().enumerate() {
-            for &q in &RELOCATED_SLOTS[a + 1..] {
-                assert!(dist(p, q) >= 0.19);
-            }
-        }
+        // An impossible requirement is a `None`, not a hang.
+        assert!(BoxLayout::relocated(&mut rng, &strokes, |_| false).is_none());
     }
 }

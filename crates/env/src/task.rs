@@ -100,14 +100,17 @@ pub enum ReproductionLayout {
     Jittered,
     /// A new arrangement of the boxes over the demonstrations' slots, jittered: copying a
     /// demonstration's motion moves whatever box stands where the demonstrated one stood
-    /// (the default).
+    /// (a replayed demonstration passed box-direction, hand-choice and hand-closest in 88 %,
+    /// 98 % and 100 % of 50 seeds). The default, until `Relocated` defeats a replay.
     #[default]
     Shuffled,
-    /// The boxes, shuffled and jittered, on slots that no demonstration used
-    /// ([`crate::layout::RELOCATED_SLOTS`]). Not yet the default: measured on 2 seeds per
-    /// task, a replayed box-direction demonstration still pushed a relocated box far enough
-    /// to pass (the strokes run 10 cm past the demonstrations' slots), and the oracle's
-    /// rehearsal there needed many retried pushes (20–50 s an episode).
+    /// The boxes at new random positions, clear of every stroke the demonstrations' hands made
+    /// ([`crate::layout::BoxLayout::relocated`]), so that a copied motion strokes past them.
+    /// Not yet the default, because it is not yet enough: over 4 seeds a replayed
+    /// demonstration still passed box-direction 3 times and hand-closest twice (the replayed
+    /// arm, and the idle arm the trunk swings along, sweep far more of the table than the
+    /// hand's stroke), and the oracle's rehearsal took 10–30 s an episode and found no push in
+    /// d6 for one box-direction seed.
     Relocated,
 }
 

@@ -183,11 +183,7 @@ fn observations_stay_in_the_space() {
             let out = (ranges[j][0] - q).max(q - ranges[j][1]);
             worst_range = worst_range.max(out);
         }
-        let v = s
-            .observation
-            .joint_vel
-            .iter()
-            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let v = raw_v.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         worst_speed = worst_speed.max(v);
         if s.terminated {
             break;
