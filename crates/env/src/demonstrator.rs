@@ -14,7 +14,7 @@ use crate::EnvError;
 use crate::direction::Direction;
 use crate::events::{Event, is_closer, segment};
 use crate::invariant::Invariant;
-use crate::layout::BoxLayout;
+use crate::layout::{BoxLayout, point_segment};
 use crate::observed::{DemonstrationTruth, GestureTruth, ObservedDemonstration};
 
 /// The paper's hand–object distance |C| (m): "three points, located 10 cm to the right of the
@@ -310,18 +310,6 @@ pub fn candidate_pushes(
         }
     }
     all
-}
-
-/// Distance from point `p` to the segment `a`–`b` (planar).
-fn point_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let len2 = dx * dx + dy * dy;
-    let s = if len2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p[0] - a[0] - s * dx).hypot(p[1] - a[1] - s * dy)
 }
 
 impl Demonstrator {
