@@ -321,21 +321,9 @@ pub fn benchmark(
 /// The record of an episode whose agent could not even be made.
 fn failed(spec: &TaskSpec, seed: u64, agent: &str, why: &str) -> EpisodeRecord {
     EpisodeRecord {
-        task: spec.id.clone(),
-        level: spec.strategy.level(),
-        seed,
-        true_strategy: None,
-        true_invariant: None,
-        discovery: None,
-        retrieved: false,
-        error_percent: 100.0,
-        success: false,
-        score: None,
-        steps: 0,
-        diverged: false,
-        wall_time_s: 0.0,
         failure: Some(Failure::Agent(format!(
             "agent `{agent}` could not be made: {why}"
         ))),
+        ..EpisodeRecord::unscored(&spec.id, spec.strategy.level(), seed)
     }
 }

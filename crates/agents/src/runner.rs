@@ -92,6 +92,29 @@ pub struct EpisodeRecord {
     pub failure: Option<Failure>,
 }
 
+impl EpisodeRecord {
+    /// The record of an episode of `task` (level `level`) with `seed` before it ran: nothing
+    /// reported, nothing retrieved, 100 %, no score, no steps.
+    pub(crate) fn unscored(task: &str, level: u8, seed: u64) -> Self {
+        EpisodeRecord {
+            task: task.to_string(),
+            level,
+            seed,
+            true_strategy: None,
+            true_invariant: None,
+            discovery: None,
+            retrieved: false,
+            error_percent: 100.0,
+            success: false,
+            score: None,
+            steps: 0,
+            diverged: false,
+            wall_time_s: 0.0,
+            failure: None,
+        }
+    }
+}
+
 /// Why an episode did not run to its end.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", content = "message", rename_all = "snake_case")]
@@ -114,22 +137,7 @@ pub fn run_episode(
     options: ResetOptions,
 ) -> EpisodeRecord {
     let t0 = Instant::now();
-    let mut record = EpisodeRecord {
-        task: env.spec().id.clone(),
-        level: env.spec().strategy.level(),
-        seed,
-        true_strategy: None,
-        true_invariant: None,
-        discovery: None,
-        retrieved: false,
-        error_percent: 100.0,
-        success: false,
-        score: None,
-        steps: 0,
-        diverged: false,
-        wall_time_s: 0.0,
-        failure: None,
-    };
+    let mut record = EpisodeRecord::unscored(&env.spec().id, env.spec().strategy.level(), seed);
     let first = match env.reset(Some(seed), options) {
         Ok((first, _)) => first,
         Err(e) => {
