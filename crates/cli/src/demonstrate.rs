@@ -10,7 +10,9 @@ pub fn run(task: &str, seed: u64, out: &Path) -> anyhow::Result<()> {
     let spinner = indicatif::ProgressBar::new_spinner()
         .with_message(format!("demonstrating {task} (seed {seed})"));
     spinner.enable_steady_tick(std::time::Duration::from_millis(120));
+    let started = std::time::Instant::now();
     let (_, observed) = env.reset(Some(seed), ResetOptions::default())?;
+    let reset_s = started.elapsed().as_secs_f64();
     spinner.finish_and_clear();
     let truth = env.ground_truth().expect("reset").clone();
     let meta = serde_json::json!({
@@ -64,5 +66,9 @@ pub fn run(task: &str, seed: u64, out: &Path) -> anyhow::Result<()> {
             .collect();
         println!("  demonstration {}: {}", i + 1, hits.join("; "));
     }
+    eprintln!(
+        "reset took {reset_s:.2} s; the demonstrator: {}",
+        serde_json::to_string(env.demonstrator_profile())?
+    );
     Ok(())
 }

@@ -2,13 +2,14 @@
 //! shuffled layout, varying everything that is not the invariant.
 
 use imitgym_sim::{
-    Command, Hand, JointReference, JointTrajectory, N_BOXES, N_JOINTS, REST_POSTURE, ReachError,
-    ReachPlanner, Recorder, Recording, Scene, Simulation,
+    BoxPose, Clearance, Command, Hand, JointReference, JointTrajectory, N_BOXES, N_JOINTS,
+    REST_POSTURE, ReachError, ReachPlanner, Recorder, Recording, Scene, Simulation,
 };
 use rand::Rng;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
-use std::collections::BTreeSet;
+use std::collections::{BTreeSet, HashMap};
+use std::time::{Duration, Instant};
 
 use crate::EnvError;
 use crate::direction::Direction;
@@ -24,13 +25,13 @@ pub const HAND_OBJECT_DISTANCE: f64 = 0.10;
 /// down behind the box instead of sweeping across the table.
 pub const APPROACH_HEIGHT: f64 = 0.10;
 /// Duration of each leg of a push (s): 10 cm legs at a peak speed of about 30 cm/s.
-pub const LEG_TIME_S: f64 = 0.6;
+pub const LEG_TIME_S: f64 = 0.4;
 /// Duration of the first leg, from rest to above the run-up point (s): up to 40 cm.
-pub const APPROACH_TIME_S: f64 = 0.9;
+pub const APPROACH_TIME_S: f64 = 0.6;
 /// Duration of the return to above the hand's rest position (s).
-pub const RETURN_TIME_S: f64 = 0.8;
+pub const RETURN_TIME_S: f64 = 0.5;
 /// Held still at the end of a demonstration (s), so that the boxes come to rest.
-pub const SETTLE_S: f64 = 0.3;
+pub const SETTLE_S: f64 = 0.2;
 /// How far a push carries the box's centre (m): the hand ends 10 cm past the box's start,
 /// pushing the box ahead of its plate (half the box plus half the plate); measured 13.6–14.1 cm
 /// in `crates/sim/tests/reach.rs` and the demo.
@@ -43,9 +44,29 @@ pub const CLEARANCE: f64 = 0.10;
 pub const UNTOUCHED_TOLERANCE: f64 = 0.005;
 /// Layouts the demonstrator tries for one demonstration before giving up: a fixed direction or
 /// order is not always clear and reachable in every arrangement, and the last demonstration
-/// must also give every nuisance a second value (`crates/agents/tests/benchmark.rs` runs 50
-/// seeds of every task through it).
-pub const MAX_LAYOUT_ATTEMPTS: usize = 24;
+/// must also give every nuisance a second value (`crates/agents/tests/benchmark.rs` runs
+/// every task through it). A layout in which no push can start the demonstration costs only
+/// planning, so the bound is generous: with three pushes in a fixed direction (box-direction,
+/// seed 0, d6) 24 layouts were not enough.
+pub const MAX_LAYOUT_ATTEMPTS: usize = 64;
+/// Least distance (m) that a planned push may bring either arm's geoms (hand, forearm, upper
+/// arm) to a box other than the pushed one, checked on the plan (every [`CLEARANCE_STRIDE`]
+/// control steps) before it is simulated, so that pushes bound to knock another box are not
+/// simulated at all. Zero: the plan's geoms must not overlap the box. Measured on hand-choice
+/// and box-sequence, seed 1 (82 planned pushes, each also simulated): of the 31 plans that
+/// overlapped a box, 28 moved it in simulation; of the 51 that did not, 2 did; a 1 cm margin
+/// would have caught those 2 but also rejected 10 pushes that went as planned.
+pub const PLANNED_CLEARANCE: f64 = 0.0;
+/// Plans that the look-ahead of one push may make (`Demonstrator::completable`): the later
+/// pushes of a demonstration are planned on the predicted box positions before a push is
+/// simulated; past this many plans it stops looking and lets the simulation decide (box-sequence
+/// seed 1 made 500 plans, 10 s, without a bound; `imitgym demonstrate` prints the profile).
+pub const LOOKAHEAD_PLANS: usize = 24;
+/// Look-ahead judgements kept before the memo is cleared (memory bound only).
+const LOOKAHEAD_MEMO: usize = 4096;
+/// Control steps between the postures of a plan checked against [`PLANNED_CLEARANCE`].
+pub const CLEARANCE_STRIDE: usize = 4;
+
 /// Margin (m) between a pushed box's final centre and the table's edges.
 pub const TABLE_EDGE_MARGIN: f64 = 0.06;
 /// Table top extent in x and y (m), from `mjcf/scene.xml`.
@@ -115,11 +136,12 @@ impl Nuisance {
         use Nuisance::*;
         match invariant {
             Invariant::Box(_) | Invariant::Sequence(_) => &[Direction, Hand, CloseFar],
-            // With one push per demonstration there is no order to vary (see
-            // `pushes_per_demonstration`).
-            Invariant::Direction(_) => &[Box, Hand, CloseFar],
-            Invariant::Hand(_) => &[Box, Direction, CloseFar],
-            Invariant::ClosestHand => &[Box, Direction, Hand],
+            // Every box is moved in each demonstration (`pushes_per_demonstration`), so the
+            // order in which they are moved is free too: if it never changed, the sequence
+            // frequency (s12) would tie with the invariant.
+            Invariant::Direction(_) => &[Box, Hand, CloseFar, Order],
+            Invariant::Hand(_) => &[Box, Direction, CloseFar, Order],
+            Invariant::ClosestHand => &[Box, Direction, Hand, Order],
             Invariant::Letter(_) => &[],
         }
     }
@@ -196,8 +218,16 @@ impl Demonstration {
 /// Performs pushes with the reach primitive (QP IK on arm and trunk).
 pub struct Demonstrator {
     planners: [ReachPlanner; 2],
+    clearance: Clearance,
+    control_dt: f64,
+    lookahead_budget: usize,
+    /// Aim correction (rad) of each hand's pushes in each direction ([`MAX_AIM`]).
+    aim: [[f64; 8]; 2],
+    /// Look-ahead plans already judged, by (box, direction, hand, box positions).
+    lookahead_memo: HashMap<(usize, usize, usize, [u64; 3 * N_BOXES]), bool>,
     shoulders: [[f64; 3]; 2],
     rest_hands: [[f64; 3]; 2],
+    profile: DemonstratorProfile,
 }
 
 impl std::fmt::Debug for Demonstrator {
@@ -260,19 +290,101 @@ pub type Chooser<'a> = dyn FnMut(usize, &[[f64; 3]; N_BOXES], &[Push]) -> Vec<Ca
 /// What [`Demonstrator::execute_pushes`] did: the pushes, and the joint targets it sent.
 pub type Executed = (Vec<Push>, Vec<[f64; N_JOINTS]>);
 
-/// Pushes in one demonstration of `invariant`: three for the sequence (s12), one otherwise.
+/// Where the demonstrator's time went: counts of what it tried and why it rejected it, and the
+/// time spent planning (IK) and simulating. Reset by [`Demonstrator::demonstrate`] and
+/// [`Demonstrator::execute_pushes`] accumulates into it; read with [`Demonstrator::profile`].
+/// `imitgym bench env` reports it per task.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct DemonstratorProfile {
+    /// Layouts drawn (a demonstration that finds no way in its layout draws another).
+    pub layouts: usize,
+    /// Candidate pushes looked at.
+    pub candidates: usize,
+    /// Candidates rejected by geometry before planning ([`Demonstrator::push_is_clear`]).
+    pub not_clear: usize,
+    /// Clear candidates after which the remaining pushes of the demonstration could not all
+    /// be clear (checked on predicted box positions, before planning).
+    pub dead_end: usize,
+    /// Candidates the IK could not reach.
+    pub unreachable: usize,
+    /// Planned pushes whose arms would pass within [`PLANNED_CLEARANCE`] of a box other than
+    /// the pushed one (checked on the plan, before simulating).
+    pub too_close: usize,
+    /// Pushes simulated.
+    pub simulated: usize,
+    /// Simulated pushes stopped early because a box other than the pushed one moved.
+    pub aborted_other_box: usize,
+    /// Simulated pushes rejected at the end: the box did not go the planned way, or the
+    /// planned hand was not the one that touched it most.
+    pub rejected_at_end: usize,
+    /// Pushes kept (in demonstrations that were completed).
+    pub kept: usize,
+    /// Pushes that went as planned in a demonstration that could not be completed afterwards.
+    pub abandoned: usize,
+    /// Control steps simulated in pushes that were kept: the physics floor of the
+    /// demonstrations.
+    pub control_steps_kept: usize,
+    /// Control steps simulated in pushes that were thrown away.
+    pub control_steps_wasted: usize,
+    /// Time spent planning (IK).
+    #[serde(serialize_with = "seconds")]
+    pub planning: Duration,
+    /// Time spent checking plans against [`PLANNED_CLEARANCE`].
+    #[serde(serialize_with = "seconds")]
+    pub checking: Duration,
+    /// Time spent simulating and checking.
+    #[serde(serialize_with = "seconds")]
+    pub simulating: Duration,
+}
+
+fn seconds<S: serde::Serializer>(d: &Duration, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_f64(d.as_secs_f64())
+}
+
+/// Jitter (m) of the `attempt`-th layout (from 1) drawn for one demonstration: the task's
+/// `jitter` at first, growing by a quarter of it with each failed layout up to
+/// [`MAX_LAYOUT_JITTER`], so that a demonstration the slots do not allow (three pushes in a
+/// direction that sends one box into another's path) finds an arrangement that does.
+pub fn layout_jitter(jitter: f64, attempt: usize) -> f64 {
+    if jitter <= 0.0 {
+        return jitter;
+    }
+    (jitter * (1.0 + (attempt.saturating_sub(1)) as f64 / 4.0)).min(MAX_LAYOUT_JITTER.max(jitter))
+}
+
+/// Largest jitter (m) [`layout_jitter`] grows to: boxes 19 cm apart stay at least 7 cm apart,
+/// and every push is still checked for clearance.
+pub const MAX_LAYOUT_JITTER: f64 = 0.06;
+
+/// Largest aim correction (rad): a hand's pushes in one direction can carry the box off to
+/// one side (the right hand pulling a box toward the body and to the right sends it about 25°
+/// further right, into the next compass sector: box-direction seed 0, d6), so like a person the
+/// demonstrator aims against the drift it saw, by [`AIM_GAIN`] of it each time, within this.
+pub const MAX_AIM: f64 = 0.35;
+/// Share of a push's observed drift that the next push of that hand in that direction aims
+/// against.
+pub const AIM_GAIN: f64 = 0.7;
+
+/// Where the boxes at `boxes` stand after box `b` is pushed in `d`, as planned.
+fn predicted_after(boxes: &[[f64; 3]; N_BOXES], b: usize, d: Direction) -> [[f64; 3]; N_BOXES] {
+    let u = d.unit();
+    let mut out = *boxes;
+    out[b][0] += PUSH_TRAVEL * u[0];
+    out[b][1] += PUSH_TRAVEL * u[1];
+    out
+}
+
+/// Pushes in one demonstration of `invariant`: one for the box (s11), three otherwise.
 ///
-/// The paper's demonstrator "moves all boxes" for the direction and hand–box strategies
-/// (Section 3); three pushes per demonstration for s21, s31 and s32 were built and measured
-/// (this function returning 3 for them) but are not on: they made a reset cost 18–34 s
-/// (box-direction, hand-closest, seed 1) instead of 0.5 s, and the demonstrator found no
-/// clear, reachable, verified third push of box-direction's d6 in 24 layouts for seed 0. They
-/// wait for the demonstrator's speed-up (the performance issue).
+/// s11 moves one specific box; s12 the three boxes in order; and the paper's demonstrator
+/// "moves all boxes" for the direction and hand–box strategies (Section 3), so s21, s31 and
+/// s32 push each of the three boxes once (15 events per episode), in an order that varies
+/// ([`Nuisance::Order`]).
 pub fn pushes_per_demonstration(invariant: &Invariant) -> usize {
     match invariant {
-        Invariant::Sequence(_) => N_BOXES,
+        Invariant::Box(_) => 1,
         Invariant::Letter(_) => 0,
-        _ => 1,
+        _ => N_BOXES,
     }
 }
 
@@ -322,6 +434,11 @@ impl Demonstrator {
         let sim = Simulation::new(scene);
         Ok(Demonstrator {
             planners,
+            clearance: Clearance::new(scene),
+            control_dt: sim.control_dt(),
+            lookahead_budget: 0,
+            aim: [[0.0; 8]; 2],
+            lookahead_memo: HashMap::new(),
             shoulders: [
                 sim.shoulder_position(Hand::Right),
                 sim.shoulder_position(Hand::Left),
@@ -330,7 +447,24 @@ impl Demonstrator {
                 sim.hand_position(Hand::Right),
                 sim.hand_position(Hand::Left),
             ],
+            profile: DemonstratorProfile::default(),
         })
+    }
+
+    /// Forgets what earlier pushes taught it (its aim corrections, [`MAX_AIM`]) and clears
+    /// its profile, so that what follows depends on nothing done before: called by
+    /// [`Demonstrator::demonstrate`]; a caller of [`Demonstrator::execute_pushes`] that wants
+    /// results independent of its history calls it first.
+    pub fn forget(&mut self) {
+        self.profile = DemonstratorProfile::default();
+        self.aim = [[0.0; 8]; 2];
+        self.lookahead_memo.clear();
+    }
+
+    /// Where the time of the last [`Demonstrator::demonstrate`] went (and of every
+    /// [`Demonstrator::execute_pushes`] since).
+    pub fn profile(&self) -> &DemonstratorProfile {
+        &self.profile
     }
 
     /// Shoulder positions at rest (right, left): the reference for close-far.
@@ -354,6 +488,151 @@ impl Demonstrator {
             && (0..N_BOXES)
                 .filter(|&o| o != b)
                 .all(|o| point_segment([boxes[o][0], boxes[o][1]], start, end) > CLEARANCE)
+    }
+
+    /// Whether the pushes `done` so far can be followed by pushes up to `n_pushes` that are
+    /// clear ([`Demonstrator::push_is_clear`]), reachable, and whose plans keep
+    /// [`PLANNED_CLEARANCE`] from the other boxes, the boxes standing at `boxes` (predicted:
+    /// each push carries its box [`PUSH_TRAVEL`] along its direction; orientations `quats`). A
+    /// push after which the demonstration cannot be completed (in a fixed direction, pushing
+    /// the wrong box first blocks the others) is then not simulated at all: planning is cheap
+    /// next to simulating.
+    fn completable(
+        &mut self,
+        choose: &mut Chooser<'_>,
+        n_pushes: usize,
+        boxes: &[[f64; 3]; N_BOXES],
+        quats: &[[f64; 4]; N_BOXES],
+        done: &[Push],
+    ) -> Result<bool, EnvError> {
+        let k = done.len();
+        if k >= n_pushes || self.lookahead_budget == 0 {
+            // Out of budget: let the simulation decide.
+            return Ok(true);
+        }
+        for (b, d, hand) in choose(k, boxes, done) {
+            if !Self::push_is_clear(boxes, b, d) {
+                continue;
+            }
+            if self.lookahead_budget == 0 {
+                return Ok(true);
+            }
+            let key = (
+                b,
+                d.index(),
+                hand.index(),
+                std::array::from_fn(|i| boxes[i / 3][i % 3].to_bits()),
+            );
+            let feasible = match self.lookahead_memo.get(&key) {
+                Some(&f) => f,
+                None => {
+                    self.lookahead_budget -= 1;
+                    let f = match self.plan_push_and_return(&REST_POSTURE, boxes[b], d, hand)? {
+                        None => false,
+                        Some(plan) => {
+                            let poses: [BoxPose; N_BOXES] = std::array::from_fn(|o| BoxPose {
+                                pos: boxes[o],
+                                quat: quats[o],
+                            });
+                            self.least_clearance(
+                                &plan.push,
+                                &plan.back,
+                                self.control_dt,
+                                &poses,
+                                b,
+                            )? >= PLANNED_CLEARANCE
+                        }
+                    };
+                    self.lookahead_memo.insert(key, f);
+                    f
+                }
+            };
+            if !feasible {
+                continue;
+            }
+            let push = Push {
+                box_index: b,
+                direction: d,
+                hand,
+                closer: is_closer(hand, boxes[b], &self.shoulders),
+            };
+            let after = [done, &[push]].concat();
+            if self.completable(
+                choose,
+                n_pushes,
+                &predicted_after(boxes, b, d),
+                quats,
+                &after,
+            )? {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
+
+    /// The least distance between the arms and a box other than `b` (at `boxes`) over the
+    /// postures of the plan `traj` then `back`, every [`CLEARANCE_STRIDE`] control steps of
+    /// `dt`, capped at 5 cm.
+    fn least_clearance(
+        &mut self,
+        traj: &JointTrajectory,
+        back: &JointTrajectory,
+        dt: f64,
+        boxes: &[BoxPose; N_BOXES],
+        b: usize,
+    ) -> Result<f64, EnvError> {
+        const CAP: f64 = 0.05;
+        let mut least = CAP;
+        for t in [traj, back] {
+            let steps = (t.duration() / dt).ceil() as usize;
+            for s in (0..=steps).step_by(CLEARANCE_STRIDE) {
+                let q = t.sample((s as f64 * dt).min(t.duration())).0;
+                self.clearance.set(&q, boxes)?;
+                for o in (0..N_BOXES).filter(|&o| o != b) {
+                    least = least.min(self.clearance.to_box(o, CAP)?);
+                }
+            }
+        }
+        Ok(least)
+    }
+
+    /// Updates the aim of `hand`'s pushes in `d` from how far box `b` (at `before`) went off
+    /// the direction `d` in the push just simulated ([`AIM_GAIN`], [`MAX_AIM`]).
+    fn learn_aim(
+        &mut self,
+        sim: &Simulation,
+        before: &[[f64; 3]; N_BOXES],
+        b: usize,
+        d: Direction,
+        hand: Hand,
+    ) -> Result<(), EnvError> {
+        let p1 = sim.box_pose(b)?.pos;
+        let (dx, dy) = (p1[0] - before[b][0], p1[1] - before[b][1]);
+        if dx.hypot(dy) < 2.0 * crate::events::MIN_HIT_DISPLACEMENT {
+            return Ok(());
+        }
+        let u = d.unit();
+        let drift = (u[0] * dy - u[1] * dx).atan2(u[0] * dx + u[1] * dy);
+        let aim = &mut self.aim[hand.index()][d.index()];
+        *aim = (*aim - AIM_GAIN * drift).clamp(-MAX_AIM, MAX_AIM);
+        Ok(())
+    }
+
+    /// Whether a box other than `b` has moved more than [`UNTOUCHED_TOLERANCE`] from `before`.
+    fn other_box_moved(
+        sim: &Simulation,
+        before: &[[f64; 3]; N_BOXES],
+        b: usize,
+    ) -> Result<bool, EnvError> {
+        for (o, p0) in before.iter().enumerate() {
+            if o != b {
+                let p1 = sim.box_pose(o)?.pos;
+                if (p1[0] - p0[0]).hypot(p1[1] - p0[1]) > UNTOUCHED_TOLERANCE {
+                    return Ok(true);
+                }
+            }
+        }
+        Ok(false)
     }
 
     /// Whether, after a push of box `b` in `d` from `before`, only `b` moved, by at least
@@ -385,7 +664,11 @@ impl Demonstrator {
     /// run-up point, then one straight stroke through the paper's three points X_O − C, X_O,
     /// X_O + C (the hand passes X_O at full speed, half-way), then up.
     pub fn push_legs(p: [f64; 3], d: Direction) -> [([f64; 3], f64); 4] {
-        let u = d.unit();
+        Self::aimed_legs(p, d.unit())
+    }
+
+    /// [`Demonstrator::push_legs`] along the planar unit vector `u`.
+    fn aimed_legs(p: [f64; 3], u: [f64; 2]) -> [([f64; 3], f64); 4] {
         let at = |s: f64, up: f64| [p[0] + s * u[0], p[1] + s * u[1], p[2] + up];
         let c = HAND_OBJECT_DISTANCE;
         [
@@ -406,7 +689,11 @@ impl Demonstrator {
         d: Direction,
         hand: Hand,
     ) -> Result<Option<JointTrajectory>, EnvError> {
-        let mut legs = Self::push_legs(box_pos, d).to_vec();
+        let aim = self.aim[hand.index()][d.index()];
+        let u = d.unit();
+        let (sin, cos) = aim.sin_cos();
+        let aimed = [u[0] * cos - u[1] * sin, u[0] * sin + u[1] * cos];
+        let mut legs = Self::aimed_legs(box_pos, aimed).to_vec();
         let r = self.rest_hands[hand.index()];
         let top = legs[3].0[2].max(r[2]);
         legs.push(([r[0], r[1], top], RETURN_TIME_S));
@@ -486,25 +773,72 @@ impl Demonstrator {
         let mut q = REST_POSTURE;
         let mut pushes = Vec::new();
         let mut targets = Vec::new();
+        let mut kept_steps = 0;
         for k in 0..n_pushes {
             let boxes: [[f64; 3]; N_BOXES] =
                 std::array::from_fn(|b| sim.box_pose(b).map(|p| p.pos).unwrap_or([0.0; 3]));
+            let quats: [[f64; 4]; N_BOXES] = std::array::from_fn(|b| {
+                sim.box_pose(b)
+                    .map(|p| p.quat)
+                    .unwrap_or([1.0, 0.0, 0.0, 0.0])
+            });
             let mut done = false;
             for (b, d, hand) in choose(k, &boxes, &pushes) {
+                self.profile.candidates += 1;
                 if !Self::push_is_clear(&boxes, b, d) {
+                    self.profile.not_clear += 1;
                     continue;
                 }
-                let Some(PushPlan { push: traj, back }) =
-                    self.plan_push_and_return(&q, boxes[b], d, hand)?
-                else {
+                let hypothetical = Push {
+                    box_index: b,
+                    direction: d,
+                    hand,
+                    closer: is_closer(hand, boxes[b], &self.shoulders),
+                };
+                let after = [pushes.as_slice(), &[hypothetical]].concat();
+                let planning = Instant::now();
+                self.lookahead_budget = LOOKAHEAD_PLANS;
+                if pushes.is_empty() && self.lookahead_memo.len() > LOOKAHEAD_MEMO {
+                    self.lookahead_memo.clear();
+                }
+                let completable = self.completable(
+                    choose,
+                    n_pushes,
+                    &predicted_after(&boxes, b, d),
+                    &quats,
+                    &after,
+                )?;
+                self.profile.planning += planning.elapsed();
+                if !completable {
+                    self.profile.dead_end += 1;
+                    continue;
+                }
+                let planning = Instant::now();
+                let plan = self.plan_push_and_return(&q, boxes[b], d, hand)?;
+                self.profile.planning += planning.elapsed();
+                let Some(PushPlan { push: traj, back }) = plan else {
+                    self.profile.unreachable += 1;
                     continue;
                 };
+                let planning = Instant::now();
+                let poses: [BoxPose; N_BOXES] =
+                    std::array::from_fn(|o| sim.box_pose(o).expect("box index in range"));
+                let least = self.least_clearance(&traj, &back, self.control_dt, &poses, b)?;
+                self.profile.checking += planning.elapsed();
+                if least < PLANNED_CLEARANCE {
+                    self.profile.too_close += 1;
+                    continue;
+                }
+                let simulating = Instant::now();
+                self.profile.simulated += 1;
                 let saved = sim.checkpoint();
                 let mut touched = [[0usize; N_BOXES]; 2];
                 let mut sent = Vec::new();
+                let mut control_steps = 0;
+                let mut other_box_moved = false;
                 // Every push starts and ends at rest, so the previous target is the rest posture.
                 let mut prev = REST_POSTURE;
-                for (t, settle) in [(&traj, 0.0), (&back, SETTLE_S)] {
+                'legs: for (t, settle) in [(&traj, 0.0), (&back, SETTLE_S)] {
                     let dt = sim.control_dt();
                     let steps = ((t.duration() + settle) / dt).ceil() as usize;
                     for s in 0..steps {
@@ -526,6 +860,7 @@ impl Demonstrator {
                                 out
                             }
                         };
+                        control_steps += 1;
                         if let Some(div) = outcome.diverged {
                             return Err(EnvError::demonstrator(format!(
                                 "push {k}: the physics diverged ({div:?})"
@@ -537,8 +872,16 @@ impl Demonstrator {
                                 touched[h][o] += usize::from(now[h][o]);
                             }
                         }
+                        // A box other than the pushed one that has moved fails the push
+                        // whatever follows (boxes do not slide back), so stop here instead of
+                        // simulating the rest of it.
+                        if Self::other_box_moved(sim, &boxes, b)? {
+                            other_box_moved = true;
+                            break 'legs;
+                        }
                     }
                 }
+                self.profile.simulating += simulating.elapsed();
                 // Like a person who fumbles, try again another way if the push went wrong: the
                 // box went astray, another box moved, or the planned hand was not the one that
                 // touched the box most (the segmentation gives a hit to that hand). A brush of
@@ -546,10 +889,22 @@ impl Demonstrator {
                 // does no harm. The physical contacts and displacements, not the segmentation,
                 // decide.
                 let (mine, other) = (touched[hand.index()][b], touched[hand.other().index()][b]);
-                if mine == 0 || other >= mine || !Self::push_went_as_planned(sim, &boxes, b, d)? {
+                if other_box_moved {
+                    self.profile.aborted_other_box += 1;
+                    self.profile.control_steps_wasted += control_steps;
                     sim.restore(&saved)?;
                     continue;
                 }
+                self.learn_aim(sim, &boxes, b, d, hand)?;
+                if mine == 0 || other >= mine || !Self::push_went_as_planned(sim, &boxes, b, d)? {
+                    self.profile.rejected_at_end += 1;
+                    self.profile.control_steps_wasted += control_steps;
+                    sim.restore(&saved)?;
+                    continue;
+                }
+                self.profile.kept += 1;
+                self.profile.control_steps_kept += control_steps;
+                kept_steps += control_steps;
                 q = REST_POSTURE;
                 targets.extend(sent);
                 pushes.push(Push {
@@ -562,6 +917,11 @@ impl Demonstrator {
                 break;
             }
             if !done {
+                // The pushes kept so far in this demonstration are lost with it.
+                self.profile.kept -= pushes.len();
+                self.profile.abandoned += pushes.len();
+                self.profile.control_steps_kept -= kept_steps;
+                self.profile.control_steps_wasted += kept_steps;
                 return Ok(None);
             }
         }
@@ -595,9 +955,10 @@ impl Demonstrator {
     }
 
     /// The five (or `n`) demonstrations of a manipulation invariant, each in a fresh layout.
-    /// Nuisance factors ([`Nuisance::of`]) are drawn at random; the last demonstration is made
-    /// to give every nuisance that has so far taken a single value a second one: its pushes
-    /// prefer candidates that do, and its final push must complete the set. When no verified
+    /// Nuisance factors ([`Nuisance::of`]) are drawn at random, every push preferring a
+    /// candidate that gives a nuisance which has so far taken a single value a second one (a
+    /// random one among equals), and the final push of the last demonstration must complete
+    /// the set. When no verified
     /// push in a layout can, a new layout is drawn (up to [`MAX_LAYOUT_ATTEMPTS`]); there is no
     /// fallback, so in every episode every nuisance takes at least two values.
     pub fn demonstrate(
@@ -608,6 +969,7 @@ impl Demonstrator {
         jitter: f64,
         rng: &mut impl Rng,
     ) -> Result<Vec<Demonstration>, EnvError> {
+        self.forget();
         let mut demos: Vec<Demonstration> = Vec::with_capacity(n);
         let shoulders = self.shoulders;
         let inv = *invariant;
@@ -617,15 +979,13 @@ impl Demonstrator {
             let mut attempt = 0;
             loop {
                 attempt += 1;
-                let layout = BoxLayout::shuffled(rng, jitter);
+                self.profile.layouts += 1;
+                let layout = BoxLayout::shuffled(rng, layout_jitter(jitter, attempt));
                 let mut order_rng = rand_chacha::ChaCha8Rng::from_rng(rng);
                 let before: Vec<&[Push]> = demos.iter().map(|d| d.pushes.as_slice()).collect();
                 let choose = |k: usize, boxes: &[[f64; 3]; N_BOXES], done: &[Push]| {
                     let mut all = candidate_pushes(&inv, k, boxes, &shoulders, done);
                     all.shuffle(&mut order_rng);
-                    if !last {
-                        return all;
-                    }
                     // How many nuisances would still take one value with this candidate.
                     let unvaried = |&(b, d, h): &Candidate| {
                         let mut these = done.to_vec();
@@ -643,9 +1003,10 @@ impl Demonstrator {
                     };
                     let mut scored: Vec<(usize, Candidate)> =
                         all.into_iter().map(|c| (unvaried(&c), c)).collect();
-                    if k + 1 == n_pushes {
+                    if last && k + 1 == n_pushes {
                         scored.retain(|(u, _)| *u == 0);
                     }
+                    // Stable: among candidates that vary as much, the shuffled order stays.
                     scored.sort_by_key(|(u, _)| *u);
                     scored.into_iter().map(|(_, c)| c).collect()
                 };

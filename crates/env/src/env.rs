@@ -314,6 +314,12 @@ impl Env {
         self.episode.as_ref().map(|e| &e.observed)
     }
 
+    /// Where the demonstrator's time went in the last demonstrations it performed (a reset
+    /// served from the env's cache of demonstrations leaves it as it was).
+    pub fn demonstrator_profile(&self) -> &crate::demonstrator::DemonstratorProfile {
+        self.demonstrator.profile()
+    }
+
     /// The truth of the current episode: the answer, for the harness and for privileged
     /// reference agents, never for an agent under evaluation.
     pub fn ground_truth(&self) -> Option<&GroundTruth> {

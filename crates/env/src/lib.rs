@@ -19,7 +19,7 @@ mod vec_env;
 pub use agent::{
     Agent, AgentError, Discovery, PrivilegedAgent, Recognition, StrategyProbabilities,
 };
-pub use demonstrator::{Demonstration, Demonstrator, Nuisance, Push};
+pub use demonstrator::{Demonstration, Demonstrator, DemonstratorProfile, Nuisance, Push};
 pub use direction::Direction;
 pub use env::{Env, EnvConfig, Reproduction, ResetOptions, Step, StepInfo};
 pub use error::{EnvError, panic_message};

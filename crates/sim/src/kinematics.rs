@@ -20,6 +20,9 @@ pub const TRUNK_JOINTS: [&str; 3] = ["B_TR", "B_TAA", "B_TFE"];
 /// configuration ([`REST_POSTURE`] unless set).
 #[derive(Debug)]
 pub struct MjKinematics {
+    /// The model `data` was made from, shared (`MjData::model` would give a reference that
+    /// `.clone()` deep-copies).
+    model: Arc<MjModel>,
     data: MjData<Arc<MjModel>>,
     joints: Vec<JointIndex>,
     lower: Vec<f64>,
@@ -63,7 +66,8 @@ impl MjKinematics {
             .collect::<Result<_, _>>()?;
         let nv = layout.dims.1;
         let mut k = MjKinematics {
-            data: MjData::new(scene.model().clone()),
+            model: Arc::clone(scene.model()),
+            data: MjData::new(Arc::clone(scene.model())),
             lower: chain.iter().map(|j| j.range[0]).collect(),
             upper: chain.iter().map(|j| j.range[1]).collect(),
             joints: chain,
@@ -192,7 +196,7 @@ impl Kinematics for MjKinematics {
                 qpos[j.qpos] = v;
             }
         }
-        let m = self.data.model().clone();
+        let m = &self.model;
         // SAFETY: `data` was made from `m`; the Jacobian buffers hold 3 * nv entries each; the
         // site id was resolved from this model. mj_kinematics and mj_comPos fill exactly what
         // mj_jacSite reads (xpos, xmat, subtree_com, cdof).

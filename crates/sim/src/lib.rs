@@ -2,6 +2,7 @@
 
 #[cfg(feature = "testing")]
 pub mod bench;
+mod clearance;
 mod error;
 mod kinematics;
 mod layout;
@@ -15,6 +16,7 @@ mod simulation;
 mod state;
 mod tracker;
 
+pub use clearance::Clearance;
 pub use error::SimError;
 pub use kinematics::{MjKinematics, TRUNK_JOINTS};
 pub use layout::{

@@ -87,6 +87,8 @@ impl PrivilegedAgent for OracleAgent {
         let mut choose = |k: usize, boxes: &[[f64; 3]; N_BOXES], done: &[Push]| {
             candidate_pushes(&invariant, k, boxes, &shoulders, done)
         };
+        // Its rehearsal depends on this episode only, not on the episodes it played before.
+        self.demonstrator.forget();
         let (_, targets) = self
             .demonstrator
             .execute_pushes(&mut self.scratch, n, &mut choose, Tracking::Hold)?

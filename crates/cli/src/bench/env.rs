@@ -18,6 +18,51 @@ const ROUNDS: usize = 5;
 /// Batch sizes of the VecEnv scaling measurement.
 const BATCH: [usize; 4] = [1, 2, 4, 8];
 
+/// Fresh seeds reset per task by the per-task reset measurement.
+const RESET_SEEDS: std::ops::Range<u64> = 2000..2003;
+
+/// Per task: the reset time with demonstrations, over `seeds`, against the physics floor,
+/// the time the kept pushes' control steps take at the rate the demonstrator's own pushes
+/// were simulated at in the same resets (`DemonstratorProfile`), and where the rest went.
+fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
+    let mut out = serde_json::Map::new();
+    for task in imitgym_env::TaskSpec::builtin_ids() {
+        let mut env = Env::new(&EnvConfig::new(task))?;
+        let (mut total, mut floor, mut planning, mut kept, mut wasted) = (0.0, 0.0, 0.0, 0, 0);
+        let mut worst: f64 = 0.0;
+        for seed in seeds.clone() {
+            let t = Instant::now();
+            env.reset(Some(seed), ResetOptions::default())?;
+            let reset_s = t.elapsed().as_secs_f64();
+            total += reset_s;
+            worst = worst.max(reset_s);
+            let p = env.demonstrator_profile();
+            let steps = p.control_steps_kept + p.control_steps_wasted;
+            if steps > 0 {
+                floor += p.simulating.as_secs_f64() * p.control_steps_kept as f64 / steps as f64;
+            }
+            planning += p.planning.as_secs_f64() + p.checking.as_secs_f64();
+            kept += p.control_steps_kept;
+            wasted += p.control_steps_wasted;
+        }
+        let n = seeds.clone().count() as f64;
+        out.insert(
+            task.to_string(),
+            json!({
+                "seeds": [seeds.start, seeds.end],
+                "mean_reset_s": total / n,
+                "worst_reset_s": worst,
+                "mean_physics_floor_s": floor / n,
+                "reset_over_floor": if floor > 0.0 { total / floor } else { f64::NAN },
+                "mean_planning_s": planning / n,
+                "control_steps_kept": kept,
+                "control_steps_wasted": wasted,
+            }),
+        );
+    }
+    Ok(Value::Object(out))
+}
+
 /// Runs the environment benchmark.
 pub fn run() -> anyhow::Result<Value> {
     let cfg = EnvConfig::new(TASK);
@@ -118,6 +163,7 @@ pub fn run() -> anyhow::Result<Value> {
         "env_over_raw_ratio": env_rate / raw_rate,
         "env_overhead_percent": 100.0 * (raw_rate / env_rate - 1.0),
         "vec_env": scaling,
+        "resets": resets(RESET_SEEDS)?,
         "two_unsynchronised_threads_speedup_vs_1": (2 * STEPS) as f64 / best_pair / base,
         "raw_physics_two_threads_speedup": 2.0 * best_raw / best_raw_pair,
     }))

@@ -1,0 +1,110 @@
+//! How close the robot's arms come to the boxes at a posture, by MuJoCo's own geometry
+//! (`mj_kinematics` and `mj_geomDistance`), on a scratch `MjData` that never disturbs a running
+//! simulation: a planned motion can be checked before it is simulated.
+
+use std::sync::Arc;
+
+use mujoco_rs::prelude::*;
+
+use crate::error::check_vector;
+use crate::layout::{N_BOXES, N_JOINTS};
+use crate::simulation::BoxPose;
+use crate::{Scene, SimError};
+
+/// Distances between the colliding geoms of both arms (hands, forearms, upper arms) and the
+/// boxes, at a given posture and box placement.
+#[derive(Debug)]
+pub struct Clearance {
+    /// The model `data` was made from, shared (`MjData::model` would give a reference that
+    /// `.clone()` deep-copies).
+    model: Arc<MjModel>,
+    data: MjData<Arc<MjModel>>,
+    robot_qpos: [usize; N_JOINTS],
+    box_qpos: [usize; N_BOXES],
+    box_geoms: [usize; N_BOXES],
+    arm_geoms: Vec<usize>,
+}
+
+impl Clearance {
+    /// A clearance checker for `scene`.
+    pub fn new(scene: &Scene) -> Self {
+        crate::init();
+        let layout = scene.layout();
+        Clearance {
+            model: Arc::clone(scene.model()),
+            data: MjData::new(Arc::clone(scene.model())),
+            robot_qpos: std::array::from_fn(|i| layout.joints[i].qpos),
+            box_qpos: std::array::from_fn(|b| layout.boxes[b].qpos),
+            box_geoms: std::array::from_fn(|b| layout.boxes[b].geom),
+            arm_geoms: layout.hand_geoms.iter().flatten().copied().collect(),
+        }
+    }
+
+    /// Places the robot at posture `q` and the boxes at `boxes` (the scratch copy only).
+    pub fn set(&mut self, q: &[f64], boxes: &[BoxPose; N_BOXES]) -> Result<(), SimError> {
+        check_vector("posture", q, N_JOINTS)?;
+        for b in boxes {
+            check_vector("box position", &b.pos, 3)?;
+            check_vector("box orientation", &b.quat, 4)?;
+        }
+        let qpos = self.data.qpos_mut();
+        for (&a, &v) in self.robot_qpos.iter().zip(q) {
+            qpos[a] = v;
+        }
+        for (&a, b) in self.box_qpos.iter().zip(boxes) {
+            qpos[a..a + 3].copy_from_slice(&b.pos);
+            qpos[a + 3..a + 7].copy_from_slice(&b.quat);
+        }
+        let m = &self.model;
+        // SAFETY: `data` was made from `m`; mj_kinematics fills the geom poses that
+        // mj_geomDistance reads.
+        unsafe { mujoco_rs::mujoco_c::mj_kinematics(m.ffi(), self.data.ffi_mut()) };
+        Ok(())
+    }
+
+    /// The least distance (m) between any arm geom and box `b`, at the placement of the last
+    /// [`Clearance::set`], capped at `max` (MuJoCo returns `max` when the geoms are further
+    /// apart, so a small `max` is cheap). Negative when they overlap.
+    pub fn to_box(&mut self, b: usize, max: f64) -> Result<f64, SimError> {
+        let Some(&box_geom) = self.box_geoms.get(b) else {
+            return Err(SimError::OutOfRange {
+                what: "box index",
+                value: b.to_string(),
+                allowed: format!("0..{N_BOXES}"),
+            });
+        };
+        let m = &self.model;
+        let rbound = m.geom_rbound();
+        let xpos = self.data.geom_xpos();
+        let centre = xpos[box_geom];
+        let near: Vec<usize> = self
+            .arm_geoms
+            .iter()
+            .copied()
+            .filter(|&g| {
+                // Bounding spheres further apart than `max` cannot be closer than `max`.
+                let p = xpos[g];
+                let gap = (p[0] - centre[0])
+                    .hypot(p[1] - centre[1])
+                    .hypot(p[2] - centre[2]);
+                gap - rbound[g] - rbound[box_geom] < max
+            })
+            .collect();
+        let mut least = max;
+        for g in near {
+            // SAFETY: both geom ids come from this model's layout; `fromto` may be null.
+            let d = unsafe {
+                mujoco_rs::mujoco_c::mj_geomDistance(
+                    m.ffi(),
+                    self.data.ffi_mut(),
+                    g as i32,
+                    box_geom as i32,
+                    max,
+                    std::ptr::null_mut(),
+                )
+            };
+            least = least.min(d);
+        }
+        Ok(least)
+    }
+}
