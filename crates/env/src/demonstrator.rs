@@ -24,7 +24,10 @@ pub const HAND_OBJECT_DISTANCE: f64 = 0.10;
 /// Height above the box centre of the approach and retreat points (m), so that the hand comes
 /// down behind the box instead of sweeping across the table.
 pub const APPROACH_HEIGHT: f64 = 0.10;
-/// Duration of each leg of a push (s): 10 cm legs at a peak speed of about 30 cm/s.
+/// Duration of each leg of a push (s): 10 cm legs at a peak speed of about 47 cm/s (minimum
+/// jerk). The paper gives no timing; a push (all its legs, the return and the settling: 371
+/// control steps) is what a reset costs, so the legs are as brisk as a person's. At 0.6 s the
+/// same pushes took 560 steps and moved the boxes as far.
 pub const LEG_TIME_S: f64 = 0.4;
 /// Duration of the first leg, from rest to above the run-up point (s): up to 40 cm.
 pub const APPROACH_TIME_S: f64 = 0.6;
@@ -34,7 +37,9 @@ pub const RETURN_TIME_S: f64 = 0.5;
 pub const SETTLE_S: f64 = 0.2;
 /// How far a push carries the box's centre (m): the hand ends 10 cm past the box's start,
 /// pushing the box ahead of its plate (half the box plus half the plate); measured 13.6–14.1 cm
-/// in `crates/sim/tests/reach.rs` and the demo.
+/// in `crates/sim/tests/reach.rs`, and at the demonstrator's speeds ([`LEG_TIME_S`]) a median
+/// of 14.3 cm (11.9–19.0) over the 30 pushes of hand-choice seeds 1 and 2 (`imitgym
+/// demonstrate`, the events' dx, dy).
 pub const PUSH_TRAVEL: f64 = 0.145;
 /// Minimum distance (m) between another box's centre and the path of the pushed box or of the
 /// hand's run-up: one box width plus margin, so that a push never touches a second box.
