@@ -8,8 +8,8 @@ use imitgym_ik::{
     SiteHalfSpace, VelocityLimit,
 };
 use imitgym_sim::{
-    Command, Hand, MjKinematics, N_BOXES, N_JOINTS, REST_POSTURE, Recorder, Recording, Scene,
-    Simulation,
+    BoxPose, Clearance, Command, Hand, MjKinematics, N_BOXES, N_JOINTS, REST_POSTURE, Recorder,
+    Recording, Scene, Simulation,
 };
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
@@ -65,13 +65,16 @@ pub struct ResetOptions {
 
 /// A relocated reproduction layout ([`BoxLayout::relocated`]) for these demonstrations: clear
 /// of every stroke their hands made (from the run-up point behind the box to the paper's
-/// X_O + C and the plate's thickness), and with room on the table to push some box in each of
-/// the eight directions.
+/// X_O + C and the plate's thickness) and of the arms at every recorded posture
+/// ([`crate::layout::RELOCATION_ARM_CLEARANCE`]), with room on the table to push some box in
+/// each of the eight directions.
 fn relocated_layout(
     rng: &mut ChaCha8Rng,
     demos: &[DemonstrationTruth],
+    observed: &[ObservedDemonstration],
+    scene: &Scene,
     sim: &Simulation,
-) -> Option<BoxLayout> {
+) -> Result<Option<BoxLayout>, EnvError> {
     use crate::demonstrator::HAND_OBJECT_DISTANCE;
     use crate::direction::Direction;
     /// Beyond X_O + C: the plate's thickness and a centimetre.
@@ -93,14 +96,54 @@ fn relocated_layout(
             });
         }
     }
-    let z = sim.layout().table_height + sim.layout().boxes[0].half_size;
-    BoxLayout::relocated(rng, &strokes, |positions| {
+    let half = sim.layout().boxes[0].half_size;
+    let z = sim.layout().table_height + half;
+    // Where the demonstrations' arms went near the table top, every
+    // `RELOCATION_SWEEP_STRIDE`-th posture recorded: a replayed motion passes there again.
+    let mut clearance = Clearance::new(scene);
+    let mut postures = Vec::new();
+    for d in observed {
+        if let ObservedDemonstration::Manipulation { recording, .. } = d {
+            for row in recording
+                .joint_pos
+                .rows()
+                .into_iter()
+                .step_by(crate::layout::RELOCATION_SWEEP_STRIDE)
+            {
+                postures.push(row.to_vec());
+            }
+        }
+    }
+    let sweep = clearance.sweep(
+        postures.iter().map(Vec::as_slice),
+        z + half + crate::layout::RELOCATION_ARM_CLEARANCE,
+    )?;
+    let mut arm_error = None;
+    let layout = BoxLayout::relocated(rng, &strokes, |positions| {
         let boxes: [[f64; 3]; N_BOXES] =
             std::array::from_fn(|b| [positions[b][0], positions[b][1], z]);
-        Direction::ALL
+        let room = Direction::ALL
             .iter()
-            .all(|&d| (0..N_BOXES).any(|b| Demonstrator::push_is_clear(&boxes, b, d)))
-    })
+            .all(|&d| (0..N_BOXES).any(|b| Demonstrator::push_is_clear(&boxes, b, d)));
+        room && (0..N_BOXES).all(|b| {
+            let at = BoxPose {
+                pos: boxes[b],
+                quat: [1.0, 0.0, 0.0, 0.0],
+            };
+            let max = crate::layout::RELOCATION_ARM_CLEARANCE;
+            match clearance.sweep_to_box(&sweep, b, &at, max) {
+                Ok(d) => d >= max,
+                Err(e) => {
+                    arm_error.get_or_insert(e);
+                    false
+                }
+            }
+        })
+    });
+    if let Some(e) = arm_error {
+        return Err(e.into());
+    }
+    Ok(layout)
 }
 
 /// The reproduction's own dataset D′, handed back at the end of the episode: its recording
@@ -405,15 +448,21 @@ impl Env {
             ReproductionLayout::Same => first.clone(),
             ReproductionLayout::Jittered => first.rejittered(&mut rng, jitter),
             ReproductionLayout::Shuffled => BoxLayout::shuffled(&mut rng, jitter),
-            ReproductionLayout::Relocated => relocated_layout(&mut rng, &truth_demos, &self.sim)
-                .ok_or_else(|| {
-                    EnvError::demonstrator(format!(
-                        "no relocated reproduction layout clear of the demonstrations' strokes in \
+            ReproductionLayout::Relocated => relocated_layout(
+                &mut rng,
+                &truth_demos,
+                &observed_demos,
+                &self.scene,
+                &self.sim,
+            )?
+            .ok_or_else(|| {
+                EnvError::demonstrator(format!(
+                    "no relocated reproduction layout clear of the demonstrations' strokes in \
                          {} draws",
-                        crate::layout::RELOCATION_DRAWS
-                    ))
-                    .in_episode(&self.spec.id, seed)
-                })?,
+                    crate::layout::RELOCATION_DRAWS
+                ))
+                .in_episode(&self.spec.id, seed)
+            })?,
         };
         self.sim.reset();
         layout.apply(&mut self.sim)?;

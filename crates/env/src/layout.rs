@@ -29,6 +29,14 @@ pub const RELOCATION_MAX_Y: f64 = 0.32;
 /// through: half a box (3.5 cm), half the hand's 7 cm plate and 1 cm, so that a replayed
 /// stroke passes beside every box without touching it.
 pub const RELOCATION_CLEARANCE: f64 = 0.07;
+/// Least distance (m) between a relocated box and the arms' geoms (hands, forearms, upper
+/// arms) at any recorded posture of any demonstration (`imitgym_sim::Clearance::sweep`): a
+/// replayed demonstration, which tracks the recorded joints within millimetres, passes every
+/// box by at least this much.
+pub const RELOCATION_ARM_CLEARANCE: f64 = 0.03;
+/// Recorded postures (100 Hz) between the ones checked against [`RELOCATION_ARM_CLEARANCE`]:
+/// 20 Hz, the hand moving at most about 2.5 cm between them.
+pub const RELOCATION_SWEEP_STRIDE: usize = 5;
 /// Least distance (m) between two relocated boxes: a push of one (its 10 cm run-up and 14.5 cm
 /// travel) must be able to pass the others, as for [`SLOTS`].
 pub const RELOCATION_SPACING: f64 = 0.14;
@@ -121,7 +129,7 @@ impl BoxLayout {
     pub fn relocated(
         rng: &mut impl Rng,
         strokes: &[Stroke],
-        feasible: impl Fn(&[[f64; 2]; N_BOXES]) -> bool,
+        mut feasible: impl FnMut(&[[f64; 2]; N_BOXES]) -> bool,
     ) -> Option<Self> {
         let clear = |p: [f64; 2]| {
             p[1].abs() >= RELOCATION_MIN_ABS_Y

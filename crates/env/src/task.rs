@@ -101,16 +101,22 @@ pub enum ReproductionLayout {
     /// A new arrangement of the boxes over the demonstrations' slots, jittered: copying a
     /// demonstration's motion moves whatever box stands where the demonstrated one stood
     /// (a replayed demonstration passed box-direction, hand-choice and hand-closest in 88 %,
-    /// 98 % and 100 % of 50 seeds). The default, until `Relocated` defeats a replay.
+    /// 98 % and 100 % of 50 seeds with one push per demonstration). The default, until
+    /// `Relocated` can always be drawn.
     #[default]
     Shuffled,
     /// The boxes at new random positions, clear of every stroke the demonstrations' hands made
-    /// ([`crate::layout::BoxLayout::relocated`]), so that a copied motion strokes past them.
-    /// Not yet the default, because it is not yet enough: over 4 seeds a replayed
-    /// demonstration still passed box-direction 3 times and hand-closest twice (the replayed
-    /// arm, and the idle arm the trunk swings along, sweep far more of the table than the
-    /// hand's stroke), and the oracle's rehearsal took 10–30 s an episode and found no push in
-    /// d6 for one box-direction seed.
+    /// and at least [`crate::layout::RELOCATION_ARM_CLEARANCE`] from the arms' geoms at every
+    /// recorded posture of every demonstration ([`crate::layout::BoxLayout::relocated`],
+    /// `imitgym_sim::Clearance::sweep`), so that a copied motion passes every box.
+    ///
+    /// Measured (`imitgym bench agents --trials 6 --seed 0`, task files with `reproduction =
+    /// "relocated"`): wherever a layout was drawn, replay and replay-3 scored 100 % error in
+    /// every episode of every manipulation task and the oracle 0 %. Not yet the default
+    /// because it often cannot be drawn: the demonstrations of s12, s21, s31 and s32 push all
+    /// three boxes, and their arms sweep most of the reachable table; a layout was found for
+    /// box-goal 5 of 6 seeds, box-direction 6/6, hand-choice 3/6, hand-closest 2/6,
+    /// box-sequence 0/6 (an episode without one is a demonstrator failure).
     Relocated,
 }
 

@@ -11,6 +11,26 @@ use crate::layout::{N_BOXES, N_JOINTS};
 use crate::simulation::BoxPose;
 use crate::{Scene, SimError};
 
+/// Where the arms' colliding geoms were over a motion: their poses at sampled postures, kept
+/// only where they came within reach of a box on the table ([`Clearance::sweep`]).
+#[derive(Debug, Clone, Default)]
+pub struct Sweep {
+    /// (geom, position, rotation matrix row-major).
+    poses: Vec<(usize, [f64; 3], [f64; 9])>,
+}
+
+impl Sweep {
+    /// Geom poses kept.
+    pub fn len(&self) -> usize {
+        self.poses.len()
+    }
+
+    /// Whether no geom ever came low enough.
+    pub fn is_empty(&self) -> bool {
+        self.poses.is_empty()
+    }
+}
+
 /// Distances between the colliding geoms of both arms (hands, forearms, upper arms) and the
 /// boxes, at a given posture and box placement.
 #[derive(Debug)]
@@ -60,6 +80,90 @@ impl Clearance {
         // mj_geomDistance reads.
         unsafe { mujoco_rs::mujoco_c::mj_kinematics(m.ffi(), self.data.ffi_mut()) };
         Ok(())
+    }
+
+    /// The arms' geom poses over `postures` (robot joint vectors), those whose bounding
+    /// sphere reaches below height `below_z` (m): the part of a motion that could touch a box
+    /// standing on the table.
+    pub fn sweep<'a>(
+        &mut self,
+        postures: impl IntoIterator<Item = &'a [f64]>,
+        below_z: f64,
+    ) -> Result<Sweep, SimError> {
+        let mut sweep = Sweep::default();
+        let far = [BoxPose {
+            pos: [0.0, 0.0, -10.0],
+            quat: [1.0, 0.0, 0.0, 0.0],
+        }; N_BOXES];
+        for q in postures {
+            self.set(q, &far)?;
+            let rbound = self.model.geom_rbound();
+            let xpos = self.data.geom_xpos();
+            let xmat = self.data.geom_xmat();
+            for &g in &self.arm_geoms {
+                if xpos[g][2] - rbound[g] < below_z {
+                    sweep.poses.push((g, xpos[g], xmat[g]));
+                }
+            }
+        }
+        Ok(sweep)
+    }
+
+    /// The least distance (m) between box `b`, placed at `at`, and the arms' geoms anywhere in
+    /// `sweep`, capped at `max`.
+    pub fn sweep_to_box(
+        &mut self,
+        sweep: &Sweep,
+        b: usize,
+        at: &BoxPose,
+        max: f64,
+    ) -> Result<f64, SimError> {
+        let Some(&box_geom) = self.box_geoms.get(b) else {
+            return Err(SimError::OutOfRange {
+                what: "box index",
+                value: b.to_string(),
+                allowed: format!("0..{N_BOXES}"),
+            });
+        };
+        check_vector("box position", &at.pos, 3)?;
+        check_vector("box orientation", &at.quat, 4)?;
+        let m = &self.model;
+        let rbound = m.geom_rbound();
+        let mut mat = [0.0; 9];
+        // SAFETY: `mat` holds 9 numbers, `quat` 4. The geom ids come from this model's layout
+        // and index `geom_xpos` (3 per geom) and `geom_xmat` (9 per geom) in range: only the
+        // scratch copy's geom poses are written, which mj_geomDistance reads.
+        unsafe {
+            mujoco_rs::mujoco_c::mju_quat2Mat(&mut mat, &at.quat);
+            let d = self.data.ffi_mut();
+            std::ptr::copy_nonoverlapping(at.pos.as_ptr(), d.geom_xpos.add(3 * box_geom), 3);
+            std::ptr::copy_nonoverlapping(mat.as_ptr(), d.geom_xmat.add(9 * box_geom), 9);
+        }
+        let mut least = max;
+        for (g, p, r) in &sweep.poses {
+            let gap = (p[0] - at.pos[0])
+                .hypot(p[1] - at.pos[1])
+                .hypot(p[2] - at.pos[2]);
+            if gap - rbound[*g] - rbound[box_geom] >= least {
+                continue;
+            }
+            // SAFETY: as above; `fromto` may be null.
+            let dist = unsafe {
+                let d = self.data.ffi_mut();
+                std::ptr::copy_nonoverlapping(p.as_ptr(), d.geom_xpos.add(3 * g), 3);
+                std::ptr::copy_nonoverlapping(r.as_ptr(), d.geom_xmat.add(9 * g), 9);
+                mujoco_rs::mujoco_c::mj_geomDistance(
+                    m.ffi(),
+                    d,
+                    *g as i32,
+                    box_geom as i32,
+                    least,
+                    std::ptr::null_mut(),
+                )
+            };
+            least = least.min(dist);
+        }
+        Ok(least)
     }
 
     /// The least distance (m) between any arm geom and box `b`, at the placement of the last

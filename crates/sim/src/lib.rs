@@ -16,7 +16,7 @@ mod simulation;
 mod state;
 mod tracker;
 
-pub use clearance::Clearance;
+pub use clearance::{Clearance, Sweep};
 pub use error::SimError;
 pub use kinematics::{MjKinematics, TRUNK_JOINTS};
 pub use layout::{
