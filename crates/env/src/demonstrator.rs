@@ -539,13 +539,8 @@ impl Demonstrator {
                                 pos: boxes[o],
                                 quat: quats[o],
                             });
-                            self.least_clearance(
-                                &plan.push,
-                                &plan.back,
-                                self.control_dt,
-                                &poses,
-                                b,
-                            )? >= PLANNED_CLEARANCE
+                            self.least_clearance(&plan.push, &plan.back, &poses, b)?
+                                >= PLANNED_CLEARANCE
                         }
                     };
                     self.lookahead_memo.insert(key, f);
@@ -576,17 +571,17 @@ impl Demonstrator {
     }
 
     /// The least distance between the arms and a box other than `b` (at `boxes`) over the
-    /// postures of the plan `traj` then `back`, every [`CLEARANCE_STRIDE`] control steps of
-    /// `dt`, capped at 5 cm.
+    /// postures of the plan `traj` then `back`, every [`CLEARANCE_STRIDE`] control steps,
+    /// capped at 5 cm.
     fn least_clearance(
         &mut self,
         traj: &JointTrajectory,
         back: &JointTrajectory,
-        dt: f64,
         boxes: &[BoxPose; N_BOXES],
         b: usize,
     ) -> Result<f64, EnvError> {
         const CAP: f64 = 0.05;
+        let dt = self.control_dt;
         let mut least = CAP;
         for t in [traj, back] {
             let steps = (t.duration() / dt).ceil() as usize;
@@ -648,21 +643,11 @@ impl Demonstrator {
         b: usize,
         d: Direction,
     ) -> Result<bool, EnvError> {
-        for (o, p0) in before.iter().enumerate() {
-            let p1 = sim.box_pose(o)?.pos;
-            let (dx, dy) = (p1[0] - p0[0], p1[1] - p0[1]);
-            let moved = dx.hypot(dy);
-            if o == b {
-                if moved < 2.0 * crate::events::MIN_HIT_DISPLACEMENT
-                    || Direction::of(dx, dy) != Some(d)
-                {
-                    return Ok(false);
-                }
-            } else if moved > UNTOUCHED_TOLERANCE {
-                return Ok(false);
-            }
-        }
-        Ok(true)
+        let p1 = sim.box_pose(b)?.pos;
+        let (dx, dy) = (p1[0] - before[b][0], p1[1] - before[b][1]);
+        Ok(dx.hypot(dy) >= 2.0 * crate::events::MIN_HIT_DISPLACEMENT
+            && Direction::of(dx, dy) == Some(d)
+            && !Self::other_box_moved(sim, before, b)?)
     }
 
     /// The hand's legs for pushing a box at `p` in `d`, each `(point, duration)`: down behind the
@@ -780,13 +765,18 @@ impl Demonstrator {
         let mut targets = Vec::new();
         let mut kept_steps = 0;
         for k in 0..n_pushes {
-            let boxes: [[f64; 3]; N_BOXES] =
-                std::array::from_fn(|b| sim.box_pose(b).map(|p| p.pos).unwrap_or([0.0; 3]));
-            let quats: [[f64; 4]; N_BOXES] = std::array::from_fn(|b| {
-                sim.box_pose(b)
-                    .map(|p| p.quat)
-                    .unwrap_or([1.0, 0.0, 0.0, 0.0])
-            });
+            let poses: [BoxPose; N_BOXES] = {
+                let mut p = [BoxPose {
+                    pos: [0.0; 3],
+                    quat: [1.0, 0.0, 0.0, 0.0],
+                }; N_BOXES];
+                for (b, pose) in p.iter_mut().enumerate() {
+                    *pose = sim.box_pose(b)?;
+                }
+                p
+            };
+            let boxes: [[f64; 3]; N_BOXES] = poses.map(|p| p.pos);
+            let quats: [[f64; 4]; N_BOXES] = poses.map(|p| p.quat);
             let mut done = false;
             for (b, d, hand) in choose(k, &boxes, &pushes) {
                 self.profile.candidates += 1;
@@ -826,9 +816,7 @@ impl Demonstrator {
                     continue;
                 };
                 let planning = Instant::now();
-                let poses: [BoxPose; N_BOXES] =
-                    std::array::from_fn(|o| sim.box_pose(o).expect("box index in range"));
-                let least = self.least_clearance(&traj, &back, self.control_dt, &poses, b)?;
+                let least = self.least_clearance(&traj, &back, &poses, b)?;
                 self.profile.checking += planning.elapsed();
                 if least < PLANNED_CLEARANCE {
                     self.profile.too_close += 1;
@@ -912,12 +900,7 @@ impl Demonstrator {
                 kept_steps += control_steps;
                 q = REST_POSTURE;
                 targets.extend(sent);
-                pushes.push(Push {
-                    box_index: b,
-                    direction: d,
-                    hand,
-                    closer: is_closer(hand, boxes[b], &self.shoulders),
-                });
+                pushes.push(hypothetical);
                 done = true;
                 break;
             }

@@ -73,7 +73,6 @@ fn relocated_layout(
     demos: &[DemonstrationTruth],
     observed: &[ObservedDemonstration],
     scene: &Scene,
-    sim: &Simulation,
 ) -> Result<Option<BoxLayout>, EnvError> {
     use crate::demonstrator::HAND_OBJECT_DISTANCE;
     use crate::direction::Direction;
@@ -96,8 +95,8 @@ fn relocated_layout(
             });
         }
     }
-    let half = sim.layout().boxes[0].half_size;
-    let z = sim.layout().table_height + half;
+    let half = scene.layout().boxes[0].half_size;
+    let z = scene.layout().table_height + half;
     // Where the demonstrations' arms went near the table top, every
     // `RELOCATION_SWEEP_STRIDE`-th posture recorded: a replayed motion passes there again.
     let mut clearance = Clearance::new(scene);
@@ -448,21 +447,18 @@ impl Env {
             ReproductionLayout::Same => first.clone(),
             ReproductionLayout::Jittered => first.rejittered(&mut rng, jitter),
             ReproductionLayout::Shuffled => BoxLayout::shuffled(&mut rng, jitter),
-            ReproductionLayout::Relocated => relocated_layout(
-                &mut rng,
-                &truth_demos,
-                &observed_demos,
-                &self.scene,
-                &self.sim,
-            )?
-            .ok_or_else(|| {
-                EnvError::demonstrator(format!(
+            ReproductionLayout::Relocated => {
+                relocated_layout(&mut rng, &truth_demos, &observed_demos, &self.scene)?.ok_or_else(
+                    || {
+                        EnvError::demonstrator(format!(
                     "no relocated reproduction layout clear of the demonstrations' strokes in \
                          {} draws",
                     crate::layout::RELOCATION_DRAWS
                 ))
                 .in_episode(&self.spec.id, seed)
-            })?,
+                    },
+                )?
+            }
         };
         self.sim.reset();
         layout.apply(&mut self.sim)?;
