@@ -253,6 +253,14 @@ impl QpIk {
         })
     }
 
+    /// Drops the Clarabel solver, so that the next tick builds a new one. An in-place update
+    /// keeps the equilibration scaling computed from the first problem the solver was built
+    /// for, so what a long-lived `QpIk` returns depends, in the last bits, on what it solved
+    /// first; a caller that needs results independent of its history resets it first.
+    pub fn reset_solver(&mut self) {
+        self.solver = None;
+    }
+
     /// The problem as configured (targets hold the last tick's values).
     pub fn problem(&self) -> &IkProblem {
         &self.problem

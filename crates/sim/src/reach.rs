@@ -251,6 +251,12 @@ impl ReachPlanner {
         self.plan_legs(q_start, &legs)
     }
 
+    /// Makes the planner's next plans independent of the ones before
+    /// ([`imitgym_ik::QpIk::reset_solver`]).
+    pub fn reset(&mut self) {
+        self.ik.reset_solver();
+    }
+
     /// Like [`ReachPlanner::plan`], with a duration (s) for each leg: `(target, duration)`.
     pub fn plan_legs(
         &mut self,
