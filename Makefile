@@ -8,7 +8,7 @@ export CARGO_TERM_COLOR ?= never
 # need the loader path.
 export LD_LIBRARY_PATH := $(CURDIR)/.mujoco/lib$(if $(LD_LIBRARY_PATH),:$(LD_LIBRARY_PATH))
 
-.PHONY: setup demo test build fmt-check clippy doc cargo-test clean-mujoco
+.PHONY: setup demo test test-50 build fmt-check clippy doc cargo-test clean-mujoco
 
 setup:
 	@./scripts/setup.sh
@@ -33,6 +33,13 @@ cargo-test: setup
 
 test: setup fmt-check clippy cargo-test doc
 	@echo "make test: all checks passed"
+
+# The shared harness run of crates/agents/tests/benchmark.rs over 50 seeds per task instead
+# of CI's 3 (release build, about 35 minutes on 2 cores); the report goes to out/benchmark-50.json.
+test-50: setup
+	mkdir -p out
+	IMITGYM_BENCHMARK_TRIALS=50 IMITGYM_BENCHMARK_JSON=$(CURDIR)/out/benchmark-50.json \
+		$(CARGO) test --release -p imitgym-agents --test benchmark -- --nocapture
 
 clean-mujoco:
 	rm -rf .mujoco

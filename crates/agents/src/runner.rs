@@ -71,6 +71,10 @@ pub struct EpisodeRecord {
     pub true_strategy: Option<StrategyKind>,
     /// The true invariant.
     pub true_invariant: Option<Invariant>,
+    /// The relocated reproduction layout was drawn afresh: the one reserved before the
+    /// demonstrations turned out not to be clear of what was recorded (`GroundTruth::
+    /// reproduction_layout_redrawn`).
+    pub layout_redrawn: bool,
     /// What the agent reported (`None`: nothing).
     pub discovery: Option<Discovery>,
     /// Whether the report retrieves the true strategy and invariant.
@@ -102,6 +106,7 @@ impl EpisodeRecord {
             seed,
             true_strategy: None,
             true_invariant: None,
+            layout_redrawn: false,
             discovery: None,
             retrieved: false,
             error_percent: 100.0,
@@ -149,6 +154,7 @@ pub fn run_episode(
     if let Some(truth) = env.ground_truth() {
         record.true_strategy = Some(truth.strategy());
         record.true_invariant = Some(truth.invariant);
+        record.layout_redrawn = truth.reproduction_layout_redrawn;
         record.level = truth.strategy().level();
     }
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {

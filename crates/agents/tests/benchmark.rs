@@ -8,27 +8,42 @@
 //! - Retrieval error from reports: oracle 0 %, every non-reporting agent 100 %.
 //! - The oracle's mean error is at most 5 % on every manipulation task and at most 2 % on
 //!   gestures; doing nothing scores 100 %.
+//! - The default (relocated) reproduction layout keeps clear of every stroke of the
+//!   demonstrations, and replaying any of the five demonstrations succeeds in at most 10 % of
+//!   the episodes of every manipulation task.
 //!
-//! Not asserted, because it does not hold yet (see the crate README): that replaying a
-//! demonstration succeeds in at most 10 % of the episodes (it passes box-direction under the
-//! shuffled layout).
+//! `IMITGYM_BENCHMARK_TRIALS=50` runs the same assertions over 50 seeds per task (`make
+//! test-50`, a release build: about half an hour on 2 cores); `IMITGYM_BENCHMARK_JSON=path`
+//! also writes the report.
 
 use std::sync::{Arc, Mutex};
 
 use imitgym_agents::{
     AgentSpec, AnyAgent, BenchmarkOptions, REFERENCE_AGENTS, Report, benchmark, reference_agent,
 };
+use imitgym_env::layout::Stroke;
 use imitgym_env::{
     Action, AgentError, Discovery, EventCounts, GroundTruth, Invariant, Nuisance, Observation,
     Observed, PrivilegedAgent, StrategyKind, TaskSpec,
 };
 use imitgym_sim::{REST_POSTURE, Simulation};
 
-/// Trials per task: 3 in CI (93 s in a debug build on 2 cores: the demonstrations of s12, s21,
-/// s31 and s32 push three boxes each, about 5 s per reset); the 50-seed table in the crate
-/// README comes from `imitgym bench agents --trials 50 --seed 0`, the same harness and seeds.
+/// Trials per task in CI: 3 (the demonstrations of s12, s21, s31 and s32 push three boxes
+/// each, about 5 s per reset); `IMITGYM_BENCHMARK_TRIALS` overrides it. The 50-seed table in
+/// the crate README is this test's table with 50.
 const TRIALS: usize = 3;
 const SEED: u64 = 0;
+/// The replay agents: every demonstration copied.
+const REPLAYS: [&str; 5] = ["replay", "replay-2", "replay-3", "replay-4", "replay-5"];
+
+fn trials() -> usize {
+    match std::env::var("IMITGYM_BENCHMARK_TRIALS") {
+        Ok(v) => v
+            .parse()
+            .unwrap_or_else(|_| panic!("IMITGYM_BENCHMARK_TRIALS={v} is not a count")),
+        Err(_) => TRIALS,
+    }
+}
 
 type Findings = Arc<Mutex<Vec<(String, u64, Vec<String>)>>>;
 
@@ -134,6 +149,19 @@ fn inspect(observed: &Observed, truth: &GroundTruth) -> Vec<String> {
     if !unvaried.is_empty() {
         problems.push(format!("nuisances {unvaried:?} took a single value"));
     }
+    // The relocated reproduction layout (the default) stands clear of every stroke.
+    for (i, t) in truth.demonstrations.iter().enumerate() {
+        for p in &t.pushes {
+            let stroke = Stroke::of_push(t.layout.positions[p.box_index], p.direction);
+            for (b, at) in truth.reproduction_layout.positions.iter().enumerate() {
+                if !stroke.passes(*at) {
+                    problems.push(format!(
+                        "reproduction box {b} at {at:?} is in the stroke of demo {i}'s {p:?}"
+                    ));
+                }
+            }
+        }
+    }
     let probs = probabilities(observed);
     for (s, p) in probs {
         let is_true = s == inv.strategy();
@@ -175,11 +203,13 @@ impl PrivilegedAgent for Inspector {
 }
 
 #[test]
-fn fifty_seeds_of_every_task() {
+fn one_harness_run_of_every_task() {
+    let trials = trials();
     let findings: Findings = Arc::new(Mutex::new(Vec::new()));
     let f = Arc::clone(&findings);
     let mut agents: Vec<AgentSpec> = REFERENCE_AGENTS
         .iter()
+        .chain(&REPLAYS[1..])
         .map(|n| reference_agent(n).unwrap())
         .collect();
     agents.push(AgentSpec::new("inspector", move |_| {
@@ -197,20 +227,29 @@ fn fifty_seeds_of_every_task() {
         &tasks,
         &BenchmarkOptions {
             seed: SEED,
-            trials: TRIALS,
+            trials,
             progress: false,
             ..BenchmarkOptions::default()
         },
     )
     .unwrap();
     let names: Vec<String> = agents.iter().map(|a| a.name.clone()).collect();
-    println!("{}", table(&report, &tasks, &names));
+    println!(
+        "{} trials, {:.0} s of wall time on {} workers\n{}",
+        trials,
+        report.wall_time_s,
+        report.workers,
+        table(&report, &tasks, &names)
+    );
+    if let Ok(path) = std::env::var("IMITGYM_BENCHMARK_JSON") {
+        report.write_json(std::path::Path::new(&path)).unwrap();
+    }
 
     // Demonstrations, per episode.
     let findings = findings.lock().unwrap();
     assert_eq!(
         findings.len(),
-        tasks.len() * TRIALS,
+        tasks.len() * trials,
         "every episode inspected"
     );
     let bad: Vec<_> = findings.iter().filter(|(_, _, p)| !p.is_empty()).collect();
@@ -238,6 +277,15 @@ fn fifty_seeds_of_every_task() {
                 assert!(!s.privileged, "{agent}");
                 assert_eq!(retrieval, 100.0, "{task} {agent} reports nothing");
             }
+            if manipulation && REPLAYS.contains(&agent.as_str()) {
+                // A relocated layout is clear of every arm and stroke of the demonstrations.
+                let passed = s.episodes.iter().filter(|e| e.success).count();
+                assert!(
+                    passed as f64 <= 0.1 * s.scored_episodes as f64,
+                    "{task}: {agent} passed {passed} of {} episodes",
+                    s.scored_episodes
+                );
+            }
             if agent == "do-nothing" {
                 // The boxes settle by a fraction of a millimetre: 100 % to within 0.01.
                 let e = s.reproduction_error_percent.unwrap();
@@ -249,8 +297,8 @@ fn fifty_seeds_of_every_task() {
 
 fn table(report: &Report, tasks: &[String], agents: &[String]) -> String {
     let mut out = String::from(
-        "| task | agent | reproduction error (%) | retrieval error (%) | success |\n\
-         | --- | --- | --- | --- | --- |\n",
+        "| task | agent | reproduction error (%) | retrieval error (%) | success | failures |\n\
+         | --- | --- | --- | --- | --- | --- |\n",
     );
     for t in tasks {
         for a in agents {
@@ -261,11 +309,12 @@ fn table(report: &Report, tasks: &[String], agents: &[String]) -> String {
                 .map(|e| e.error_percent)
                 .fold(0.0, f64::max);
             out += &format!(
-                "| {t} | {a}{} | {:.1} (max {max:.1}) | {:.0} | {:.0} % |\n",
+                "| {t} | {a}{} | {:.1} (max {max:.1}) | {:.0} | {:.0} % | {} |\n",
                 if s.privileged { " (privileged)" } else { "" },
                 s.reproduction_error_percent.unwrap_or(f64::NAN),
                 s.retrieval_error_percent.unwrap_or(f64::NAN),
                 100.0 * s.success_rate.unwrap_or(f64::NAN),
+                s.agent_failures + s.demonstrator_failures,
             );
         }
     }

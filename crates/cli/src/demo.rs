@@ -83,7 +83,7 @@ pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
     let still = out.join("scene.png");
     save_png(&renderer.render(env.simulation(), &overview)?, &still)?;
     println!(
-        "  rendered the reproduction scene (boxes relocated to slots no demonstration used) to {}",
+        "  rendered the reproduction scene (boxes where no demonstration's arm went) to {}",
         still.display()
     );
 

@@ -15,7 +15,7 @@ use crate::EnvError;
 use crate::direction::Direction;
 use crate::events::{Event, is_closer, segment};
 use crate::invariant::Invariant;
-use crate::layout::{BoxLayout, point_segment};
+use crate::layout::{BoxLayout, RELOCATION_ARM_CLEARANCE, Stroke, point_segment};
 use crate::observed::{DemonstrationTruth, GestureTruth, ObservedDemonstration};
 
 /// The paper's hand–object distance |C| (m): "three points, located 10 cm to the right of the
@@ -71,6 +71,12 @@ pub const LOOKAHEAD_PLANS: usize = 24;
 const LOOKAHEAD_MEMO: usize = 4096;
 /// Control steps between the postures of a plan checked against [`PLANNED_CLEARANCE`].
 pub const CLEARANCE_STRIDE: usize = 4;
+/// Margin (m) beyond [`RELOCATION_ARM_CLEARANCE`] that a planned push keeps from the reserved
+/// reproduction boxes ([`BoxLayout::reserved`]): the plan is checked every
+/// [`CLEARANCE_STRIDE`] control steps and tracked within millimetres, and the recorded motion
+/// is checked against [`RELOCATION_ARM_CLEARANCE`] afterwards (`Env::reset`), so the plan keeps
+/// a centimetre more.
+pub const RESERVED_PLAN_MARGIN: f64 = 0.01;
 
 /// Margin (m) between a pushed box's final centre and the table's edges.
 pub const TABLE_EDGE_MARGIN: f64 = 0.06;
@@ -232,6 +238,10 @@ pub struct Demonstrator {
     lookahead_memo: HashMap<(usize, usize, usize, [u64; 3 * N_BOXES]), bool>,
     shoulders: [[f64; 3]; 2],
     rest_hands: [[f64; 3]; 2],
+    /// The reserved reproduction boxes that the demonstration under way keeps clear of.
+    reserved: Option<[BoxPose; N_BOXES]>,
+    /// Height of a box's centre resting on the table (m).
+    box_z: f64,
     profile: DemonstratorProfile,
 }
 
@@ -301,6 +311,10 @@ pub type Executed = (Vec<Push>, Vec<[f64; N_JOINTS]>);
 /// `imitgym bench env` reports it per task.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct DemonstratorProfile {
+    /// Reserved reproduction layouts drawn before these demonstrations succeeded
+    /// ([`crate::RESERVED_LAYOUT_ATTEMPTS`]; 0 for a gesture or a demonstrator
+    /// driven directly); the other counts are of the demonstrations around the last one.
+    pub reserved_layouts: usize,
     /// Layouts drawn (a demonstration that finds no way in its layout draws another).
     pub layouts: usize,
     /// Candidate pushes looked at.
@@ -315,6 +329,9 @@ pub struct DemonstratorProfile {
     /// Planned pushes whose arms would pass within [`PLANNED_CLEARANCE`] of a box other than
     /// the pushed one (checked on the plan, before simulating).
     pub too_close: usize,
+    /// Candidates whose stroke, or planned arms, would pass near a reserved reproduction box
+    /// ([`BoxLayout::reserved`]; strokes before planning, arms after).
+    pub reserved: usize,
     /// Pushes simulated.
     pub simulated: usize,
     /// Simulated pushes stopped early because a box other than the pushed one moved.
@@ -340,6 +357,24 @@ pub struct DemonstratorProfile {
     /// Time spent simulating and checking.
     #[serde(serialize_with = "seconds")]
     pub simulating: Duration,
+}
+
+impl DemonstratorProfile {
+    /// What became of the candidates, in one line (for error messages).
+    pub fn rejections(&self) -> String {
+        format!(
+            "of {} candidate pushes: {} not clear, {} near the reserved reproduction boxes, {} \
+             dead ends, {} unreachable, {} too close to another box; {} simulated, {} went wrong",
+            self.candidates,
+            self.not_clear,
+            self.reserved,
+            self.dead_end,
+            self.unreachable,
+            self.too_close,
+            self.simulated,
+            self.aborted_other_box + self.rejected_at_end,
+        )
+    }
 }
 
 fn seconds<S: serde::Serializer>(d: &Duration, s: S) -> Result<S::Ok, S::Error> {
@@ -437,7 +472,10 @@ impl Demonstrator {
             ReachPlanner::new(scene, Hand::Left, true)?,
         ];
         let sim = Simulation::new(scene);
+        let layout = scene.layout();
         Ok(Demonstrator {
+            reserved: None,
+            box_z: layout.table_height + layout.boxes[0].half_size,
             planners,
             clearance: Clearance::new(scene),
             control_dt: sim.control_dt(),
@@ -456,14 +494,23 @@ impl Demonstrator {
         })
     }
 
-    /// Forgets what earlier pushes taught it (its aim corrections, [`MAX_AIM`]) and clears
-    /// its profile, so that what follows depends on nothing done before: called by
+    /// Forgets what earlier pushes taught it (its aim corrections, [`MAX_AIM`]; its planners'
+    /// QP solvers are built afresh) and clears its profile, so that what follows depends on nothing done before: called by
     /// [`Demonstrator::demonstrate`]; a caller of [`Demonstrator::execute_pushes`] that wants
     /// results independent of its history calls it first.
     pub fn forget(&mut self) {
+        for p in &mut self.planners {
+            p.reset();
+        }
         self.profile = DemonstratorProfile::default();
         self.aim = [[0.0; 8]; 2];
         self.lookahead_memo.clear();
+    }
+
+    /// Records, in the profile, how many reserved reproduction layouts the demonstrations just
+    /// made took.
+    pub(crate) fn note_reserved_layouts(&mut self, n: usize) {
+        self.profile.reserved_layouts = n;
     }
 
     /// Where the time of the last [`Demonstrator::demonstrate`] went (and of every
@@ -516,7 +563,7 @@ impl Demonstrator {
             return Ok(true);
         }
         for (b, d, hand) in choose(k, boxes, done) {
-            if !Self::push_is_clear(boxes, b, d) {
+            if !Self::push_is_clear(boxes, b, d) || !self.stroke_passes_reserved(boxes[b], d) {
                 continue;
             }
             if self.lookahead_budget == 0 {
@@ -539,8 +586,10 @@ impl Demonstrator {
                                 pos: boxes[o],
                                 quat: quats[o],
                             });
-                            self.least_clearance(&plan.push, &plan.back, &poses, b)?
-                                >= PLANNED_CLEARANCE
+                            let (others, reserved) =
+                                self.least_clearance(&plan.push, &plan.back, &poses, b)?;
+                            others >= PLANNED_CLEARANCE
+                                && reserved >= RELOCATION_ARM_CLEARANCE + RESERVED_PLAN_MARGIN
                         }
                     };
                     self.lookahead_memo.insert(key, f);
@@ -570,30 +619,85 @@ impl Demonstrator {
         Ok(false)
     }
 
-    /// The least distance between the arms and a box other than `b` (at `boxes`) over the
-    /// postures of the plan `traj` then `back`, every [`CLEARANCE_STRIDE`] control steps,
-    /// capped at 5 cm.
+    /// Whether box `b` of boxes standing at `boxes` (square to the axes, at rest, the robot at
+    /// rest) can be pushed some way: in some direction with room ([`Demonstrator::push_is_clear`])
+    /// by some hand whose planned push reaches it and keeps [`PLANNED_CLEARANCE`] from the other
+    /// boxes. Planned only, not simulated, and as a fresh demonstrator would (without the aim
+    /// corrections it learnt): what a reproduction layout must allow of each box.
+    pub fn can_push(&mut self, boxes: &[[f64; 3]; N_BOXES], b: usize) -> Result<bool, EnvError> {
+        let aim = std::mem::take(&mut self.aim);
+        for p in &mut self.planners {
+            p.reset();
+        }
+        let can = self.can_push_unaimed(boxes, b);
+        self.aim = aim;
+        can
+    }
+
+    fn can_push_unaimed(
+        &mut self,
+        boxes: &[[f64; 3]; N_BOXES],
+        b: usize,
+    ) -> Result<bool, EnvError> {
+        let poses: [BoxPose; N_BOXES] = std::array::from_fn(|o| BoxPose {
+            pos: boxes[o],
+            quat: [1.0, 0.0, 0.0, 0.0],
+        });
+        for d in Direction::ALL {
+            if !Self::push_is_clear(boxes, b, d) || !self.stroke_passes_reserved(boxes[b], d) {
+                continue;
+            }
+            for hand in Hand::BOTH {
+                if let Some(plan) = self.plan_push_and_return(&REST_POSTURE, boxes[b], d, hand)? {
+                    let (others, _) = self.least_clearance(&plan.push, &plan.back, &poses, b)?;
+                    if others >= PLANNED_CLEARANCE {
+                        return Ok(true);
+                    }
+                }
+            }
+        }
+        Ok(false)
+    }
+
+    /// Whether the stroke of a push of the box at `at` in `d` keeps clear of every reserved
+    /// reproduction box ([`Stroke::passes`]); true when none is reserved.
+    fn stroke_passes_reserved(&self, at: [f64; 3], d: Direction) -> bool {
+        self.reserved.is_none_or(|r| {
+            let stroke = Stroke::of_push([at[0], at[1]], d);
+            r.iter().all(|p| stroke.passes([p.pos[0], p.pos[1]]))
+        })
+    }
+
+    /// The least distance between the arms and a box other than `b` (at `boxes`), and between
+    /// the arms and the reserved reproduction boxes, over the postures of the plan `traj` then
+    /// `back`, every [`CLEARANCE_STRIDE`] control steps, each capped at 5 cm.
     fn least_clearance(
         &mut self,
         traj: &JointTrajectory,
         back: &JointTrajectory,
         boxes: &[BoxPose; N_BOXES],
         b: usize,
-    ) -> Result<f64, EnvError> {
+    ) -> Result<(f64, f64), EnvError> {
         const CAP: f64 = 0.05;
         let dt = self.control_dt;
-        let mut least = CAP;
+        let (mut others, mut reserved) = (CAP, CAP);
         for t in [traj, back] {
             let steps = (t.duration() / dt).ceil() as usize;
             for s in (0..=steps).step_by(CLEARANCE_STRIDE) {
                 let q = t.sample((s as f64 * dt).min(t.duration())).0;
                 self.clearance.set(&q, boxes)?;
                 for o in (0..N_BOXES).filter(|&o| o != b) {
-                    least = least.min(self.clearance.to_box(o, CAP)?);
+                    others = others.min(self.clearance.to_box(o, CAP)?);
+                }
+                if let Some(r) = self.reserved {
+                    self.clearance.set(&q, &r)?;
+                    for o in 0..N_BOXES {
+                        reserved = reserved.min(self.clearance.to_box(o, CAP)?);
+                    }
                 }
             }
         }
-        Ok(least)
+        Ok((others, reserved))
     }
 
     /// Updates the aim of `hand`'s pushes in `d` from how far box `b` (at `before`) went off
@@ -784,6 +888,10 @@ impl Demonstrator {
                     self.profile.not_clear += 1;
                     continue;
                 }
+                if !self.stroke_passes_reserved(boxes[b], d) {
+                    self.profile.reserved += 1;
+                    continue;
+                }
                 let hypothetical = Push {
                     box_index: b,
                     direction: d,
@@ -816,10 +924,14 @@ impl Demonstrator {
                     continue;
                 };
                 let planning = Instant::now();
-                let least = self.least_clearance(&traj, &back, &poses, b)?;
+                let (others, reserved) = self.least_clearance(&traj, &back, &poses, b)?;
                 self.profile.checking += planning.elapsed();
-                if least < PLANNED_CLEARANCE {
+                if others < PLANNED_CLEARANCE {
                     self.profile.too_close += 1;
+                    continue;
+                }
+                if reserved < RELOCATION_ARM_CLEARANCE + RESERVED_PLAN_MARGIN {
+                    self.profile.reserved += 1;
                     continue;
                 }
                 let simulating = Instant::now();
@@ -949,7 +1061,34 @@ impl Demonstrator {
     /// the set. When no verified
     /// push in a layout can, a new layout is drawn (up to [`MAX_LAYOUT_ATTEMPTS`]); there is no
     /// fallback, so in every episode every nuisance takes at least two values.
+    ///
+    /// With `reserved` (the reproduction layout drawn before, [`BoxLayout::reserved`]), every
+    /// push keeps its hand's stroke [`crate::layout::RELOCATION_CLEARANCE`] and its arms
+    /// [`RELOCATION_ARM_CLEARANCE`] (plus [`RESERVED_PLAN_MARGIN`]) from those boxes, which are
+    /// not on the table while it demonstrates: a copied motion will pass them.
     pub fn demonstrate(
+        &mut self,
+        sim: &mut Simulation,
+        invariant: &Invariant,
+        n: usize,
+        jitter: f64,
+        reserved: Option<&BoxLayout>,
+        rng: &mut impl Rng,
+    ) -> Result<Vec<Demonstration>, EnvError> {
+        self.forget();
+        let z = self.box_z;
+        self.reserved = reserved.map(|l| {
+            l.positions.map(|p| BoxPose {
+                pos: [p[0], p[1], z],
+                quat: [1.0, 0.0, 0.0, 0.0],
+            })
+        });
+        let demos = self.demonstrate_around_reserved(sim, invariant, n, jitter, rng);
+        self.reserved = None;
+        demos
+    }
+
+    fn demonstrate_around_reserved(
         &mut self,
         sim: &mut Simulation,
         invariant: &Invariant,
@@ -957,7 +1096,6 @@ impl Demonstrator {
         jitter: f64,
         rng: &mut impl Rng,
     ) -> Result<Vec<Demonstration>, EnvError> {
-        self.forget();
         let mut demos: Vec<Demonstration> = Vec::with_capacity(n);
         let shoulders = self.shoulders;
         let inv = *invariant;
@@ -1007,13 +1145,14 @@ impl Demonstrator {
                     None => {
                         return Err(EnvError::demonstrator(format!(
                             "demonstration {} of `{inv}`: no clear, reachable, verified way in \
-                             {MAX_LAYOUT_ATTEMPTS} layouts{}",
+                             {MAX_LAYOUT_ATTEMPTS} layouts{} ({})",
                             i + 1,
                             if last {
                                 " that also varies every nuisance"
                             } else {
                                 ""
-                            }
+                            },
+                            self.profile.rejections()
                         )));
                     }
                 }

@@ -8,8 +8,8 @@ use imitgym_ik::{
     SiteHalfSpace, VelocityLimit,
 };
 use imitgym_sim::{
-    BoxPose, Clearance, Command, Hand, MjKinematics, N_BOXES, N_JOINTS, REST_POSTURE, Recorder,
-    Recording, Scene, Simulation,
+    Command, Hand, MjKinematics, N_BOXES, N_JOINTS, REST_POSTURE, Recorder, Recording, Scene,
+    Simulation,
 };
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
@@ -24,6 +24,7 @@ use crate::observed::{
     DemonstrationTruth, EpisodeKind, GroundTruth, Observed, ObservedDemonstration,
     denormalize_joint_position, normalize_joint_position,
 };
+use crate::relocation::{RESERVED_LAYOUT_ATTEMPTS, relocated_layout, reserved_layout};
 use crate::score::{Score, score_manipulation};
 use crate::spaces::{
     Action, ActionMode, BoxSpace, DictSpace, HAND_TARGET_HIGH, HAND_TARGET_LOW, Observation,
@@ -61,88 +62,6 @@ impl EnvConfig {
 pub struct ResetOptions {
     /// Overrides the task's reproduction layout.
     pub layout: Option<ReproductionLayout>,
-}
-
-/// A relocated reproduction layout ([`BoxLayout::relocated`]) for these demonstrations: clear
-/// of every stroke their hands made (from the run-up point behind the box to the paper's
-/// X_O + C and the plate's thickness) and of the arms at every recorded posture
-/// ([`crate::layout::RELOCATION_ARM_CLEARANCE`]), with room on the table to push some box in
-/// each of the eight directions.
-fn relocated_layout(
-    rng: &mut ChaCha8Rng,
-    demos: &[DemonstrationTruth],
-    observed: &[ObservedDemonstration],
-    scene: &Scene,
-) -> Result<Option<BoxLayout>, EnvError> {
-    use crate::demonstrator::HAND_OBJECT_DISTANCE;
-    use crate::direction::Direction;
-    /// Beyond X_O + C: the plate's thickness and a centimetre.
-    const PAST_STROKE: f64 = 0.02;
-    let mut strokes = Vec::new();
-    for d in demos {
-        for p in &d.pushes {
-            let at = d.layout.positions[p.box_index];
-            let u = p.direction.unit();
-            strokes.push(crate::layout::Stroke {
-                from: [
-                    at[0] - HAND_OBJECT_DISTANCE * u[0],
-                    at[1] - HAND_OBJECT_DISTANCE * u[1],
-                ],
-                to: [
-                    at[0] + (HAND_OBJECT_DISTANCE + PAST_STROKE) * u[0],
-                    at[1] + (HAND_OBJECT_DISTANCE + PAST_STROKE) * u[1],
-                ],
-            });
-        }
-    }
-    let half = scene.layout().boxes[0].half_size;
-    let z = scene.layout().table_height + half;
-    // Where the demonstrations' arms went near the table top, every
-    // `RELOCATION_SWEEP_STRIDE`-th posture recorded: a replayed motion passes there again.
-    let mut clearance = Clearance::new(scene);
-    let mut postures = Vec::new();
-    for d in observed {
-        if let ObservedDemonstration::Manipulation { recording, .. } = d {
-            for row in recording
-                .joint_pos
-                .rows()
-                .into_iter()
-                .step_by(crate::layout::RELOCATION_SWEEP_STRIDE)
-            {
-                postures.push(row.to_vec());
-            }
-        }
-    }
-    let sweep = clearance.sweep(
-        postures.iter().map(Vec::as_slice),
-        z + half + crate::layout::RELOCATION_ARM_CLEARANCE,
-    )?;
-    let mut arm_error = None;
-    let layout = BoxLayout::relocated(rng, &strokes, |positions| {
-        let boxes: [[f64; 3]; N_BOXES] =
-            std::array::from_fn(|b| [positions[b][0], positions[b][1], z]);
-        let room = Direction::ALL
-            .iter()
-            .all(|&d| (0..N_BOXES).any(|b| Demonstrator::push_is_clear(&boxes, b, d)));
-        room && (0..N_BOXES).all(|b| {
-            let at = BoxPose {
-                pos: boxes[b],
-                quat: [1.0, 0.0, 0.0, 0.0],
-            };
-            let max = crate::layout::RELOCATION_ARM_CLEARANCE;
-            match clearance.sweep_to_box(&sweep, b, &at, max) {
-                Ok(d) => d >= max,
-                Err(e) => {
-                    arm_error.get_or_insert(e);
-                    false
-                }
-            }
-        })
-    });
-    if let Some(e) = arm_error {
-        return Err(e.into());
-    }
-    Ok(layout)
 }
 
 /// The reproduction's own dataset D′, handed back at the end of the episode: its recording
@@ -209,6 +128,8 @@ struct HandIk {
 /// The demonstrations of one seed, kept so that resetting with it again skips the demonstrator.
 struct Demonstrated {
     invariant: Invariant,
+    /// The reproduction layout the demonstrations kept clear of (manipulation only).
+    reserved: Option<BoxLayout>,
     observed: Arc<[ObservedDemonstration]>,
     truth: Arc<[DemonstrationTruth]>,
     /// The RNG as the demonstrator left it, so that what follows is the same.
@@ -391,22 +312,54 @@ impl Env {
         if !self.cache.contains_key(&seed) {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let invariant = Invariant::draw(self.spec.strategy, &mut rng);
-            let demos = match invariant {
-                Invariant::Letter(letter) => Demonstrator::demonstrate_gesture(
-                    &mut self.sim,
-                    letter,
-                    self.spec.demonstrations,
-                    &mut rng,
-                ),
-                _ => self.demonstrator.demonstrate(
-                    &mut self.sim,
-                    &invariant,
-                    self.spec.demonstrations,
-                    self.spec.layout.jitter_m,
-                    &mut rng,
-                ),
-            }
-            .map_err(|e| e.in_episode(&self.spec.id, seed))?;
+            let dt = self.sim.control_dt();
+            let mut attempt = 0;
+            let (reserved, demos) = loop {
+                attempt += 1;
+                // After RESERVED_LAYOUT_ATTEMPTS, demonstrations with nothing reserved (the
+                // relocated layout is then drawn around them afterwards, if it can be).
+                let reserved = if attempt <= RESERVED_LAYOUT_ATTEMPTS {
+                    reserved_layout(
+                        &mut rng,
+                        &invariant,
+                        &self.scene,
+                        dt,
+                        &mut self.demonstrator,
+                    )
+                    .map_err(|e| e.in_episode(&self.spec.id, seed))?
+                } else {
+                    None
+                };
+                let demos = match invariant {
+                    Invariant::Letter(letter) => Demonstrator::demonstrate_gesture(
+                        &mut self.sim,
+                        letter,
+                        self.spec.demonstrations,
+                        &mut rng,
+                    ),
+                    _ => self.demonstrator.demonstrate(
+                        &mut self.sim,
+                        &invariant,
+                        self.spec.demonstrations,
+                        self.spec.layout.jitter_m,
+                        reserved.as_ref(),
+                        &mut rng,
+                    ),
+                };
+                match demos {
+                    Ok(d) => break (reserved, d),
+                    // Demonstrations that found no way around this reserved layout: a new
+                    // reserved layout, and new demonstrations around it.
+                    Err(EnvError::Demonstrator { .. }) if reserved.is_some() => continue,
+                    Err(e) => return Err(e.in_episode(&self.spec.id, seed)),
+                }
+            };
+            let drawn = if matches!(invariant, Invariant::Letter(_)) {
+                0
+            } else {
+                attempt.min(RESERVED_LAYOUT_ATTEMPTS)
+            };
+            self.demonstrator.note_reserved_layouts(drawn);
             let (observed, truth): (Vec<_>, Vec<_>) = demos.into_iter().map(|d| d.split()).unzip();
             if self.cache.len() >= DEMONSTRATION_CACHE {
                 self.cache.clear();
@@ -415,6 +368,7 @@ impl Env {
                 seed,
                 Demonstrated {
                     invariant,
+                    reserved,
                     observed: observed.into(),
                     truth: truth.into(),
                     rng,
@@ -435,29 +389,38 @@ impl Env {
         let seed = seed.unwrap_or_else(|| self.seed_source.random());
         let jitter = self.spec.layout.jitter_m;
         let demonstrated = self.demonstrations(seed)?;
-        let (invariant, observed_demos, truth_demos) = (
+        let (invariant, reserved, observed_demos, truth_demos) = (
             demonstrated.invariant,
+            demonstrated.reserved.clone(),
             Arc::clone(&demonstrated.observed),
             Arc::clone(&demonstrated.truth),
         );
         let mut rng = demonstrated.rng.clone();
         let layout_mode = options.layout.unwrap_or(self.spec.layout.reproduction);
         let first = &truth_demos[0].layout;
+        let mut redrawn = false;
         let layout = match layout_mode {
             ReproductionLayout::Same => first.clone(),
             ReproductionLayout::Jittered => first.rejittered(&mut rng, jitter),
             ReproductionLayout::Shuffled => BoxLayout::shuffled(&mut rng, jitter),
             ReproductionLayout::Relocated => {
-                relocated_layout(&mut rng, &truth_demos, &observed_demos, &self.scene)?.ok_or_else(
-                    || {
-                        EnvError::demonstrator(format!(
-                    "no relocated reproduction layout clear of the demonstrations' strokes in \
-                         {} draws",
-                    crate::layout::RELOCATION_DRAWS
-                ))
-                .in_episode(&self.spec.id, seed)
-                    },
-                )?
+                let (layout, kept) = relocated_layout(
+                    &mut rng,
+                    reserved.as_ref(),
+                    &truth_demos,
+                    &observed_demos,
+                    &self.scene,
+                    &mut self.demonstrator,
+                )?;
+                redrawn = !matches!(invariant, Invariant::Letter(_)) && !kept;
+                layout.ok_or_else(|| {
+                    EnvError::demonstrator(format!(
+                        "no relocated reproduction layout clear of the demonstrations' strokes \
+                         and arms in {} draws",
+                        crate::layout::RELOCATION_DRAWS
+                    ))
+                    .in_episode(&self.spec.id, seed)
+                })?
             }
         };
         self.sim.reset();
@@ -489,6 +452,7 @@ impl Env {
             invariant,
             demonstrations: truth_demos,
             reproduction_layout: layout,
+            reproduction_layout_redrawn: redrawn,
         };
         self.episode = Some(Episode {
             observed: observed.clone(),

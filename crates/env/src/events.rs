@@ -8,7 +8,7 @@ use serde::Serialize;
 use crate::direction::Direction;
 
 /// A box is moving when its planar speed exceeds this (m/s). The tracker's noise floor at rest
-/// is below 1 mm/s; a push moves a box at 10–40 cm/s (`tests/demonstrations.rs`).
+/// is below 1 mm/s; a push moves a box at 10–40 cm/s (`crates/agents/tests/benchmark.rs`, whose events match the pushes).
 pub const MOVING_SPEED: f64 = 0.02;
 /// Moving spells closer together than this (s) are one hit (a box that stutters under the
 /// plate is still one displacement).

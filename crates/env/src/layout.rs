@@ -14,7 +14,7 @@ pub const SLOTS: [[f64; 2]; N_BOXES] = [[0.36, 0.17], [0.48, 0.0], [0.36, -0.17]
 /// Lateral offset of the middle slot (m), its sign drawn with each arrangement: a box exactly
 /// on the midline would be as close to one shoulder as to the other, and close-far c(1..2)
 /// would be undefined. 6 cm makes the closer shoulder at least 2 cm closer (measured by
-/// `tests/demonstrations.rs`, which checks close-far against the ground truth).
+/// `crates/agents/tests/benchmark.rs`, which checks close-far against the ground truth).
 pub const MIDDLE_OFFSET: f64 = 0.06;
 
 /// The region (m) where a relocated reproduction layout places the boxes: the table area
@@ -45,6 +45,33 @@ pub const RELOCATION_MIN_ABS_Y: f64 = 0.04;
 /// Draws before a relocated layout gives up (each draw is three uniform positions).
 pub const RELOCATION_DRAWS: usize = 20_000;
 
+/// Beyond the paper's X_O + C, how far a stroke is taken to reach (m): the hand plate's
+/// thickness and a centimetre.
+pub const PAST_STROKE: f64 = 0.02;
+
+/// Least distance (m) between a reserved reproduction box ([`BoxLayout::reserved`]) and the
+/// centre of any demonstration slot (the middle slot on either side): a hand's stroke passes
+/// through the centre of the box it pushes, so a reserved box nearer than
+/// [`RELOCATION_CLEARANCE`] plus the largest layout jitter (6 cm) would leave the box in that
+/// slot unpushable in most directions; 12 cm leaves a reserved box beside a slot, clear of the
+/// strokes across it (`crates/agents/tests/benchmark.rs` draws the demonstrations around it).
+pub const RESERVED_SLOT_DISTANCE: f64 = 0.12;
+
+/// The table areas (x range, y range, m) where the reserved reproduction boxes are drawn
+/// ([`BoxLayout::reserved`]): beyond the slots (x 0.55–0.64, |y| ≤ 0.22), where both hands
+/// reach a box in most directions, and the far corners beside them (x 0.40–0.52, |y| 0.27–0.34),
+/// where the hand on that side does. A map over the table of the 64 pushes the demonstrator
+/// plans from the slot centres (8 directions, either hand; `tests/reserved.rs`) found a box
+/// here in the way (of the stroke or, within 4 cm, of the arms) of 0 to 32 of them, most
+/// under 16, and a box nearer the robot (x ≤ 0.37, |y| ≤ 0.3) in the way of 35 to all 64: the
+/// arms pass there to reach every slot. Both hands plan pushes in all eight directions at the
+/// far band; the corners are reached by the hand on their side.
+pub const RESERVED_REGIONS: [[[f64; 2]; 2]; 3] = [
+    [[0.55, 0.64], [-0.22, 0.22]],
+    [[0.40, 0.52], [0.27, 0.34]],
+    [[0.40, 0.52], [-0.34, -0.27]],
+];
+
 /// A swept stroke of a demonstration: the segment from `from` to `to` (planar, m) that the hand
 /// and the box it pushed passed through.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,6 +80,38 @@ pub struct Stroke {
     pub from: [f64; 2],
     /// Where the pushed box's far face ended.
     pub to: [f64; 2],
+}
+
+impl Stroke {
+    /// The stroke of a push of the box at `at` in `d`: from the run-up point, the paper's
+    /// X_O − C, to X_O + C and [`PAST_STROKE`] beyond.
+    pub fn of_push(at: [f64; 2], d: crate::direction::Direction) -> Self {
+        use crate::demonstrator::HAND_OBJECT_DISTANCE as C;
+        let u = d.unit();
+        Stroke {
+            from: [at[0] - C * u[0], at[1] - C * u[1]],
+            to: [
+                at[0] + (C + PAST_STROKE) * u[0],
+                at[1] + (C + PAST_STROKE) * u[1],
+            ],
+        }
+    }
+
+    /// Whether the stroke keeps [`RELOCATION_CLEARANCE`] from a box centred at `p`.
+    pub fn passes(&self, p: [f64; 2]) -> bool {
+        point_segment(p, self.from, self.to) >= RELOCATION_CLEARANCE
+    }
+}
+
+/// Every position the demonstrations' slots can put a box at without jitter: left, right, and
+/// the middle slot on either side.
+pub fn slot_centres() -> [[f64; 2]; 4] {
+    [
+        SLOTS[0],
+        SLOTS[2],
+        [SLOTS[1][0], SLOTS[1][1] + MIDDLE_OFFSET],
+        [SLOTS[1][0], SLOTS[1][1] - MIDDLE_OFFSET],
+    ]
 }
 
 /// Distance from point `p` to the segment `a`–`b` (planar).
@@ -129,43 +188,99 @@ impl BoxLayout {
     pub fn relocated(
         rng: &mut impl Rng,
         strokes: &[Stroke],
-        mut feasible: impl FnMut(&[[f64; 2]; N_BOXES]) -> bool,
+        feasible: impl FnMut(&[[f64; 2]; N_BOXES]) -> bool,
     ) -> Option<Self> {
-        let clear = |p: [f64; 2]| {
-            p[1].abs() >= RELOCATION_MIN_ABS_Y
-                && strokes
-                    .iter()
-                    .all(|s| point_segment(p, s.from, s.to) >= RELOCATION_CLEARANCE)
-        };
-        for _ in 0..RELOCATION_DRAWS {
-            let positions: [[f64; 2]; N_BOXES] = std::array::from_fn(|_| {
+        Self::drawn(
+            rng,
+            |rng| {
                 [
                     rng.random_range(RELOCATION_X[0]..=RELOCATION_X[1]),
                     rng.random_range(-RELOCATION_MAX_Y..=RELOCATION_MAX_Y),
                 ]
-            });
+            },
+            |p| strokes.iter().all(|s| s.passes(p)),
+            feasible,
+        )
+    }
+
+    /// The reproduction layout reserved before the demonstrations are drawn: boxes at random
+    /// positions in [`RESERVED_REGIONS`] (uniform over their area), [`RESERVED_SLOT_DISTANCE`]
+    /// from every slot centre,
+    /// spaced and off the midline as [`BoxLayout::relocated`], and from which `feasible`
+    /// holds. The demonstrator keeps its hands' strokes and its arms clear of these boxes
+    /// (which are not there while it demonstrates), so that the same layout is clear of every
+    /// demonstration afterwards and a copied motion passes every box. `None` when
+    /// [`RELOCATION_DRAWS`] draws find none.
+    pub fn reserved(
+        rng: &mut impl Rng,
+        feasible: impl FnMut(&[[f64; 2]; N_BOXES]) -> bool,
+    ) -> Option<Self> {
+        let slots = slot_centres();
+        let area = |r: &[[f64; 2]; 2]| (r[0][1] - r[0][0]) * (r[1][1] - r[1][0]);
+        let total: f64 = RESERVED_REGIONS.iter().map(area).sum();
+        Self::drawn(
+            rng,
+            |rng| {
+                let mut pick = rng.random_range(0.0..total);
+                let mut region = &RESERVED_REGIONS[0];
+                for r in &RESERVED_REGIONS {
+                    region = r;
+                    if pick < area(r) {
+                        break;
+                    }
+                    pick -= area(r);
+                }
+                [
+                    rng.random_range(region[0][0]..=region[0][1]),
+                    rng.random_range(region[1][0]..=region[1][1]),
+                ]
+            },
+            |p| {
+                slots
+                    .iter()
+                    .all(|s| (p[0] - s[0]).hypot(p[1] - s[1]) >= RESERVED_SLOT_DISTANCE)
+            },
+            feasible,
+        )
+    }
+
+    /// Three positions drawn by `draw` until each is `clear`, off the midline, spaced, and
+    /// `feasible` holds of them.
+    fn drawn<R: Rng>(
+        rng: &mut R,
+        mut draw: impl FnMut(&mut R) -> [f64; 2],
+        clear: impl Fn([f64; 2]) -> bool,
+        mut feasible: impl FnMut(&[[f64; 2]; N_BOXES]) -> bool,
+    ) -> Option<Self> {
+        let clear = |p: [f64; 2]| p[1].abs() >= RELOCATION_MIN_ABS_Y && clear(p);
+        for _ in 0..RELOCATION_DRAWS {
+            let positions: [[f64; 2]; N_BOXES] = std::array::from_fn(|_| draw(rng));
             let spaced = (0..N_BOXES).all(|a| {
                 (a + 1..N_BOXES).all(|b| {
                     (positions[a][0] - positions[b][0]).hypot(positions[a][1] - positions[b][1])
                         >= RELOCATION_SPACING
                 })
             });
-            if !(spaced && positions.iter().all(|p| clear(*p)) && feasible(&positions)) {
-                continue;
+            if spaced && positions.iter().all(|p| clear(*p)) && feasible(&positions) {
+                return Some(Self::at(positions));
             }
-            let mut by_y = [0, 1, 2];
-            by_y.sort_by(|&a, &b| positions[b][1].total_cmp(&positions[a][1]));
-            let mut slot_of = [0; N_BOXES];
-            for (slot, &b) in by_y.iter().enumerate() {
-                slot_of[b] = slot;
-            }
-            return Some(BoxLayout {
-                slot_of,
-                middle_side: positions[by_y[1]][1].signum(),
-                positions,
-            });
         }
         None
+    }
+
+    /// The layout with the boxes at `positions` (`slot_of` by rank from the left).
+    fn at(positions: [[f64; 2]; N_BOXES]) -> Self {
+        let mut by_y = [0, 1, 2];
+        by_y.sort_by(|&a, &b| positions[b][1].total_cmp(&positions[a][1]));
+        let mut slot_of = [0; N_BOXES];
+        for (slot, &b) in by_y.iter().enumerate() {
+            slot_of[b] = slot;
+        }
+        BoxLayout {
+            slot_of,
+            middle_side: positions[by_y[1]][1].signum(),
+            positions,
+        }
     }
 
     /// The same arrangement, jittered afresh.

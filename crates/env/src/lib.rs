@@ -11,6 +11,7 @@ pub mod gesture;
 pub mod invariant;
 pub mod layout;
 pub mod observed;
+mod relocation;
 pub mod score;
 pub mod spaces;
 pub mod task;
@@ -30,6 +31,7 @@ pub use layout::BoxLayout;
 pub use observed::{
     DemonstrationTruth, EpisodeKind, GestureTruth, GroundTruth, Observed, ObservedDemonstration,
 };
+pub use relocation::{RESERVED_LAYOUT_ATTEMPTS, RESERVED_ROOM};
 pub use score::Score;
 pub use spaces::{Action, ActionMode, BoxSpace, DictSpace, Observation};
 pub use task::{ReproductionLayout, StrategyKind, TaskSpec};

@@ -242,6 +242,11 @@ pub struct GroundTruth {
     pub demonstrations: Arc<[DemonstrationTruth]>,
     /// Where the boxes stood when the reproduction began.
     pub reproduction_layout: BoxLayout,
+    /// A relocated reproduction of a manipulation episode whose layout was drawn around what
+    /// was recorded ([`crate::layout::BoxLayout::relocated`]) rather than reserved before the
+    /// demonstrations: none could be demonstrated around ([`crate::RESERVED_LAYOUT_ATTEMPTS`]),
+    /// or the reserved one was not clear of what was recorded.
+    pub reproduction_layout_redrawn: bool,
 }
 
 impl GroundTruth {

@@ -100,23 +100,21 @@ pub enum ReproductionLayout {
     Jittered,
     /// A new arrangement of the boxes over the demonstrations' slots, jittered: copying a
     /// demonstration's motion moves whatever box stands where the demonstrated one stood
-    /// (a replayed demonstration passed box-direction, hand-choice and hand-closest in 88 %,
-    /// 98 % and 100 % of 50 seeds with one push per demonstration). The default, until
-    /// `Relocated` can always be drawn.
-    #[default]
+    /// (under it, replaying demonstration 1 passed box-direction, hand-choice and hand-closest
+    /// in 88 %, 100 % and 100 % of 50 seeds).
     Shuffled,
-    /// The boxes at new random positions, clear of every stroke the demonstrations' hands made
-    /// and at least [`crate::layout::RELOCATION_ARM_CLEARANCE`] from the arms' geoms at every
-    /// recorded posture of every demonstration ([`crate::layout::BoxLayout::relocated`],
-    /// `imitgym_sim::Clearance::sweep`), so that a copied motion passes every box.
-    ///
-    /// Measured (`imitgym bench agents --trials 6 --seed 0`, task files with `reproduction =
-    /// "relocated"`): wherever a layout was drawn, replay and replay-3 scored 100 % error in
-    /// every episode of every manipulation task and the oracle 0 %. Not yet the default
-    /// because it often cannot be drawn: the demonstrations of s12, s21, s31 and s32 push all
-    /// three boxes, and their arms sweep most of the reachable table; a layout was found for
-    /// box-goal 5 of 6 seeds, box-direction 6/6, hand-choice 3/6, hand-closest 2/6,
-    /// box-sequence 0/6 (an episode without one is a demonstrator failure).
+    /// The default: the boxes where no demonstration's hand or arm went. A layout is reserved
+    /// before the demonstrations are drawn ([`crate::layout::BoxLayout::reserved`], in
+    /// [`crate::layout::RESERVED_REGIONS`], beyond the slots), the demonstrator keeps every
+    /// stroke and arm clear of it, and at reset it is checked on what was recorded: every box
+    /// [`crate::layout::RELOCATION_CLEARANCE`] from every stroke and
+    /// [`crate::layout::RELOCATION_ARM_CLEARANCE`] from the arms' geoms at every recorded
+    /// posture (`imitgym_sim::Clearance::sweep`), so that a copied motion passes every box.
+    /// When the demonstrations could not be made around a reserved layout
+    /// ([`crate::RESERVED_LAYOUT_ATTEMPTS`]), or it is not clear of them, a layout clear of
+    /// what was recorded is drawn instead ([`crate::layout::BoxLayout::relocated`]), and
+    /// `GroundTruth::reproduction_layout_redrawn` says so.
+    #[default]
     Relocated,
 }
 
@@ -160,14 +158,14 @@ pub struct LayoutSpec {
 
 /// Jitter of the box positions (m, uniform in ±): enough that no two demonstrations share a
 /// layout, small enough that the pushes stay clear of the other boxes (checked by the
-/// demonstrator on every push; `tests/demonstrations.rs`).
+/// demonstrator on every push; `crates/agents/tests/benchmark.rs`).
 pub const DEFAULT_JITTER_M: f64 = 0.015;
 
 impl Default for LayoutSpec {
     fn default() -> Self {
         LayoutSpec {
             jitter_m: DEFAULT_JITTER_M,
-            reproduction: ReproductionLayout::Shuffled,
+            reproduction: ReproductionLayout::Relocated,
         }
     }
 }

@@ -84,8 +84,11 @@ impl PrivilegedAgent for OracleAgent {
         } else {
             1
         };
+        // Every candidate twice: a push that went astray teaches the demonstrator its drift
+        // (`imitgym_env::demonstrator::MAX_AIM`), and the second try aims against it.
         let mut choose = |k: usize, boxes: &[[f64; 3]; N_BOXES], done: &[Push]| {
-            candidate_pushes(&invariant, k, boxes, &shoulders, done)
+            let once = candidate_pushes(&invariant, k, boxes, &shoulders, done);
+            [once.clone(), once].concat()
         };
         // Its rehearsal depends on this episode only, not on the episodes it played before.
         self.demonstrator.forget();
@@ -93,7 +96,10 @@ impl PrivilegedAgent for OracleAgent {
             .demonstrator
             .execute_pushes(&mut self.scratch, n, &mut choose, Tracking::Hold)?
             .ok_or_else(|| {
-                format!("the oracle found no clear, reachable push for `{invariant}`")
+                format!(
+                    "the oracle found no clear, reachable push for `{invariant}` ({})",
+                    self.demonstrator.profile().rejections()
+                )
             })?;
         self.stream = TargetStream::new(targets);
         Ok(())
