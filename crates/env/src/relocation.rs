@@ -18,9 +18,11 @@ use crate::observed::{DemonstrationTruth, ObservedDemonstration};
 /// [`crate::demonstrator::MAX_LAYOUT_ATTEMPTS`] layouts are drawn again around a new one, and
 /// after this many, with nothing reserved (the relocated layout is then drawn around what was
 /// recorded, [`BoxLayout::relocated`], and the episode's truth says so:
-/// [`crate::GroundTruth::reproduction_layout_redrawn`]). Two: a failed attempt costs up to half a
-/// minute (box-direction seed 0, d6, the hardest demonstration: four attempts all failed). The
-/// count per reset is in [`crate::DemonstratorProfile::reserved_layouts`].
+/// [`crate::GroundTruth::reproduction_layout_redrawn`]). Three: a failed attempt costs up to
+/// half a minute (box-direction seed 0, d6, the hardest demonstration: four attempts all
+/// failed), and with two, 7 of 50 box-direction episodes fell back, 2 of which then found no
+/// relocated layout (`make test-50`, crates/agents/README.md). The count per reset is in
+/// [`crate::DemonstratorProfile::reserved_layouts`].
 pub const RESERVED_LAYOUT_ATTEMPTS: usize = 3;
 /// Boxes of a reserved reproduction layout that must have room to be pushed in each of the
 /// eight directions ([`Demonstrator::push_is_clear`]): two, so that a reproduction does not
@@ -75,8 +77,11 @@ fn sweep_clearance(
 /// away; and the demonstrations left possible: from the left and right slots, and from the
 /// middle slot on at least one side, some direction that `invariant` allows has a stroke clear
 /// of every reserved box. For s21, whose every push goes the invariant's way, that push, as the
-/// demonstrator plans it from the slot's centre, must also keep its arms clear by one hand or
-/// the other. `None` for a gesture.
+/// demonstrator plans it from the slot's centre, must also keep its arms clear, by hands that
+/// between them include both hands and both close-far values (nuisances of s21). And every
+/// reserved box can be pushed some way by the robot's own plan ([`Demonstrator::can_push`]).
+/// `None` for a gesture. The demonstrator's planners are reset first: the draw does not depend
+/// on what it planned before.
 pub(crate) fn reserved_layout(
     rng: &mut ChaCha8Rng,
     invariant: &Invariant,
