@@ -129,7 +129,6 @@ pub(crate) fn reserved_layout(
             }
         }
     }
-    let mut arm_error = None;
     let mut check = |positions: &[[f64; 2]; N_BOXES], room: usize| -> Result<bool, EnvError> {
         if !(room_for(positions, z, room)
             && sweep_clearance(&mut clearance, &at_rest, positions, z, max)? >= max)
@@ -169,16 +168,10 @@ pub(crate) fn reserved_layout(
     // not (s21 in d4 or d6 leaves one far corner free, and only a corner box can go +x).
     let mut layout = None;
     for room in [RESERVED_ROOM, 1] {
-        layout = BoxLayout::reserved(rng, |positions| match check(positions, room) {
-            Ok(ok) => ok,
-            Err(e) => {
-                arm_error.get_or_insert(e);
-                false
-            }
-        });
-        if let Some(e) = arm_error {
-            return Err(e);
-        }
+        layout = drawn_checked(
+            |feasible| BoxLayout::reserved(rng, feasible),
+            |positions| check(positions, room),
+        )?;
         if layout.is_some() {
             break;
         }
@@ -189,6 +182,23 @@ pub(crate) fn reserved_layout(
             crate::layout::RELOCATION_DRAWS
         ))
     })
+}
+
+/// A layout drawn by `draw` with a fallible feasibility `check`: the first error ends the
+/// checking and is returned instead of a layout.
+fn drawn_checked(
+    draw: impl FnOnce(&mut dyn FnMut(&[[f64; 2]; N_BOXES]) -> bool) -> Option<BoxLayout>,
+    mut check: impl FnMut(&[[f64; 2]; N_BOXES]) -> Result<bool, EnvError>,
+) -> Result<Option<BoxLayout>, EnvError> {
+    let mut error = None;
+    let layout = draw(&mut |positions| {
+        error.is_none()
+            && check(positions).unwrap_or_else(|e| {
+                error = Some(e);
+                false
+            })
+    });
+    error.map_or(Ok(layout), Err)
 }
 
 /// Whether each box at `positions` can be pushed some way from the rest posture
@@ -267,23 +277,13 @@ pub(crate) fn relocated_layout(
             return Ok((Some(r.clone()), true));
         }
     }
-    let mut arm_error = None;
-    let layout = BoxLayout::relocated(rng, &strokes, |positions| {
-        if !room_in_every_direction(positions, z) {
-            return false;
-        }
-        let clear = sweep_clearance(&mut clearance, &sweep, positions, z, max)
-            .and_then(|d| Ok(d >= max && every_box_can_be_pushed(demonstrator, positions, z)?));
-        match clear {
-            Ok(c) => c,
-            Err(e) => {
-                arm_error.get_or_insert(e);
-                false
-            }
-        }
-    });
-    if let Some(e) = arm_error {
-        return Err(e);
-    }
+    let layout = drawn_checked(
+        |feasible| BoxLayout::relocated(rng, &strokes, feasible),
+        |positions| {
+            Ok(room_in_every_direction(positions, z)
+                && sweep_clearance(&mut clearance, &sweep, positions, z, max)? >= max
+                && every_box_can_be_pushed(demonstrator, positions, z)?)
+        },
+    )?;
     Ok((layout, false))
 }
