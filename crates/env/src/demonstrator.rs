@@ -78,6 +78,15 @@ pub const CLEARANCE_STRIDE: usize = 4;
 /// a centimetre more.
 pub const RESERVED_PLAN_MARGIN: f64 = 0.01;
 
+/// How far inside its 45° sector (rad) a push's displacement must be for the demonstrator to
+/// keep it: 5°. The verification measures the box's displacement over the whole push, the
+/// perception (`crate::events`) over the spell in which the box moved faster than
+/// [`MOVING_SPEED`](crate::events::MOVING_SPEED), sampled at 60 Hz; the slow creep outside that
+/// spell turns the direction by a degree or two. Without a margin, 2 of the 350 episodes of
+/// the 50-seed run of `crates/agents/tests/benchmark.rs` (hand-choice and discover) had a push
+/// within a degree of a sector boundary, perceived in the neighbouring direction.
+pub const DIRECTION_MARGIN: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
 /// Margin (m) between a pushed box's final centre and the table's edges.
 pub const TABLE_EDGE_MARGIN: f64 = 0.06;
 /// Table top extent in x and y (m), from `mjcf/scene.xml`.
@@ -507,6 +516,15 @@ impl Demonstrator {
         self.lookahead_memo.clear();
     }
 
+    /// Aims `hand`'s pushes in `d` by `aim` rad (counter-clockwise; within ±[`MAX_AIM`]): the
+    /// stroke is turned by it, against a drift of the box to the other side. The demonstrator
+    /// learns its aims from its own pushes; an imitator can set them from what it saw.
+    pub fn set_aim(&mut self, hand: Hand, d: Direction, aim: f64) {
+        if aim.is_finite() {
+            self.aim[hand.index()][d.index()] = aim.clamp(-MAX_AIM, MAX_AIM);
+        }
+    }
+
     /// Records, in the profile, how many reserved reproduction layouts the demonstrations just
     /// made took.
     pub(crate) fn note_reserved_layouts(&mut self, n: usize) {
@@ -659,6 +677,26 @@ impl Demonstrator {
         Ok(false)
     }
 
+    /// Plans a push of box `b` of the boxes at `boxes` in `d` with `hand`, from the rest
+    /// posture and back ([`Demonstrator::plan_push_and_return`]), and keeps it only if the
+    /// arms' geoms keep [`PLANNED_CLEARANCE`] from the other boxes along the plan: what an
+    /// imitator can check with the robot's own kinematics before it acts, without simulating.
+    /// `Ok(None)` if a point is out of reach or the plan passes through another box. The
+    /// room for the box's own travel is [`Demonstrator::push_is_clear`]'s question.
+    pub fn plan_clear_push(
+        &mut self,
+        boxes: &[BoxPose; N_BOXES],
+        b: usize,
+        d: Direction,
+        hand: Hand,
+    ) -> Result<Option<PushPlan>, EnvError> {
+        let Some(plan) = self.plan_push_and_return(&REST_POSTURE, boxes[b].pos, d, hand)? else {
+            return Ok(None);
+        };
+        let (others, _) = self.least_clearance(&plan.push, &plan.back, boxes, b)?;
+        Ok((others >= PLANNED_CLEARANCE).then_some(plan))
+    }
+
     /// Whether the stroke of a push of the box at `at` in `d` keeps clear of every reserved
     /// reproduction box ([`Stroke::passes`]); true when none is reserved.
     fn stroke_passes_reserved(&self, at: [f64; 3], d: Direction) -> bool {
@@ -740,7 +778,8 @@ impl Demonstrator {
     }
 
     /// Whether, after a push of box `b` in `d` from `before`, only `b` moved, by at least
-    /// [`MIN_HIT_DISPLACEMENT`](crate::events::MIN_HIT_DISPLACEMENT) and in direction `d`.
+    /// [`MIN_HIT_DISPLACEMENT`](crate::events::MIN_HIT_DISPLACEMENT) and in direction `d`, at
+    /// least [`DIRECTION_MARGIN`] inside its sector.
     fn push_went_as_planned(
         sim: &Simulation,
         before: &[[f64; 3]; N_BOXES],
@@ -749,8 +788,10 @@ impl Demonstrator {
     ) -> Result<bool, EnvError> {
         let p1 = sim.box_pose(b)?.pos;
         let (dx, dy) = (p1[0] - before[b][0], p1[1] - before[b][1]);
+        let u = d.unit();
+        let off = (u[0] * dy - u[1] * dx).atan2(u[0] * dx + u[1] * dy).abs();
         Ok(dx.hypot(dy) >= 2.0 * crate::events::MIN_HIT_DISPLACEMENT
-            && Direction::of(dx, dy) == Some(d)
+            && off <= std::f64::consts::FRAC_PI_8 - DIRECTION_MARGIN
             && !Self::other_box_moved(sim, before, b)?)
     }
 
