@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use imitgym_env::{
     Action, Agent, AgentError, Discovery, Env, EnvError, Invariant, Observation, PrivilegedAgent,
-    ResetOptions, Score, StrategyKind,
+    Reproduction, ResetOptions, Score, StrategyKind,
 };
 use serde::Serialize;
 
@@ -54,6 +54,13 @@ impl AnyAgent {
         match self {
             AnyAgent::Plain(a) => a.report(),
             AnyAgent::Privileged(a) => a.report(),
+        }
+    }
+
+    fn finish(&mut self, reproduction: &Reproduction) -> Result<(), AgentError> {
+        match self {
+            AnyAgent::Plain(a) => a.finish(reproduction),
+            AnyAgent::Privileged(_) => Ok(()),
         }
     }
 }
@@ -212,6 +219,11 @@ fn drive(
                 record.error_percent = score.error_percent;
                 record.success = score.success;
                 record.score = Some(score);
+            }
+            if let Some(reproduction) = &step.info.reproduction {
+                agent.finish(reproduction).map_err(|e| {
+                    format!("agent `{name}` failed to finish after step {step_no}: {e}")
+                })?;
             }
             return Ok(());
         }

@@ -11,6 +11,7 @@ use std::collections::BTreeMap;
 use imitgym_sim::Simulation;
 use serde::Serialize;
 
+use crate::env::Reproduction;
 use crate::gesture::Letter;
 use crate::invariant::Invariant;
 use crate::observed::{GroundTruth, Observed};
@@ -34,6 +35,13 @@ pub trait Agent: Send {
     fn act(&mut self, observation: &Observation) -> Result<Action, AgentError>;
     /// What the agent discovered in this episode's demonstrations.
     fn report(&self) -> Option<Discovery>;
+    /// Sees the reproduction's own recording D′ at the end of the episode (before
+    /// [`report`](Agent::report)), e.g. to compute the paper's metric J between D and D′.
+    /// The default does nothing.
+    fn finish(&mut self, reproduction: &Reproduction) -> Result<(), AgentError> {
+        let _ = reproduction;
+        Ok(())
+    }
 }
 
 /// A reference agent that is given the ground truth and the simulator (to rehearse on a copy
@@ -128,6 +136,8 @@ pub struct Discovery {
     pub weights: BTreeMap<String, f64>,
     /// Named values of the metric J (eq. 1) the agent computed, if any.
     pub metric: BTreeMap<String, f64>,
+    /// Strategies whose probability equalled the reported one's: the agent's tie rule chose.
+    pub tied: Vec<StrategyKind>,
 }
 
 impl Discovery {

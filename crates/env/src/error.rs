@@ -111,6 +111,16 @@ pub enum EnvError {
         /// What failed.
         reason: String,
     },
+    /// Reading demonstrations from a file failed: which file, which array, and why.
+    #[error("cannot read {path}{}: {reason}", key.as_ref().map(|k| format!(", array `{k}`")).unwrap_or_default())]
+    Read {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The array at fault, if one is.
+        key: Option<String>,
+        /// What is wrong.
+        reason: String,
+    },
 }
 
 impl EnvError {

@@ -8,6 +8,7 @@ mod error;
 pub mod events;
 mod export;
 pub mod gesture;
+mod import;
 pub mod invariant;
 pub mod layout;
 pub mod observed;
@@ -26,6 +27,7 @@ pub use env::{Env, EnvConfig, Reproduction, ResetOptions, Step, StepInfo};
 pub use error::{EnvError, panic_message};
 pub use events::{Event, EventCounts};
 pub use export::write_npz;
+pub use import::{EVENT_COLUMNS, read_events_npz};
 pub use invariant::Invariant;
 pub use layout::BoxLayout;
 pub use observed::{
