@@ -2,6 +2,7 @@
 
 mod error;
 mod harness;
+pub mod paper;
 pub mod reference;
 mod registry;
 mod runner;

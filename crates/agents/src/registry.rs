@@ -6,6 +6,8 @@ use imitgym_env::AgentError;
 use imitgym_sim::Scene;
 
 use crate::HarnessError;
+use crate::paper::gesture::{AngleMapping, GestureConfig, LetterModels};
+use crate::paper::{LETTER_TRAINING_SEED, PAPER_AGENT_SEED, PaperAgent, PaperConfig};
 use crate::reference::{DoNothingAgent, ModalCopyAgent, OracleAgent, RandomAgent, ReplayAgent};
 use crate::runner::AnyAgent;
 
@@ -62,7 +64,8 @@ pub const REFERENCE_AGENTS: [&str; 5] = ["oracle", "replay", "modal-copy", "rand
 /// episode's seed.
 pub const RANDOM_AGENT_SEED: u64 = 0x05EE_D0FA_6E47;
 
-/// A reference agent by name (see [`REFERENCE_AGENTS`]).
+/// An agent by name: `paper` (the paper's agent, [`PaperAgent`]; `paper-n<N>-m<M>` with
+/// another level-4 discretisation) or a reference agent (see [`REFERENCE_AGENTS`]).
 pub fn reference_agent(name: &str) -> Result<AgentSpec, HarnessError> {
     let replay_index = match name {
         "replay" => Some(0),
@@ -72,6 +75,9 @@ pub fn reference_agent(name: &str) -> Result<AgentSpec, HarnessError> {
             .filter(|k| *k >= 1)
             .map(|k| k - 1),
     };
+    if let Some(gesture) = paper_config(name)? {
+        return Ok(paper_agent(name, gesture));
+    }
     if let Some(k) = replay_index {
         return Ok(AgentSpec::new(name, move |_| {
             Ok(AnyAgent::Plain(Box::new(ReplayAgent::new(k))))
@@ -95,8 +101,68 @@ pub fn reference_agent(name: &str) -> Result<AgentSpec, HarnessError> {
         _ => {
             return Err(HarnessError::UnknownAgent {
                 name: name.to_string(),
-                known: format!("{}, replay-1 ... replay-5", REFERENCE_AGENTS.join(", ")),
+                known: format!(
+                    "paper, {}, replay-1 ... replay-5",
+                    REFERENCE_AGENTS.join(", ")
+                ),
             });
         }
+    })
+}
+
+/// The level-4 configuration of a paper's agent name: `paper` (the paper's N = 7, M = 5), or
+/// `paper-n<N>-m<M>` for another N (intervals) and M (symbols), each with a `-symbols` suffix
+/// for [`AngleMapping::Symbols`]; `None` for another agent.
+fn paper_config(name: &str) -> Result<Option<GestureConfig>, HarnessError> {
+    let (base, mapping) = match name.strip_suffix("-symbols") {
+        Some(b) => (b, AngleMapping::Symbols),
+        None => (name, AngleMapping::StateMeans),
+    };
+    if base == "paper" {
+        return Ok(Some(GestureConfig {
+            mapping,
+            ..GestureConfig::default()
+        }));
+    }
+    let Some(rest) = base.strip_prefix("paper-") else {
+        return Ok(None);
+    };
+    let bad = || HarnessError::UnknownAgent {
+        name: name.to_string(),
+        known: "paper, paper-n<N>-m<M> (N >= 1 intervals, M >= 2 symbols, e.g. paper-n12-m9), \
+                each with -symbols for the paper's symbol-to-angle mapping"
+            .to_string(),
+    };
+    let (n, m) = rest.split_once("-m").ok_or_else(bad)?;
+    let n: usize = n
+        .strip_prefix('n')
+        .and_then(|n| n.parse().ok())
+        .ok_or_else(bad)?;
+    let m: usize = m.parse().map_err(|_| bad())?;
+    let config = GestureConfig {
+        intervals: n,
+        symbols: m,
+        mapping,
+        ..GestureConfig::default()
+    };
+    config.validate().map_err(|_| bad())?;
+    Ok(Some(config))
+}
+
+/// The paper's agent called `name` with level-4 configuration `gesture`: one training session
+/// of the letters' models for every episode of the spec, its own seed per trial.
+fn paper_agent(name: &str, gesture: GestureConfig) -> AgentSpec {
+    let letters: Arc<std::sync::OnceLock<LetterModels>> = Arc::default();
+    AgentSpec::new(name, move |cx| {
+        let letters = letters
+            .get_or_init(|| LetterModels::trained(cx.scene, gesture, LETTER_TRAINING_SEED))
+            .clone();
+        let config = PaperConfig {
+            gesture,
+            seed: PAPER_AGENT_SEED.wrapping_add(cx.trial as u64),
+        };
+        Ok(AnyAgent::Plain(Box::new(PaperAgent::new(
+            cx.scene, letters, config,
+        )?)))
     })
 }

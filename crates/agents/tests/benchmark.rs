@@ -5,7 +5,10 @@
 //! - Demonstrations: the event segmentation recovers exactly what the demonstrator did; every
 //!   push shows the invariant; in every episode every nuisance takes at least two values, so
 //!   that the invariant is the unique maximum of eq. 5–8 (and of the sequence frequency).
-//! - Retrieval error from reports: oracle 0 %, every non-reporting agent 100 %.
+//! - Retrieval error from reports: oracle 0 %, the paper's agent 0 % (every episode), every
+//!   non-reporting agent 100 %.
+//! - The paper's agent's mean reproduction error is at most 2 % on levels 1-2 (box-goal,
+//!   box-sequence, box-direction) and at most 5 % on level 3, on `discover` and on gestures.
 //! - The oracle's mean error is at most 5 % on every manipulation task and at most 2 % on
 //!   gestures; doing nothing scores 100 %.
 //! - The default (relocated) reproduction layout keeps clear of every stroke of the
@@ -18,13 +21,14 @@
 
 use std::sync::{Arc, Mutex};
 
+use imitgym_agents::paper::strategy::determine;
 use imitgym_agents::{
     AgentSpec, AnyAgent, BenchmarkOptions, REFERENCE_AGENTS, Report, benchmark, reference_agent,
 };
 use imitgym_env::layout::Stroke;
 use imitgym_env::{
-    Action, AgentError, Discovery, EventCounts, GroundTruth, Invariant, Nuisance, Observation,
-    Observed, PrivilegedAgent, StrategyKind, TaskSpec,
+    Action, AgentError, Discovery, GroundTruth, Invariant, Nuisance, Observation, Observed,
+    PrivilegedAgent, StrategyKind, TaskSpec,
 };
 use imitgym_sim::{REST_POSTURE, Simulation};
 
@@ -52,50 +56,6 @@ type Findings = Arc<Mutex<Vec<(String, u64, Vec<String>)>>>;
 struct Inspector {
     findings: Findings,
     hold: Vec<f64>,
-}
-
-/// The paper's eq. 5–8, and P(s12) as the share of the demonstrations that moved all three
-/// boxes whose order is the most common one.
-fn probabilities(observed: &Observed) -> [(StrategyKind, f64); 5] {
-    let all = observed
-        .demonstrations
-        .iter()
-        .flat_map(|d| d.events().iter());
-    let c = EventCounts::of(all);
-    let p = |v: &[usize]| {
-        let s: usize = v.iter().sum();
-        if s == 0 {
-            0.0
-        } else {
-            *v.iter().max().unwrap() as f64 / s as f64
-        }
-    };
-    let orders: Vec<Vec<usize>> = observed
-        .demonstrations
-        .iter()
-        .map(|d| {
-            let mut o = Vec::new();
-            for e in d.events() {
-                if !o.contains(&e.box_index) {
-                    o.push(e.box_index);
-                }
-            }
-            o
-        })
-        .filter(|o| o.len() == 3)
-        .collect();
-    let s12 = orders
-        .iter()
-        .map(|o| orders.iter().filter(|x| *x == o).count())
-        .max()
-        .map_or(0.0, |m| m as f64 / orders.len() as f64);
-    [
-        (StrategyKind::S11, p(&c.hits)),
-        (StrategyKind::S12, s12),
-        (StrategyKind::S21, p(&c.directions)),
-        (StrategyKind::S31, p(&c.arms)),
-        (StrategyKind::S32, p(&c.close_far)),
-    ]
 }
 
 fn inspect(observed: &Observed, truth: &GroundTruth) -> Vec<String> {
@@ -162,8 +122,10 @@ fn inspect(observed: &Observed, truth: &GroundTruth) -> Vec<String> {
             }
         }
     }
-    let probs = probabilities(observed);
-    for (s, p) in probs {
+    // The paper's eq. 5-8 and the agent's P(s12), as the paper's agent computes them.
+    let probs = determine(observed).probabilities;
+    for s in StrategyKind::MANIPULATION {
+        let p = probs.get(s);
         let is_true = s == inv.strategy();
         if (is_true && p < 1.0) || (!is_true && p >= 1.0) {
             problems.push(format!(
@@ -207,8 +169,9 @@ fn one_harness_run_of_every_task() {
     let trials = trials();
     let findings: Findings = Arc::new(Mutex::new(Vec::new()));
     let f = Arc::clone(&findings);
-    let mut agents: Vec<AgentSpec> = REFERENCE_AGENTS
+    let mut agents: Vec<AgentSpec> = ["paper"]
         .iter()
+        .chain(&REFERENCE_AGENTS)
         .chain(&REPLAYS[1..])
         .map(|n| reference_agent(n).unwrap())
         .collect();
@@ -273,6 +236,25 @@ fn one_harness_run_of_every_task() {
                 let e = s.reproduction_error_percent.unwrap();
                 let bound = if manipulation { 5.0 } else { 2.0 };
                 assert!(e <= bound, "{task}: oracle {e:.2} % > {bound} %");
+            } else if agent == "paper" {
+                assert!(!s.privileged);
+                let wrong: Vec<_> = s
+                    .episodes
+                    .iter()
+                    .filter(|e| !e.retrieved)
+                    .map(|e| (e.seed, &e.true_invariant, &e.discovery))
+                    .collect();
+                assert!(
+                    wrong.is_empty(),
+                    "{task}: the paper's agent retrieved wrongly: {wrong:#?}"
+                );
+                // The paper's robot reached 10 % on levels 1-2 and 5-30 % on level 3.
+                let bound = match task.as_str() {
+                    "box-goal" | "box-sequence" | "box-direction" => 2.0,
+                    _ => 5.0,
+                };
+                let e = s.reproduction_error_percent.unwrap();
+                assert!(e <= bound, "{task}: the paper's agent {e:.2} % > {bound} %");
             } else if agent != "inspector" {
                 assert!(!s.privileged, "{agent}");
                 assert_eq!(retrieval, 100.0, "{task} {agent} reports nothing");

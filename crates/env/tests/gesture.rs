@@ -10,9 +10,8 @@ use std::sync::OnceLock;
 use imitgym_env::EnvError;
 use imitgym_env::gesture::{
     DrawingPlane, GESTURE_JOINT_INDICES, GestureDemo, GestureVariation, JOINT_NOISE_STD, Letter,
-    MAX_AMPLITUDE, MAX_SPEED, MAX_WARP, QUANTIZATION_LEVELS, SEGMENT_POINTS, active_span,
-    gesture_error_percent, letter_path, level_angle, perform, plan_gesture, quantize,
-    reproduction_plan, segment_points,
+    MAX_AMPLITUDE, MAX_SPEED, MAX_WARP, gesture_error_percent, letter_path, perform, plan_gesture,
+    reproduction_plan,
 };
 use imitgym_sim::{
     Command, Hand, JointTrajectory, REST_POSTURE, Recorder, Recording, Scene, Simulation,
@@ -300,56 +299,6 @@ fn bad_input_is_an_error() {
     let mut q = REST_POSTURE;
     q[4] = f64::NAN;
     assert!(reproduction_plan(scene(), Letter::C, &q).is_err());
-}
-
-#[test]
-fn paper_discretisation_tells_the_letters_apart() {
-    // Section 4.2.3: every joint trajectory at N = 7 points, each mapped to one of M = 5
-    // angles between the extremes of the letter's demonstrations.
-    let mut codes = Vec::new();
-    for (i, letter) in Letter::ALL.into_iter().enumerate() {
-        let all = &demos()[i];
-        let points: Vec<Array2<f64>> = all
-            .iter()
-            .map(|d| {
-                let (a, b) = active_span(d.joints.view()).expect("the demo moves");
-                segment_points(d.joints.slice(s![a..b, ..]), SEGMENT_POINTS)
-            })
-            .collect();
-        let mut code = Vec::new();
-        for j in 0..4 {
-            let lo = points
-                .iter()
-                .map(|p| p.column(j).fold(f64::MAX, |m, &v| m.min(v)));
-            let lo = lo.fold(f64::MAX, f64::min);
-            let hi = points
-                .iter()
-                .map(|p| p.column(j).fold(f64::MIN, |m, &v| m.max(v)));
-            let hi = hi.fold(f64::MIN, f64::max);
-            let symbols = quantize(points[0].column(j), QUANTIZATION_LEVELS, lo, hi);
-            assert_eq!(symbols.len(), SEGMENT_POINTS);
-            assert!(symbols.iter().all(|&k| k < QUANTIZATION_LEVELS));
-            for (&k, &theta) in symbols.iter().zip(points[0].column(j)) {
-                let step = (hi - lo) / (QUANTIZATION_LEVELS - 1) as f64;
-                let back = level_angle(k, QUANTIZATION_LEVELS, lo, hi);
-                assert!((back - theta).abs() <= 0.5 * step + 1e-12);
-            }
-            code.push(symbols);
-        }
-        println!("{letter}: {code:?}");
-        codes.push(code);
-    }
-    for a in 0..4 {
-        for b in a + 1..4 {
-            assert_ne!(
-                codes[a],
-                codes[b],
-                "{} and {}",
-                Letter::ALL[a],
-                Letter::ALL[b]
-            );
-        }
-    }
 }
 
 fn distance_to_path(p: [f64; 2], path: &[[f64; 2]]) -> f64 {

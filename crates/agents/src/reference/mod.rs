@@ -40,6 +40,11 @@ impl TargetStream {
         TargetStream { targets, k: 0 }
     }
 
+    /// Whether every target has been sent (from now on the last one is held).
+    pub(crate) fn finished(&self) -> bool {
+        self.k >= self.targets.len()
+    }
+
     pub(crate) fn next(&mut self, observed: &Observed) -> Action {
         let q = self
             .targets

@@ -10,8 +10,8 @@
 //! - [`perform`]: the scripted demonstrator; [`reproduction_plan`]: the nominal letter for an
 //!   oracle imitator.
 //! - [`score`]: [`gesture_error_percent`], a distance between shapes with amplitude, speed
-//!   and pacing free; [`segment_points`] and [`quantize`], the paper's N = 7, M = 5
-//!   discretisation for the HMMs.
+//!   and pacing free. The paper's N = 7, M = 5 discretisation for the HMMs belongs to the
+//!   paper's agent (`imitgym_agents::paper::discretise`).
 
 pub mod letters;
 mod perform;
@@ -28,10 +28,9 @@ pub use perform::{
 pub use plane::{DrawingPlane, LETTER_HEIGHT, PLANE_DROP, PLANE_FORWARD};
 pub use score::{
     ACTIVE_SPEED, DTW_BAND, EXTRA_MOTION_ALLOWANCE, GestureTerms, MAX_SEGMENTS, MIN_RELATIVE_RANGE,
-    MIN_SEGMENT_SAMPLES, QUANTIZATION_LEVELS, REST_SPEED, SCORE_POINTS, SEGMENT_POINTS,
-    SMOOTHING_HALF_WINDOW, TEMPLATE_ALIGNMENT_ROUNDS, active_span, gesture_error_percent,
-    gesture_template, gesture_terms, joint_speed, level_angle, motion_segments, quantize,
-    segment_points, shape, shape_error_percent, smooth,
+    MIN_SEGMENT_SAMPLES, REST_SPEED, SCORE_POINTS, SMOOTHING_HALF_WINDOW,
+    TEMPLATE_ALIGNMENT_ROUNDS, active_span, gesture_error_percent, gesture_template, gesture_terms,
+    joint_speed, motion_segments, shape, shape_error_percent, smooth,
 };
 pub use variation::{
     AMPLITUDE_SPREAD, GestureVariation, JOINT_NOISE_STD, MAX_AMPLITUDE, MAX_SPEED, MAX_WARP,

@@ -1,5 +1,5 @@
-//! Scoring a gesture reproduction, and the paper's discretisation of joint trajectories
-//! (Section 4.2.3: θ_{i,n} at N = 7 equal time intervals, M = 5 angles).
+//! Scoring a gesture reproduction. (The paper's discretisation of joint trajectories for its
+//! HMMs, Section 4.2.3, is the paper's agent's: `imitgym_agents::paper::discretise`.)
 //!
 //! # The score
 //!
@@ -41,22 +41,14 @@
 //!    the letter to be scored on its own, and must not draw anything else. No motion scores
 //!    100.
 //!
-//! The paper's own metric J₄ = Σₙ |θᵢₙ − θ′ᵢₙ| compares the N = 7 points at fixed times
+//! The paper's own metric J₄ = Σₙ |θᵢₙ − θ′ᵢₙ| compares the N + 1 points of N = 7 fixed intervals
 //! directly; the paper notes that this fixed segmentation distorts the trajectories (Section
 //! 5). The score keeps its normalisation in time and amplitude but aligns in time, so that the
 //! demonstrator's pacing, which is not the invariant, does not count as an error.
 
-use ndarray::{Array2, ArrayView1, ArrayView2};
+use ndarray::{Array2, ArrayView2};
 
 use imitgym_sim::JOINT_RATE_HZ;
-
-/// The paper's number of segmentation points per joint trajectory, N = 7 (Section 4.2.3 and
-/// Fig. 6).
-pub const SEGMENT_POINTS: usize = 7;
-
-/// The paper's number of observation symbols (quantised angles) per joint, M = 5 (Section
-/// 4.2.3 and Fig. 6).
-pub const QUANTIZATION_LEVELS: usize = 5;
 
 /// Joint speed (rad/s, norm over the joints of the smoothed velocity) above which a trajectory
 /// is moving. The letters' joint speeds peak at 0.5 (C) to 1.1 rad/s (B) at speed 1 (0.4 at
@@ -551,72 +543,9 @@ fn merge_segments(mut segments: Vec<(usize, usize)>, max: usize) -> Vec<(usize, 
     segments
 }
 
-/// The paper's segmentation points θ_{i,n} (Section 4.2.3): the T × J trajectory sampled at
-/// `n` equally spaced times from its first to its last sample, both included (so that a
-/// spline through them starts and ends where the trajectory does), by linear interpolation;
-/// shape `n × J`. `n = 1` gives the middle sample; an empty trajectory or `n = 0` gives an
-/// empty array. To segment only the drawing, pass `joints` cut to its [`active_span`].
-pub fn segment_points(joints: ArrayView2<f64>, n: usize) -> Array2<f64> {
-    let (t, j) = joints.dim();
-    if t == 0 || n == 0 {
-        return Array2::zeros((0, j));
-    }
-    Array2::from_shape_fn((n, j), |(k, c)| {
-        let x = if n == 1 {
-            (t - 1) as f64 / 2.0
-        } else {
-            (t - 1) as f64 * k as f64 / (n - 1) as f64
-        };
-        let i = (x.floor() as usize).min(t.saturating_sub(2));
-        let f = (x - i as f64).min(1.0);
-        if t == 1 {
-            joints[(0, c)]
-        } else {
-            (1.0 - f) * joints[(i, c)] + f * joints[(i + 1, c)]
-        }
-    })
-}
-
-/// The paper's M symbols (Section 4.2.3, "mapped into a set of M angles"): each angle goes to
-/// the nearest of `m` levels evenly spaced from `lo` to `hi`, both included (level `k` is
-/// [`level_angle`]`(k, ..)`), so that the extreme demonstrated angles are reproducible
-/// exactly. Angles outside `[lo, hi]` go to the end levels, NaN to level 0; a range that is
-/// empty or not finite (`!(hi > lo)`) puts every angle in the middle level `(m - 1) / 2`.
-/// `m = 0` gives no symbols (an empty vector).
-pub fn quantize(angles: ArrayView1<f64>, m: usize, lo: f64, hi: f64) -> Vec<usize> {
-    if m == 0 {
-        return Vec::new();
-    }
-    let top = (m - 1) as f64;
-    let usable = hi > lo && lo.is_finite() && hi.is_finite();
-    angles
-        .iter()
-        .map(|&a| {
-            if !usable {
-                (m - 1) / 2
-            } else {
-                // `as` saturates: NaN becomes 0.
-                (((a - lo) / (hi - lo) * top).round().clamp(0.0, top)) as usize
-            }
-        })
-        .collect()
-}
-
-/// The angle of symbol `symbol` of [`quantize`] with `m` levels on `[lo, hi]`: `lo + symbol ·
-/// (hi − lo) / (m − 1)`, the midpoint `(lo + hi) / 2` when `m == 1` (or the range is empty),
-/// clamped to the last level for a symbol beyond it.
-pub fn level_angle(symbol: usize, m: usize, lo: f64, hi: f64) -> f64 {
-    if m <= 1 || hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
-        return 0.5 * (lo + hi);
-    }
-    let k = symbol.min(m - 1) as f64;
-    lo + k * (hi - lo) / (m - 1) as f64
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ndarray::{Array1, array};
 
     fn sine(t: usize, amp: f64, periods: f64) -> Array2<f64> {
         Array2::from_shape_fn((t, 2), |(i, c)| {
@@ -657,41 +586,6 @@ mod tests {
         assert_eq!(gesture_error_percent(&[], demo.view()), 100.0);
         let empty = Array2::<f64>::zeros((0, 2));
         assert_eq!(gesture_error_percent(&[demo.view()], empty.view()), 100.0);
-    }
-
-    #[test]
-    fn segment_points_include_both_ends() {
-        let x = Array2::from_shape_fn((61, 1), |(i, _)| i as f64);
-        let p = segment_points(x.view(), 7);
-        assert_eq!(
-            p.column(0).to_vec(),
-            vec![0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0]
-        );
-        assert_eq!(segment_points(x.view(), 1)[(0, 0)], 30.0);
-        assert_eq!(segment_points(x.view(), 0).nrows(), 0);
-        let one = array![[2.0, 3.0]];
-        assert_eq!(
-            segment_points(one.view(), 3),
-            array![[2.0, 3.0], [2.0, 3.0], [2.0, 3.0]]
-        );
-    }
-
-    #[test]
-    fn quantize_maps_to_nearest_level() {
-        let a = Array1::from(vec![-1.0, 0.0, 0.1, 0.24, 0.26, 1.0, 2.0, f64::NAN]);
-        let s = quantize(a.view(), 5, 0.0, 1.0);
-        assert_eq!(s, vec![0, 0, 0, 1, 1, 4, 4, 0]);
-        assert_eq!(quantize(a.view(), 5, 1.0, 1.0), vec![2; 8]);
-        assert!(quantize(a.view(), 0, 0.0, 1.0).is_empty());
-        for k in 0..5 {
-            let angle = level_angle(k, 5, -0.5, 1.5);
-            assert_eq!(
-                quantize(Array1::from(vec![angle]).view(), 5, -0.5, 1.5),
-                vec![k]
-            );
-        }
-        assert_eq!(level_angle(9, 5, 0.0, 1.0), 1.0);
-        assert_eq!(level_angle(0, 1, 0.0, 1.0), 0.5);
     }
 
     #[test]

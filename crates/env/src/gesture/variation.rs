@@ -21,8 +21,8 @@ pub const SPEED_SPREAD: f64 = 0.20;
 /// 0.2/π ≈ 6 % of the letter's duration at mid-letter, and 20 % faster or slower than
 /// nominal at its start and end, the kind of uneven pacing a person has. The score's time
 /// alignment absorbs it (`tests/gesture.rs::varied_performances_agree`); the paper's fixed
-/// segmentation in time ([`segment_points`](super::segment_points)) does not, which is what
-/// an HMM imitator has to cope with.
+/// segmentation in time (`imitgym_agents::paper::discretise::segment_points`) does not, which
+/// is what an HMM imitator has to cope with.
 pub const WARP_SPREAD: f64 = 0.2;
 
 /// Standard deviation of the joint sensor noise added to every recorded angle (rad), 3 mrad

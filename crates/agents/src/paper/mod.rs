@@ -1,0 +1,318 @@
+//! The paper's agent: the imitator of Billard et al. (2004), Sections 2, 4 and 5, as an
+//! unprivileged [`Agent`]: it sees the observed demonstrations only, discovers what to imitate
+//! and reproduces only that.
+//!
+//! | part | paper | here |
+//! | --- | --- | --- |
+//! | observation process | Section 4.1, eq. 5–8 | [`strategy::determine`] (with P(s12), P(s4) and the tie rules) |
+//! | weights | eq. 2–3, Section 4.2.2 | [`strategy::weights`] |
+//! | metric J | eq. 1, Section 4.2 | [`metric`], on D and the reproduction's D′ |
+//! | levels 1–3 | Sections 4.2.1–4.2.2 | [`manipulation`]: target object, three target points, hand |
+//! | level 4 | Sections 4.2.3, 5 | [`gesture`]: N = 7, M = 5 HMMs, threshold −0.3, spline |
+//! | discretisation | Section 4.2.3, Fig. 6 | [`discretise`] |
+//!
+//! The letters' models come from a training session of its own before any episode, as in the
+//! paper (four labelled performances of each letter, [`gesture::train_letters`], drawn from
+//! [`LETTER_TRAINING_SEED`]), shared by every episode of an agent factory. An episode's five
+//! demonstrations are unlabelled: they are recognised against those models.
+
+pub mod discretise;
+pub mod gesture;
+pub mod manipulation;
+pub mod metric;
+pub mod strategy;
+
+use std::collections::BTreeMap;
+
+use imitgym_env::gesture::{APPROACH_TIME, GESTURE_JOINT_INDICES, Letter, SETTLE_TIME};
+use imitgym_env::{
+    Action, Agent, AgentError, Demonstrator, Direction, Discovery, EpisodeKind, Invariant,
+    Observation, Observed, ObservedDemonstration, Recognition, Reproduction, StrategyKind,
+};
+use imitgym_sim::{Hand, Scene};
+use ndarray::{Array2, Axis};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::reference::TargetStream;
+use gesture::{Encoded, GestureConfig, GestureModels, LetterModels, encode, letter_label};
+use manipulation::PushQueue;
+use strategy::Determination;
+
+/// Performances of each letter in the training session: the paper's "each gesture was
+/// presented four times".
+pub const TRAINING_PER_LETTER: usize = 4;
+
+/// The seed of the letters' training session: the agent's own, unrelated to any episode's.
+pub const LETTER_TRAINING_SEED: u64 = 0x1E77_E250_2004;
+
+/// The seed of the agent's own choices (the target object drawn from P(X'_O)) in trial `k`
+/// is this plus `k`.
+pub const PAPER_AGENT_SEED: u64 = 0xB111_A2D0_0004;
+
+/// How the paper's agent is set up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PaperConfig {
+    /// Level 4's N, M and threshold.
+    pub gesture: GestureConfig,
+    /// Seed of its own random choices.
+    pub seed: u64,
+}
+
+impl Default for PaperConfig {
+    fn default() -> Self {
+        PaperConfig {
+            gesture: GestureConfig::default(),
+            seed: PAPER_AGENT_SEED,
+        }
+    }
+}
+
+/// The paper's imitator (see the [module docs](self)).
+pub struct PaperAgent {
+    demonstrator: Demonstrator,
+    letters: LetterModels,
+    config: PaperConfig,
+    rng: ChaCha8Rng,
+    observed: Option<Observed>,
+    determination: Option<Determination>,
+    queue: Option<PushQueue>,
+    stream: TargetStream,
+    recognised: Option<Recognition>,
+    encoded: Vec<Encoded>,
+    metric: BTreeMap<String, f64>,
+}
+
+impl std::fmt::Debug for PaperAgent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PaperAgent")
+            .field("config", &self.config)
+            .field("determination", &self.determination)
+            .field("recognised", &self.recognised)
+            .finish()
+    }
+}
+
+impl PaperAgent {
+    /// An agent with the robot's own kinematics (`scene`'s), the letters' models `letters`
+    /// (trained with the same [`GestureConfig`]), and `config`.
+    pub fn new(
+        scene: &Scene,
+        letters: LetterModels,
+        config: PaperConfig,
+    ) -> Result<Self, AgentError> {
+        config.gesture.validate()?;
+        Ok(PaperAgent {
+            demonstrator: Demonstrator::new(scene)?,
+            letters,
+            rng: ChaCha8Rng::seed_from_u64(config.seed),
+            config,
+            observed: None,
+            determination: None,
+            queue: None,
+            stream: TargetStream::default(),
+            recognised: None,
+            encoded: Vec::new(),
+            metric: BTreeMap::new(),
+        })
+    }
+
+    /// What the observation process found in the current episode.
+    pub fn determination(&self) -> Option<&Determination> {
+        self.determination.as_ref()
+    }
+
+    /// Recognises the episode's gesture and plans its reproduction.
+    fn observe_gesture(
+        &mut self,
+        observed: &Observed,
+        first: &Observation,
+    ) -> Result<(), AgentError> {
+        let cfg = self.config.gesture;
+        let mut encoded = Vec::new();
+        for (k, d) in observed.demonstrations.iter().enumerate() {
+            if let ObservedDemonstration::Gesture { time, joints } = d {
+                encoded.push(encode(
+                    &format!("demonstration {}", k + 1),
+                    time.view(),
+                    joints.view(),
+                    &cfg,
+                )?);
+            }
+        }
+        // Each demonstration recognised on its own; the episode's gesture is the outcome most
+        // of them had (a new gesture counts as one outcome), equal counts going to the larger
+        // mean score (a new gesture's being the threshold).
+        let library = self.letters.get()?;
+        let mut votes: Vec<(Option<String>, usize, f64)> = Vec::new();
+        for e in &encoded {
+            let r = library.recognise(e, cfg.threshold)?;
+            let score = r
+                .label
+                .as_ref()
+                .and_then(|l| r.scores.iter().find(|(m, _)| m == l))
+                .map_or(cfg.threshold, |(_, s)| *s);
+            match votes.iter_mut().find(|(l, _, _)| *l == r.label) {
+                Some(v) => {
+                    v.1 += 1;
+                    v.2 += score;
+                }
+                None => votes.push((r.label, 1, score)),
+            }
+        }
+        let winner = votes
+            .iter()
+            .max_by(|a, b| {
+                a.1.cmp(&b.1)
+                    .then((a.2 / a.1 as f64).total_cmp(&(b.2 / b.1 as f64)))
+            })
+            .and_then(|v| v.0.clone());
+        let new_models;
+        let models: &GestureModels = match winner.as_deref().and_then(|l| library.get(l)) {
+            Some(m) => {
+                self.recognised = Letter::ALL
+                    .into_iter()
+                    .find(|&l| letter_label(l) == m.label)
+                    .map(Recognition::Letter);
+                m
+            }
+            None => {
+                // No model passed: a new set of models, from this episode's demonstrations.
+                self.recognised = Some(Recognition::New);
+                new_models = GestureModels::train("new", &encoded, &cfg)?;
+                &new_models
+            }
+        };
+        // Amplitude and speed: the demonstrations' mean range and duration.
+        let n = encoded.len().max(1) as f64;
+        let channels = GESTURE_JOINT_INDICES.len();
+        let range: Vec<[f64; 2]> = (0..channels)
+            .map(|c| {
+                let lo = encoded.iter().map(|e| e.range[c][0]).sum::<f64>() / n;
+                let hi = encoded.iter().map(|e| e.range[c][1]).sum::<f64>() / n;
+                [lo, hi]
+            })
+            .collect();
+        let duration = encoded.iter().map(|e| e.duration).sum::<f64>() / n;
+        let points = models.reproduce(&range)?;
+        let traj = gesture::drawing_trajectory(
+            &first.joint_pos,
+            points.view(),
+            duration,
+            APPROACH_TIME,
+            SETTLE_TIME,
+        )?;
+        let dt = observed.dt;
+        let steps = (traj.duration() / dt).ceil() as usize;
+        self.stream =
+            TargetStream::new((1..=steps).map(|k| traj.sample(k as f64 * dt).0).collect());
+        self.encoded = encoded;
+        Ok(())
+    }
+}
+
+impl Agent for PaperAgent {
+    fn observe(&mut self, observed: &Observed, first: &Observation) -> Result<(), AgentError> {
+        self.observed = Some(observed.clone());
+        self.metric.clear();
+        self.recognised = None;
+        self.encoded.clear();
+        self.queue = None;
+        self.stream = TargetStream::default();
+        let determination = strategy::determine(observed);
+        self.determination = Some(determination.clone());
+        if observed.kind == EpisodeKind::Gesture {
+            return self.observe_gesture(observed, first);
+        }
+        // Plans depend on this episode only, not on the ones before; pushes aim against the
+        // drift the demonstrations showed.
+        self.demonstrator.forget();
+        for (h, row) in manipulation::observed_drift(observed).iter().enumerate() {
+            for (d, drift) in row.iter().enumerate() {
+                if let Some(drift) = drift {
+                    self.demonstrator
+                        .set_aim(Hand::BOTH[h], Direction::ALL[d], -drift);
+                }
+            }
+        }
+        let mut queue = PushQueue::new(&determination, observed, &mut self.rng);
+        if let Some(p) = queue.next(&mut self.demonstrator, observed, first)? {
+            self.stream = TargetStream::new(p.targets);
+        }
+        self.queue = Some(queue);
+        Ok(())
+    }
+
+    fn act(&mut self, observation: &Observation) -> Result<Action, AgentError> {
+        let observed = self.observed.as_ref().ok_or("act called before observe")?;
+        // Back at rest after a push: plan the next one (s12, or s21 when the path fell
+        // short) from where the boxes are now.
+        if self.stream.finished()
+            && let Some(queue) = self.queue.as_mut()
+            && !queue.is_done()
+            && let Some(p) = queue.next(&mut self.demonstrator, observed, observation)?
+        {
+            self.stream = TargetStream::new(p.targets);
+        }
+        Ok(self.stream.next(observed))
+    }
+
+    fn finish(&mut self, reproduction: &Reproduction) -> Result<(), AgentError> {
+        let (Some(observed), Some(det)) = (&self.observed, &self.determination) else {
+            return Ok(());
+        };
+        let weights = strategy::weights(&det.probabilities);
+        self.metric = match observed.kind {
+            EpisodeKind::Manipulation => {
+                let demos: Vec<_> = observed
+                    .demonstrations
+                    .iter()
+                    .filter_map(|d| d.recording().map(|r| (r, d.events())))
+                    .collect();
+                let j = metric::manipulation_metric(
+                    &demos,
+                    &reproduction.recording,
+                    &reproduction.events,
+                );
+                metric::metric_map(j, None, &weights)
+            }
+            EpisodeKind::Gesture => {
+                let rec = &reproduction.recording;
+                let joints: Array2<f64> = rec.joint_pos.select(Axis(1), &GESTURE_JOINT_INDICES);
+                let j4 = encode(
+                    "reproduction",
+                    rec.joint_time.view(),
+                    joints.view(),
+                    &self.config.gesture,
+                )
+                .ok()
+                .map(|e| {
+                    let shown: Vec<_> = self.encoded.iter().map(|d| d.points.view()).collect();
+                    metric::joint_metric(&shown, e.points.view())
+                });
+                metric::metric_map(None, j4, &weights)
+            }
+        };
+        Ok(())
+    }
+
+    fn report(&self) -> Option<Discovery> {
+        let det = self.determination.as_ref()?;
+        let invariant = match det.strategy? {
+            StrategyKind::S4 => match self.recognised? {
+                Recognition::Letter(l) => Some(Invariant::Letter(l)),
+                Recognition::New => None,
+            },
+            _ => det.invariant,
+        };
+        Some(Discovery {
+            strategy: det.strategy,
+            invariant,
+            recognised: self.recognised,
+            probabilities: Some(det.probabilities),
+            weights: strategy::weights(&det.probabilities),
+            metric: self.metric.clone(),
+            tied: det.tied.clone(),
+        })
+    }
+}
