@@ -3,6 +3,7 @@
 mod bench;
 mod demo;
 mod demonstrate;
+mod discover;
 mod render;
 
 use std::path::PathBuf;
@@ -64,6 +65,17 @@ enum Cmd {
         #[arg(long, default_value = "demos.npz")]
         out: PathBuf,
     },
+    /// The paper's observation process alone on demonstrations in a .npz (from `imitgym
+    /// demonstrate` or in its format): event counts, P(s) per strategy, weights, the strategy.
+    Discover {
+        /// The .npz with `demo0_events`, `demo1_events`, ... (8 columns: start, end, box,
+        /// direction 1..8, hand 0 right / 1 left, closer 0/1, dx, dy).
+        #[arg(long)]
+        demos: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Benchmarks, printed as one JSON object.
     Bench {
         /// What to measure.
@@ -120,6 +132,7 @@ fn main() -> ExitCode {
         } => render::run(&camera, width, height, &out, scene.as_deref()),
         Cmd::Demo { out, task, seed } => demo::run(&out, &task, seed),
         Cmd::Demonstrate { task, seed, out } => demonstrate::run(&task, seed, &out),
+        Cmd::Discover { demos, json } => discover::run(&demos, json),
         Cmd::Bench {
             what,
             json,

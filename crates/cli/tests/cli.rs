@@ -112,3 +112,63 @@ fn bench_agents_prints_the_report_json() {
         "{err}"
     );
 }
+
+#[test]
+fn discover_finds_the_strategy_of_demonstrate_and_names_what_is_wrong_with_bad_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let npz = dir.path().join("demos.npz");
+    let st = imitgym()
+        .args(["demonstrate", "--task", "box-goal", "--seed", "3", "--out"])
+        .arg(&npz)
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let out = imitgym()
+        .args(["discover", "--json", "--demos"])
+        .arg(&npz)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["demonstrations"], 5);
+    assert_eq!(v["strategy"], "s11", "{v}");
+    assert_eq!(v["probabilities"]["s11"], 1.0);
+    assert!(v["probabilities"]["s21"].as_f64().unwrap() < 1.0);
+    // The words, without Rust debug output.
+    let words = imitgym()
+        .args(["discover", "--demos"])
+        .arg(&npz)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&words.stdout);
+    assert!(text.contains("strategy s11: move the"), "{text}");
+    assert!(!text.contains("Box("), "{text}");
+    // A file without events, and one that is not a .npz: errors that say so.
+    let empty = dir.path().join("empty.npz");
+    {
+        let mut w = ndarray_npy::NpzWriter::new(std::fs::File::create(&empty).unwrap());
+        w.add_array("other", &ndarray::arr1(&[1.0f64])).unwrap();
+        w.finish().unwrap();
+    }
+    let bad = imitgym()
+        .args(["discover", "--demos"])
+        .arg(&empty)
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("demo0_events") && err.contains("other"), "{err}");
+    let text_file = dir.path().join("not.npz");
+    std::fs::write(&text_file, "hello").unwrap();
+    let bad = imitgym()
+        .args(["discover", "--demos"])
+        .arg(&text_file)
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("not a .npz"),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+}
