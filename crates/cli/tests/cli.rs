@@ -122,13 +122,21 @@ fn discover_finds_the_strategy_of_demonstrate_and_names_what_is_wrong_with_bad_f
         .arg(&npz)
         .output()
         .unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
     let out = imitgym()
         .args(["discover", "--json", "--demos"])
         .arg(&npz)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["demonstrations"], 5);
     assert_eq!(v["strategy"], "s11", "{v}");
@@ -157,7 +165,10 @@ fn discover_finds_the_strategy_of_demonstrate_and_names_what_is_wrong_with_bad_f
         .unwrap();
     assert!(!bad.status.success());
     let err = String::from_utf8_lossy(&bad.stderr);
-    assert!(err.contains("demo0_events") && err.contains("other"), "{err}");
+    assert!(
+        err.contains("demo0_events") && err.contains("other"),
+        "{err}"
+    );
     let text_file = dir.path().join("not.npz");
     std::fs::write(&text_file, "hello").unwrap();
     let bad = imitgym()
