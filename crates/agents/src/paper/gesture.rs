@@ -3,7 +3,7 @@
 //! reproduced from the models' most likely sequences through a third-order spline.
 //!
 //! - **Encoding** ([`encode`]): the demonstration's drawing (its
-//!   [`active_span`](imitgym_env::gesture::active_span): from the first motion to the last) is
+//!   [`active_span`]: from the first motion to the last) is
 //!   normalised in time by cutting it into N intervals of equal length, and in amplitude by
 //!   mapping each joint's N + 1 points ([`segment_points`]) onto M angles evenly spaced between
 //!   that joint's extremes in the drawing ([`quantize`]). A joint that moves less than
