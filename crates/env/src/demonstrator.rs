@@ -753,8 +753,7 @@ impl Demonstrator {
         if dx.hypot(dy) < 2.0 * crate::events::MIN_HIT_DISPLACEMENT {
             return Ok(());
         }
-        let u = d.unit();
-        let drift = (u[0] * dy - u[1] * dx).atan2(u[0] * dx + u[1] * dy);
+        let drift = d.deviation(dx, dy);
         let aim = &mut self.aim[hand.index()][d.index()];
         *aim = (*aim - AIM_GAIN * drift).clamp(-MAX_AIM, MAX_AIM);
         Ok(())
@@ -788,8 +787,7 @@ impl Demonstrator {
     ) -> Result<bool, EnvError> {
         let p1 = sim.box_pose(b)?.pos;
         let (dx, dy) = (p1[0] - before[b][0], p1[1] - before[b][1]);
-        let u = d.unit();
-        let off = (u[0] * dy - u[1] * dx).atan2(u[0] * dx + u[1] * dy).abs();
+        let off = d.deviation(dx, dy).abs();
         Ok(dx.hypot(dy) >= 2.0 * crate::events::MIN_HIT_DISPLACEMENT
             && off <= std::f64::consts::FRAC_PI_8 - DIRECTION_MARGIN
             && !Self::other_box_moved(sim, before, b)?)

@@ -44,6 +44,13 @@ impl Direction {
         f64::from(self.0) * std::f64::consts::FRAC_PI_4
     }
 
+    /// The signed angle (rad, counter-clockwise, in [−π, π]) from this direction to the planar
+    /// displacement (dx, dy): how far a push in this direction drifted.
+    pub fn deviation(self, dx: f64, dy: f64) -> f64 {
+        let u = self.unit();
+        (u[0] * dy - u[1] * dx).atan2(u[0] * dx + u[1] * dy)
+    }
+
     /// The nearest compass direction of a planar displacement, `None` for a zero vector.
     pub fn of(dx: f64, dy: f64) -> Option<Self> {
         if !(dx.is_finite() && dy.is_finite()) || (dx == 0.0 && dy == 0.0) {
