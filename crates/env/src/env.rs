@@ -24,7 +24,9 @@ use crate::observed::{
     DemonstrationTruth, EpisodeKind, GroundTruth, Observed, ObservedDemonstration,
     denormalize_joint_position, normalize_joint_position,
 };
-use crate::relocation::{RESERVED_LAYOUT_ATTEMPTS, relocated_layout, reserved_layout};
+use crate::relocation::{
+    DEMONSTRATION_ATTEMPTS, RESERVED_LAYOUT_ATTEMPTS, relocated_layout, reserved_layout,
+};
 use crate::score::{Score, score_manipulation};
 use crate::spaces::{
     Action, ActionMode, BoxSpace, DictSpace, HAND_TARGET_HIGH, HAND_TARGET_LOW, Observation,
@@ -128,12 +130,13 @@ struct HandIk {
 /// The demonstrations of one seed, kept so that resetting with it again skips the demonstrator.
 struct Demonstrated {
     invariant: Invariant,
-    /// The reproduction layout the demonstrations kept clear of (manipulation only).
-    reserved: Option<BoxLayout>,
     observed: Arc<[ObservedDemonstration]>,
     truth: Arc<[DemonstrationTruth]>,
     /// The RNG as the demonstrator left it, so that what follows is the same.
     rng: ChaCha8Rng,
+    /// The relocated reproduction layout of these demonstrations (drawn with a copy of `rng`,
+    /// so a reset draws the same) and whether it is the reserved one.
+    relocated: (BoxLayout, bool),
 }
 
 /// The state of the episode under way.
@@ -314,7 +317,7 @@ impl Env {
             let invariant = Invariant::draw(self.spec.strategy, &mut rng);
             let dt = self.sim.control_dt();
             let mut attempt = 0;
-            let (reserved, demos) = loop {
+            let (observed, truth, relocated) = loop {
                 attempt += 1;
                 // After RESERVED_LAYOUT_ATTEMPTS, demonstrations with nothing reserved (the
                 // relocated layout is then drawn around them afterwards, if it can be).
@@ -346,12 +349,38 @@ impl Env {
                         &mut rng,
                     ),
                 };
-                match demos {
-                    Ok(d) => break (reserved, d),
+                let demos = match demos {
+                    Ok(d) => d,
                     // Demonstrations that found no way around this reserved layout: a new
                     // reserved layout, and new demonstrations around it.
                     Err(EnvError::Demonstrator { .. }) if reserved.is_some() => continue,
                     Err(e) => return Err(e.in_episode(&self.spec.id, seed)),
+                };
+                // The relocated layout belongs to the demonstrations: demonstrations around
+                // which none can be drawn are drawn again, so that every reset can relocate.
+                let (observed, truth): (Vec<_>, Vec<_>) =
+                    demos.into_iter().map(|d| d.split()).unzip();
+                let (layout, kept) = relocated_layout(
+                    &mut rng.clone(),
+                    reserved.as_ref(),
+                    &truth,
+                    &observed,
+                    &self.scene,
+                    &mut self.demonstrator,
+                )
+                .map_err(|e| e.in_episode(&self.spec.id, seed))?;
+                match layout {
+                    Some(layout) => break (observed, truth, (layout, kept)),
+                    None if attempt < DEMONSTRATION_ATTEMPTS => continue,
+                    None => {
+                        return Err(EnvError::demonstrator(format!(
+                            "no relocated reproduction layout clear of the demonstrations' \
+                             strokes and arms in {} draws, after {attempt} sets of \
+                             demonstrations",
+                            crate::layout::RELOCATION_DRAWS
+                        ))
+                        .in_episode(&self.spec.id, seed));
+                    }
                 }
             };
             let drawn = if matches!(invariant, Invariant::Letter(_)) {
@@ -360,7 +389,6 @@ impl Env {
                 attempt.min(RESERVED_LAYOUT_ATTEMPTS)
             };
             self.demonstrator.note_reserved_layouts(drawn);
-            let (observed, truth): (Vec<_>, Vec<_>) = demos.into_iter().map(|d| d.split()).unzip();
             if self.cache.len() >= DEMONSTRATION_CACHE {
                 self.cache.clear();
             }
@@ -368,10 +396,10 @@ impl Env {
                 seed,
                 Demonstrated {
                     invariant,
-                    reserved,
                     observed: observed.into(),
                     truth: truth.into(),
                     rng,
+                    relocated,
                 },
             );
         }
@@ -389,9 +417,9 @@ impl Env {
         let seed = seed.unwrap_or_else(|| self.seed_source.random());
         let jitter = self.spec.layout.jitter_m;
         let demonstrated = self.demonstrations(seed)?;
-        let (invariant, reserved, observed_demos, truth_demos) = (
+        let (invariant, relocated, observed_demos, truth_demos) = (
             demonstrated.invariant,
-            demonstrated.reserved.clone(),
+            demonstrated.relocated.clone(),
             Arc::clone(&demonstrated.observed),
             Arc::clone(&demonstrated.truth),
         );
@@ -404,23 +432,9 @@ impl Env {
             ReproductionLayout::Jittered => first.rejittered(&mut rng, jitter),
             ReproductionLayout::Shuffled => BoxLayout::shuffled(&mut rng, jitter),
             ReproductionLayout::Relocated => {
-                let (layout, kept) = relocated_layout(
-                    &mut rng,
-                    reserved.as_ref(),
-                    &truth_demos,
-                    &observed_demos,
-                    &self.scene,
-                    &mut self.demonstrator,
-                )?;
+                let (layout, kept) = relocated;
                 redrawn = !matches!(invariant, Invariant::Letter(_)) && !kept;
-                layout.ok_or_else(|| {
-                    EnvError::demonstrator(format!(
-                        "no relocated reproduction layout clear of the demonstrations' strokes \
-                         and arms in {} draws",
-                        crate::layout::RELOCATION_DRAWS
-                    ))
-                    .in_episode(&self.spec.id, seed)
-                })?
+                layout
             }
         };
         self.sim.reset();

@@ -33,7 +33,7 @@ pub use layout::BoxLayout;
 pub use observed::{
     DemonstrationTruth, EpisodeKind, GestureTruth, GroundTruth, Observed, ObservedDemonstration,
 };
-pub use relocation::{RESERVED_LAYOUT_ATTEMPTS, RESERVED_ROOM};
+pub use relocation::{DEMONSTRATION_ATTEMPTS, RESERVED_LAYOUT_ATTEMPTS, RESERVED_ROOM};
 pub use score::Score;
 pub use spaces::{Action, ActionMode, BoxSpace, DictSpace, Observation};
 pub use task::{ReproductionLayout, StrategyKind, TaskSpec};

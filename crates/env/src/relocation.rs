@@ -24,6 +24,13 @@ use crate::observed::{DemonstrationTruth, ObservedDemonstration};
 /// relocated layout (`make test-50`, crates/agents/README.md). The count per reset is in
 /// [`crate::DemonstratorProfile::reserved_layouts`].
 pub const RESERVED_LAYOUT_ATTEMPTS: usize = 3;
+/// Sets of demonstrations a manipulation episode may draw before it gives up: the
+/// [`RESERVED_LAYOUT_ATTEMPTS`] around reserved layouts, then sets with nothing reserved until
+/// one admits a relocated layout ([`BoxLayout::relocated`]). Demonstrations around which no
+/// relocated layout can be drawn are drawn again rather than failing the episode: box-direction
+/// seed 9794683763323524576 (`make test-50`) fell back past its reserved layouts and its first
+/// unreserved set left no relocated layout in [`crate::layout::RELOCATION_DRAWS`] draws.
+pub const DEMONSTRATION_ATTEMPTS: usize = RESERVED_LAYOUT_ATTEMPTS + 3;
 /// Boxes of a reserved reproduction layout that must have room to be pushed in each of the
 /// eight directions ([`Demonstrator::push_is_clear`]): two, so that a reproduction does not
 /// hang on one push of one box by the one hand that reaches it (box-direction seed 0, d6: with

@@ -106,14 +106,15 @@ pub enum ReproductionLayout {
     /// The default: the boxes where no demonstration's hand or arm went. A layout is reserved
     /// before the demonstrations are drawn ([`crate::layout::BoxLayout::reserved`], in
     /// [`crate::layout::RESERVED_REGIONS`], beyond the slots), the demonstrator keeps every
-    /// stroke and arm clear of it, and at reset it is checked on what was recorded: every box
+    /// stroke and arm clear of it, and once the demonstrations are made it is checked on what was recorded: every box
     /// [`crate::layout::RELOCATION_CLEARANCE`] from every stroke and
     /// [`crate::layout::RELOCATION_ARM_CLEARANCE`] from the arms' geoms at every recorded
     /// posture (`imitgym_sim::Clearance::sweep`), so that a copied motion passes every box.
     /// When the demonstrations could not be made around a reserved layout
     /// ([`crate::RESERVED_LAYOUT_ATTEMPTS`]), or it is not clear of them, a layout clear of
     /// what was recorded is drawn instead ([`crate::layout::BoxLayout::relocated`]), and
-    /// `GroundTruth::reproduction_layout_redrawn` says so.
+    /// `GroundTruth::reproduction_layout_redrawn` says so; demonstrations around which none can
+    /// be drawn are drawn again ([`crate::DEMONSTRATION_ATTEMPTS`]).
     #[default]
     Relocated,
 }
