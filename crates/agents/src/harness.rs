@@ -67,12 +67,15 @@ pub struct AgentSummary {
     pub demonstrator_failures: usize,
     /// Episodes in which the agent failed (error, bad action, panic): scored 100 %.
     pub agent_failures: usize,
+    /// Scored episodes in which at least one action was clipped into the action space
+    /// ([`EpisodeRecord::clipped_steps`]).
+    pub clipped_episodes: usize,
     /// Every episode, in trial order.
     pub episodes: Vec<EpisodeRecord>,
 }
 
 impl AgentSummary {
-    fn of(privileged: bool, episodes: Vec<EpisodeRecord>) -> Self {
+    pub(crate) fn of(privileged: bool, episodes: Vec<EpisodeRecord>) -> Self {
         let scored: Vec<&EpisodeRecord> = episodes
             .iter()
             .filter(|e| !matches!(e.failure, Some(Failure::Demonstrator(_))))
@@ -92,6 +95,7 @@ impl AgentSummary {
                 .iter()
                 .filter(|e| matches!(e.failure, Some(Failure::Agent(_))))
                 .count(),
+            clipped_episodes: scored.iter().filter(|e| e.clipped_steps > 0).count(),
             episodes,
         }
     }
@@ -136,23 +140,32 @@ impl Report {
 
     /// Writes the JSON to `path` through a temporary file and a rename.
     pub fn write_json(&self, path: &Path) -> Result<(), HarnessError> {
-        let err = |e: &dyn std::fmt::Display| HarnessError::Write {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        };
-        let name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-        let result = std::fs::write(&tmp, self.to_json())
-            .and_then(|()| std::fs::File::open(&tmp)?.sync_all())
-            .and_then(|()| std::fs::rename(&tmp, path));
-        result.map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            err(&e)
-        })
+        write_atomically(path, &self.to_json())
     }
+}
+
+/// Writes `contents` to `path` through a temporary file beside it and a rename, so that a
+/// reader never sees a half-written file and an earlier one survives a failed write.
+///
+/// # Errors
+/// [`HarnessError::Write`] naming the file (the temporary file is removed).
+pub fn write_atomically(path: &Path, contents: &str) -> Result<(), HarnessError> {
+    let err = |e: &dyn std::fmt::Display| HarnessError::Write {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let result = std::fs::write(&tmp, contents)
+        .and_then(|()| std::fs::File::open(&tmp)?.sync_all())
+        .and_then(|()| std::fs::rename(&tmp, path));
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        err(&e)
+    })
 }
 
 /// Runs every agent on every task for `options.trials` seeded episodes and gathers a [`Report`].

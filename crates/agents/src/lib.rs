@@ -6,10 +6,14 @@ pub mod paper;
 pub mod reference;
 mod registry;
 mod runner;
+pub mod table1;
 
 pub use error::HarnessError;
-pub use harness::{AgentSummary, BenchmarkOptions, Report, TaskReport, benchmark, episode_seed};
+pub use harness::{
+    AgentSummary, BenchmarkOptions, Report, TaskReport, benchmark, episode_seed, write_atomically,
+};
 pub use registry::{
     AgentContext, AgentFactory, AgentSpec, RANDOM_AGENT_SEED, REFERENCE_AGENTS, reference_agent,
 };
 pub use runner::{AnyAgent, EpisodeRecord, Failure, run_episode};
+pub use table1::{PAPER_TABLE_1, Table1, table1_agents};

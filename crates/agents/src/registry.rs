@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use imitgym_env::AgentError;
-use imitgym_sim::Scene;
+use imitgym_sim::{IkMethod, Scene};
 
 use crate::HarnessError;
 use crate::paper::gesture::{AngleMapping, GestureConfig, LetterModels};
@@ -65,7 +65,9 @@ pub const REFERENCE_AGENTS: [&str; 5] = ["oracle", "replay", "modal-copy", "rand
 pub const RANDOM_AGENT_SEED: u64 = 0x05EE_D0FA_6E47;
 
 /// An agent by name: `paper` (the paper's agent, [`PaperAgent`]; `paper-n<N>-m<M>` with
-/// another level-4 discretisation) or a reference agent (see [`REFERENCE_AGENTS`]).
+/// another level-4 discretisation, a `-symbols` suffix for the paper's symbol-to-angle
+/// mapping, a `-pinv` suffix for the paper's pseudo-inverse IK) or a reference agent (see
+/// [`REFERENCE_AGENTS`]).
 pub fn reference_agent(name: &str) -> Result<AgentSpec, HarnessError> {
     let replay_index = match name {
         "replay" => Some(0),
@@ -75,8 +77,8 @@ pub fn reference_agent(name: &str) -> Result<AgentSpec, HarnessError> {
             .filter(|k| *k >= 1)
             .map(|k| k - 1),
     };
-    if let Some(gesture) = paper_config(name)? {
-        return Ok(paper_agent(name, gesture));
+    if let Some((gesture, ik)) = paper_config(name)? {
+        return Ok(paper_agent(name, gesture, ik));
     }
     if let Some(k) = replay_index {
         return Ok(AgentSpec::new(name, move |_| {
@@ -112,17 +114,25 @@ pub fn reference_agent(name: &str) -> Result<AgentSpec, HarnessError> {
 
 /// The level-4 configuration of a paper's agent name: `paper` (the paper's N = 7, M = 5), or
 /// `paper-n<N>-m<M>` for another N (intervals) and M (symbols), each with a `-symbols` suffix
-/// for [`AngleMapping::Symbols`]; `None` for another agent.
-fn paper_config(name: &str) -> Result<Option<GestureConfig>, HarnessError> {
-    let (base, mapping) = match name.strip_suffix("-symbols") {
+/// for [`AngleMapping::Symbols`], and the IK (a `-pinv` suffix, last, for the pseudo-inverse);
+/// `None` for another agent.
+fn paper_config(name: &str) -> Result<Option<(GestureConfig, IkMethod)>, HarnessError> {
+    let (base, ik) = match name.strip_suffix("-pinv") {
+        Some(b) => (b, IkMethod::PseudoInverse),
+        None => (name, IkMethod::Qp),
+    };
+    let (base, mapping) = match base.strip_suffix("-symbols") {
         Some(b) => (b, AngleMapping::Symbols),
-        None => (name, AngleMapping::StateMeans),
+        None => (base, AngleMapping::StateMeans),
     };
     if base == "paper" {
-        return Ok(Some(GestureConfig {
-            mapping,
-            ..GestureConfig::default()
-        }));
+        return Ok(Some((
+            GestureConfig {
+                mapping,
+                ..GestureConfig::default()
+            },
+            ik,
+        )));
     }
     let Some(rest) = base.strip_prefix("paper-") else {
         return Ok(None);
@@ -130,7 +140,8 @@ fn paper_config(name: &str) -> Result<Option<GestureConfig>, HarnessError> {
     let bad = || HarnessError::UnknownAgent {
         name: name.to_string(),
         known: "paper, paper-n<N>-m<M> (N >= 1 intervals, M >= 2 symbols, e.g. paper-n12-m9), \
-                each with -symbols for the paper's symbol-to-angle mapping"
+                each with -symbols for the paper's symbol-to-angle mapping and/or -pinv for \
+                the paper's pseudo-inverse IK (in that order)"
             .to_string(),
     };
     let (n, m) = rest.split_once("-m").ok_or_else(bad)?;
@@ -146,12 +157,12 @@ fn paper_config(name: &str) -> Result<Option<GestureConfig>, HarnessError> {
         ..GestureConfig::default()
     };
     config.validate().map_err(|_| bad())?;
-    Ok(Some(config))
+    Ok(Some((config, ik)))
 }
 
 /// The paper's agent called `name` with level-4 configuration `gesture`: one training session
 /// of the letters' models for every episode of the spec, its own seed per trial.
-fn paper_agent(name: &str, gesture: GestureConfig) -> AgentSpec {
+fn paper_agent(name: &str, gesture: GestureConfig, ik: IkMethod) -> AgentSpec {
     let letters: Arc<std::sync::OnceLock<LetterModels>> = Arc::default();
     AgentSpec::new(name, move |cx| {
         let letters = letters
@@ -160,6 +171,7 @@ fn paper_agent(name: &str, gesture: GestureConfig) -> AgentSpec {
         let config = PaperConfig {
             gesture,
             seed: PAPER_AGENT_SEED.wrapping_add(cx.trial as u64),
+            ik,
         };
         Ok(AnyAgent::Plain(Box::new(PaperAgent::new(
             cx.scene, letters, config,

@@ -94,6 +94,10 @@ pub struct EpisodeRecord {
     pub score: Option<Score>,
     /// Control steps taken.
     pub steps: usize,
+    /// Steps whose action lay outside the action space and was clipped into it by the env
+    /// (a joint target beyond its range, a torque beyond its limit, a hand target off the
+    /// reachable box): how often the agent asked for what the robot cannot do.
+    pub clipped_steps: usize,
     /// The physics diverged.
     pub diverged: bool,
     /// Wall time of the episode (s), demonstrations excluded when they were cached.
@@ -120,6 +124,7 @@ impl EpisodeRecord {
             success: false,
             score: None,
             steps: 0,
+            clipped_steps: 0,
             diverged: false,
             wall_time_s: 0.0,
             failure: None,
@@ -198,11 +203,15 @@ fn drive(
         .observe(env, &first)
         .map_err(|e| format!("agent `{name}` failed to observe the demonstrations: {e}"))?;
     let mut obs = first;
+    let space = env.action_space();
     loop {
         let step_no = record.steps;
         let action = agent
             .act(&obs)
             .map_err(|e| format!("agent `{name}` failed at step {step_no}: {e}"))?;
+        if action.mode() == env.action_mode() && !space.contains(action.values()) {
+            record.clipped_steps += 1;
+        }
         let step = env.step(&action).map_err(|e| match e {
             EnvError::ActionLength { .. }
             | EnvError::ActionNotFinite { .. }

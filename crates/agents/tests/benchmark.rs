@@ -5,8 +5,9 @@
 //! - Demonstrations: the event segmentation recovers exactly what the demonstrator did; every
 //!   push shows the invariant; in every episode every nuisance takes at least two values, so
 //!   that the invariant is the unique maximum of eq. 5–8 (and of the sequence frequency).
-//! - Retrieval error from reports: oracle 0 %, the paper's agent 0 % (every episode), every
-//!   non-reporting agent 100 %.
+//! - Retrieval error from reports: oracle 0 %, the paper's agent 0 % (every episode, with
+//!   either IK: `paper` plans its reaches with the QP, `paper-pinv` with the paper's
+//!   pseudo-inverse, which runs every task), every non-reporting agent 100 %.
 //! - The paper's agent's mean reproduction error is at most 2 % on levels 1-2 (box-goal,
 //!   box-sequence, box-direction) and at most 5 % on level 3, on `discover` and on gestures.
 //! - The oracle's mean error is at most 5 % on every manipulation task and at most 2 % on
@@ -169,7 +170,7 @@ fn one_harness_run_of_every_task() {
     let trials = trials();
     let findings: Findings = Arc::new(Mutex::new(Vec::new()));
     let f = Arc::clone(&findings);
-    let mut agents: Vec<AgentSpec> = ["paper"]
+    let mut agents: Vec<AgentSpec> = ["paper", "paper-pinv"]
         .iter()
         .chain(&REFERENCE_AGENTS)
         .chain(&REPLAYS[1..])
@@ -208,18 +209,40 @@ fn one_harness_run_of_every_task() {
         report.write_json(std::path::Path::new(&path)).unwrap();
     }
 
+    // Every assertion is checked and every failure listed, so that one long run (50 seeds)
+    // gives every verdict.
+    let mut failed: Vec<String> = Vec::new();
+    let mut check = |ok: bool, what: String| {
+        if !ok {
+            failed.push(what);
+        }
+    };
+
     // Demonstrations, per episode.
     let findings = findings.lock().unwrap();
-    assert_eq!(
-        findings.len(),
-        tasks.len() * trials,
-        "every episode inspected"
+    // An episode whose demonstrations failed is not inspected; its failure is checked below.
+    let failures: usize = tasks
+        .iter()
+        .map(|t| {
+            report
+                .summary(t, "inspector")
+                .unwrap()
+                .demonstrator_failures
+        })
+        .sum();
+    check(
+        findings.len() + failures == tasks.len() * trials,
+        format!(
+            "every demonstrated episode inspected: {} inspected, {failures} demonstrator \
+             failures, {} episodes",
+            findings.len(),
+            tasks.len() * trials
+        ),
     );
     let bad: Vec<_> = findings.iter().filter(|(_, _, p)| !p.is_empty()).collect();
-    assert!(
+    check(
         bad.is_empty(),
-        "{} episodes with problems: {bad:#?}",
-        bad.len()
+        format!("{} episodes with problems: {bad:#?}", bad.len()),
     );
 
     for task in &tasks {
@@ -227,54 +250,99 @@ fn one_harness_run_of_every_task() {
         for agent in &names {
             let s = report.summary(task, agent).unwrap();
             let why = s.episodes.iter().find_map(|e| e.failure.clone());
-            assert_eq!(s.demonstrator_failures, 0, "{task} {agent}: {why:?}");
-            assert_eq!(s.agent_failures, 0, "{task} {agent}: {why:?}");
-            let retrieval = s.retrieval_error_percent.unwrap();
+            check(
+                s.demonstrator_failures == 0,
+                format!(
+                    "{task} {agent}: {} demonstrator failures: {why:?}",
+                    s.demonstrator_failures
+                ),
+            );
+            check(
+                s.agent_failures == 0,
+                format!(
+                    "{task} {agent}: {} agent failures: {why:?}",
+                    s.agent_failures
+                ),
+            );
+            let retrieval = s.retrieval_error_percent.unwrap_or(100.0);
+            let e = s.reproduction_error_percent.unwrap_or(100.0);
             if agent == "oracle" {
-                assert!(s.privileged);
-                assert_eq!(retrieval, 0.0, "{task}: the oracle reports the truth");
-                let e = s.reproduction_error_percent.unwrap();
+                check(s.privileged, format!("{task}: the oracle is privileged"));
+                check(
+                    retrieval == 0.0,
+                    format!("{task}: the oracle reports the truth, retrieval {retrieval} %"),
+                );
                 let bound = if manipulation { 5.0 } else { 2.0 };
-                assert!(e <= bound, "{task}: oracle {e:.2} % > {bound} %");
+                check(e <= bound, format!("{task}: oracle {e:.2} % > {bound} %"));
             } else if agent == "paper" {
-                assert!(!s.privileged);
+                check(
+                    !s.privileged,
+                    format!("{task}: the paper's agent is not privileged"),
+                );
                 let wrong: Vec<_> = s
                     .episodes
                     .iter()
                     .filter(|e| !e.retrieved)
                     .map(|e| (e.seed, &e.true_invariant, &e.discovery))
                     .collect();
-                assert!(
+                check(
                     wrong.is_empty(),
-                    "{task}: the paper's agent retrieved wrongly: {wrong:#?}"
+                    format!("{task}: the paper's agent retrieved wrongly: {wrong:#?}"),
                 );
                 // The paper's robot reached 10 % on levels 1-2 and 5-30 % on level 3.
                 let bound = match task.as_str() {
                     "box-goal" | "box-sequence" | "box-direction" => 2.0,
                     _ => 5.0,
                 };
-                let e = s.reproduction_error_percent.unwrap();
-                assert!(e <= bound, "{task}: the paper's agent {e:.2} % > {bound} %");
+                let worst: Vec<_> = s
+                    .episodes
+                    .iter()
+                    .filter(|e| e.error_percent > 10.0)
+                    .map(|e| (e.seed, e.error_percent))
+                    .collect();
+                check(
+                    e <= bound,
+                    format!(
+                        "{task}: the paper's agent {e:.2} % > {bound} % (over 10 %: {worst:?})"
+                    ),
+                );
+            } else if agent == "paper-pinv" {
+                // The same observation process; the reaches by the paper's pseudo-inverse,
+                // which keeps no joint limit (its table is in the crate README).
+                check(
+                    retrieval == 0.0,
+                    format!("{task}: paper-pinv retrieval {retrieval} %"),
+                );
             } else if agent != "inspector" {
-                assert!(!s.privileged, "{agent}");
-                assert_eq!(retrieval, 100.0, "{task} {agent} reports nothing");
+                check(!s.privileged, format!("{task}: {agent} is not privileged"));
+                check(
+                    retrieval == 100.0,
+                    format!("{task} {agent} reports nothing, retrieval {retrieval} %"),
+                );
             }
             if manipulation && REPLAYS.contains(&agent.as_str()) {
                 // A relocated layout is clear of every arm and stroke of the demonstrations.
                 let passed = s.episodes.iter().filter(|e| e.success).count();
-                assert!(
+                check(
                     passed as f64 <= 0.1 * s.scored_episodes as f64,
-                    "{task}: {agent} passed {passed} of {} episodes",
-                    s.scored_episodes
+                    format!(
+                        "{task}: {agent} passed {passed} of {} episodes",
+                        s.scored_episodes
+                    ),
                 );
             }
             if agent == "do-nothing" {
                 // The boxes settle by a fraction of a millimetre: 100 % to within 0.01.
-                let e = s.reproduction_error_percent.unwrap();
-                assert!(e > 99.99, "{task}: doing nothing scored {e} %");
+                check(e > 99.99, format!("{task}: doing nothing scored {e} %"));
             }
         }
     }
+    assert!(
+        failed.is_empty(),
+        "{} checks failed:\n{}",
+        failed.len(),
+        failed.join("\n")
+    );
 }
 
 fn table(report: &Report, tasks: &[String], agents: &[String]) -> String {

@@ -258,3 +258,49 @@ fn the_last_step_hands_back_the_score_terms_and_the_reproduction() {
     let s = r.score.unwrap();
     assert!(s.terms[0].1 > 0.999 && s.terms[1].1 == 0.0, "{:?}", s.terms);
 }
+
+/// Asks for a joint target beyond the range (1.5 in [-1, 1]) for the first 10 steps.
+struct OverreachingAgent(usize);
+
+impl Agent for OverreachingAgent {
+    fn observe(&mut self, _: &Observed, _: &Observation) -> Result<(), AgentError> {
+        Ok(())
+    }
+    fn act(&mut self, _: &Observation) -> Result<Action, AgentError> {
+        let mut a = vec![0.0; 30];
+        if self.0 < 10 {
+            a[0] = 1.5;
+        }
+        self.0 += 1;
+        Ok(Action::JointPosition(a))
+    }
+    fn report(&self) -> Option<Discovery> {
+        None
+    }
+}
+
+#[test]
+fn actions_clipped_into_the_action_space_are_counted() {
+    let mut env = Env::new(&EnvConfig::new("box-goal")).unwrap();
+    let mut agent = AnyAgent::Plain(Box::new(OverreachingAgent(0)));
+    let r = run_episode(
+        &mut env,
+        &mut agent,
+        "overreaching",
+        1,
+        ResetOptions::default(),
+    );
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    assert_eq!(r.clipped_steps, 10);
+    let mut still = AnyAgent::Plain(Box::new(
+        imitgym_agents::reference::DoNothingAgent::default(),
+    ));
+    let r = run_episode(
+        &mut env,
+        &mut still,
+        "do-nothing",
+        1,
+        ResetOptions::default(),
+    );
+    assert_eq!(r.clipped_steps, 0);
+}

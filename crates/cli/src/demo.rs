@@ -1,16 +1,17 @@
-//! `imitgym demo`: one imitation trial of the paper, end to end, until the paper's agent lands:
-//! the scene, five demonstrations of a hidden strategy and their events, and the reproduction
-//! scored for the reference imitators.
+//! `imitgym demo`: one imitation trial of the paper, end to end: five demonstrations of a
+//! hidden strategy and their events, the paper's agent's observation process (probabilities
+//! and the strategy it discovered, in words), its reproduction filmed and scored, pictures of
+//! a demonstration and of the reproduction side by side, and the reference imitators'
+//! scores beside it.
 
 use std::path::Path;
 
 use anyhow::Context;
-use imitgym_agents::reference::OracleAgent;
 use imitgym_agents::{AgentContext, AnyAgent, reference_agent, run_episode};
 use imitgym_env::events::hand_name;
-use imitgym_env::{Env, EnvConfig, EventCounts, PrivilegedAgent, ResetOptions};
-use imitgym_sim::BOX_NAMES;
+use imitgym_env::{Env, EnvConfig, EventCounts, ResetOptions, StrategyKind};
 use imitgym_sim::render::{Camera, GifWriter, Renderer, save_png};
+use imitgym_sim::{BOX_NAMES, BoxPose, N_BOXES, Recording, Simulation};
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Frames per second of the GIF (one frame every 4 control steps).
@@ -73,10 +74,6 @@ pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
         "  event counts: hits h = {:?}, directions d = {:?}, arms a = {:?}, close-far c = {:?}",
         c.hits, c.directions, c.arms, c.close_far
     );
-    println!(
-        "  the hidden invariant (shown here, never to an agent): {}",
-        truth.invariant
-    );
 
     let mut renderer = Renderer::new(env.scene(), 640, 480)?;
     let overview = Camera::Named("overview".into());
@@ -87,21 +84,34 @@ pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
         still.display()
     );
 
-    // The oracle's reproduction, filmed.
-    let mut oracle = OracleAgent::new(env.scene()).map_err(|e| anyhow::anyhow!("{e}"))?;
-    oracle
-        .observe(&observed, &truth, env.simulation(), &first)
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    // The paper's agent: it sees the observed demonstrations and its observations, nothing
+    // else; its reproduction is filmed.
+    let spec = reference_agent("paper")?;
+    let cx = AgentContext {
+        scene: env.scene(),
+        trial: 0,
+    };
+    let AnyAgent::Plain(mut agent) = (spec.factory)(&cx).map_err(|e| anyhow::anyhow!("{e}"))?
+    else {
+        anyhow::bail!("the paper's agent is not privileged");
+    };
+    agent
+        .observe(&observed, &first)
+        .map_err(|e| anyhow::anyhow!("the paper's agent: {e}"))?;
     let gif_path = out.join("reproduction.gif");
     let mut gif = GifWriter::create(&gif_path, 320, 240, GIF_FPS)?;
     let mut small = Renderer::new(env.scene(), 320, 240)?;
     let bar = ProgressBar::new(env.horizon() as u64).with_style(
-        ProgressStyle::with_template("  reproducing {bar:30} {pos}/{len} control steps")
-            .expect("valid template"),
+        ProgressStyle::with_template(
+            "  the paper's agent reproduces {bar:30} {pos}/{len} control steps",
+        )
+        .expect("valid template"),
     );
     let mut obs = first;
-    let score = loop {
-        let action = oracle.act(&obs).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let (score, reproduction) = loop {
+        let action = agent
+            .act(&obs)
+            .map_err(|e| anyhow::anyhow!("the paper's agent: {e}"))?;
         let step = env.step(&action)?;
         bar.inc(1);
         if bar.position().is_multiple_of(4) {
@@ -109,24 +119,104 @@ pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
         }
         obs = step.observation;
         if step.terminated || step.truncated {
-            break step.info.score.expect("scored at the end");
+            let score = step.info.score.context("scored at the end")?;
+            let reproduction = step.info.reproduction.context("D' at the end")?;
+            break (score, reproduction);
         }
     };
     bar.finish_and_clear();
+    agent
+        .finish(&reproduction)
+        .map_err(|e| anyhow::anyhow!("the paper's agent: {e}"))?;
     let frames = gif.frames();
     gif.finish()?;
+    let discovery = agent.report().unwrap_or_default();
+    println!("  the paper's agent (Section 4.1, eq. 5-8): the probability of each strategy");
+    if let Some(p) = &discovery.probabilities {
+        for kind in StrategyKind::ALL {
+            let v = p.get(kind);
+            println!(
+                "    P({}) = {v:.2} {}  {}",
+                kind.name(),
+                "#".repeat((20.0 * v).round() as usize),
+                strategy_in_words(kind)
+            );
+        }
+    }
+    let weights: Vec<String> = ["w_1&2", "w_3", "w_4"]
+        .iter()
+        .filter_map(|k| discovery.weights.get(*k).map(|w| format!("{k} = {w:.2}")))
+        .collect();
     println!(
-        "  wrote {} ({frames} frames) of the oracle's reproduction",
+        "    weights of the metric (eq. 2-3): {}",
+        weights.join(", ")
+    );
+    match (&discovery.strategy, &discovery.invariant) {
+        (Some(s), Some(inv)) => println!(
+            "  it discovered {}: {inv}{}",
+            s.name(),
+            if discovery.tied.is_empty() {
+                String::new()
+            } else {
+                " (a tie, broken toward the lower level)".to_string()
+            }
+        ),
+        (Some(s), None) => println!("  it discovered {}: a new gesture", s.name()),
+        _ => println!("  it discovered nothing"),
+    }
+    let retrieved = discovery.retrieves(&truth.invariant);
+    println!(
+        "  the hidden invariant (shown here, never to an agent): {} -- {}",
+        truth.invariant,
+        if retrieved {
+            "retrieved"
+        } else {
+            "NOT retrieved"
+        }
+    );
+    if let Some(j) = discovery.metric.get("J") {
+        println!("  the metric J of its reproduction (eq. 1, on D'): {j:.3}");
+    }
+    println!(
+        "  its reproduction: error {:.1} % ({}); the film: {} ({frames} frames)",
+        score.error_percent,
+        terms(&score.terms),
         gif_path.display()
     );
-    println!("  error of the invariant (Table 1's normalised cost, %), lower is better:");
-    println!(
-        "    {:<34} {:6.1} %  {}",
-        "oracle (privileged: knows it)",
-        score.error_percent,
-        terms(&score.terms)
-    );
-    for name in ["replay", "modal-copy", "do-nothing"] {
+
+    // A demonstration and the reproduction, side by side, at the same share of their time.
+    let demo_recording = observed.demonstrations[0].recording().or_else(|| {
+        truth.demonstrations[0]
+            .gesture
+            .as_ref()
+            .map(|g| &g.recording)
+    });
+    if let Some(demo_recording) = demo_recording {
+        let mut sim = Simulation::new(env.scene());
+        for (k, share) in SIDE_BY_SIDE.iter().enumerate() {
+            let left = pose_render(&mut sim, &mut renderer, &overview, demo_recording, *share)?;
+            let right = pose_render(
+                &mut sim,
+                &mut renderer,
+                &overview,
+                &reproduction.recording,
+                *share,
+            )?;
+            let mut pair = image::RgbImage::new(left.width() + right.width(), left.height());
+            image::imageops::replace(&mut pair, &left, 0, 0);
+            image::imageops::replace(&mut pair, &right, i64::from(left.width()), 0);
+            let path = out.join(format!("side_by_side_{k}.png"));
+            save_png(&pair, &path)?;
+            println!(
+                "  {}: demonstration 1 (left) and the reproduction (right) at {:.0} % of their time",
+                path.display(),
+                100.0 * share
+            );
+        }
+    }
+
+    println!("  beside it, the reference imitators on the same demonstrations (error, %):");
+    for name in ["oracle", "replay", "modal-copy", "do-nothing"] {
         let spec = reference_agent(name)?;
         let cx = AgentContext {
             scene: env.scene(),
@@ -135,6 +225,7 @@ pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
         let mut agent: AnyAgent = (spec.factory)(&cx).map_err(|e| anyhow::anyhow!("{e}"))?;
         let r = run_episode(&mut env, &mut agent, name, seed, ResetOptions::default());
         let label = match name {
+            "oracle" => "oracle (privileged: knows it)",
             "replay" => "replay demonstration 1's joints",
             "modal-copy" => "copy the most frequent features",
             _ => "do nothing",
@@ -147,6 +238,63 @@ pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
         println!("    {label:<34} {:6.1} %  {terms}", r.error_percent);
     }
     Ok(())
+}
+
+/// Shares of the time at which a demonstration and the reproduction are pictured side by side.
+const SIDE_BY_SIDE: [f64; 3] = [0.25, 0.5, 0.75];
+
+/// `recording` at `share` of its time, rendered: the robot's recorded posture and the boxes'
+/// recorded positions (their orientation is not recorded: drawn upright).
+fn pose_render(
+    sim: &mut Simulation,
+    renderer: &mut Renderer,
+    camera: &Camera,
+    recording: &Recording,
+    share: f64,
+) -> anyhow::Result<image::RgbImage> {
+    let rows = recording.joint_pos.nrows();
+    anyhow::ensure!(rows > 0, "an empty recording");
+    let k = ((rows - 1) as f64 * share).round() as usize;
+    sim.reset();
+    sim.set_joint_positions(
+        recording
+            .joint_pos
+            .row(k)
+            .as_slice()
+            .context("contiguous")?,
+    )?;
+    let t = recording.joint_time[k];
+    if recording.box_time.len() > 0 {
+        let b = recording
+            .box_time
+            .iter()
+            .position(|&x| x >= t)
+            .unwrap_or(recording.box_time.len() - 1);
+        for i in 0..N_BOXES {
+            let p = recording.box_pos.slice(ndarray::s![b, i, ..]);
+            sim.set_box_pose(
+                i,
+                &BoxPose {
+                    pos: [p[0], p[1], p[2]],
+                    quat: [1.0, 0.0, 0.0, 0.0],
+                },
+            )?;
+        }
+    }
+    Ok(renderer.render(sim, camera)?)
+}
+
+/// The strategy in the paper's words (Section 3).
+fn strategy_in_words(kind: StrategyKind) -> &'static str {
+    match kind {
+        StrategyKind::S11 => "move one specific box",
+        StrategyKind::S12 => "move the boxes in a specific order",
+        StrategyKind::S21 => "move the boxes in a specific direction",
+        StrategyKind::S31 => "use a specific hand",
+        StrategyKind::S32 => "use the hand closest to the box",
+        StrategyKind::S4 => "reproduce the gesture",
+        StrategyKind::Discover => "",
+    }
 }
 
 /// `miss 0.00, spill 0.00`.

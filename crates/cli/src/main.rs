@@ -4,7 +4,9 @@ mod bench;
 mod demo;
 mod demonstrate;
 mod discover;
+mod gestures;
 mod render;
+mod table1;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -76,6 +78,39 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
+    /// The paper's level-4 pipeline on your own trajectories: `fit` trains one HMM per channel
+    /// and label, `recognise` scores examples against them (a .npz with one (T, C) float64
+    /// array per example, key `<label>/<index>`, time stamps in `<label>/<index>/t`).
+    Gestures {
+        #[command(subcommand)]
+        command: GesturesCmd,
+    },
+    /// The paper's Table 1 reproduced: the paper's agent and the reference agents on every
+    /// task, pooled by level of imitation, beside the paper's numbers.
+    Table1 {
+        /// Trials (seeded episodes) per task; the crate README's table has 50.
+        #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+        trials: u64,
+        /// The benchmark seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Task ids, comma-separated (default: every built-in task).
+        #[arg(long, value_delimiter = ',')]
+        tasks: Vec<String>,
+        /// Agent names, comma-separated (default: paper, oracle, replay, modal-copy, random,
+        /// do-nothing).
+        #[arg(long, value_delimiter = ',')]
+        agents: Vec<String>,
+        /// Worker threads (0: one per core).
+        #[arg(long, default_value_t = 0)]
+        workers: usize,
+        /// Print the JSON (the report with a "levels" key) instead of the table.
+        #[arg(long)]
+        json: bool,
+        /// Also write the JSON to this file.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Benchmarks, printed as one JSON object.
     Bench {
         /// What to measure.
@@ -106,6 +141,47 @@ enum Cmd {
     },
 }
 
+#[derive(Debug, Subcommand)]
+enum GesturesCmd {
+    /// Train one set of models per label (one discrete HMM per channel) and write them.
+    Fit {
+        /// The training examples (.npz, `<label>/<index>` and `<label>/<index>/t`).
+        #[arg(long)]
+        train: PathBuf,
+        /// Where to write the models (JSON).
+        #[arg(long, default_value = "models.json")]
+        out: PathBuf,
+        /// N: time intervals per trajectory (the paper: 7).
+        #[arg(long, default_value_t = imitgym_agents::paper::discretise::PAPER_INTERVALS)]
+        intervals: usize,
+        /// M: quantised angles per channel (the paper: 5).
+        #[arg(long, default_value_t = imitgym_agents::paper::discretise::PAPER_SYMBOLS)]
+        symbols: usize,
+        /// Recognition threshold on the paper's scale (the paper: -0.3).
+        #[arg(long, default_value_t = imitgym_hmm::PAPER_THRESHOLD, allow_hyphen_values = true)]
+        threshold: f64,
+        /// Emission pseudo-count (the floor that keeps an unseen symbol's likelihood finite).
+        #[arg(long, default_value_t = imitgym_hmm::DEFAULT_EMISSION_PSEUDO_COUNT)]
+        emission_pseudo_count: f64,
+        /// Print a JSON summary.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Recognise every example of a file with trained models: per example the recognised
+    /// label (or `new`) and every model's score; the accuracy over examples of known labels.
+    Recognise {
+        /// The models (from `imitgym gestures fit`).
+        #[arg(long)]
+        models: PathBuf,
+        /// The examples to recognise (.npz, the same format).
+        #[arg(long)]
+        test: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 enum BenchKind {
     /// Raw mj_step vs Simulation::step, and OSMesa frames per second.
@@ -133,6 +209,48 @@ fn main() -> ExitCode {
         Cmd::Demo { out, task, seed } => demo::run(&out, &task, seed),
         Cmd::Demonstrate { task, seed, out } => demonstrate::run(&task, seed, &out),
         Cmd::Discover { demos, json } => discover::run(&demos, json),
+        Cmd::Gestures { command } => match command {
+            GesturesCmd::Fit {
+                train,
+                out,
+                intervals,
+                symbols,
+                threshold,
+                emission_pseudo_count,
+                json,
+            } => gestures::fit(
+                &train,
+                &out,
+                &imitgym_agents::paper::gesture::GestureConfig {
+                    intervals,
+                    symbols,
+                    threshold,
+                    emission_pseudo_count,
+                    ..Default::default()
+                },
+                json,
+            ),
+            GesturesCmd::Recognise { models, test, json } => {
+                gestures::recognise(&models, &test, json)
+            }
+        },
+        Cmd::Table1 {
+            trials,
+            seed,
+            tasks,
+            agents,
+            workers,
+            json,
+            out,
+        } => table1::run(&table1::Args {
+            tasks,
+            agents,
+            trials: trials as usize,
+            seed,
+            workers,
+            json,
+            out,
+        }),
         Cmd::Bench {
             what,
             json,

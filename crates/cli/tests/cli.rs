@@ -183,3 +183,163 @@ fn discover_finds_the_strategy_of_demonstrate_and_names_what_is_wrong_with_bad_f
         String::from_utf8_lossy(&bad.stderr)
     );
 }
+
+#[test]
+fn table1_pools_the_report_by_level_beside_the_papers_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("table1.json");
+    let out = imitgym()
+        .args([
+            "table1",
+            "--tasks",
+            "box-goal",
+            "--agents",
+            "paper,do-nothing",
+            "--trials",
+            "1",
+            "--out",
+        ])
+        .arg(&json)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // The paper's row of level 1 and the measured columns beside it.
+    assert!(stdout.contains("| 1 | 10 | 0.0 |"), "{stdout}");
+    assert!(
+        stdout.contains("paper: reproduction / retrieval (%)"),
+        "{stdout}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    assert_eq!(v["trials"], 1);
+    assert_eq!(v["tasks"]["box-goal"]["level"], 1);
+    let level1 = &v["levels"][0];
+    assert_eq!(level1["paper"]["level"], 1);
+    assert_eq!(level1["agents"]["paper"]["episodes"], 1);
+    assert_eq!(level1["agents"]["paper"]["retrieval_error_percent"], 0.0);
+    assert_eq!(
+        level1["agents"]["do-nothing"]["retrieval_error_percent"],
+        100.0
+    );
+    assert!(v["levels"][3]["agents"].as_object().unwrap().is_empty());
+}
+
+/// Writes `examples` (label, time, T × C values) as `<label>/<index>` and `/t` arrays.
+fn write_gestures(path: &std::path::Path, examples: &[(&str, Vec<f64>, ndarray::Array2<f64>)]) {
+    let mut npz = ndarray_npy::NpzWriter::new(std::fs::File::create(path).unwrap());
+    let mut count = std::collections::HashMap::new();
+    for (label, t, x) in examples {
+        let k = count.entry(*label).or_insert(0);
+        npz.add_array(format!("{label}/{k}"), x).unwrap();
+        npz.add_array(format!("{label}/{k}/t"), &ndarray::Array1::from(t.clone()))
+            .unwrap();
+        *k += 1;
+    }
+    npz.finish().unwrap();
+}
+
+/// Two channels drawing `shape` (a rise-and-fall or a ramp) over 1.5 s at `rate` Hz, from and
+/// back to rest, scaled by `amp`.
+fn stroke(shape: &str, rate: f64, amp: f64) -> (Vec<f64>, ndarray::Array2<f64>) {
+    let n = (2.5 * rate) as usize;
+    let t: Vec<f64> = (0..n).map(|k| k as f64 / rate).collect();
+    let x = ndarray::Array2::from_shape_fn((n, 2), |(k, c)| {
+        let s = ((t[k] - 0.5) / 1.5).clamp(0.0, 1.0);
+        let phase = std::f64::consts::PI * s;
+        amp * match (shape, c) {
+            ("hump", 0) => phase.sin(),
+            ("hump", _) => 0.5 * (1.0 - phase.cos()),
+            (_, 0) => (2.0 * phase).sin(),
+            _ => -0.5 * (1.0 - (2.0 * phase).cos()),
+        }
+    });
+    (t, x)
+}
+
+#[test]
+fn gestures_fit_and_recognise_a_users_recordings() {
+    let dir = tempfile::tempdir().unwrap();
+    let (train, test, models) = (
+        dir.path().join("train.npz"),
+        dir.path().join("test.npz"),
+        dir.path().join("models.json"),
+    );
+    let ex = |shape: &'static str, rate: f64, amp: f64| {
+        let (t, x) = stroke(shape, rate, amp);
+        (if shape == "hump" { "hump" } else { "wave" }, t, x)
+    };
+    write_gestures(
+        &train,
+        &[
+            ex("hump", 100.0, 0.8),
+            ex("hump", 100.0, 0.9),
+            ex("hump", 100.0, 1.0),
+            ex("wave", 100.0, 0.8),
+            ex("wave", 100.0, 0.9),
+            ex("wave", 100.0, 1.0),
+        ],
+    );
+    // Held out: other amplitudes, recorded at other rates.
+    write_gestures(&test, &[ex("hump", 50.0, 0.85), ex("wave", 200.0, 0.95)]);
+    let fit = imitgym()
+        .args(["gestures", "fit", "--train"])
+        .arg(&train)
+        .arg("--out")
+        .arg(&models)
+        .output()
+        .unwrap();
+    assert!(
+        fit.status.success(),
+        "{}",
+        String::from_utf8_lossy(&fit.stderr)
+    );
+    let out = imitgym()
+        .args(["gestures", "recognise", "--json", "--models"])
+        .arg(&models)
+        .arg("--test")
+        .arg(&test)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["accuracy"], 1.0, "{v:#}");
+    assert_eq!(v["examples"][0]["key"], "hump/0");
+    assert_eq!(v["examples"][0]["recognised"], "hump");
+    assert!(
+        v["examples"][1]["scores"]["hump"].as_f64().unwrap() < -0.3,
+        "{v:#}"
+    );
+    // Bad input: a label with one example, and a file that is not a models file.
+    write_gestures(&train, &[ex("hump", 100.0, 0.8)]);
+    let bad = imitgym()
+        .args(["gestures", "fit", "--train"])
+        .arg(&train)
+        .arg("--out")
+        .arg(dir.path().join("m2.json"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success());
+    assert!(
+        err.contains("`hump/0`") && err.contains("at least 2") && !err.contains("panicked"),
+        "{err}"
+    );
+    assert!(!dir.path().join("m2.json").exists());
+    let bad = imitgym()
+        .args(["gestures", "recognise", "--models"])
+        .arg(&test)
+        .arg("--test")
+        .arg(&test)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("models"), "{err}");
+}

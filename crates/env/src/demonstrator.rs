@@ -2,8 +2,8 @@
 //! shuffled layout, varying everything that is not the invariant.
 
 use imitgym_sim::{
-    BoxPose, Clearance, Command, Hand, JointReference, JointTrajectory, N_BOXES, N_JOINTS,
-    REST_POSTURE, ReachError, ReachPlanner, Recorder, Recording, Scene, Simulation,
+    BoxPose, Clearance, Command, Hand, IkMethod, JointReference, JointTrajectory, N_BOXES,
+    N_JOINTS, REST_POSTURE, ReachError, ReachPlanner, Recorder, Recording, Scene, Simulation,
 };
 use rand::Rng;
 use rand::SeedableRng;
@@ -86,6 +86,21 @@ pub const RESERVED_PLAN_MARGIN: f64 = 0.01;
 /// the 50-seed run of `crates/agents/tests/benchmark.rs` (hand-choice and discover) had a push
 /// within a degree of a sector boundary, perceived in the neighbouring direction.
 pub const DIRECTION_MARGIN: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
+/// How much nearer (m) one shoulder must be than the other to a box the demonstrator pushes:
+/// 1 cm. The demonstrator records close-far where it planned the push, the perception
+/// (`crate::events`) where the box started to move, a few millimetres on; the difference of
+/// the two distances changes by at most twice the box's displacement, so 1 cm covers 5 mm.
+/// Without it, 1 of the 350 episodes of the 50-seed run of `crates/agents/tests/benchmark.rs`
+/// (box-direction seed 9439201701055786312, demonstration 4) had a push recorded "closer" and
+/// perceived "farther".
+pub const CLOSE_FAR_MARGIN: f64 = 0.01;
+
+/// Whether a box at `p` is nearer one shoulder than the other by [`CLOSE_FAR_MARGIN`].
+pub fn close_far_is_clear(p: [f64; 3], shoulders: &[[f64; 3]; 2]) -> bool {
+    let d = |s: &[f64; 3]| (0..3).map(|k| (s[k] - p[k]).powi(2)).sum::<f64>().sqrt();
+    (d(&shoulders[0]) - d(&shoulders[1])).abs() >= CLOSE_FAR_MARGIN
+}
 
 /// Margin (m) between a pushed box's final centre and the table's edges.
 pub const TABLE_EDGE_MARGIN: f64 = 0.06;
@@ -476,9 +491,16 @@ pub fn candidate_pushes(
 impl Demonstrator {
     /// A demonstrator for `scene`.
     pub fn new(scene: &Scene) -> Result<Self, EnvError> {
+        Self::with_ik(scene, IkMethod::Qp)
+    }
+
+    /// A demonstrator whose reach planners solve their knots with `ik` (the env's own
+    /// demonstrator always uses the QP; an agent that plans with the demonstrator's planner
+    /// may choose the paper's pseudo-inverse, [`IkMethod::PseudoInverse`]).
+    pub fn with_ik(scene: &Scene, ik: IkMethod) -> Result<Self, EnvError> {
         let planners = [
-            ReachPlanner::new(scene, Hand::Right, true)?,
-            ReachPlanner::new(scene, Hand::Left, true)?,
+            ReachPlanner::with_method(scene, Hand::Right, true, ik)?,
+            ReachPlanner::with_method(scene, Hand::Left, true, ik)?,
         ];
         let sim = Simulation::new(scene);
         let layout = scene.layout();
@@ -514,6 +536,16 @@ impl Demonstrator {
         self.profile = DemonstratorProfile::default();
         self.aim = [[0.0; 8]; 2];
         self.lookahead_memo.clear();
+    }
+
+    /// The largest joint-limit violation (rad) of any configuration its planners' IK visited
+    /// since the last [`Demonstrator::forget`]: 0 with the QP, which keeps the limits; the
+    /// pseudo-inverse keeps none ([`IkMethod::PseudoInverse`]).
+    pub fn planned_limit_violation(&self) -> f64 {
+        self.planners
+            .iter()
+            .map(ReachPlanner::max_limit_violation)
+            .fold(0.0, f64::max)
     }
 
     /// Aims `hand`'s pushes in `d` by `aim` rad (counter-clockwise; within ±[`MAX_AIM`]): the
@@ -1150,6 +1182,9 @@ impl Demonstrator {
                 let before: Vec<&[Push]> = demos.iter().map(|d| d.pushes.as_slice()).collect();
                 let choose = |k: usize, boxes: &[[f64; 3]; N_BOXES], done: &[Push]| {
                     let mut all = candidate_pushes(&inv, k, boxes, &shoulders, done);
+                    // A box about as far from both shoulders could be perceived the other
+                    // side of close-far: not pushed.
+                    all.retain(|&(b, _, _)| close_far_is_clear(boxes[b], &shoulders));
                     all.shuffle(&mut order_rng);
                     // How many nuisances would still take one value with this candidate.
                     let unvaried = |&(b, d, h): &Candidate| {

@@ -24,8 +24,8 @@ pub use layout::{
 };
 pub use mujoco_log::init;
 pub use reach::{
-    IK_MAX_JOINT_VELOCITY, JointTrajectory, KNOT_MAX_ITERATIONS, KNOT_TOLERANCE, KNOTS_PER_SEGMENT,
-    ReachError, ReachPlanner, minimum_jerk,
+    IK_MAX_JOINT_VELOCITY, IkMethod, JointTrajectory, KNOT_MAX_ITERATIONS, KNOT_TOLERANCE,
+    KNOTS_PER_SEGMENT, ReachError, ReachPlanner, minimum_jerk,
 };
 pub use recorder::{BOX_RATE_HZ, Frame, JOINT_RATE_HZ, Recorder, Recording, derivative};
 pub use scene::{REST_POSTURE, Scene};

@@ -3,8 +3,9 @@
 //! points in sequence by inverse kinematics", Section 4.2.1).
 
 use imitgym_ik::{
-    DampingTask, IkError, IkProblem, IkStatus, JointPositionLimit, PositionTask, PostureTask, QpIk,
-    QpIkOptions, SiteHalfSpace, VelocityLimit,
+    DampingTask, IkError, IkProblem, IkSolution, IkStatus, JointPositionLimit, PositionTask,
+    PostureTask, PseudoInverseIk, PseudoInverseOptions, QpIk, QpIkOptions, SiteHalfSpace,
+    VelocityLimit,
 };
 use nalgebra::Vector3;
 
@@ -187,11 +188,40 @@ pub fn minimum_jerk(tau: f64) -> f64 {
     t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
 }
 
-/// Plans reaches for one hand with the QP IK (Clarabel) on that arm and, optionally, the trunk.
+/// Which differential IK a [`ReachPlanner`] solves its knots with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum IkMethod {
+    /// The QP (Clarabel) with hard joint, velocity and table limits: the default.
+    #[default]
+    Qp,
+    /// The paper's damped pseudo-inverse with null-space pull to the rest posture (its
+    /// footnote 1, [`imitgym_ik::PseudoInverseIk`]): no limits at all, so a plan may leave the
+    /// joint ranges ([`ReachPlanner::max_limit_violation`] says by how much).
+    PseudoInverse,
+}
+
+impl IkMethod {
+    /// `qp` or `pseudo-inverse`.
+    pub fn name(self) -> &'static str {
+        match self {
+            IkMethod::Qp => "qp",
+            IkMethod::PseudoInverse => "pseudo-inverse",
+        }
+    }
+}
+
+enum Solver {
+    Qp(QpIk),
+    PseudoInverse(PseudoInverseIk),
+}
+
+/// Plans reaches for one hand with the QP IK (Clarabel, or the paper's pseudo-inverse:
+/// [`IkMethod`]) on that arm and, optionally, the trunk.
 pub struct ReachPlanner {
     kin: MjKinematics,
-    ik: QpIk,
+    ik: Solver,
     hand: Hand,
+    max_limit_violation: f64,
 }
 
 impl std::fmt::Debug for ReachPlanner {
@@ -199,6 +229,7 @@ impl std::fmt::Debug for ReachPlanner {
         f.debug_struct("ReachPlanner")
             .field("hand", &self.hand)
             .field("joints", &self.kin.joint_names())
+            .field("ik", &self.method())
             .finish()
     }
 }
@@ -208,6 +239,18 @@ impl ReachPlanner {
     /// least [`imitgym_ik::limits::TABLE_MARGIN`] above the table top, pulls toward
     /// [`REST_POSTURE`] in the null space, and respects the joint limits.
     pub fn new(scene: &Scene, hand: Hand, with_trunk: bool) -> Result<Self, ReachError> {
+        Self::with_method(scene, hand, with_trunk, IkMethod::Qp)
+    }
+
+    /// A planner for `hand` whose knots are solved by `method`: the problem of
+    /// [`ReachPlanner::new`] for the QP; its position and posture tasks alone for the
+    /// pseudo-inverse, which has no limits.
+    pub fn with_method(
+        scene: &Scene,
+        hand: Hand,
+        with_trunk: bool,
+        method: IkMethod,
+    ) -> Result<Self, ReachError> {
         let mut kin = if with_trunk {
             MjKinematics::arm_and_trunk(scene, hand)?
         } else {
@@ -224,8 +267,34 @@ impl ReachPlanner {
             velocity_limits: Some(VelocityLimit::uniform(dof, IK_MAX_JOINT_VELOCITY)),
             half_spaces: vec![SiteHalfSpace::above(0, scene.layout().table_height)],
         };
-        let ik = QpIk::new(&mut kin, problem, QpIkOptions::default())?;
-        Ok(ReachPlanner { kin, ik, hand })
+        let ik = match method {
+            IkMethod::Qp => Solver::Qp(QpIk::new(&mut kin, problem, QpIkOptions::default())?),
+            IkMethod::PseudoInverse => Solver::PseudoInverse(PseudoInverseIk::new(
+                &mut kin,
+                &problem,
+                PseudoInverseOptions::default(),
+            )?),
+        };
+        Ok(ReachPlanner {
+            kin,
+            ik,
+            hand,
+            max_limit_violation: 0.0,
+        })
+    }
+
+    /// The IK method of this planner.
+    pub fn method(&self) -> IkMethod {
+        match self.ik {
+            Solver::Qp(_) => IkMethod::Qp,
+            Solver::PseudoInverse(_) => IkMethod::PseudoInverse,
+        }
+    }
+
+    /// The largest joint-limit violation (rad) of any configuration the IK visited while
+    /// planning since the last [`ReachPlanner::reset`]: 0 for the QP, which keeps the limits.
+    pub fn max_limit_violation(&self) -> f64 {
+        self.max_limit_violation
     }
 
     /// The hand this planner moves.
@@ -254,7 +323,31 @@ impl ReachPlanner {
     /// Makes the planner's next plans independent of the ones before
     /// ([`imitgym_ik::QpIk::reset_solver`]).
     pub fn reset(&mut self) {
-        self.ik.reset_solver();
+        if let Solver::Qp(ik) = &mut self.ik {
+            ik.reset_solver();
+        }
+        self.max_limit_violation = 0.0;
+    }
+
+    fn solve_knot(&mut self, target: Vector3<f64>, q: &[f64]) -> Result<IkSolution, IkError> {
+        let sol = match &mut self.ik {
+            Solver::Qp(ik) => ik.solve_to(
+                &mut self.kin,
+                &[target],
+                q,
+                KNOT_TOLERANCE,
+                KNOT_MAX_ITERATIONS,
+            ),
+            Solver::PseudoInverse(ik) => ik.solve_to(
+                &mut self.kin,
+                &[target],
+                q,
+                KNOT_TOLERANCE,
+                KNOT_MAX_ITERATIONS,
+            ),
+        }?;
+        self.max_limit_violation = self.max_limit_violation.max(sol.max_limit_violation);
+        Ok(sol)
     }
 
     /// Like [`ReachPlanner::plan`], with a duration (s) for each leg: `(target, duration)`.
@@ -288,13 +381,7 @@ impl ReachPlanner {
             for k in 1..=KNOTS_PER_SEGMENT {
                 let tau = k as f64 / KNOTS_PER_SEGMENT as f64;
                 let p = from + (to - from) * minimum_jerk(tau);
-                let sol = self.ik.solve_to(
-                    &mut self.kin,
-                    &[p],
-                    &q,
-                    KNOT_TOLERANCE,
-                    KNOT_MAX_ITERATIONS,
-                )?;
+                let sol = self.solve_knot(p, &q)?;
                 if sol.status != IkStatus::Converged
                     && (k == KNOTS_PER_SEGMENT || sol.residual > 0.01)
                 {

@@ -36,12 +36,15 @@ use std::sync::{Arc, OnceLock};
 
 use imitgym_env::gesture::{GESTURE_JOINT_INDICES, Letter, MIN_RELATIVE_RANGE, active_span};
 use imitgym_env::{AgentError, Demonstrator};
-use imitgym_hmm::{BaumWelch, DiscreteHmm, HmmError, PAPER_THRESHOLD, PaperScale, Topology};
+use imitgym_hmm::{
+    BaumWelch, DEFAULT_EMISSION_PSEUDO_COUNT, DiscreteHmm, HmmError, PAPER_THRESHOLD, PaperScale,
+    Topology,
+};
 use imitgym_sim::{JointTrajectory, N_JOINTS, REST_POSTURE, Scene, Simulation};
 use ndarray::{Array2, ArrayView1, ArrayView2, s};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::discretise::{PAPER_INTERVALS, PAPER_SYMBOLS, level_angle, quantize, segment_points};
 
@@ -87,7 +90,7 @@ fn chain_start(n_states: usize, n_symbols: usize) -> Result<DiscreteHmm, HmmErro
 }
 
 /// How a reproduction's states or symbols become angles.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum AngleMapping {
     /// Each state of the most likely path stands for the mean angle of the training points
@@ -104,7 +107,7 @@ pub enum AngleMapping {
 
 /// How a gesture is discretised and recognised: the paper's N = 7, M = 5, −0.3 by default,
 /// reproduced through [`AngleMapping::StateMeans`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GestureConfig {
     /// N: time intervals per trajectory (N + 1 points; one HMM state per point).
     pub intervals: usize,
@@ -114,6 +117,13 @@ pub struct GestureConfig {
     pub threshold: f64,
     /// How the reproduction maps states or symbols to angles.
     pub mapping: AngleMapping,
+    /// The Dirichlet pseudo-count Baum-Welch adds to every expected emission count (the
+    /// emission floor): a symbol never seen at a state keeps a probability of about
+    /// c / (visits + M c), so that an unseen symbol lowers a likelihood but never makes it
+    /// −∞. [`DEFAULT_EMISSION_PSEUDO_COUNT`] (0.1, chosen on the paper's Fig. 8); what it
+    /// does on noisy recordings is measured by `tests/gesture_data.rs`
+    /// (`the_emission_floor_keeps_noisy_recordings_finite`).
+    pub emission_pseudo_count: f64,
 }
 
 impl Default for GestureConfig {
@@ -123,6 +133,7 @@ impl Default for GestureConfig {
             symbols: PAPER_SYMBOLS,
             threshold: PAPER_THRESHOLD,
             mapping: AngleMapping::StateMeans,
+            emission_pseudo_count: DEFAULT_EMISSION_PSEUDO_COUNT,
         }
     }
 }
@@ -166,13 +177,17 @@ pub enum GestureError {
 }
 
 impl GestureConfig {
-    /// Checks N ≥ 1 and M ≥ 2 and a finite threshold.
+    /// Checks N ≥ 1, M ≥ 2, a finite threshold and a finite, non-negative pseudo-count.
     pub fn validate(&self) -> Result<(), GestureError> {
-        if self.intervals < 1 || self.symbols < 2 || !self.threshold.is_finite() {
+        if self.intervals < 1
+            || self.symbols < 2
+            || !self.threshold.is_finite()
+            || !(self.emission_pseudo_count.is_finite() && self.emission_pseudo_count >= 0.0)
+        {
             return Err(GestureError::Config(format!(
-                "need N >= 1 intervals, M >= 2 symbols and a finite threshold, got N = {}, \
-                 M = {}, threshold {}",
-                self.intervals, self.symbols, self.threshold
+                "need N >= 1 intervals, M >= 2 symbols, a finite threshold and a finite \
+                 emission pseudo-count >= 0, got N = {}, M = {}, threshold {}, pseudo-count {}",
+                self.intervals, self.symbols, self.threshold, self.emission_pseudo_count
             )));
         }
         Ok(())
@@ -267,7 +282,7 @@ pub fn encode(
 }
 
 /// The models of one gesture: one HMM per channel with the scale of its training examples.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GestureModels {
     /// The gesture's name (a letter's, or `new`).
     pub label: String,
@@ -310,7 +325,10 @@ impl GestureModels {
             label: label.to_string(),
             source,
         };
-        let trainer = BaumWelch::new(GESTURE_TOPOLOGY);
+        let trainer = BaumWelch {
+            emission_pseudo_count: config.emission_pseudo_count,
+            ..BaumWelch::new(GESTURE_TOPOLOGY)
+        };
         let n_states = config.intervals + 1;
         let mut out = Vec::with_capacity(channels);
         let mut state_angles = Vec::with_capacity(channels);
@@ -453,7 +471,7 @@ pub struct RecognitionResult {
 }
 
 /// Known gestures.
-#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct GestureLibrary {
     /// The gestures' models.
     pub gestures: Vec<GestureModels>,
@@ -482,6 +500,36 @@ impl GestureLibrary {
             label: best,
             scores,
         })
+    }
+
+    /// Trains one gesture per label on its examples (`(key, time, channels)`: T × C values
+    /// sampled at `time`), in the given order: the level-4 pipeline on anyone's recordings.
+    ///
+    /// # Errors
+    /// A [`GestureError`] naming the example or label at fault.
+    pub fn fit<'a>(
+        labelled: impl IntoIterator<
+            Item = (
+                &'a str,
+                Vec<(&'a str, ArrayView1<'a, f64>, ArrayView2<'a, f64>)>,
+            ),
+        >,
+        config: &GestureConfig,
+    ) -> Result<Self, GestureError> {
+        let mut gestures = Vec::new();
+        for (label, examples) in labelled {
+            let encoded = examples
+                .into_iter()
+                .map(|(key, time, channels)| encode(key, time, channels, config))
+                .collect::<Result<Vec<_>, _>>()?;
+            gestures.push(GestureModels::train(label, &encoded, config)?);
+        }
+        Ok(GestureLibrary { gestures })
+    }
+
+    /// The configuration the gestures were encoded with (the first's; `None` when empty).
+    pub fn config(&self) -> Option<GestureConfig> {
+        self.gestures.first().map(|g| g.config)
     }
 
     /// The gesture called `label`.

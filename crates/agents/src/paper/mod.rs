@@ -16,6 +16,7 @@
 //! [`LETTER_TRAINING_SEED`]), shared by every episode of an agent factory. An episode's five
 //! demonstrations are unlabelled: they are recognised against those models.
 
+pub mod dataset;
 pub mod discretise;
 pub mod gesture;
 pub mod manipulation;
@@ -29,7 +30,7 @@ use imitgym_env::{
     Action, Agent, AgentError, Demonstrator, Direction, Discovery, EpisodeKind, Invariant,
     Observation, Observed, ObservedDemonstration, Recognition, Reproduction, StrategyKind,
 };
-use imitgym_sim::{Hand, Scene};
+use imitgym_sim::{Hand, IkMethod, Scene};
 use ndarray::{Array2, Axis};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -57,6 +58,9 @@ pub struct PaperConfig {
     pub gesture: GestureConfig,
     /// Seed of its own random choices.
     pub seed: u64,
+    /// The IK of its reaches (levels 1–3): the QP by default, or the paper's pseudo-inverse
+    /// with null-space optimisation (its footnote 1), which keeps no joint limit.
+    pub ik: IkMethod,
 }
 
 impl Default for PaperConfig {
@@ -64,6 +68,7 @@ impl Default for PaperConfig {
         PaperConfig {
             gesture: GestureConfig::default(),
             seed: PAPER_AGENT_SEED,
+            ik: IkMethod::Qp,
         }
     }
 }
@@ -103,7 +108,7 @@ impl PaperAgent {
     ) -> Result<Self, AgentError> {
         config.gesture.validate()?;
         Ok(PaperAgent {
-            demonstrator: Demonstrator::new(scene)?,
+            demonstrator: Demonstrator::with_ik(scene, config.ik)?,
             letters,
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             config,

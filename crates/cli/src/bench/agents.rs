@@ -101,12 +101,13 @@ fn without_times(report: &Report) -> Value {
     v
 }
 
-/// A table of the report: per task, per agent, reproduction error, retrieval error, success.
+/// A table of the report: per task, per agent, reproduction error, retrieval error, success,
+/// failures, and the episodes with an action clipped into the action space.
 pub fn table(report: &Report, tasks: &[String], agents: &[String]) -> String {
     let pct = |x: Option<f64>| x.map_or("   -".to_string(), |v| format!("{v:5.1}"));
     let mut out = String::from(
-        "| task | level | agent | reproduction error (%) | retrieval error (%) | success | failures |\n\
-         | --- | --- | --- | --- | --- | --- | --- |\n",
+        "| task | level | agent | reproduction error (%) | retrieval error (%) | success | failures | clipped |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for t in tasks {
         let Some(tr) = report.tasks.get(t) else {
@@ -115,7 +116,7 @@ pub fn table(report: &Report, tasks: &[String], agents: &[String]) -> String {
         for a in agents {
             let Some(s) = tr.agents.get(a) else { continue };
             out += &format!(
-                "| {t} | {} | {a}{} | {} | {} | {} | {} |\n",
+                "| {t} | {} | {a}{} | {} | {} | {} | {} | {} |\n",
                 tr.level,
                 if s.privileged { " (privileged)" } else { "" },
                 pct(s.reproduction_error_percent),
@@ -123,6 +124,7 @@ pub fn table(report: &Report, tasks: &[String], agents: &[String]) -> String {
                 s.success_rate
                     .map_or("-".to_string(), |v| format!("{:.0} %", 100.0 * v)),
                 s.demonstrator_failures + s.agent_failures,
+                s.clipped_episodes,
             );
         }
     }

@@ -1,0 +1,307 @@
+//! Table 1 of the paper reproduced: the harness's [`Report`] pooled by the paper's level of
+//! imitation, beside the paper's own numbers.
+//!
+//! Every scored episode counts at the level of its *true* strategy (a `discover` episode at
+//! the level of the strategy drawn for it), so a level's row pools the task of that level and
+//! the `discover` episodes that drew it. Reproduction error is the harness's normalised error
+//! (the paper's "cost function averaged over the trials"); retrieval error is the share of
+//! episodes whose reported strategy or invariant was wrong (the paper's "simulation
+//! retrieval"). Privileged agents (the oracle) are marked: their row is a ceiling, not a
+//! result.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::harness::{Report, write_atomically};
+use crate::runner::{EpisodeRecord, Failure};
+use crate::{HarnessError, REFERENCE_AGENTS};
+
+/// One row of the paper's Table 1, "Imitation performance for the different levels of
+/// imitation": the error (cost function averaged over the trials) in percent.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PaperRow {
+    /// The level of imitation (1–4).
+    pub level: u8,
+    /// "Robot learning (%)", as printed ("–" where the paper gives none, "5–30" a range).
+    pub robot_learning_percent: &'static str,
+    /// "Simulation retrieval (%)" (`None` where the paper prints "–").
+    pub simulation_retrieval_percent: Option<f64>,
+}
+
+/// The paper's Table 1, as printed.
+pub const PAPER_TABLE_1: [PaperRow; 4] = [
+    PaperRow {
+        level: 1,
+        robot_learning_percent: "10",
+        simulation_retrieval_percent: Some(0.0),
+    },
+    PaperRow {
+        level: 2,
+        robot_learning_percent: "–",
+        simulation_retrieval_percent: Some(0.0),
+    },
+    PaperRow {
+        level: 3,
+        robot_learning_percent: "5–30",
+        simulation_retrieval_percent: None,
+    },
+    PaperRow {
+        level: 4,
+        robot_learning_percent: "5",
+        simulation_retrieval_percent: Some(0.0),
+    },
+];
+
+/// The agents of `imitgym table1` by default: the paper's agent first, then the reference
+/// agents beside it.
+pub fn table1_agents() -> Vec<String> {
+    std::iter::once("paper")
+        .chain(REFERENCE_AGENTS)
+        .map(str::to_string)
+        .collect()
+}
+
+/// One agent's episodes at one level.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LevelSummary {
+    /// The agent read the ground truth.
+    pub privileged: bool,
+    /// Mean reproduction error over the level's scored episodes (percent).
+    pub reproduction_error_percent: Option<f64>,
+    /// Share of the level's scored episodes retrieved wrongly or not at all (percent).
+    pub retrieval_error_percent: Option<f64>,
+    /// Share of the level's scored episodes with an error of at most 10 % (0..1).
+    pub success_rate: Option<f64>,
+    /// Scored episodes at this level.
+    pub episodes: usize,
+    /// Of those, episodes with an action clipped into the action space (a joint target
+    /// beyond its range, ...).
+    pub clipped_episodes: usize,
+}
+
+/// One level: the paper's numbers and every agent's.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LevelRow {
+    /// The paper's row.
+    pub paper: PaperRow,
+    /// Per agent, by name.
+    pub agents: BTreeMap<String, LevelSummary>,
+}
+
+/// Table 1: the report it was pooled from (every episode, the `bench agents` JSON shape) and
+/// the rows by level. Serialises as the report's JSON with a `"levels"` key added.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Table1 {
+    /// The harness's report.
+    #[serde(flatten)]
+    pub report: Report,
+    /// Levels 1–4, in order.
+    pub levels: Vec<LevelRow>,
+}
+
+impl Table1 {
+    /// Pools `report` by level (see the [module docs](self)). Episodes whose demonstrations
+    /// failed are left out, as in the report's aggregates.
+    pub fn from_report(report: Report) -> Self {
+        let mut pooled: BTreeMap<(u8, String), (bool, Vec<&EpisodeRecord>)> = BTreeMap::new();
+        for task in report.tasks.values() {
+            for (agent, s) in &task.agents {
+                for e in &s.episodes {
+                    if matches!(e.failure, Some(Failure::Demonstrator(_))) {
+                        continue;
+                    }
+                    let slot = pooled
+                        .entry((e.level, agent.clone()))
+                        .or_insert((s.privileged, Vec::new()));
+                    slot.0 |= s.privileged;
+                    slot.1.push(e);
+                }
+            }
+        }
+        let levels = PAPER_TABLE_1
+            .iter()
+            .map(|paper| LevelRow {
+                paper: *paper,
+                agents: pooled
+                    .iter()
+                    .filter(|((level, _), _)| *level == paper.level)
+                    .map(|((_, agent), (privileged, eps))| {
+                        (agent.clone(), summarise(*privileged, eps))
+                    })
+                    .collect(),
+            })
+            .collect();
+        Table1 { report, levels }
+    }
+
+    /// A Markdown table: per level, the paper's numbers, then each of `agents` as
+    /// "reproduction / retrieval" error in percent (privileged agents marked).
+    pub fn markdown(&self, agents: &[String]) -> String {
+        let pct = |x: Option<f64>| x.map_or("–".to_string(), |v| format!("{v:.1}"));
+        let mut out =
+            String::from("| level | paper: robot learning (%) | paper: simulation retrieval (%) |");
+        let privileged = |a: &str| {
+            self.levels
+                .iter()
+                .any(|r| r.agents.get(a).is_some_and(|s| s.privileged))
+        };
+        for a in agents {
+            let mark = if privileged(a) { " (privileged)" } else { "" };
+            out += &format!(" {a}{mark}: reproduction / retrieval (%) |");
+        }
+        out += " episodes |\n|";
+        out += &" --- |".repeat(agents.len() + 4);
+        out.push('\n');
+        for row in &self.levels {
+            out += &format!(
+                "| {} | {} | {} |",
+                row.paper.level,
+                row.paper.robot_learning_percent,
+                pct(row.paper.simulation_retrieval_percent)
+            );
+            for a in agents {
+                match row.agents.get(a) {
+                    Some(s) => {
+                        out += &format!(
+                            " {} / {} |",
+                            pct(s.reproduction_error_percent),
+                            pct(s.retrieval_error_percent)
+                        )
+                    }
+                    None => out += " – |",
+                }
+            }
+            let n = agents
+                .first()
+                .and_then(|a| row.agents.get(a))
+                .map_or(0, |s| s.episodes);
+            out += &format!(" {n} |\n");
+        }
+        out += &format!(
+            "\n{} trials per task, seed {}, {} workers, {:.1} s. Each level pools the episodes \
+             whose true strategy is at that level (its task's and `discover`'s).\n",
+            self.report.trials, self.report.seed, self.report.workers, self.report.wall_time_s
+        );
+        out
+    }
+
+    /// The table as pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a table serialises")
+    }
+
+    /// Writes [`Table1::to_json`] to `path` atomically (a temporary file, then a rename).
+    pub fn write_json(&self, path: &Path) -> Result<(), HarnessError> {
+        write_atomically(path, &self.to_json())
+    }
+}
+
+fn summarise(privileged: bool, episodes: &[&EpisodeRecord]) -> LevelSummary {
+    let n = episodes.len();
+    let mean = |f: &dyn Fn(&EpisodeRecord) -> f64| {
+        (n > 0).then(|| episodes.iter().map(|e| f(e)).sum::<f64>() / n as f64)
+    };
+    LevelSummary {
+        privileged,
+        reproduction_error_percent: mean(&|e| e.error_percent),
+        retrieval_error_percent: mean(&|e| if e.retrieved { 0.0 } else { 100.0 }),
+        success_rate: mean(&|e| f64::from(u8::from(e.success))),
+        episodes: n,
+        clipped_episodes: episodes.iter().filter(|e| e.clipped_steps > 0).count(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::harness::{AgentSummary, TaskReport};
+
+    fn record(task: &str, level: u8, error: f64, retrieved: bool) -> EpisodeRecord {
+        let mut e = EpisodeRecord::unscored(task, level, 1);
+        e.error_percent = error;
+        e.success = error <= 10.0;
+        e.retrieved = retrieved;
+        e
+    }
+
+    fn task(level: u8, agents: Vec<(&str, bool, Vec<EpisodeRecord>)>) -> TaskReport {
+        TaskReport {
+            level,
+            agents: agents
+                .into_iter()
+                .map(|(a, p, eps)| (a.to_string(), AgentSummary::of(p, eps)))
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn levels_pool_every_episode_by_its_true_level() {
+        let mut failed = record("box-goal", 1, 100.0, false);
+        failed.failure = Some(Failure::Demonstrator("none".into()));
+        let report = Report {
+            seed: 0,
+            trials: 2,
+            workers: 1,
+            wall_time_s: 1.0,
+            tasks: [
+                (
+                    "box-goal".to_string(),
+                    task(
+                        1,
+                        vec![
+                            (
+                                "paper",
+                                false,
+                                vec![record("box-goal", 1, 0.0, true), failed],
+                            ),
+                            ("oracle", true, vec![record("box-goal", 1, 2.0, true)]),
+                        ],
+                    ),
+                ),
+                (
+                    "discover".to_string(),
+                    task(
+                        0,
+                        vec![(
+                            "paper",
+                            false,
+                            vec![
+                                record("discover", 1, 10.0, false),
+                                record("discover", 3, 4.0, true),
+                            ],
+                        )],
+                    ),
+                ),
+            ]
+            .into_iter()
+            .collect(),
+        };
+        let t = Table1::from_report(report);
+        assert_eq!(t.levels.len(), 4);
+        let one = &t.levels[0].agents["paper"];
+        // box-goal's scored episode and discover's level-1 episode; the failed one left out.
+        assert_eq!(one.episodes, 2);
+        assert_eq!(one.reproduction_error_percent, Some(5.0));
+        assert_eq!(one.retrieval_error_percent, Some(50.0));
+        assert_eq!(one.success_rate, Some(1.0));
+        assert_eq!(t.levels[2].agents["paper"].episodes, 1);
+        assert!(t.levels[1].agents.is_empty());
+        assert!(t.levels[0].agents["oracle"].privileged);
+        let md = t.markdown(&["paper".into(), "oracle".into()]);
+        assert!(
+            md.contains("| 1 | 10 | 0.0 | 5.0 / 50.0 | 2.0 / 0.0 | 2 |"),
+            "{md}"
+        );
+        assert!(md.contains("| 3 | 5–30 | – | 4.0 / 0.0 | – | 1 |"), "{md}");
+        assert!(md.contains("oracle (privileged)"), "{md}");
+        let json: serde_json::Value = serde_json::from_str(&t.to_json()).unwrap();
+        assert_eq!(json["tasks"]["box-goal"]["level"], 1);
+        assert_eq!(json["levels"][0]["paper"]["robot_learning_percent"], "10");
+        assert_eq!(
+            json["levels"][0]["agents"]["paper"]["reproduction_error_percent"],
+            5.0
+        );
+    }
+}

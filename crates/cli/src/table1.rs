@@ -1,0 +1,71 @@
+//! `imitgym table1`: the paper's Table 1 reproduced — the paper's agent and the reference
+//! agents on every task, pooled by level of imitation, beside the paper's numbers.
+
+use std::path::Path;
+
+use imitgym_agents::{BenchmarkOptions, Table1, benchmark, reference_agent, table1_agents};
+use imitgym_env::TaskSpec;
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct Args {
+    /// Task ids (empty: every built-in task).
+    pub tasks: Vec<String>,
+    /// Agent names (empty: the paper's agent and the reference agents).
+    pub agents: Vec<String>,
+    /// Trials per task.
+    pub trials: usize,
+    /// Benchmark seed.
+    pub seed: u64,
+    /// Worker threads (0: one per core).
+    pub workers: usize,
+    /// Print the JSON on stdout instead of the Markdown table (and no progress bar).
+    pub json: bool,
+    /// Also write the JSON here (atomically).
+    pub out: Option<std::path::PathBuf>,
+}
+
+/// Runs the benchmark and prints Table 1.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let tasks: Vec<String> = if args.tasks.is_empty() {
+        TaskSpec::builtin_ids()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    } else {
+        args.tasks.clone()
+    };
+    let names = if args.agents.is_empty() {
+        table1_agents()
+    } else {
+        args.agents.clone()
+    };
+    let agents = names
+        .iter()
+        .map(|n| reference_agent(n))
+        .collect::<Result<Vec<_>, _>>()?;
+    let report = benchmark(
+        &agents,
+        &tasks,
+        &BenchmarkOptions {
+            seed: args.seed,
+            trials: args.trials,
+            workers: args.workers,
+            progress: !args.json,
+            ..BenchmarkOptions::default()
+        },
+    )?;
+    let table = Table1::from_report(report);
+    if let Some(out) = &args.out {
+        table.write_json(out)?;
+    }
+    if args.json {
+        println!("{}", table.to_json());
+    } else {
+        print!("{}", table.markdown(&names));
+        if let Some(out) = &args.out {
+            println!("every episode's record: {}", Path::new(out).display());
+        }
+    }
+    Ok(())
+}
