@@ -264,7 +264,7 @@ fn pose_render(
             .context("contiguous")?,
     )?;
     let t = recording.joint_time[k];
-    if recording.box_time.len() > 0 {
+    if !recording.box_time.is_empty() {
         let b = recording
             .box_time
             .iter()

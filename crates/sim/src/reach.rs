@@ -211,8 +211,8 @@ impl IkMethod {
 }
 
 enum Solver {
-    Qp(QpIk),
-    PseudoInverse(PseudoInverseIk),
+    Qp(Box<QpIk>),
+    PseudoInverse(Box<PseudoInverseIk>),
 }
 
 /// Plans reaches for one hand with the QP IK (Clarabel, or the paper's pseudo-inverse:
@@ -268,12 +268,16 @@ impl ReachPlanner {
             half_spaces: vec![SiteHalfSpace::above(0, scene.layout().table_height)],
         };
         let ik = match method {
-            IkMethod::Qp => Solver::Qp(QpIk::new(&mut kin, problem, QpIkOptions::default())?),
-            IkMethod::PseudoInverse => Solver::PseudoInverse(PseudoInverseIk::new(
+            IkMethod::Qp => Solver::Qp(Box::new(QpIk::new(
+                &mut kin,
+                problem,
+                QpIkOptions::default(),
+            )?)),
+            IkMethod::PseudoInverse => Solver::PseudoInverse(Box::new(PseudoInverseIk::new(
                 &mut kin,
                 &problem,
                 PseudoInverseOptions::default(),
-            )?),
+            )?)),
         };
         Ok(ReachPlanner {
             kin,
