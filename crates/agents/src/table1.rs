@@ -99,6 +99,9 @@ pub struct Table1 {
     pub report: Report,
     /// Levels 1–4, in order.
     pub levels: Vec<LevelRow>,
+    /// Per agent, the confusion matrix of the strategies: true strategy → reported strategy
+    /// (`none` when nothing was reported) → episodes, over every scored episode.
+    pub confusion: BTreeMap<String, BTreeMap<String, BTreeMap<String, usize>>>,
 }
 
 impl Table1 {
@@ -106,6 +109,8 @@ impl Table1 {
     /// failed are left out, as in the report's aggregates.
     pub fn from_report(report: Report) -> Self {
         let mut pooled: BTreeMap<(u8, String), (bool, Vec<&EpisodeRecord>)> = BTreeMap::new();
+        let mut confusion: BTreeMap<String, BTreeMap<String, BTreeMap<String, usize>>> =
+            BTreeMap::new();
         for task in report.tasks.values() {
             for (agent, s) in &task.agents {
                 for e in &s.episodes {
@@ -117,6 +122,20 @@ impl Table1 {
                         .or_insert((s.privileged, Vec::new()));
                     slot.0 |= s.privileged;
                     slot.1.push(e);
+                    if let Some(truth) = e.true_strategy {
+                        let reported = e
+                            .discovery
+                            .as_ref()
+                            .and_then(|d| d.strategy)
+                            .map_or("none", |s| s.name());
+                        *confusion
+                            .entry(agent.clone())
+                            .or_default()
+                            .entry(truth.name().to_string())
+                            .or_default()
+                            .entry(reported.to_string())
+                            .or_default() += 1;
+                    }
                 }
             }
         }
@@ -133,7 +152,11 @@ impl Table1 {
                     .collect(),
             })
             .collect();
-        Table1 { report, levels }
+        Table1 {
+            report,
+            levels,
+            confusion,
+        }
     }
 
     /// A Markdown table: per level, the paper's numbers, then each of `agents` as
@@ -179,6 +202,26 @@ impl Table1 {
                 .map_or(0, |s| s.episodes);
             out += &format!(" {n} |\n");
         }
+        if let Some(first) = agents.first()
+            && let Some(m) = self.confusion.get(first)
+        {
+            let reported: std::collections::BTreeSet<&String> =
+                m.values().flat_map(|r| r.keys()).collect();
+            out += &format!("\n{first}: true strategy (rows) against the reported one\n\n|  |");
+            for r in &reported {
+                out += &format!(" {r} |");
+            }
+            out += "\n|";
+            out += &" --- |".repeat(reported.len() + 1);
+            out.push('\n');
+            for (truth, row) in m {
+                out += &format!("| {truth} |");
+                for r in &reported {
+                    out += &format!(" {} |", row.get(*r).copied().unwrap_or(0));
+                }
+                out.push('\n');
+            }
+        }
         out += &format!(
             "\n{} trials per task, seed {}, {} workers, {:.1} s. Each level pools the episodes \
              whose true strategy is at that level (its task's and `discover`'s).\n",
@@ -217,12 +260,22 @@ fn summarise(privileged: bool, episodes: &[&EpisodeRecord]) -> LevelSummary {
 mod tests {
     use super::*;
     use crate::harness::{AgentSummary, TaskReport};
+    use imitgym_env::StrategyKind;
 
     fn record(task: &str, level: u8, error: f64, retrieved: bool) -> EpisodeRecord {
         let mut e = EpisodeRecord::unscored(task, level, 1);
         e.error_percent = error;
         e.success = error <= 10.0;
         e.retrieved = retrieved;
+        e
+    }
+
+    fn reported(mut e: EpisodeRecord, truth: StrategyKind, said: StrategyKind) -> EpisodeRecord {
+        e.true_strategy = Some(truth);
+        e.discovery = Some(imitgym_env::Discovery {
+            strategy: Some(said),
+            ..Default::default()
+        });
         e
     }
 
@@ -254,7 +307,14 @@ mod tests {
                             (
                                 "paper",
                                 false,
-                                vec![record("box-goal", 1, 0.0, true), failed],
+                                vec![
+                                    reported(
+                                        record("box-goal", 1, 0.0, true),
+                                        StrategyKind::S11,
+                                        StrategyKind::S11,
+                                    ),
+                                    failed,
+                                ],
                             ),
                             ("oracle", true, vec![record("box-goal", 1, 2.0, true)]),
                         ],
@@ -268,8 +328,16 @@ mod tests {
                             "paper",
                             false,
                             vec![
-                                record("discover", 1, 10.0, false),
-                                record("discover", 3, 4.0, true),
+                                reported(
+                                    record("discover", 1, 10.0, false),
+                                    StrategyKind::S11,
+                                    StrategyKind::S12,
+                                ),
+                                reported(
+                                    record("discover", 3, 4.0, true),
+                                    StrategyKind::S31,
+                                    StrategyKind::S31,
+                                ),
                             ],
                         )],
                     ),
@@ -296,6 +364,11 @@ mod tests {
         );
         assert!(md.contains("| 3 | 5–30 | – | 4.0 / 0.0 | – | 1 |"), "{md}");
         assert!(md.contains("oracle (privileged)"), "{md}");
+        // The paper agent's confusion matrix: rows true, columns reported.
+        assert_eq!(t.confusion["paper"]["s11"]["s12"], 1);
+        assert!(md.contains("|  | s11 | s12 | s31 |"), "{md}");
+        assert!(md.contains("| s11 | 1 | 1 | 0 |"), "{md}");
+        assert!(md.contains("| s31 | 0 | 0 | 1 |"), "{md}");
         let json: serde_json::Value = serde_json::from_str(&t.to_json()).unwrap();
         assert_eq!(json["tasks"]["box-goal"]["level"], 1);
         assert_eq!(json["levels"][0]["paper"]["robot_learning_percent"], "10");
