@@ -81,14 +81,12 @@ impl AgentSummary {
             .filter(|e| !matches!(e.failure, Some(Failure::Demonstrator(_))))
             .collect();
         let n = scored.len();
-        let mean = |f: &dyn Fn(&EpisodeRecord) -> f64| {
-            (n > 0).then(|| scored.iter().map(|e| f(e)).sum::<f64>() / n as f64)
-        };
+        let (reproduction, retrieval, success) = means(&scored);
         AgentSummary {
             privileged,
-            reproduction_error_percent: mean(&|e| e.error_percent),
-            retrieval_error_percent: mean(&|e| if e.retrieved { 0.0 } else { 100.0 }),
-            success_rate: mean(&|e| f64::from(u8::from(e.success))),
+            reproduction_error_percent: reproduction,
+            retrieval_error_percent: retrieval,
+            success_rate: success,
             scored_episodes: n,
             demonstrator_failures: episodes.len() - n,
             agent_failures: scored
@@ -99,6 +97,20 @@ impl AgentSummary {
             episodes,
         }
     }
+}
+
+/// Over `episodes`: the mean reproduction error (%), the retrieval error (% retrieved wrongly
+/// or not at all) and the success rate (0..1); `None` without episodes.
+pub(crate) fn means(episodes: &[&EpisodeRecord]) -> (Option<f64>, Option<f64>, Option<f64>) {
+    let n = episodes.len();
+    let mean = |f: &dyn Fn(&EpisodeRecord) -> f64| {
+        (n > 0).then(|| episodes.iter().map(|e| f(e)).sum::<f64>() / n as f64)
+    };
+    (
+        mean(&|e| e.error_percent),
+        mean(&|e| if e.retrieved { 0.0 } else { 100.0 }),
+        mean(&|e| f64::from(u8::from(e.success))),
+    )
 }
 
 /// One task's results.

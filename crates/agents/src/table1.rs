@@ -14,7 +14,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::harness::{Report, write_atomically};
+use crate::harness::{Report, means, write_atomically};
 use crate::runner::{EpisodeRecord, Failure};
 use crate::{HarnessError, REFERENCE_AGENTS};
 
@@ -242,16 +242,13 @@ impl Table1 {
 }
 
 fn summarise(privileged: bool, episodes: &[&EpisodeRecord]) -> LevelSummary {
-    let n = episodes.len();
-    let mean = |f: &dyn Fn(&EpisodeRecord) -> f64| {
-        (n > 0).then(|| episodes.iter().map(|e| f(e)).sum::<f64>() / n as f64)
-    };
+    let (reproduction, retrieval, success) = means(episodes);
     LevelSummary {
         privileged,
-        reproduction_error_percent: mean(&|e| e.error_percent),
-        retrieval_error_percent: mean(&|e| if e.retrieved { 0.0 } else { 100.0 }),
-        success_rate: mean(&|e| f64::from(u8::from(e.success))),
-        episodes: n,
+        reproduction_error_percent: reproduction,
+        retrieval_error_percent: retrieval,
+        success_rate: success,
+        episodes: episodes.len(),
         clipped_episodes: episodes.iter().filter(|e| e.clipped_steps > 0).count(),
     }
 }

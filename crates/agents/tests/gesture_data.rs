@@ -8,7 +8,7 @@
 use std::fs::File;
 use std::path::Path;
 
-use imitgym_agents::paper::dataset::{LabelledExample, by_label, read_gesture_npz};
+use imitgym_agents::paper::dataset::{self, LabelledExample, by_label, read_gesture_npz};
 use imitgym_agents::paper::gesture::{GestureConfig, GestureLibrary, encode};
 use imitgym_env::Demonstrator;
 use imitgym_env::gesture::{Letter, active_span};
@@ -48,19 +48,7 @@ fn write(path: &Path, examples: &[(String, Array1<f64>, Array2<f64>)]) {
 }
 
 fn fit(examples: &[LabelledExample], path: &Path, config: &GestureConfig) -> GestureLibrary {
-    let labelled = by_label(path, examples).unwrap();
-    GestureLibrary::fit(
-        labelled.iter().map(|(label, v)| {
-            (
-                label.as_str(),
-                v.iter()
-                    .map(|e| (e.key.as_str(), e.time.view(), e.channels.view()))
-                    .collect(),
-            )
-        }),
-        config,
-    )
-    .unwrap()
+    dataset::fit(&by_label(path, examples).unwrap(), config).unwrap()
 }
 
 /// Recognition of `test` against `lib`: (share recognised right with the threshold, share

@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use anyhow::Context;
-use imitgym_agents::paper::dataset::{LabelledExample, by_label, read_gesture_npz};
+use imitgym_agents::paper::dataset::{self, LabelledExample, by_label, read_gesture_npz};
 use imitgym_agents::paper::gesture::{GestureConfig, GestureLibrary, encode};
 use imitgym_agents::write_atomically;
 use serde::{Deserialize, Serialize};
@@ -33,17 +33,7 @@ pub fn fit(train: &Path, out: &Path, config: &GestureConfig, json_out: bool) -> 
     config.validate()?;
     let examples = read_gesture_npz(train)?;
     let labelled = by_label(train, &examples)?;
-    let library = GestureLibrary::fit(
-        labelled.iter().map(|(label, v)| {
-            (
-                label.as_str(),
-                v.iter()
-                    .map(|e| (e.key.as_str(), e.time.view(), e.channels.view()))
-                    .collect(),
-            )
-        }),
-        config,
-    )?;
+    let library = dataset::fit(&labelled, config)?;
     let file = ModelFile {
         format: FORMAT.to_string(),
         channels: examples[0].channels.ncols(),

@@ -4,7 +4,6 @@
 use std::path::Path;
 
 use imitgym_agents::{BenchmarkOptions, Table1, benchmark, reference_agent, table1_agents};
-use imitgym_env::TaskSpec;
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -27,14 +26,7 @@ pub struct Args {
 
 /// Runs the benchmark and prints Table 1.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let tasks: Vec<String> = if args.tasks.is_empty() {
-        TaskSpec::builtin_ids()
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
-    } else {
-        args.tasks.clone()
-    };
+    let tasks = crate::bench::agents::tasks_or_builtin(&args.tasks);
     let names = if args.agents.is_empty() {
         table1_agents()
     } else {

@@ -15,6 +15,8 @@ use imitgym_sim::JOINT_RATE_HZ;
 use ndarray::{Array1, Array2};
 use ndarray_npy::NpzReader;
 
+use super::gesture::{GestureConfig, GestureError, GestureLibrary};
+
 /// The rate every example is resampled to (linear interpolation) before it is encoded: the
 /// env's joint rate, 100 Hz, the paper's Xsens rate. The motion detection that cuts a
 /// performance to its drawing (`imitgym_env::gesture::active_span`) counts its smoothing and
@@ -222,6 +224,28 @@ pub fn by_label(
         }
     }
     Ok(out)
+}
+
+/// One gesture per label of `labelled` ([`by_label`]), trained on its examples
+/// ([`GestureLibrary::fit`]), in label order.
+///
+/// # Errors
+/// A [`GestureError`] naming the example or label at fault.
+pub fn fit(
+    labelled: &BTreeMap<String, Vec<LabelledExample>>,
+    config: &GestureConfig,
+) -> Result<GestureLibrary, GestureError> {
+    GestureLibrary::fit(
+        labelled.iter().map(|(label, v)| {
+            (
+                label.as_str(),
+                v.iter()
+                    .map(|e| (e.key.as_str(), e.time.view(), e.channels.view()))
+                    .collect(),
+            )
+        }),
+        config,
+    )
 }
 
 /// `values` (sampled at `time`) linearly resampled at [`RESAMPLE_RATE_HZ`] from the first

@@ -24,16 +24,21 @@ pub struct Args {
     pub quiet: bool,
 }
 
-/// Runs the benchmark.
-pub fn run(args: &Args) -> anyhow::Result<Value> {
-    let tasks: Vec<String> = if args.tasks.is_empty() {
+/// `tasks`, or every built-in task when it is empty.
+pub fn tasks_or_builtin(tasks: &[String]) -> Vec<String> {
+    if tasks.is_empty() {
         TaskSpec::builtin_ids()
             .iter()
             .map(|s| s.to_string())
             .collect()
     } else {
-        args.tasks.clone()
-    };
+        tasks.to_vec()
+    }
+}
+
+/// Runs the benchmark.
+pub fn run(args: &Args) -> anyhow::Result<Value> {
+    let tasks = tasks_or_builtin(&args.tasks);
     let names: Vec<String> = if args.agents.is_empty() {
         REFERENCE_AGENTS.iter().map(|s| s.to_string()).collect()
     } else {
