@@ -18,7 +18,8 @@ as_root() {
 }
 
 need_apt=()
-for pkg in libosmesa6-dev; do
+# libosmesa6-dev: headless OpenGL; fonts-dejavu-core: the text of `imitgym report`'s figures.
+for pkg in libosmesa6-dev fonts-dejavu-core; do
   dpkg -s "$pkg" >/dev/null 2>&1 || need_apt+=("$pkg")
 done
 if [ ${#need_apt[@]} -gt 0 ]; then

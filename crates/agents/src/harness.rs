@@ -152,7 +152,7 @@ impl Report {
 
     /// Writes the JSON to `path` through a temporary file and a rename.
     pub fn write_json(&self, path: &Path) -> Result<(), HarnessError> {
-        write_atomically(path, &self.to_json())
+        write_atomically(path, self.to_json())
     }
 }
 
@@ -161,7 +161,7 @@ impl Report {
 ///
 /// # Errors
 /// [`HarnessError::Write`] naming the file (the temporary file is removed).
-pub fn write_atomically(path: &Path, contents: &str) -> Result<(), HarnessError> {
+pub fn write_atomically(path: &Path, contents: impl AsRef<[u8]>) -> Result<(), HarnessError> {
     let err = |e: &dyn std::fmt::Display| HarnessError::Write {
         path: path.to_path_buf(),
         reason: e.to_string(),
@@ -171,7 +171,7 @@ pub fn write_atomically(path: &Path, contents: &str) -> Result<(), HarnessError>
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-    let result = std::fs::write(&tmp, contents)
+    let result = std::fs::write(&tmp, contents.as_ref())
         .and_then(|()| std::fs::File::open(&tmp)?.sync_all())
         .and_then(|()| std::fs::rename(&tmp, path));
     result.map_err(|e| {

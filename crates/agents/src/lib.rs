@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 
 mod error;
+pub mod figures;
 mod harness;
 pub mod paper;
 pub mod reference;

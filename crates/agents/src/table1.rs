@@ -163,8 +163,9 @@ impl Table1 {
     /// "reproduction / retrieval" error in percent (privileged agents marked).
     pub fn markdown(&self, agents: &[String]) -> String {
         let pct = |x: Option<f64>| x.map_or("–".to_string(), |v| format!("{v:.1}"));
-        let mut out =
-            String::from("| level | paper: robot learning (%) | paper: simulation retrieval (%) |");
+        let mut out = String::from(
+            "| level | Billard et al.: robot learning (%) | Billard et al.: simulation retrieval (%) |",
+        );
         let privileged = |a: &str| {
             self.levels
                 .iter()
@@ -237,7 +238,7 @@ impl Table1 {
 
     /// Writes [`Table1::to_json`] to `path` atomically (a temporary file, then a rename).
     pub fn write_json(&self, path: &Path) -> Result<(), HarnessError> {
-        write_atomically(path, &self.to_json())
+        write_atomically(path, self.to_json())
     }
 }
 

@@ -11,7 +11,7 @@ use imitgym_agents::paper::LETTER_TRAINING_SEED;
 use imitgym_agents::paper::discretise::{PAPER_INTERVALS, PAPER_SYMBOLS};
 use imitgym_agents::paper::gesture::{
     Encoded, GestureConfig, GestureLibrary, GestureModels, LetterModels, drawing_trajectory,
-    encode, letter_label,
+    encode, letter_label, mean_extent,
 };
 use imitgym_env::Demonstrator;
 use imitgym_env::gesture::{
@@ -192,15 +192,8 @@ fn reproductions_keep_the_shape_at_other_speeds_and_amplitudes() {
             .filter(|(l, _, _)| *l == letter)
             .map(|(_, e, j)| (e, j))
             .collect();
-        let n = shown.len() as f64;
-        let range: Vec<[f64; 2]> = (0..4)
-            .map(|c| {
-                let lo = shown.iter().map(|(e, _)| e.range[c][0]).sum::<f64>() / n;
-                let hi = shown.iter().map(|(e, _)| e.range[c][1]).sum::<f64>() / n;
-                [lo, hi]
-            })
-            .collect();
-        let duration = shown.iter().map(|(e, _)| e.duration).sum::<f64>() / n;
+        let examples: Vec<Encoded> = shown.iter().map(|(e, _)| (*e).clone()).collect();
+        let (range, duration) = mean_extent(&examples);
         let demos: Vec<_> = shown.iter().map(|(_, j)| j.view()).collect();
         let models = lib.get(&letter_label(letter)).unwrap();
         let mut line = format!("{letter}:");

@@ -6,6 +6,7 @@ mod demonstrate;
 mod discover;
 mod gestures;
 mod render;
+mod report;
 mod table1;
 
 use std::path::PathBuf;
@@ -110,6 +111,31 @@ enum Cmd {
         /// Also write the JSON to this file.
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// The paper's figures (Fig. 6-9) and Table 1 measured on this build: PNG figures, their
+    /// data as JSON and an index.md showing them, in --out.
+    Report {
+        /// The report directory.
+        #[arg(long, default_value = "out/report")]
+        out: PathBuf,
+        /// Seed of Fig. 7's episode, Fig. 8's models and Table 1's benchmark.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Fig. 7's task (id or TOML file).
+        #[arg(long, default_value = "discover")]
+        task: String,
+        /// Table 1's trials per task (the crate README's table has 50).
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+        trials: u64,
+        /// Table 1's task ids, comma-separated (default: every built-in task).
+        #[arg(long, value_delimiter = ',')]
+        tasks: Vec<String>,
+        /// Table 1's agents, comma-separated (default: as `imitgym table1`).
+        #[arg(long, value_delimiter = ',')]
+        agents: Vec<String>,
+        /// Worker threads for Table 1 (0: one per core).
+        #[arg(long, default_value_t = 0)]
+        workers: usize,
     },
     /// Benchmarks, printed as one JSON object.
     Bench {
@@ -250,6 +276,23 @@ fn main() -> ExitCode {
             workers,
             json,
             out,
+        }),
+        Cmd::Report {
+            out,
+            seed,
+            task,
+            trials,
+            tasks,
+            agents,
+            workers,
+        } => report::run(&report::Args {
+            out,
+            seed,
+            task,
+            trials: trials as usize,
+            tasks,
+            agents,
+            workers,
         }),
         Cmd::Bench {
             what,

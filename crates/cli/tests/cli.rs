@@ -343,3 +343,116 @@ fn gestures_fit_and_recognise_a_users_recordings() {
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(!bad.status.success() && err.contains("models"), "{err}");
 }
+
+/// Pixels of a PNG that are not (near) white, that are the reproduction's red, and that are
+/// dark (text, axes).
+fn png_census(path: &std::path::Path) -> (u32, u32, usize, usize, usize) {
+    let img = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgb8();
+    let (w, h) = img.dimensions();
+    let ink = img
+        .pixels()
+        .filter(|p| p.0.iter().any(|&c| c < 235))
+        .count();
+    let red = img
+        .pixels()
+        .filter(|p| p.0[0] > 170 && p.0[1] < 80 && p.0[2] < 80)
+        .count();
+    let dark = img.pixels().filter(|p| p.0.iter().all(|&c| c < 80)).count();
+    (w, h, ink, red, dark)
+}
+
+#[test]
+fn report_writes_every_figure_as_a_non_trivial_png_and_an_index() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = imitgym()
+        .args([
+            "report",
+            "--task",
+            "box-goal",
+            "--seed",
+            "3",
+            "--trials",
+            "1",
+            "--tasks",
+            "box-goal",
+            "--agents",
+            "paper,do-nothing",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    for (name, red_expected) in [
+        ("fig6_A.png", true),
+        ("fig7_strategies.png", false),
+        ("fig8_noise.png", true),
+        ("fig9_letters.png", true),
+    ] {
+        let path = dir.path().join(name);
+        let (w, h, ink, red, dark) = png_census(&path);
+        let share = ink as f64 / (w * h) as f64;
+        println!(
+            "{name}: {w}x{h}, {:.1} % ink, {red} red, {dark} dark",
+            100.0 * share
+        );
+        assert!(w >= 800 && h >= 500, "{name}: {w}x{h}");
+        // Drawn on, but not a filled block: axes, text and series.
+        assert!((0.03..0.7).contains(&share), "{name}: {share}");
+        assert!(dark > 2000, "{name}: {dark} dark pixels (text, axes)");
+        if red_expected {
+            assert!(
+                red > 1000,
+                "{name}: the reproduction (red) has {red} pixels"
+            );
+        }
+    }
+    let index = std::fs::read_to_string(dir.path().join("index.md")).unwrap();
+    for link in [
+        "(fig6_A.png)",
+        "(fig7_strategies.png)",
+        "(fig8_noise.png)",
+        "(fig9_letters.png)",
+        "| 1 | 10 | 0.0 |",
+    ] {
+        assert!(index.contains(link), "index.md lacks {link}:\n{index}");
+    }
+    let data: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("figures.json")).unwrap()).unwrap();
+    let letters = data["fig6_fig9_letters"].as_array().unwrap();
+    assert_eq!(letters.len(), 4, "A-D");
+    for l in letters {
+        assert_eq!(l["demonstrations"].as_array().unwrap().len(), 4);
+        assert_eq!(l["points"].as_array().unwrap().len(), 8, "N + 1 = 8 points");
+        assert!(l["reproduction"]["hand"].as_array().unwrap().len() > 100);
+        let e = l["error_percent"].as_f64().unwrap();
+        assert!(e < 15.0, "{}: reproduction {e} % off", l["letter"]);
+    }
+    assert_eq!(data["fig8_noise"]["points"].as_array().unwrap().len(), 8);
+    assert_eq!(data["fig7_strategy"]["discovered"], "s11");
+    assert_eq!(data["fig7_strategy"]["truth"], "s11");
+    let table: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("table1.json")).unwrap()).unwrap();
+    assert_eq!(table["trials"], 1);
+}
+
+#[test]
+fn report_without_a_font_is_a_clear_error_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = imitgym()
+        .env("IMITGYM_FONT", "/nonexistent/font.ttf")
+        .args(["report", "--out"])
+        .arg(dir.path().join("r"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("/nonexistent/font.ttf") && stderr.contains("IMITGYM_FONT"),
+        "{stderr}"
+    );
+    assert!(!dir.path().join("r").exists(), "nothing is written");
+}

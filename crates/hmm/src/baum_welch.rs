@@ -41,7 +41,7 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-6;
 /// once in a state, yet finite, so that one changed symbol costs a bounded amount and the
 /// score falls quasi-linearly (Fig. 8). The noise level at the paper's threshold depends on
 /// it (about 22 % at 0.05, 27 % at 0.1, 38 % at 0.2 with the Bakis model): of those, 0.1 is
-/// the one that keeps the paper's "approximately 30 %". Measured by `tests/fig8.rs`
+/// the one that keeps the paper's "approximately 30 %". Measured by `imitgym-agents`' `tests/fig8.rs`
 /// (`threshold_falls_at_about_thirty_percent_noise`, `sensitivity_of_the_noise_level`).
 pub const DEFAULT_EMISSION_PSEUDO_COUNT: f64 = 0.1;
 
@@ -50,7 +50,7 @@ pub const DEFAULT_EMISSION_PSEUDO_COUNT: f64 = 0.1;
 /// Reason: zero keeps Baum-Welch's own estimate of the dynamics (the zeros of the topology are
 /// kept in any case); in the paper's use the time structure is what the model must learn, and
 /// a floor on emissions alone already keeps every sequence's likelihood finite as long as the
-/// state path is possible, which the topology guarantees. Measured by `tests/fig8.rs` (finite
+/// state path is possible, which the topology guarantees. Measured by `imitgym-agents`' `tests/fig8.rs` (finite
 /// scores for every noisy sequence).
 pub const DEFAULT_TRANSITION_PSEUDO_COUNT: f64 = 0.0;
 

@@ -2,7 +2,6 @@
 
 mod baum_welch;
 mod error;
-pub mod fig8;
 mod forward_backward;
 mod init;
 mod log_product;

@@ -16,14 +16,14 @@
 //!    information, the cost of a symbol drawn at random among M. With the paper's
 //!    N = 7, M = 5, T = 7 (four training sequences, a Bakis model, the default pseudo-count),
 //!    the first changed symbol costs about 0.17 on this scale and the line through all eight
-//!    points falls 0.12 per error; `tests/fig8.rs` measures that the threshold −0.3 is crossed
+//!    points falls 0.12 per error; `imitgym-agents`' `tests/fig8.rs` measures that the threshold −0.3 is crossed
 //!    at about 2 errors out of 7 (27–30 % noise, over seeds and between the curve and its
 //!    line), the paper's "approximately 30 %".
 //!
 //! That noise level is a property of the trained models, not of the scale alone: a smaller
 //! emission pseudo-count makes an error dearer and moves it down (about 22 % at 0.05), a
 //! larger one up (about 38 % at 0.2), and ergodic models give lower values than left-right
-//! ones; `tests/fig8.rs::sensitivity_of_the_noise_level` prints the table.
+//! ones; `imitgym-agents`' `tests/fig8.rs::sensitivity_of_the_noise_level` prints the table.
 
 use serde::{Deserialize, Serialize};
 
@@ -35,7 +35,7 @@ use crate::model::DiscreteHmm;
 /// corresponding to approximately 30 % of noise").
 ///
 /// Reason: the paper's number. Where it falls in noise with this crate's normalisation is
-/// measured by `tests/fig8.rs::threshold_falls_at_about_thirty_percent_noise`.
+/// measured by `imitgym-agents`' `tests/fig8.rs::threshold_falls_at_about_thirty_percent_noise`.
 pub const PAPER_THRESHOLD: f64 = -0.3;
 
 impl DiscreteHmm {

@@ -34,7 +34,9 @@
 
 use std::sync::{Arc, OnceLock};
 
-use imitgym_env::gesture::{GESTURE_JOINT_INDICES, Letter, MIN_RELATIVE_RANGE, active_span};
+use imitgym_env::gesture::{
+    GESTURE_JOINT_INDICES, GestureDemo, Letter, MIN_RELATIVE_RANGE, active_span,
+};
 use imitgym_env::{AgentError, Demonstrator};
 use imitgym_hmm::{
     BaumWelch, DEFAULT_EMISSION_PSEUDO_COUNT, DiscreteHmm, HmmError, PAPER_THRESHOLD, PaperScale,
@@ -49,7 +51,7 @@ use serde::{Deserialize, Serialize};
 use super::discretise::{PAPER_INTERVALS, PAPER_SYMBOLS, level_angle, quantize, segment_points};
 
 /// The HMMs' topology: left-right, each state staying, moving on, or skipping one (Bakis, as
-/// the paper's sequential gestures and `imitgym_hmm::fig8::FIG8_TOPOLOGY`, on which the
+/// the paper's sequential gestures and [`FIG8_TOPOLOGY`](crate::figures::fig8::FIG8_TOPOLOGY), on which the
 /// threshold's 30 % noise level was measured).
 pub const GESTURE_TOPOLOGY: Topology = Topology::LeftRight { max_jump: 2 };
 
@@ -538,10 +540,57 @@ impl GestureLibrary {
     }
 }
 
-/// The paper's training session for the letters: `per_letter` labelled performances of each
-/// of A–D by the benchmark's own performer ([`Demonstrator::demonstrate_gesture`]: each from
-/// rest, with its own amplitude, speed, time warp and sensor noise), drawn from `seed` (the
-/// agent's own, never an episode's), encoded and trained into 4 × 4 = 16 models.
+/// The performances of the paper's training session for the letters: `per_letter` labelled
+/// performances of each of A–D by the benchmark's own performer
+/// ([`Demonstrator::demonstrate_gesture`]: each from rest, with its own amplitude, speed, time
+/// warp and sensor noise), drawn from `seed` (the agent's own, never an episode's).
+///
+/// # Errors
+/// A performance the performer cannot draw.
+pub fn training_performances(
+    scene: &Scene,
+    per_letter: usize,
+    seed: u64,
+) -> Result<Vec<(Letter, Vec<GestureDemo>)>, AgentError> {
+    let mut sim = Simulation::new(scene);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut out = Vec::new();
+    for letter in Letter::ALL {
+        let performances =
+            Demonstrator::demonstrate_gesture(&mut sim, letter, per_letter, &mut rng)?
+                .into_iter()
+                .map(|d| d.gesture.ok_or("a gesture demonstration has its joints"))
+                .collect::<Result<Vec<_>, _>>()?;
+        out.push((letter, performances));
+    }
+    Ok(out)
+}
+
+/// One letter's performances encoded (`<label>/<k>`) with `config`.
+///
+/// # Errors
+/// A performance without motion, as [`encode`] reports it.
+pub fn encode_performances(
+    label: &str,
+    performances: &[GestureDemo],
+    config: &GestureConfig,
+) -> Result<Vec<Encoded>, GestureError> {
+    performances
+        .iter()
+        .enumerate()
+        .map(|(k, g)| {
+            encode(
+                &format!("{label}/{k}"),
+                g.time.view(),
+                g.joints.view(),
+                config,
+            )
+        })
+        .collect()
+}
+
+/// The paper's training session for the letters: the [`training_performances`] encoded and
+/// trained into 4 × 4 = 16 models.
 ///
 /// # Errors
 /// A performance the performer cannot draw, or a [`GestureError`].
@@ -551,30 +600,30 @@ pub fn train_letters(
     per_letter: usize,
     seed: u64,
 ) -> Result<GestureLibrary, AgentError> {
-    let mut sim = Simulation::new(scene);
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut gestures = Vec::new();
-    for letter in Letter::ALL {
+    for (letter, performances) in training_performances(scene, per_letter, seed)? {
         let label = letter_label(letter);
-        let mut examples = Vec::new();
-        for (k, d) in Demonstrator::demonstrate_gesture(&mut sim, letter, per_letter, &mut rng)?
-            .iter()
-            .enumerate()
-        {
-            let g = d
-                .gesture
-                .as_ref()
-                .ok_or("a gesture demonstration has its joints")?;
-            examples.push(encode(
-                &format!("{label}/{k}"),
-                g.time.view(),
-                g.joints.view(),
-                config,
-            )?);
-        }
+        let examples = encode_performances(&label, &performances, config)?;
         gestures.push(GestureModels::train(&label, &examples, config)?);
     }
     Ok(GestureLibrary { gestures })
+}
+
+/// The amplitude and speed of a reproduction from `examples`: each joint's mean range and
+/// the mean duration of their drawings (the paper's agent's parameters, "normalized in time
+/// and amplitude ... vary the amplitude and speed of the gesture at will").
+pub fn mean_extent(examples: &[Encoded]) -> (Vec<[f64; 2]>, f64) {
+    let n = examples.len().max(1) as f64;
+    let channels = examples.first().map_or(0, |e| e.range.len());
+    let range = (0..channels)
+        .map(|c| {
+            let lo = examples.iter().map(|e| e.range[c][0]).sum::<f64>() / n;
+            let hi = examples.iter().map(|e| e.range[c][1]).sum::<f64>() / n;
+            [lo, hi]
+        })
+        .collect();
+    let duration = examples.iter().map(|e| e.duration).sum::<f64>() / n;
+    (range, duration)
 }
 
 /// The letters' models of [`train_letters`], trained on first use and then shared by every

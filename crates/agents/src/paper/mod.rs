@@ -189,16 +189,7 @@ impl PaperAgent {
             }
         };
         // Amplitude and speed: the demonstrations' mean range and duration.
-        let n = encoded.len().max(1) as f64;
-        let channels = GESTURE_JOINT_INDICES.len();
-        let range: Vec<[f64; 2]> = (0..channels)
-            .map(|c| {
-                let lo = encoded.iter().map(|e| e.range[c][0]).sum::<f64>() / n;
-                let hi = encoded.iter().map(|e| e.range[c][1]).sum::<f64>() / n;
-                [lo, hi]
-            })
-            .collect();
-        let duration = encoded.iter().map(|e| e.duration).sum::<f64>() / n;
+        let (range, duration) = gesture::mean_extent(&encoded);
         let points = models.reproduce(&range)?;
         let traj = gesture::drawing_trajectory(
             &first.joint_pos,

@@ -2,7 +2,7 @@
 //! loses normalised log-likelihood quasi-linearly as 0..=7 symbols are changed, and the
 //! threshold −0.3 falls at about 30 % noise.
 
-use imitgym_hmm::fig8::{self, Fig8Config, Fig8Series};
+use imitgym_agents::figures::fig8::{self, Fig8Config, Fig8Series};
 use imitgym_hmm::{BaumWelch, Init, PAPER_THRESHOLD, Topology};
 
 fn print(series: &Fig8Series) {

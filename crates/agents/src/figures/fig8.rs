@@ -19,11 +19,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::baum_welch::BaumWelch;
-use crate::error::{HmmError, Result};
-use crate::init::Init;
-use crate::score::{PAPER_THRESHOLD, PaperScale};
-use crate::topology::Topology;
+use imitgym_hmm::{BaumWelch, HmmError, Init, PAPER_THRESHOLD, PaperScale, Result, Topology};
 
 /// The topology [`Fig8Config::default`] trains with: Rabiner's Bakis model, forward jumps of
 /// at most 2.
@@ -80,7 +76,7 @@ pub struct Fig8Point {
     pub errors: usize,
     /// k / T.
     pub noise_fraction: f64,
-    /// Mean of [`DiscreteHmm::normalized_log_likelihood`](crate::DiscreteHmm::normalized_log_likelihood)
+    /// Mean of [`DiscreteHmm::normalized_log_likelihood`](imitgym_hmm::DiscreteHmm::normalized_log_likelihood)
     /// (nats per symbol).
     pub mean_normalized_log_likelihood: f64,
     /// Mean score on [`PaperScale`].
