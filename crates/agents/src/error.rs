@@ -28,6 +28,9 @@ pub enum HarnessError {
     /// An env could not be made (unknown task, unreadable task file, ...).
     #[error(transparent)]
     Env(#[from] EnvError),
+    /// Table 1's level-4 protocol (held-out performances of the letters) could not run.
+    #[error("Table 1's level-4 protocol: {0}")]
+    Protocol(String),
     /// Writing the report failed; nothing half-written is left at `path`.
     #[error("cannot write {path}: {reason}")]
     Write {

@@ -17,4 +17,4 @@ pub use registry::{
     AgentContext, AgentFactory, AgentSpec, RANDOM_AGENT_SEED, REFERENCE_AGENTS, reference_agent,
 };
 pub use runner::{AnyAgent, EpisodeRecord, Failure, run_episode};
-pub use table1::{PAPER_TABLE_1, Table1, table1_agents};
+pub use table1::{PAPER_TABLE_1, Table1, run_table1, table1_agents};

@@ -14,9 +14,13 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::harness::{Report, means, write_atomically};
+use imitgym_env::{Env, EnvConfig};
+
+use crate::harness::{Report, benchmark, means, write_atomically};
+use crate::paper::gesture::GestureConfig;
+use crate::paper::protocol::{GestureProtocol, gesture_protocol, held_out_seed};
 use crate::runner::{EpisodeRecord, Failure};
-use crate::{HarnessError, REFERENCE_AGENTS};
+use crate::{AgentSpec, BenchmarkOptions, HarnessError, REFERENCE_AGENTS};
 
 /// One row of the paper's Table 1, "Imitation performance for the different levels of
 /// imitation": the error (cost function averaged over the trials) in percent.
@@ -63,6 +67,41 @@ pub fn table1_agents() -> Vec<String> {
         .collect()
 }
 
+/// Table 1 of `agents` on `tasks`: the [`benchmark`] pooled by level ([`Table1::from_report`])
+/// and, when a task is at level 4, the paper's protocol beside it ([`gesture_protocol`] with
+/// the paper's N = 7, M = 5, `options.trials` held-out performances per letter drawn from
+/// [`held_out_seed`]`(options.seed)`, in that task's scene).
+///
+/// # Errors
+/// As [`benchmark`]; [`HarnessError::Protocol`] when the protocol's performances or models
+/// fail.
+pub fn run_table1(
+    agents: &[AgentSpec],
+    tasks: &[String],
+    options: &BenchmarkOptions,
+) -> Result<Table1, HarnessError> {
+    let table = Table1::from_report(benchmark(agents, tasks, options)?);
+    let mut gesture_env = None;
+    for task in tasks {
+        let env = Env::new(&EnvConfig::new(task))?;
+        if env.spec().strategy.level() == 4 {
+            gesture_env = Some(env);
+            break;
+        }
+    }
+    let Some(env) = gesture_env else {
+        return Ok(table);
+    };
+    let protocol = gesture_protocol(
+        env.scene(),
+        GestureConfig::default(),
+        options.trials,
+        held_out_seed(options.seed),
+    )
+    .map_err(|e| HarnessError::Protocol(e.to_string()))?;
+    Ok(table.with_gesture_protocol(protocol))
+}
+
 /// One agent's episodes at one level.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LevelSummary {
@@ -102,6 +141,9 @@ pub struct Table1 {
     /// Per agent, the confusion matrix of the strategies: true strategy → reported strategy
     /// (`none` when nothing was reported) → episodes, over every scored episode.
     pub confusion: BTreeMap<String, BTreeMap<String, BTreeMap<String, usize>>>,
+    /// Level 4 by the paper's protocol (held-out performances recognised one by one), when
+    /// the run had a level-4 task ([`run_table1`]).
+    pub gesture_protocol: Option<GestureProtocol>,
 }
 
 impl Table1 {
@@ -156,7 +198,14 @@ impl Table1 {
             report,
             levels,
             confusion,
+            gesture_protocol: None,
         }
+    }
+
+    /// This table with level 4 by the paper's protocol beside it.
+    pub fn with_gesture_protocol(mut self, protocol: GestureProtocol) -> Self {
+        self.gesture_protocol = Some(protocol);
+        self
     }
 
     /// A Markdown table: per level, the paper's numbers, then each of `agents` as
@@ -202,6 +251,38 @@ impl Table1 {
                 .and_then(|a| row.agents.get(a))
                 .map_or(0, |s| s.episodes);
             out += &format!(" {n} |\n");
+        }
+        if let Some(p) = &self.gesture_protocol {
+            out += &format!(
+                "\nLevel 4 by the paper's protocol (N = {}, M = {}, threshold {}): the 16 models \
+                 of the paper's agent (four performances of each letter) recognise {} held-out \
+                 performances ({} per letter, seed {}) one by one: retrieval error {:.1} % ({} \
+                 below the threshold, {} taken for another letter; the paper: 0).\n\n| letter |",
+                p.config.intervals,
+                p.config.symbols,
+                p.config.threshold,
+                p.performances,
+                p.held_out_per_letter,
+                p.held_out_seed,
+                p.error_percent,
+                p.new,
+                p.wrong_letter
+            );
+            let said: std::collections::BTreeSet<&String> =
+                p.confusion.values().flat_map(|r| r.keys()).collect();
+            for r in &said {
+                out += &format!(" {r} |");
+            }
+            out += "\n|";
+            out += &" --- |".repeat(said.len() + 1);
+            out.push('\n');
+            for (letter, row) in &p.confusion {
+                out += &format!("| {letter} |");
+                for r in &said {
+                    out += &format!(" {} |", row.get(*r).copied().unwrap_or(0));
+                }
+                out.push('\n');
+            }
         }
         if let Some(first) = agents.first()
             && let Some(m) = self.confusion.get(first)
@@ -374,5 +455,45 @@ mod tests {
             json["levels"][0]["agents"]["paper"]["reproduction_error_percent"],
             5.0
         );
+        assert!(json["gesture_protocol"].is_null());
+        // Level 4 by the paper's protocol, beside the table.
+        let protocol = GestureProtocol {
+            config: GestureConfig::default(),
+            training_per_letter: 4,
+            held_out_per_letter: 2,
+            held_out_seed: 9,
+            performances: 4,
+            right: 2,
+            new: 1,
+            wrong_letter: 1,
+            error_percent: 50.0,
+            confusion: [
+                (
+                    "A".to_string(),
+                    [("A".to_string(), 2)].into_iter().collect(),
+                ),
+                (
+                    "B".to_string(),
+                    [("A".to_string(), 1), ("new".to_string(), 1)]
+                        .into_iter()
+                        .collect(),
+                ),
+            ]
+            .into_iter()
+            .collect(),
+        };
+        let t = t.with_gesture_protocol(protocol);
+        let md = t.markdown(&["paper".into()]);
+        assert!(
+            md.contains(
+                "retrieval error 50.0 % (1 below the threshold, 1 taken for another letter"
+            ),
+            "{md}"
+        );
+        assert!(md.contains("| letter | A | new |"), "{md}");
+        assert!(md.contains("| B | 1 | 1 |"), "{md}");
+        let json: serde_json::Value = serde_json::from_str(&t.to_json()).unwrap();
+        assert_eq!(json["gesture_protocol"]["error_percent"], 50.0);
+        assert_eq!(json["gesture_protocol"]["confusion"]["B"]["new"], 1);
     }
 }

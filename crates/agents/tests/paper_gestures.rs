@@ -11,15 +11,15 @@ use imitgym_agents::paper::LETTER_TRAINING_SEED;
 use imitgym_agents::paper::discretise::{PAPER_INTERVALS, PAPER_SYMBOLS};
 use imitgym_agents::paper::gesture::{
     Encoded, GestureConfig, GestureLibrary, GestureModels, LetterModels, drawing_trajectory,
-    encode, letter_label, mean_extent,
+    encode, encode_performances, letter_label, mean_extent, training_performances,
 };
-use imitgym_env::Demonstrator;
+use imitgym_agents::paper::protocol::recognise_held_out;
 use imitgym_env::gesture::{
     APPROACH_TIME, GESTURE_JOINT_INDICES, JOINT_NOISE_STD, Letter, SETTLE_TIME,
     gesture_error_percent,
 };
 use imitgym_hmm::PAPER_THRESHOLD;
-use imitgym_sim::{REST_POSTURE, Scene, Simulation};
+use imitgym_sim::{REST_POSTURE, Scene};
 use ndarray::{Array1, Array2};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -46,22 +46,15 @@ fn library() -> std::sync::Arc<GestureLibrary> {
 fn held_out() -> &'static [(Letter, Encoded, Array2<f64>)] {
     static HELD: OnceLock<Vec<(Letter, Encoded, Array2<f64>)>> = OnceLock::new();
     HELD.get_or_init(|| {
-        let mut sim = Simulation::new(scene());
-        let mut rng = ChaCha8Rng::seed_from_u64(HELD_OUT_SEED);
         let mut out = Vec::new();
-        for letter in Letter::ALL {
-            let demos = Demonstrator::demonstrate_gesture(&mut sim, letter, HELD_OUT, &mut rng)
-                .expect("the performer draws");
-            for (k, d) in demos.iter().enumerate() {
-                let g = d.gesture.as_ref().unwrap();
-                let e = encode(
-                    &format!("{letter}/{k}"),
-                    g.time.view(),
-                    g.joints.view(),
-                    &GestureConfig::default(),
-                )
-                .unwrap();
-                out.push((letter, e, g.joints.clone()));
+        for (letter, performances) in
+            training_performances(scene(), HELD_OUT, HELD_OUT_SEED).expect("the performer draws")
+        {
+            let label = letter_label(letter);
+            let encoded = encode_performances(&label, &performances, &GestureConfig::default())
+                .expect("the performances encode");
+            for (e, g) in encoded.into_iter().zip(performances) {
+                out.push((letter, e, g.joints));
             }
         }
         out
@@ -82,43 +75,40 @@ fn the_sixteen_models_recognise_held_out_letters() {
             );
         }
     }
-    let mut wrong = Vec::new();
+    // The paper's protocol: every held-out performance recognised on its own.
+    let p = recognise_held_out(
+        scene(),
+        &lib,
+        GestureConfig::default(),
+        HELD_OUT,
+        HELD_OUT_SEED,
+    )
+    .unwrap();
+    println!("{:#?}", p.confusion);
+    println!(
+        "held-out performances recognised wrongly: {} of {} ({:.0} %)",
+        p.new + p.wrong_letter,
+        p.performances,
+        p.error_percent
+    );
+    assert_eq!(p.performances, 4 * HELD_OUT);
     for letter in Letter::ALL {
-        let mine: Vec<&Encoded> = held_out()
-            .iter()
-            .filter(|(l, _, _)| *l == letter)
-            .map(|(_, e, _)| e)
-            .collect();
-        let mut right = 0;
-        for e in &mine {
-            let r = lib.recognise(e, PAPER_THRESHOLD).unwrap();
-            println!("{letter}: {:?} -> {:?}", r.scores, r.label);
-            if r.label.as_deref() == Some(letter_label(letter).as_str()) {
-                right += 1;
-            } else {
-                wrong.push((letter, r));
-            }
-        }
+        let label = letter_label(letter);
+        let right = p.confusion[&label].get(&label).copied().unwrap_or(0);
         // An episode's five performances, by majority (as the paper's agent decides).
         assert!(
-            2 * right > mine.len(),
-            "{letter}: {right} of {} recognised",
-            mine.len()
+            2 * right > HELD_OUT,
+            "{letter}: {right} of {HELD_OUT} recognised"
         );
     }
     // Each performance on its own: the paper's threshold with four training examples lets a
     // held-out performance fall just below it now and then (never into another letter).
-    let total = held_out().len();
-    println!(
-        "held-out performances recognised wrongly: {} of {total} ({:.0} %)",
-        wrong.len(),
-        100.0 * wrong.len() as f64 / total as f64
+    assert_eq!(
+        p.wrong_letter, 0,
+        "a letter taken for another: {:#?}",
+        p.confusion
     );
-    assert!(
-        wrong.iter().all(|(_, r)| r.label.is_none()),
-        "a letter taken for another: {wrong:#?}"
-    );
-    assert!(10 * wrong.len() <= total, "{wrong:#?}");
+    assert!(10 * p.new <= p.performances, "{:#?}", p.confusion);
 }
 
 /// A circle drawn by the shoulder: flexion and abduction in quadrature about the rest

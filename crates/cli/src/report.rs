@@ -11,7 +11,7 @@ use imitgym_agents::figures::strategy::strategy_figure;
 use imitgym_agents::figures::{ReportInputs, write_report};
 use imitgym_agents::paper::gesture::GestureConfig;
 use imitgym_agents::paper::{LETTER_TRAINING_SEED, TRAINING_PER_LETTER};
-use imitgym_agents::{BenchmarkOptions, Table1, benchmark, reference_agent, table1_agents};
+use imitgym_agents::{BenchmarkOptions, reference_agent, run_table1, table1_agents};
 use imitgym_sim::Scene;
 
 /// What to run.
@@ -75,7 +75,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .iter()
         .map(|n| reference_agent(n))
         .collect::<Result<Vec<_>, _>>()?;
-    let table1 = Table1::from_report(benchmark(
+    let table1 = run_table1(
         &agents,
         &tasks,
         &BenchmarkOptions {
@@ -85,7 +85,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             progress: true,
             ..BenchmarkOptions::default()
         },
-    )?);
+    )?;
     eprintln!("  {:.1} s", t.elapsed().as_secs_f64());
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let files = write_report(

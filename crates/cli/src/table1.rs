@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use imitgym_agents::{BenchmarkOptions, Table1, benchmark, reference_agent, table1_agents};
+use imitgym_agents::{BenchmarkOptions, reference_agent, run_table1, table1_agents};
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -36,7 +36,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .iter()
         .map(|n| reference_agent(n))
         .collect::<Result<Vec<_>, _>>()?;
-    let report = benchmark(
+    let table = run_table1(
         &agents,
         &tasks,
         &BenchmarkOptions {
@@ -47,7 +47,6 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             ..BenchmarkOptions::default()
         },
     )?;
-    let table = Table1::from_report(report);
     if let Some(out) = &args.out {
         table.write_json(out)?;
     }

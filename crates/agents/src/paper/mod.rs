@@ -21,6 +21,7 @@ pub mod discretise;
 pub mod gesture;
 pub mod manipulation;
 pub mod metric;
+pub mod protocol;
 pub mod strategy;
 
 use std::collections::BTreeMap;
