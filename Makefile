@@ -7,6 +7,9 @@ export CARGO_TERM_COLOR ?= never
 # Binaries find libmujoco by rpath; doc-tests are linked in a temporary directory, so they
 # need the loader path.
 export LD_LIBRARY_PATH := $(CURDIR)/.mujoco/lib$(if $(LD_LIBRARY_PATH),:$(LD_LIBRARY_PATH))
+# The on-disk demonstration cache of the tests and the demo: inside the build tree, not the
+# user's cache directory (set IMITGYM_CACHE=off to compute every demonstration).
+export IMITGYM_CACHE ?= $(CURDIR)/target/imitgym-cache
 
 .PHONY: setup demo test test-50 build fmt-check clippy doc cargo-test clean-mujoco
 

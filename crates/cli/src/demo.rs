@@ -33,8 +33,14 @@ pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
     let (first, observed) = env.reset(Some(seed), ResetOptions::default())?;
     spinner.finish_and_clear();
     let truth = env.ground_truth().expect("reset").clone();
+    let how = match env.last_demonstration_source() {
+        Some(imitgym_env::DemonstrationSource::Computed) => {
+            "QP IK on arm and trunk, MuJoCo physics, recorded at 60/100 Hz"
+        }
+        _ => "read from the demonstration cache; `imitgym cache clear` to perform them again",
+    };
     println!(
-        "  {} demonstrations in {:.2} s (QP IK on arm and trunk, MuJoCo physics, recorded at 60/100 Hz):",
+        "  {} demonstrations in {:.2} s ({how}):",
         observed.demonstrations.len(),
         t.elapsed().as_secs_f64()
     );

@@ -6,7 +6,9 @@ use imitgym_env::{Env, EnvConfig, ResetOptions, write_npz};
 
 /// Runs the demonstrator for `task` and `seed` and writes `out`.
 pub fn run(task: &str, seed: u64, out: &Path) -> anyhow::Result<()> {
-    let mut env = Env::new(&EnvConfig::new(task))?;
+    // Performed now (no on-disk cache), so that the demonstrator's profile printed below is
+    // this run's.
+    let mut env = Env::new(&EnvConfig::new(task).with_cache(imitgym_env::CacheSetting::Off))?;
     let spinner = indicatif::ProgressBar::new_spinner()
         .with_message(format!("demonstrating {task} (seed {seed})"));
     spinner.enable_steady_tick(std::time::Duration::from_millis(120));

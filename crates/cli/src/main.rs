@@ -1,6 +1,7 @@
 //! The `imitgym` command.
 
 mod bench;
+mod cache;
 mod demo;
 mod demonstrate;
 mod discover;
@@ -137,6 +138,12 @@ enum Cmd {
         #[arg(long, default_value_t = 0)]
         workers: usize,
     },
+    /// The on-disk demonstration cache (IMITGYM_CACHE, or the platform's cache directory):
+    /// fill it, show it, clear it.
+    Cache {
+        #[command(subcommand)]
+        command: CacheCmd,
+    },
     /// Benchmarks, printed as one JSON object.
     Bench {
         /// What to measure.
@@ -206,6 +213,34 @@ enum GesturesCmd {
         #[arg(long)]
         json: bool,
     },
+}
+
+#[derive(Debug, Subcommand)]
+enum CacheCmd {
+    /// Compute and store the demonstrations of every task and seed not cached yet, in
+    /// parallel.
+    Build {
+        /// Task ids, comma-separated (default: every built-in task).
+        #[arg(long = "task", value_delimiter = ',')]
+        tasks: Vec<String>,
+        /// Episode seeds A..B (half-open).
+        #[arg(long, value_parser = cache::parse_range, conflicts_with = "trials")]
+        seeds: Option<(u64, u64)>,
+        /// Instead of --seeds: the episode seeds of this many trials under --seed, as
+        /// `imitgym table1` and `bench agents` draw them.
+        #[arg(long)]
+        trials: Option<usize>,
+        /// The benchmark seed of --trials.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Worker threads (0: one per core).
+        #[arg(long, default_value_t = 0)]
+        workers: usize,
+    },
+    /// Where the cache is, how many entries, how large.
+    Info,
+    /// Remove every entry.
+    Clear,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -294,6 +329,25 @@ fn main() -> ExitCode {
             agents,
             workers,
         }),
+        Cmd::Cache { command } => match command {
+            CacheCmd::Build {
+                tasks,
+                seeds,
+                trials,
+                seed,
+                workers,
+            } => match (seeds, trials) {
+                (Some((a, b)), None) => cache::build(&tasks, &cache::Seeds::Range(a, b), workers),
+                (None, Some(trials)) => {
+                    cache::build(&tasks, &cache::Seeds::Trials { trials, seed }, workers)
+                }
+                _ => Err(anyhow::anyhow!(
+                    "say which seeds: --seeds A..B or --trials N [--seed S]"
+                )),
+            },
+            CacheCmd::Info => cache::info(),
+            CacheCmd::Clear => cache::clear(),
+        },
         Cmd::Bench {
             what,
             json,

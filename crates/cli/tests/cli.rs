@@ -456,3 +456,52 @@ fn report_without_a_font_is_a_clear_error_before_any_work() {
     );
     assert!(!dir.path().join("r").exists(), "nothing is written");
 }
+
+#[test]
+fn cache_build_info_clear() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |args: &[&str]| {
+        let out = imitgym()
+            .env("IMITGYM_CACHE", dir.path())
+            .args(args)
+            .output()
+            .unwrap();
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stdout).into_owned()
+                + &String::from_utf8_lossy(&out.stderr),
+        )
+    };
+    let build = ["cache", "build", "--task", "box-goal", "--seeds", "5..7"];
+    let (ok, text) = run(&build);
+    assert!(ok, "{text}");
+    assert!(
+        text.contains("2 computed, 0 already cached, 0 failed"),
+        "{text}"
+    );
+    let (ok, text) = run(&build);
+    assert!(ok, "{text}");
+    assert!(text.contains("0 computed, 2 already cached"), "{text}");
+    let (ok, text) = run(&["cache", "info"]);
+    assert!(ok && text.contains(": 2 entries"), "{text}");
+    let (ok, text) = run(&["cache", "clear"]);
+    assert!(ok && text.contains("removed 2 entries"), "{text}");
+    let (ok, text) = run(&["cache", "build", "--task", "box-goal", "--seeds", "7..5"]);
+    assert!(!ok && text.contains("empty"), "{text}");
+    let (ok, text) = run(&[
+        "cache",
+        "build",
+        "--task",
+        "no-such-task",
+        "--seeds",
+        "0..1",
+    ]);
+    assert!(!ok && text.contains("no-such-task"), "{text}");
+    let out = imitgym()
+        .env("IMITGYM_CACHE", "off")
+        .args(["cache", "info"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("IMITGYM_CACHE"));
+}

@@ -16,6 +16,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::EnvError;
+use crate::cache::{CacheSetting, CacheStats, DemonstrationCache, DemonstrationSource, Lookup};
 use crate::demonstrator::{Demonstrator, step_toward};
 use crate::events::{Event, segment};
 use crate::invariant::Invariant;
@@ -47,15 +48,25 @@ pub struct EnvConfig {
     pub task: String,
     /// How the imitator acts.
     pub action_mode: ActionMode,
+    /// Where demonstrations are kept between processes ([`crate::cache`]; `IMITGYM_CACHE` or
+    /// the platform's cache directory by default; only for the built-in scene).
+    pub cache: CacheSetting,
 }
 
 impl EnvConfig {
-    /// The task with the default action mode (`joint_position`).
+    /// The task with the default action mode (`joint_position`) and the default cache.
     pub fn new(task: &str) -> Self {
         EnvConfig {
             task: task.to_string(),
             action_mode: ActionMode::default(),
+            cache: CacheSetting::default(),
         }
+    }
+
+    /// This configuration with another cache setting.
+    pub fn with_cache(mut self, cache: CacheSetting) -> Self {
+        self.cache = cache;
+        self
     }
 }
 
@@ -127,16 +138,18 @@ struct HandIk {
     qp: QpIk,
 }
 
-/// The demonstrations of one seed, kept so that resetting with it again skips the demonstrator.
-struct Demonstrated {
-    invariant: Invariant,
-    observed: Arc<[ObservedDemonstration]>,
-    truth: Arc<[DemonstrationTruth]>,
+/// The demonstrations of one seed, kept so that resetting with it again skips the
+/// demonstrator (in memory, and on disk through [`crate::cache`]).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Demonstrated {
+    pub(crate) invariant: Invariant,
+    pub(crate) observed: Arc<[ObservedDemonstration]>,
+    pub(crate) truth: Arc<[DemonstrationTruth]>,
     /// The RNG as the demonstrator left it, so that what follows is the same.
-    rng: ChaCha8Rng,
+    pub(crate) rng: ChaCha8Rng,
     /// The relocated reproduction layout of these demonstrations (drawn with a copy of `rng`,
     /// so a reset draws the same) and whether it is the reserved one.
-    relocated: (BoxLayout, bool),
+    pub(crate) relocated: (BoxLayout, bool),
 }
 
 /// The state of the episode under way.
@@ -162,6 +175,10 @@ pub struct Env {
     hand_ik: Option<HandIk>,
     seed_source: ChaCha8Rng,
     cache: HashMap<u64, Demonstrated>,
+    disk: Option<DemonstrationCache>,
+    disk_stats: CacheStats,
+    cache_problem: Option<String>,
+    last_source: Option<DemonstrationSource>,
     episode: Option<Episode>,
     horizon: usize,
     joint_ranges: Vec<[f64; 2]>,
@@ -182,7 +199,42 @@ impl Env {
     /// An environment for `config.task` on the built-in scene.
     pub fn new(config: &EnvConfig) -> Result<Self, EnvError> {
         let spec = TaskSpec::load(&config.task)?;
-        Self::with_spec(spec, config.action_mode, Scene::builtin()?)
+        let mut env = Self::with_spec(spec, config.action_mode, Scene::builtin()?)?;
+        env.set_cache(&config.cache);
+        Ok(env)
+    }
+
+    /// Uses the on-disk cache of `setting` from now on (none for a scene that is not the
+    /// built-in one). [`Env::with_spec`] starts without one.
+    pub fn set_cache(&mut self, setting: &CacheSetting) {
+        self.use_disk_cache(DemonstrationCache::from_setting(setting));
+    }
+
+    /// Uses `cache` (with its own size bound) from now on; ignored (none) for a scene that is
+    /// not the built-in one.
+    pub fn use_disk_cache(&mut self, cache: Option<DemonstrationCache>) {
+        self.disk = cache.filter(|_| self.scene.is_builtin());
+    }
+
+    /// The on-disk cache in use, if any.
+    pub fn disk_cache(&self) -> Option<&DemonstrationCache> {
+        self.disk.as_ref()
+    }
+
+    /// What the on-disk cache did so far.
+    pub fn cache_stats(&self) -> CacheStats {
+        self.disk_stats
+    }
+
+    /// The last thing the on-disk cache could not do: an entry it did not trust (and why: corrupt,
+    /// truncated, stale), or a write that failed.
+    pub fn cache_problem(&self) -> Option<&str> {
+        self.cache_problem.as_deref()
+    }
+
+    /// Where the last reset's demonstrations came from.
+    pub fn last_demonstration_source(&self) -> Option<DemonstrationSource> {
+        self.last_source
     }
 
     /// An environment for a parsed task on a given scene.
@@ -210,6 +262,10 @@ impl Env {
             hand_ik,
             seed_source: ChaCha8Rng::seed_from_u64(0),
             cache: HashMap::new(),
+            disk: None,
+            disk_stats: CacheStats::default(),
+            cache_problem: None,
+            last_source: None,
             episode: None,
             horizon,
             joint_ranges,
@@ -310,100 +366,137 @@ impl Env {
         )?)
     }
 
-    /// The demonstrations of `seed`: from the cache, or performed now.
+    /// The demonstrations of `seed`: from the in-memory cache, the on-disk cache, or performed
+    /// now (and then stored in both).
     fn demonstrations(&mut self, seed: u64) -> Result<&Demonstrated, EnvError> {
-        if !self.cache.contains_key(&seed) {
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let invariant = Invariant::draw(self.spec.strategy, &mut rng);
-            let dt = self.sim.control_dt();
-            let mut attempt = 0;
-            let (observed, truth, relocated) = loop {
-                attempt += 1;
-                // After RESERVED_LAYOUT_ATTEMPTS, demonstrations with nothing reserved (the
-                // relocated layout is then drawn around them afterwards, if it can be).
-                let reserved = if attempt <= RESERVED_LAYOUT_ATTEMPTS {
-                    reserved_layout(
-                        &mut rng,
-                        &invariant,
-                        &self.scene,
-                        dt,
-                        &mut self.demonstrator,
-                    )
-                    .map_err(|e| e.in_episode(&self.spec.id, seed))?
-                } else {
-                    None
-                };
-                let demos = match invariant {
-                    Invariant::Letter(letter) => Demonstrator::demonstrate_gesture(
-                        &mut self.sim,
-                        letter,
-                        self.spec.demonstrations,
-                        &mut rng,
-                    ),
-                    _ => self.demonstrator.demonstrate(
-                        &mut self.sim,
-                        &invariant,
-                        self.spec.demonstrations,
-                        self.spec.layout.jitter_m,
-                        reserved.as_ref(),
-                        &mut rng,
-                    ),
-                };
-                let demos = match demos {
-                    Ok(d) => d,
-                    // Demonstrations that found no way around this reserved layout: a new
-                    // reserved layout, and new demonstrations around it.
-                    Err(EnvError::Demonstrator { .. }) if reserved.is_some() => continue,
-                    Err(e) => return Err(e.in_episode(&self.spec.id, seed)),
-                };
-                // The relocated layout belongs to the demonstrations: demonstrations around
-                // which none can be drawn are drawn again, so that every reset can relocate.
-                let (observed, truth): (Vec<_>, Vec<_>) =
-                    demos.into_iter().map(|d| d.split()).unzip();
-                let (layout, kept) = relocated_layout(
-                    &mut rng.clone(),
-                    reserved.as_ref(),
-                    &truth,
-                    &observed,
-                    &self.scene,
-                    &mut self.demonstrator,
-                )
-                .map_err(|e| e.in_episode(&self.spec.id, seed))?;
-                match layout {
-                    Some(layout) => break (observed, truth, (layout, kept)),
-                    None if attempt < DEMONSTRATION_ATTEMPTS => continue,
-                    None => {
-                        return Err(EnvError::demonstrator(format!(
-                            "no relocated reproduction layout clear of the demonstrations' \
-                             strokes and arms in {} draws, after {attempt} sets of \
-                             demonstrations",
-                            crate::layout::RELOCATION_DRAWS
-                        ))
-                        .in_episode(&self.spec.id, seed));
+        if self.cache.contains_key(&seed) {
+            self.last_source = Some(DemonstrationSource::Memory);
+        } else {
+            let key = self
+                .disk
+                .as_ref()
+                .map(|_| DemonstrationCache::key(&self.spec, seed));
+            let mut found = None;
+            if let (Some(disk), Some(key)) = (&self.disk, &key) {
+                match disk.load(key) {
+                    Lookup::Hit(d) => found = Some(*d),
+                    Lookup::Miss => self.disk_stats.misses += 1,
+                    Lookup::Invalid(why) => {
+                        self.disk_stats.invalid += 1;
+                        self.cache_problem = Some(why);
                     }
                 }
+            }
+            let demonstrated = match found {
+                Some(d) => {
+                    self.disk_stats.hits += 1;
+                    self.last_source = Some(DemonstrationSource::Disk);
+                    d
+                }
+                None => {
+                    let d = self.perform_demonstrations(seed)?;
+                    if let (Some(disk), Some(key)) = (&self.disk, &key)
+                        && let Err(e) = disk.store(key, &d)
+                    {
+                        self.disk_stats.write_errors += 1;
+                        self.cache_problem = Some(format!("writing {}: {e}", disk.dir().display()));
+                    }
+                    self.last_source = Some(DemonstrationSource::Computed);
+                    d
+                }
             };
-            let drawn = if matches!(invariant, Invariant::Letter(_)) {
-                0
-            } else {
-                attempt.min(RESERVED_LAYOUT_ATTEMPTS)
-            };
-            self.demonstrator.note_reserved_layouts(drawn);
             if self.cache.len() >= DEMONSTRATION_CACHE {
                 self.cache.clear();
             }
-            self.cache.insert(
-                seed,
-                Demonstrated {
-                    invariant,
-                    observed: observed.into(),
-                    truth: truth.into(),
-                    rng,
-                    relocated,
-                },
-            );
+            self.cache.insert(seed, demonstrated);
         }
         Ok(&self.cache[&seed])
+    }
+
+    /// Runs the demonstrator for `seed`.
+    fn perform_demonstrations(&mut self, seed: u64) -> Result<Demonstrated, EnvError> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let invariant = Invariant::draw(self.spec.strategy, &mut rng);
+        let dt = self.sim.control_dt();
+        let mut attempt = 0;
+        let (observed, truth, relocated) = loop {
+            attempt += 1;
+            // After RESERVED_LAYOUT_ATTEMPTS, demonstrations with nothing reserved (the
+            // relocated layout is then drawn around them afterwards, if it can be).
+            let reserved = if attempt <= RESERVED_LAYOUT_ATTEMPTS {
+                reserved_layout(
+                    &mut rng,
+                    &invariant,
+                    &self.scene,
+                    dt,
+                    &mut self.demonstrator,
+                )
+                .map_err(|e| e.in_episode(&self.spec.id, seed))?
+            } else {
+                None
+            };
+            let demos = match invariant {
+                Invariant::Letter(letter) => Demonstrator::demonstrate_gesture(
+                    &mut self.sim,
+                    letter,
+                    self.spec.demonstrations,
+                    &mut rng,
+                ),
+                _ => self.demonstrator.demonstrate(
+                    &mut self.sim,
+                    &invariant,
+                    self.spec.demonstrations,
+                    self.spec.layout.jitter_m,
+                    reserved.as_ref(),
+                    &mut rng,
+                ),
+            };
+            let demos = match demos {
+                Ok(d) => d,
+                // Demonstrations that found no way around this reserved layout: a new
+                // reserved layout, and new demonstrations around it.
+                Err(EnvError::Demonstrator { .. }) if reserved.is_some() => continue,
+                Err(e) => return Err(e.in_episode(&self.spec.id, seed)),
+            };
+            // The relocated layout belongs to the demonstrations: demonstrations around
+            // which none can be drawn are drawn again, so that every reset can relocate.
+            let (observed, truth): (Vec<_>, Vec<_>) = demos.into_iter().map(|d| d.split()).unzip();
+            let (layout, kept) = relocated_layout(
+                &mut rng.clone(),
+                reserved.as_ref(),
+                &truth,
+                &observed,
+                &self.scene,
+                &mut self.demonstrator,
+            )
+            .map_err(|e| e.in_episode(&self.spec.id, seed))?;
+            match layout {
+                Some(layout) => break (observed, truth, (layout, kept)),
+                None if attempt < DEMONSTRATION_ATTEMPTS => continue,
+                None => {
+                    return Err(EnvError::demonstrator(format!(
+                        "no relocated reproduction layout clear of the demonstrations' \
+                         strokes and arms in {} draws, after {attempt} sets of \
+                         demonstrations",
+                        crate::layout::RELOCATION_DRAWS
+                    ))
+                    .in_episode(&self.spec.id, seed));
+                }
+            }
+        };
+        let drawn = if matches!(invariant, Invariant::Letter(_)) {
+            0
+        } else {
+            attempt.min(RESERVED_LAYOUT_ATTEMPTS)
+        };
+        self.demonstrator.note_reserved_layouts(drawn);
+        Ok(Demonstrated {
+            invariant,
+            observed: observed.into(),
+            truth: truth.into(),
+            rng,
+            relocated,
+        })
     }
 
     /// Starts an episode: runs (or reuses) the five demonstrations of `seed`, then sets up the

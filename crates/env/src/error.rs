@@ -10,6 +10,15 @@ use imitgym_sim::{ReachError, SimError};
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum EnvError {
+    /// The on-disk demonstration cache's directory could not be listed or cleared (a reset
+    /// never fails for the cache: a failed read is a miss, a failed write is counted).
+    #[error("demonstration cache {dir}: {reason}")]
+    Cache {
+        /// The cache directory.
+        dir: std::path::PathBuf,
+        /// What failed.
+        reason: String,
+    },
     /// No built-in task has this id, and it is not a readable TOML file.
     #[error("unknown task `{id}` (built-in tasks: {known})")]
     UnknownTask {

@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 
 pub mod agent;
+pub mod cache;
 pub mod demonstrator;
 pub mod direction;
 mod env;
@@ -21,6 +22,7 @@ mod vec_env;
 pub use agent::{
     Agent, AgentError, Discovery, PrivilegedAgent, Recognition, StrategyProbabilities,
 };
+pub use cache::{CacheInfo, CacheSetting, CacheStats, DemonstrationCache, DemonstrationSource};
 pub use demonstrator::{Demonstration, Demonstrator, DemonstratorProfile, Nuisance, Push};
 pub use direction::Direction;
 pub use env::{Env, EnvConfig, Reproduction, ResetOptions, Step, StepInfo};

@@ -142,6 +142,7 @@ fn observations_stay_in_the_space() {
     let mut env = Env::new(&EnvConfig {
         task: "box-goal".into(),
         action_mode: ActionMode::JointTorque,
+        cache: Default::default(),
     })
     .unwrap();
     let (o, observed) = env.reset(Some(3), ResetOptions::default()).unwrap();
@@ -201,6 +202,7 @@ fn torque_and_hand_target_modes_drive_the_robot() {
     let mut env = Env::new(&EnvConfig {
         task: "box-goal".into(),
         action_mode: ActionMode::HandTargets,
+        cache: Default::default(),
     })
     .unwrap();
     let (obs, _) = env.reset(Some(2), ResetOptions::default()).unwrap();
@@ -217,6 +219,7 @@ fn torque_and_hand_target_modes_drive_the_robot() {
     let mut env = Env::new(&EnvConfig {
         task: "box-goal".into(),
         action_mode: ActionMode::JointTorque,
+        cache: Default::default(),
     })
     .unwrap();
     let (o0, _) = env.reset(Some(2), ResetOptions::default()).unwrap();

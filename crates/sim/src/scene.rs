@@ -34,6 +34,7 @@ pub struct Scene {
     model: Arc<MjModel>,
     layout: Arc<Layout>,
     source: Option<PathBuf>,
+    builtin: bool,
 }
 
 impl Scene {
@@ -53,7 +54,9 @@ impl Scene {
                 path: None,
                 message: model_error(e),
             })?;
-        Self::from_model(model, None)
+        let mut scene = Self::from_model(model, None)?;
+        scene.builtin = true;
+        Ok(scene)
     }
 
     /// Loads an MJCF file (its `<include>`s are resolved relative to it).
@@ -88,7 +91,14 @@ impl Scene {
             model: Arc::new(model),
             layout: Arc::new(layout),
             source,
+            builtin: false,
         })
+    }
+
+    /// Whether this is [`Scene::builtin`] (whose content is fixed by the build, so that what is
+    /// computed on it can be cached by the build's identity alone).
+    pub fn is_builtin(&self) -> bool {
+        self.builtin
     }
 
     /// The compiled model.

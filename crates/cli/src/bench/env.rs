@@ -5,7 +5,7 @@
 
 use std::time::Instant;
 
-use imitgym_env::{Action, Env, EnvConfig, ResetOptions, VecEnv};
+use imitgym_env::{Action, CacheSetting, Env, EnvConfig, ResetOptions, VecEnv};
 use imitgym_sim::{Command, FRAME_SKIP, REST_POSTURE, Simulation};
 use serde_json::{Value, json};
 
@@ -23,11 +23,15 @@ const RESET_SEEDS: std::ops::Range<u64> = 2000..2003;
 
 /// Per task: the reset time with demonstrations, over `seeds`, against the physics floor,
 /// the time the kept pushes' control steps take at the rate the demonstrator's own pushes
-/// were simulated at in the same resets (`DemonstratorProfile`), and where the rest went.
+/// were simulated at in the same resets (`DemonstratorProfile`), and where the rest went; then
+/// the same resets served from the on-disk cache (a fresh env reading what the first wrote
+/// into a temporary directory), and the size of an entry.
 fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
     let mut out = serde_json::Map::new();
+    let dir = std::env::temp_dir().join(format!("imitgym-bench-cache-{}", std::process::id()));
+    let cache = CacheSetting::Dir(dir.clone());
     for task in imitgym_env::TaskSpec::builtin_ids() {
-        let mut env = Env::new(&EnvConfig::new(task))?;
+        let mut env = Env::new(&EnvConfig::new(task).with_cache(cache.clone()))?;
         let (mut total, mut floor, mut planning, mut kept, mut wasted) = (0.0, 0.0, 0.0, 0, 0);
         let mut worst: f64 = 0.0;
         for seed in seeds.clone() {
@@ -46,6 +50,23 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
             wasted += p.control_steps_wasted;
         }
         let n = seeds.clone().count() as f64;
+        let mut reader = Env::new(&EnvConfig::new(task).with_cache(cache.clone()))?;
+        let (mut disk_total, mut disk_worst): (f64, f64) = (0.0, 0.0);
+        for seed in seeds.clone() {
+            let t = Instant::now();
+            reader.reset(Some(seed), ResetOptions::default())?;
+            let s = t.elapsed().as_secs_f64();
+            disk_total += s;
+            disk_worst = disk_worst.max(s);
+        }
+        anyhow::ensure!(
+            reader.cache_stats().hits == seeds.clone().count() as u64,
+            "{task}: the cache served {:?}",
+            reader.cache_stats()
+        );
+        let info = imitgym_env::DemonstrationCache::new(&dir).info()?;
+        let entry_bytes = info.bytes as f64 / info.entries.max(1) as f64;
+        imitgym_env::DemonstrationCache::new(&dir).clear()?;
         out.insert(
             task.to_string(),
             json!({
@@ -57,15 +78,21 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
                 "mean_planning_s": planning / n,
                 "control_steps_kept": kept,
                 "control_steps_wasted": wasted,
+                "mean_disk_cache_reset_s": disk_total / n,
+                "worst_disk_cache_reset_s": disk_worst,
+                "disk_cache_speedup": total / disk_total,
+                "disk_cache_entry_bytes": entry_bytes,
             }),
         );
     }
+    let _ = std::fs::remove_dir_all(&dir);
     Ok(Value::Object(out))
 }
 
 /// Runs the environment benchmark.
 pub fn run() -> anyhow::Result<Value> {
-    let cfg = EnvConfig::new(TASK);
+    // No on-disk cache: the resets below measure the demonstrator.
+    let cfg = EnvConfig::new(TASK).with_cache(CacheSetting::Off);
     let mut env = Env::new(&cfg)?;
     // Reset: demonstrations included (fresh seeds, so the cache does not help), then cached.
     let t = Instant::now();

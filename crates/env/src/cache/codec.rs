@@ -1,0 +1,527 @@
+//! The binary form of one episode's demonstrations in the on-disk cache: little-endian,
+//! length-prefixed, every `f64` as its bits (so that a decoded entry is bit-identical to the
+//! one encoded). Every struct is destructured without `..`, so that a field added to one of
+//! them fails to compile here until the codec (and [`CACHE_FORMAT`](super::CACHE_FORMAT))
+//! follows.
+
+use imitgym_sim::{Hand, N_BOXES, Recording};
+use ndarray::{Array1, Array2, Array3};
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::SeedableRng;
+
+use crate::demonstrator::Push;
+use crate::direction::Direction;
+use crate::env::Demonstrated;
+use crate::events::Event;
+use crate::gesture::{GestureVariation, Letter};
+use crate::invariant::Invariant;
+use crate::layout::BoxLayout;
+use crate::observed::{DemonstrationTruth, GestureTruth, ObservedDemonstration};
+
+/// Why bytes do not decode.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct DecodeError(pub(crate) String);
+
+type Result<T> = std::result::Result<T, DecodeError>;
+
+/// Appends values to a buffer.
+#[derive(Debug, Default)]
+pub(crate) struct Enc(pub(crate) Vec<u8>);
+
+impl Enc {
+    fn u8(&mut self, v: u8) {
+        self.0.push(v);
+    }
+    fn u64(&mut self, v: u64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn len(&mut self, v: usize) {
+        self.u64(v as u64);
+    }
+    fn f64(&mut self, v: f64) {
+        self.u64(v.to_bits());
+    }
+    fn bool(&mut self, v: bool) {
+        self.u8(u8::from(v));
+    }
+    fn f64s<'a>(&mut self, shape: &[usize], values: impl Iterator<Item = &'a f64>) {
+        self.len(shape.len());
+        for &d in shape {
+            self.len(d);
+        }
+        for &v in values {
+            self.0.extend_from_slice(&v.to_bits().to_le_bytes());
+        }
+    }
+    fn a1(&mut self, a: &Array1<f64>) {
+        self.f64s(a.shape(), a.iter());
+    }
+    fn a2(&mut self, a: &Array2<f64>) {
+        self.f64s(a.shape(), a.iter());
+    }
+    fn a3(&mut self, a: &Array3<f64>) {
+        self.f64s(a.shape(), a.iter());
+    }
+    fn b3(&mut self, a: &Array3<bool>) {
+        self.len(3);
+        for &d in a.shape() {
+            self.len(d);
+        }
+        for &v in a {
+            self.bool(v);
+        }
+    }
+}
+
+/// Reads values back, failing on anything short or out of range.
+pub(crate) struct Dec<'a> {
+    buf: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Dec<'a> {
+    pub(crate) fn new(buf: &'a [u8]) -> Self {
+        Dec { buf, pos: 0 }
+    }
+    fn take(&mut self, n: usize) -> Result<&'a [u8]> {
+        let end = self
+            .pos
+            .checked_add(n)
+            .filter(|&e| e <= self.buf.len())
+            .ok_or_else(|| DecodeError(format!("truncated at byte {}", self.pos)))?;
+        let s = &self.buf[self.pos..end];
+        self.pos = end;
+        Ok(s)
+    }
+    fn u8(&mut self) -> Result<u8> {
+        Ok(self.take(1)?[0])
+    }
+    fn u64(&mut self) -> Result<u64> {
+        let b = self.take(8)?;
+        Ok(u64::from_le_bytes(b.try_into().expect("8 bytes")))
+    }
+    /// A length or index, bounded by what the rest of the buffer could hold.
+    fn len(&mut self) -> Result<usize> {
+        let v = self.u64()?;
+        usize::try_from(v)
+            .ok()
+            .filter(|&v| v <= self.buf.len())
+            .ok_or_else(|| DecodeError(format!("length {v} at byte {}", self.pos)))
+    }
+    fn index(&mut self, bound: usize, what: &str) -> Result<usize> {
+        let v = self.len()?;
+        if v < bound {
+            Ok(v)
+        } else {
+            Err(DecodeError(format!("{what} {v} out of range")))
+        }
+    }
+    fn f64(&mut self) -> Result<f64> {
+        Ok(f64::from_bits(self.u64()?))
+    }
+    fn bool(&mut self) -> Result<bool> {
+        match self.u8()? {
+            0 => Ok(false),
+            1 => Ok(true),
+            v => Err(DecodeError(format!("bool {v}"))),
+        }
+    }
+    fn shape(&mut self, rank: usize) -> Result<Vec<usize>> {
+        let r = self.len()?;
+        if r != rank {
+            return Err(DecodeError(format!("an array of rank {r}, not {rank}")));
+        }
+        let shape = (0..rank).map(|_| self.len()).collect::<Result<Vec<_>>>()?;
+        // Never allocate more elements than the rest of the buffer could hold.
+        shape
+            .iter()
+            .try_fold(1usize, |a, &d| a.checked_mul(d))
+            .filter(|&n| n <= self.buf.len() - self.pos)
+            .ok_or_else(|| DecodeError(format!("array shape {shape:?}")))?;
+        Ok(shape)
+    }
+    fn values(&mut self, shape: &[usize]) -> Result<Vec<f64>> {
+        let n: usize = shape.iter().product();
+        let bytes = self.take(n.checked_mul(8).ok_or_else(|| DecodeError("size".into()))?)?;
+        Ok(bytes
+            .chunks_exact(8)
+            .map(|c| f64::from_bits(u64::from_le_bytes(c.try_into().expect("8 bytes"))))
+            .collect())
+    }
+    fn a1(&mut self) -> Result<Array1<f64>> {
+        let s = self.shape(1)?;
+        Ok(Array1::from_vec(self.values(&s)?))
+    }
+    fn a2(&mut self) -> Result<Array2<f64>> {
+        let s = self.shape(2)?;
+        let v = self.values(&s)?;
+        Array2::from_shape_vec((s[0], s[1]), v).map_err(|e| DecodeError(e.to_string()))
+    }
+    fn a3(&mut self) -> Result<Array3<f64>> {
+        let s = self.shape(3)?;
+        let v = self.values(&s)?;
+        Array3::from_shape_vec((s[0], s[1], s[2]), v).map_err(|e| DecodeError(e.to_string()))
+    }
+    fn b3(&mut self) -> Result<Array3<bool>> {
+        let s = self.shape(3)?;
+        let n: usize = s.iter().product();
+        let v = (0..n).map(|_| self.bool()).collect::<Result<Vec<_>>>()?;
+        Array3::from_shape_vec((s[0], s[1], s[2]), v).map_err(|e| DecodeError(e.to_string()))
+    }
+    pub(crate) fn finish(&self) -> Result<()> {
+        if self.pos == self.buf.len() {
+            Ok(())
+        } else {
+            Err(DecodeError(format!(
+                "{} bytes left over",
+                self.buf.len() - self.pos
+            )))
+        }
+    }
+}
+
+fn put_hand(e: &mut Enc, h: Hand) {
+    e.len(h.index());
+}
+fn get_hand(d: &mut Dec<'_>) -> Result<Hand> {
+    Ok(Hand::BOTH[d.index(2, "hand")?])
+}
+fn put_direction(e: &mut Enc, v: Direction) {
+    e.len(v.index());
+}
+fn get_direction(d: &mut Dec<'_>) -> Result<Direction> {
+    Ok(Direction::ALL[d.index(8, "direction")?])
+}
+fn put_letter(e: &mut Enc, l: Letter) {
+    e.len(l.index());
+}
+fn get_letter(d: &mut Dec<'_>) -> Result<Letter> {
+    let i = d.index(Letter::ALL.len(), "letter")?;
+    Letter::from_index(i).ok_or_else(|| DecodeError(format!("letter {i}")))
+}
+fn put_boxes(e: &mut Enc, b: &[usize; N_BOXES]) {
+    for &v in b {
+        e.len(v);
+    }
+}
+fn get_boxes(d: &mut Dec<'_>) -> Result<[usize; N_BOXES]> {
+    let mut out = [0; N_BOXES];
+    for v in &mut out {
+        *v = d.index(N_BOXES, "box")?;
+    }
+    Ok(out)
+}
+
+fn put_invariant(e: &mut Enc, inv: &Invariant) {
+    match *inv {
+        Invariant::Box(b) => {
+            e.u8(0);
+            e.len(b);
+        }
+        Invariant::Sequence(s) => {
+            e.u8(1);
+            put_boxes(e, &s);
+        }
+        Invariant::Direction(v) => {
+            e.u8(2);
+            put_direction(e, v);
+        }
+        Invariant::Hand(h) => {
+            e.u8(3);
+            put_hand(e, h);
+        }
+        Invariant::ClosestHand => e.u8(4),
+        Invariant::Letter(l) => {
+            e.u8(5);
+            put_letter(e, l);
+        }
+    }
+}
+fn get_invariant(d: &mut Dec<'_>) -> Result<Invariant> {
+    Ok(match d.u8()? {
+        0 => Invariant::Box(d.index(N_BOXES, "box")?),
+        1 => Invariant::Sequence(get_boxes(d)?),
+        2 => Invariant::Direction(get_direction(d)?),
+        3 => Invariant::Hand(get_hand(d)?),
+        4 => Invariant::ClosestHand,
+        5 => Invariant::Letter(get_letter(d)?),
+        t => return Err(DecodeError(format!("invariant tag {t}"))),
+    })
+}
+
+fn put_recording(e: &mut Enc, r: &Recording) {
+    let Recording {
+        box_time,
+        box_pos,
+        box_vel,
+        box_acc,
+        joint_time,
+        joint_pos,
+        joint_vel,
+        joint_acc,
+        hand_pos,
+        hand_vel,
+        hand_acc,
+        contacts,
+    } = r;
+    e.a1(box_time);
+    e.a3(box_pos);
+    e.a3(box_vel);
+    e.a3(box_acc);
+    e.a1(joint_time);
+    e.a2(joint_pos);
+    e.a2(joint_vel);
+    e.a2(joint_acc);
+    e.a3(hand_pos);
+    e.a3(hand_vel);
+    e.a3(hand_acc);
+    e.b3(contacts);
+}
+fn get_recording(d: &mut Dec<'_>) -> Result<Recording> {
+    Ok(Recording {
+        box_time: d.a1()?,
+        box_pos: d.a3()?,
+        box_vel: d.a3()?,
+        box_acc: d.a3()?,
+        joint_time: d.a1()?,
+        joint_pos: d.a2()?,
+        joint_vel: d.a2()?,
+        joint_acc: d.a2()?,
+        hand_pos: d.a3()?,
+        hand_vel: d.a3()?,
+        hand_acc: d.a3()?,
+        contacts: d.b3()?,
+    })
+}
+
+fn put_event(e: &mut Enc, ev: &Event) {
+    let Event {
+        start,
+        end,
+        box_index,
+        direction,
+        hand,
+        closer,
+        displacement,
+    } = ev;
+    e.f64(*start);
+    e.f64(*end);
+    e.len(*box_index);
+    put_direction(e, *direction);
+    put_hand(e, *hand);
+    e.bool(*closer);
+    e.f64(displacement[0]);
+    e.f64(displacement[1]);
+}
+fn get_event(d: &mut Dec<'_>) -> Result<Event> {
+    Ok(Event {
+        start: d.f64()?,
+        end: d.f64()?,
+        box_index: d.index(N_BOXES, "box")?,
+        direction: get_direction(d)?,
+        hand: get_hand(d)?,
+        closer: d.bool()?,
+        displacement: [d.f64()?, d.f64()?],
+    })
+}
+
+fn put_observed(e: &mut Enc, o: &ObservedDemonstration) {
+    match o {
+        ObservedDemonstration::Manipulation { recording, events } => {
+            e.u8(0);
+            put_recording(e, recording);
+            e.len(events.len());
+            for ev in events {
+                put_event(e, ev);
+            }
+        }
+        ObservedDemonstration::Gesture { time, joints } => {
+            e.u8(1);
+            e.a1(time);
+            e.a2(joints);
+        }
+    }
+}
+fn get_observed(d: &mut Dec<'_>) -> Result<ObservedDemonstration> {
+    Ok(match d.u8()? {
+        0 => {
+            let recording = get_recording(d)?;
+            let n = d.len()?;
+            let events = (0..n).map(|_| get_event(d)).collect::<Result<Vec<_>>>()?;
+            ObservedDemonstration::Manipulation { recording, events }
+        }
+        1 => ObservedDemonstration::Gesture {
+            time: d.a1()?,
+            joints: d.a2()?,
+        },
+        t => return Err(DecodeError(format!("demonstration tag {t}"))),
+    })
+}
+
+fn put_layout(e: &mut Enc, l: &BoxLayout) {
+    let BoxLayout {
+        slot_of,
+        middle_side,
+        positions,
+    } = l;
+    put_boxes(e, slot_of);
+    e.f64(*middle_side);
+    for p in positions {
+        e.f64(p[0]);
+        e.f64(p[1]);
+    }
+}
+fn get_layout(d: &mut Dec<'_>) -> Result<BoxLayout> {
+    let slot_of = get_boxes(d)?;
+    let middle_side = d.f64()?;
+    let mut positions = [[0.0; 2]; N_BOXES];
+    for p in &mut positions {
+        *p = [d.f64()?, d.f64()?];
+    }
+    Ok(BoxLayout {
+        slot_of,
+        middle_side,
+        positions,
+    })
+}
+
+fn put_truth(e: &mut Enc, t: &DemonstrationTruth) {
+    let DemonstrationTruth {
+        layout,
+        pushes,
+        gesture,
+    } = t;
+    put_layout(e, layout);
+    e.len(pushes.len());
+    for p in pushes {
+        let Push {
+            box_index,
+            direction,
+            hand,
+            closer,
+        } = p;
+        e.len(*box_index);
+        put_direction(e, *direction);
+        put_hand(e, *hand);
+        e.bool(*closer);
+    }
+    match gesture {
+        None => e.u8(0),
+        Some(GestureTruth {
+            letter,
+            variation,
+            recording,
+        }) => {
+            e.u8(1);
+            put_letter(e, *letter);
+            let GestureVariation {
+                amplitude,
+                speed,
+                warp,
+                noise_std,
+            } = variation;
+            for v in [amplitude, speed, warp, noise_std] {
+                e.f64(*v);
+            }
+            put_recording(e, recording);
+        }
+    }
+}
+fn get_truth(d: &mut Dec<'_>) -> Result<DemonstrationTruth> {
+    let layout = get_layout(d)?;
+    let n = d.len()?;
+    let pushes = (0..n)
+        .map(|_| {
+            Ok(Push {
+                box_index: d.index(N_BOXES, "box")?,
+                direction: get_direction(d)?,
+                hand: get_hand(d)?,
+                closer: d.bool()?,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let gesture = match d.u8()? {
+        0 => None,
+        1 => Some(GestureTruth {
+            letter: get_letter(d)?,
+            variation: GestureVariation {
+                amplitude: d.f64()?,
+                speed: d.f64()?,
+                warp: d.f64()?,
+                noise_std: d.f64()?,
+            },
+            recording: get_recording(d)?,
+        }),
+        t => return Err(DecodeError(format!("gesture tag {t}"))),
+    };
+    Ok(DemonstrationTruth {
+        layout,
+        pushes,
+        gesture,
+    })
+}
+
+fn put_rng(e: &mut Enc, rng: &ChaCha8Rng) {
+    e.0.extend_from_slice(&rng.get_seed());
+    e.u64(rng.get_stream());
+    e.0.extend_from_slice(&rng.get_word_pos().to_le_bytes());
+}
+fn get_rng(d: &mut Dec<'_>) -> Result<ChaCha8Rng> {
+    let seed: [u8; 32] = d.take(32)?.try_into().expect("32 bytes");
+    let stream = d.u64()?;
+    let pos = u128::from_le_bytes(d.take(16)?.try_into().expect("16 bytes"));
+    let mut rng = ChaCha8Rng::from_seed(seed);
+    rng.set_stream(stream);
+    rng.set_word_pos(pos);
+    Ok(rng)
+}
+
+/// One episode's demonstrations as bytes.
+pub(crate) fn encode(d: &Demonstrated) -> Vec<u8> {
+    let Demonstrated {
+        invariant,
+        observed,
+        truth,
+        rng,
+        relocated,
+    } = d;
+    let mut e = Enc::default();
+    put_invariant(&mut e, invariant);
+    e.len(observed.len());
+    for o in observed.iter() {
+        put_observed(&mut e, o);
+    }
+    e.len(truth.len());
+    for t in truth.iter() {
+        put_truth(&mut e, t);
+    }
+    put_rng(&mut e, rng);
+    put_layout(&mut e, &relocated.0);
+    e.bool(relocated.1);
+    e.0
+}
+
+/// The demonstrations `bytes` encode.
+pub(crate) fn decode(bytes: &[u8]) -> Result<Demonstrated> {
+    let mut d = Dec::new(bytes);
+    let invariant = get_invariant(&mut d)?;
+    let n = d.len()?;
+    let observed = (0..n)
+        .map(|_| get_observed(&mut d))
+        .collect::<Result<Vec<_>>>()?;
+    let n = d.len()?;
+    let truth = (0..n)
+        .map(|_| get_truth(&mut d))
+        .collect::<Result<Vec<_>>>()?;
+    let rng = get_rng(&mut d)?;
+    let layout = get_layout(&mut d)?;
+    let kept = d.bool()?;
+    d.finish()?;
+    Ok(Demonstrated {
+        invariant,
+        observed: observed.into(),
+        truth: truth.into(),
+        rng,
+        relocated: (layout, kept),
+    })
+}

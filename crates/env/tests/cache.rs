@@ -1,0 +1,215 @@
+//! The on-disk demonstration cache: a reset served from it is bit-identical to a computed one
+//! (the observed demonstrations, the ground truth, the first observation and a fixed-action
+//! rollout), for a manipulation and a gesture task; a corrupt, truncated, stale or
+//! undecodable entry is computed again and rewritten, never trusted; `off` writes nothing;
+//! the directory stays within its bound.
+
+use std::path::{Path, PathBuf};
+
+use imitgym_env::{
+    Action, CacheSetting, DemonstrationCache, DemonstrationSource, Env, EnvConfig, GroundTruth,
+    Observed, ResetOptions,
+};
+
+fn env(task: &str, cache: CacheSetting) -> Env {
+    Env::new(&EnvConfig::new(task).with_cache(cache)).unwrap()
+}
+
+fn dir_setting(dir: &Path) -> CacheSetting {
+    CacheSetting::Dir(dir.to_path_buf())
+}
+
+/// Everything a reset and 120 fixed-action steps show.
+#[derive(Debug, PartialEq)]
+struct Episode {
+    /// The observed demonstrations as JSON (every f64 in its shortest round-trip form, -0.0
+    /// too: equal text is equal bits).
+    json: String,
+    observed: Observed,
+    truth: GroundTruth,
+    /// The first observation and one per step, as bits.
+    rollout: Vec<Vec<u64>>,
+}
+
+fn episode(env: &mut Env, seed: u64) -> Episode {
+    let (first, observed) = env.reset(Some(seed), ResetOptions::default()).unwrap();
+    let truth = env.ground_truth().unwrap().clone();
+    let json = serde_json::to_string(&observed.demonstrations).unwrap();
+    let mut obs = vec![first.to_vec().iter().map(|v| v.to_bits()).collect()];
+    for k in 0..120 {
+        let mut a = vec![0.0; 30];
+        a[3] = (k as f64 * 0.04).sin() * 0.5;
+        a[13] = -0.2;
+        let step = env.step(&Action::JointPosition(a)).unwrap();
+        obs.push(
+            step.observation
+                .to_vec()
+                .iter()
+                .map(|v| v.to_bits())
+                .collect(),
+        );
+    }
+    Episode {
+        json,
+        observed,
+        truth,
+        rollout: obs,
+    }
+}
+
+fn entries(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|d| d.flatten().map(|e| e.path()).collect())
+        .unwrap_or_default();
+    v.retain(|p| p.extension().is_some_and(|x| x == "demos"));
+    v.sort();
+    v
+}
+
+#[test]
+fn a_reset_from_the_cache_is_bit_identical_to_a_computed_one() {
+    let dir = tempfile::tempdir().unwrap();
+    for (task, seed) in [("box-goal", 5), ("gesture-letters", 6)] {
+        let computed = episode(&mut env(task, CacheSetting::Off), seed);
+        let mut writer = env(task, dir_setting(dir.path()));
+        let written = episode(&mut writer, seed);
+        assert_eq!(
+            writer.last_demonstration_source(),
+            Some(DemonstrationSource::Computed)
+        );
+        assert_eq!(writer.cache_stats().misses, 1);
+        let mut reader = env(task, dir_setting(dir.path()));
+        let served = episode(&mut reader, seed);
+        assert_eq!(
+            reader.last_demonstration_source(),
+            Some(DemonstrationSource::Disk),
+            "{task}"
+        );
+        assert_eq!(reader.cache_stats().hits, 1);
+        assert!(computed == written, "{task}: writing changed the episode");
+        assert!(
+            computed.json == served.json,
+            "{task}: the demonstrations differ"
+        );
+        assert!(
+            computed.observed == served.observed,
+            "{task}: what is observed differs"
+        );
+        assert!(
+            computed.truth == served.truth,
+            "{task}: the ground truth differs"
+        );
+        assert!(
+            computed.rollout == served.rollout,
+            "{task}: the rollout differs"
+        );
+        // A second reset of the same env comes from memory.
+        episode(&mut reader, seed);
+        assert_eq!(
+            reader.last_demonstration_source(),
+            Some(DemonstrationSource::Memory)
+        );
+    }
+    assert_eq!(entries(dir.path()).len(), 2);
+}
+
+/// Writes the entry of box-goal seed 3 into `dir` and returns its path.
+fn one_entry(dir: &Path) -> (PathBuf, Episode) {
+    let reference = episode(&mut env("box-goal", dir_setting(dir)), 3);
+    let e = entries(dir);
+    assert_eq!(e.len(), 1);
+    (e[0].clone(), reference)
+}
+
+#[test]
+fn a_damaged_entry_is_computed_again_and_rewritten() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, reference) = one_entry(dir.path());
+    let good = std::fs::read(&path).unwrap();
+    let header = 8 + 4 + 32 + 8 + 16;
+    let mut undecodable = good.clone();
+    // A payload that does not decode, under a checksum that matches it.
+    undecodable.truncate(header + 10);
+    undecodable[44..52].copy_from_slice(&10u64.to_le_bytes());
+    let sum = xxhash_rust::xxh3::xxh3_128(&undecodable[header..]).to_le_bytes();
+    undecodable[52..68].copy_from_slice(&sum);
+    let damages: Vec<(&str, Vec<u8>)> = vec![
+        ("corrupt", {
+            let mut b = good.clone();
+            let k = b.len() - 100;
+            b[k] ^= 0x40;
+            b
+        }),
+        ("truncated", good[..good.len() / 2].to_vec()),
+        ("truncated", good[..20].to_vec()),
+        ("stale", {
+            let mut b = good.clone();
+            b[8..12].copy_from_slice(&0u32.to_le_bytes());
+            b
+        }),
+        ("not a demonstration cache entry", {
+            let mut b = good.clone();
+            b[0] = b'X';
+            b
+        }),
+        ("does not decode", undecodable),
+    ];
+    for (why, bytes) in damages {
+        std::fs::write(&path, &bytes).unwrap();
+        let mut e = env("box-goal", dir_setting(dir.path()));
+        let again = episode(&mut e, 3);
+        assert_eq!(
+            e.last_demonstration_source(),
+            Some(DemonstrationSource::Computed),
+            "{why}: a damaged entry was trusted"
+        );
+        assert_eq!(e.cache_stats().invalid, 1, "{why}");
+        assert!(
+            e.cache_problem().is_some_and(|p| p.contains(why)),
+            "{why}: {:?}",
+            e.cache_problem()
+        );
+        assert!(again == reference, "{why}: the recomputed episode differs");
+        assert_eq!(std::fs::read(&path).unwrap(), good, "{why}: not rewritten");
+        let mut served = env("box-goal", dir_setting(dir.path()));
+        episode(&mut served, 3);
+        assert_eq!(
+            served.last_demonstration_source(),
+            Some(DemonstrationSource::Disk),
+            "{why}: the rewritten entry is served"
+        );
+    }
+}
+
+#[test]
+fn off_writes_nothing_and_the_directory_keeps_its_bound() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut off = env("box-goal", CacheSetting::Off);
+    off.reset(Some(1), ResetOptions::default()).unwrap();
+    assert!(off.disk_cache().is_none());
+    assert_eq!(off.cache_stats(), Default::default());
+
+    let (first, _) = one_entry(dir.path());
+    let size = std::fs::metadata(&first).unwrap().len();
+    // The first entry is the older one, by an hour.
+    let hour_ago = std::time::SystemTime::now() - std::time::Duration::from_secs(3600);
+    std::fs::File::options()
+        .write(true)
+        .open(&first)
+        .unwrap()
+        .set_modified(hour_ago)
+        .unwrap();
+    let bounded = DemonstrationCache::new(dir.path()).with_max_bytes(size * 3 / 2);
+    let mut e = env("box-goal", CacheSetting::Off);
+    e.use_disk_cache(Some(bounded.clone()));
+    e.reset(Some(4), ResetOptions::default()).unwrap();
+    assert_eq!(e.cache_stats().misses, 1);
+    let left = entries(dir.path());
+    assert_eq!(left.len(), 1, "{left:?}");
+    assert_ne!(left[0], first, "the oldest entry goes first");
+    let info = bounded.info().unwrap();
+    assert_eq!(info.entries, 1);
+    assert!(info.bytes <= size * 3 / 2);
+    assert_eq!(bounded.clear().unwrap(), 1);
+    assert!(entries(dir.path()).is_empty());
+}
