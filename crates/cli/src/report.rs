@@ -11,7 +11,6 @@ use imitgym_agents::figures::strategy::strategy_figure;
 use imitgym_agents::figures::{ReportInputs, write_report};
 use imitgym_agents::paper::gesture::GestureConfig;
 use imitgym_agents::paper::{LETTER_TRAINING_SEED, TRAINING_PER_LETTER};
-use imitgym_agents::{BenchmarkOptions, reference_agent, run_table1, table1_agents};
 use imitgym_sim::Scene;
 
 /// What to run.
@@ -65,27 +64,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "Table 1: {} trials per task (progress below)",
         args.trials
     ));
-    let tasks = crate::bench::agents::tasks_or_builtin(&args.tasks);
-    let names = if args.agents.is_empty() {
-        table1_agents()
-    } else {
-        args.agents.clone()
-    };
-    let agents = names
-        .iter()
-        .map(|n| reference_agent(n))
-        .collect::<Result<Vec<_>, _>>()?;
-    let table1 = run_table1(
-        &agents,
-        &tasks,
-        &BenchmarkOptions {
-            seed: args.seed,
-            trials: args.trials,
-            workers: args.workers,
-            progress: true,
-            ..BenchmarkOptions::default()
-        },
-    )?;
+    let (names, table1) = crate::table1::measure(&crate::table1::Args {
+        tasks: args.tasks.clone(),
+        agents: args.agents.clone(),
+        trials: args.trials,
+        seed: args.seed,
+        workers: args.workers,
+        json: false,
+        out: None,
+    })?;
     eprintln!("  {:.1} s", t.elapsed().as_secs_f64());
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let files = write_report(

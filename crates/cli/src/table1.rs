@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use imitgym_agents::{BenchmarkOptions, reference_agent, run_table1, table1_agents};
+use imitgym_agents::{BenchmarkOptions, Table1, run_table1, table1_agents};
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -24,18 +24,11 @@ pub struct Args {
     pub out: Option<std::path::PathBuf>,
 }
 
-/// Runs the benchmark and prints Table 1.
-pub fn run(args: &Args) -> anyhow::Result<()> {
+/// Runs the benchmark and pools it into Table 1: the agents' names (in column order) and the
+/// table.
+pub fn measure(args: &Args) -> anyhow::Result<(Vec<String>, Table1)> {
     let tasks = crate::bench::agents::tasks_or_builtin(&args.tasks);
-    let names = if args.agents.is_empty() {
-        table1_agents()
-    } else {
-        args.agents.clone()
-    };
-    let agents = names
-        .iter()
-        .map(|n| reference_agent(n))
-        .collect::<Result<Vec<_>, _>>()?;
+    let (names, agents) = crate::bench::agents::agents_or(&args.agents, table1_agents)?;
     let table = run_table1(
         &agents,
         &tasks,
@@ -47,6 +40,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             ..BenchmarkOptions::default()
         },
     )?;
+    Ok((names, table))
+}
+
+/// Runs the benchmark and prints Table 1.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let (names, table) = measure(args)?;
     if let Some(out) = &args.out {
         table.write_json(out)?;
     }

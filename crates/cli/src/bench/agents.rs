@@ -1,7 +1,9 @@
 //! `imitgym bench agents`: the reference agents (or some) on the tasks (or some), scored by the
 //! harness; the report as JSON on stdout and a table on stderr.
 
-use imitgym_agents::{BenchmarkOptions, REFERENCE_AGENTS, Report, benchmark, reference_agent};
+use imitgym_agents::{
+    AgentSpec, BenchmarkOptions, REFERENCE_AGENTS, Report, benchmark, reference_agent,
+};
 use imitgym_env::TaskSpec;
 use serde_json::{Value, json};
 
@@ -36,18 +38,32 @@ pub fn tasks_or_builtin(tasks: &[String]) -> Vec<String> {
     }
 }
 
-/// Runs the benchmark.
-pub fn run(args: &Args) -> anyhow::Result<Value> {
-    let tasks = tasks_or_builtin(&args.tasks);
-    let names: Vec<String> = if args.agents.is_empty() {
-        REFERENCE_AGENTS.iter().map(|s| s.to_string()).collect()
+/// The agents called `names` (`default()` when empty): their names and specs.
+///
+/// # Errors
+/// An unknown name.
+pub fn agents_or(
+    names: &[String],
+    default: impl FnOnce() -> Vec<String>,
+) -> anyhow::Result<(Vec<String>, Vec<AgentSpec>)> {
+    let names = if names.is_empty() {
+        default()
     } else {
-        args.agents.clone()
+        names.to_vec()
     };
     let agents = names
         .iter()
         .map(|n| reference_agent(n))
         .collect::<Result<Vec<_>, _>>()?;
+    Ok((names, agents))
+}
+
+/// Runs the benchmark.
+pub fn run(args: &Args) -> anyhow::Result<Value> {
+    let tasks = tasks_or_builtin(&args.tasks);
+    let (names, agents) = agents_or(&args.agents, || {
+        REFERENCE_AGENTS.iter().map(|s| s.to_string()).collect()
+    })?;
     let options = BenchmarkOptions {
         seed: args.seed,
         trials: args.trials,
