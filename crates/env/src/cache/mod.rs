@@ -40,7 +40,8 @@ use crate::env::Demonstrated;
 use crate::error::EnvError;
 use crate::task::TaskSpec;
 
-/// The version of the entry format ([`codec`]); entries of another format are stale.
+/// The version of the entry format (the private `codec` module: little-endian, length-prefixed,
+/// every float as its bits); entries of another format are stale.
 pub const CACHE_FORMAT: u32 = 1;
 
 /// The demonstrator's identity: a digest, made by `build.rs`, of the sources of this crate,
