@@ -14,7 +14,8 @@ pub use harness::{
     AgentSummary, BenchmarkOptions, Report, TaskReport, benchmark, episode_seed, write_atomically,
 };
 pub use registry::{
-    AgentContext, AgentFactory, AgentSpec, RANDOM_AGENT_SEED, REFERENCE_AGENTS, reference_agent,
+    AgentContext, AgentFactory, AgentSpec, BEST_PAPER_AGENT, RANDOM_AGENT_SEED, REFERENCE_AGENTS,
+    reference_agent,
 };
 pub use runner::{AnyAgent, EpisodeRecord, Failure, run_episode};
 pub use table1::{PAPER_TABLE_1, Table1, run_table1, table1_agents};

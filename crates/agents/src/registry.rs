@@ -6,7 +6,8 @@ use imitgym_env::AgentError;
 use imitgym_sim::{IkMethod, Scene};
 
 use crate::HarnessError;
-use crate::paper::gesture::{AngleMapping, GestureConfig, LetterModels};
+use crate::paper::discretise::{PAPER_INTERVALS, PAPER_SYMBOLS};
+use crate::paper::gesture::{AngleMapping, GestureConfig, LetterModels, TimeAlignment};
 use crate::paper::{LETTER_TRAINING_SEED, PAPER_AGENT_SEED, PaperAgent, PaperConfig};
 use crate::reference::{DoNothingAgent, ModalCopyAgent, OracleAgent, RandomAgent, ReplayAgent};
 use crate::runner::AnyAgent;
@@ -60,6 +61,16 @@ impl AgentSpec {
 /// `replay-2` ... `replay-5` are also known to [`reference_agent`].
 pub const REFERENCE_AGENTS: [&str; 5] = ["oracle", "replay", "modal-copy", "random", "do-nothing"];
 
+/// The paper's agent with the best level-4 reproduction found: the letters recognised by the
+/// paper's N = 7, M = 5 models, and reproduced from models of N = 20 intervals and M = 13
+/// symbols trained on the training session aligned in time ([`TimeAlignment::Barycentre`]).
+/// Chosen by the sweep over gesture-letters seeds 0.. (50 trials, `imitgym bench agents
+/// --tasks gesture-letters --trials 50 --seed 0`; the table is in the crate README): aligned,
+/// the error falls with N until about N = 20 (1.6 %) and stays there to N = 40; without the
+/// alignment no N, M went below 2.2 %. `tests/benchmark.rs` checks it at most 2 % on the
+/// gestures and in Table 1's level 4.
+pub const BEST_PAPER_AGENT: &str = "paper-aligned-n20-m13";
+
 /// The seed of [`RandomAgent`] in trial `k` is this plus `k`: the agent's own, unrelated to the
 /// episode's seed.
 pub const RANDOM_AGENT_SEED: u64 = 0x05EE_D0FA_6E47;
@@ -77,8 +88,8 @@ pub fn reference_agent(name: &str) -> Result<AgentSpec, HarnessError> {
             .filter(|k| *k >= 1)
             .map(|k| k - 1),
     };
-    if let Some((gesture, ik)) = paper_config(name)? {
-        return Ok(paper_agent(name, gesture, ik));
+    if let Some(config) = paper_config(name)? {
+        return Ok(paper_agent(name, config));
     }
     if let Some(k) = replay_index {
         return Ok(AgentSpec::new(name, move |_| {
@@ -112,11 +123,17 @@ pub fn reference_agent(name: &str) -> Result<AgentSpec, HarnessError> {
     })
 }
 
-/// The level-4 configuration of a paper's agent name: `paper` (the paper's N = 7, M = 5), or
-/// `paper-n<N>-m<M>` for another N (intervals) and M (symbols), each with a `-symbols` suffix
-/// for [`AngleMapping::Symbols`], and the IK (a `-pinv` suffix, last, for the pseudo-inverse);
-/// `None` for another agent.
-fn paper_config(name: &str) -> Result<Option<(GestureConfig, IkMethod)>, HarnessError> {
+/// The configuration of a paper's agent name, `paper[-aligned][-n<N>-m<M>][-symbols][-pinv]`
+/// (`None` for another agent):
+/// - `-n<N>-m<M>`: another level-4 discretisation, N intervals and M symbols (the paper's
+///   N = 7, M = 5 without it);
+/// - `-aligned`: the recognised letter is reproduced from models trained on the training
+///   session aligned in time ([`TimeAlignment::Barycentre`]); the N, M and mapping of the name
+///   are then the reproducing models', and the letters are recognised by the paper's
+///   N = 7, M = 5 models;
+/// - `-symbols`: the paper's symbol-to-angle mapping ([`AngleMapping::Symbols`]);
+/// - `-pinv`: the paper's pseudo-inverse IK.
+fn paper_config(name: &str) -> Result<Option<PaperConfig>, HarnessError> {
     let (base, ik) = match name.strip_suffix("-pinv") {
         Some(b) => (b, IkMethod::PseudoInverse),
         None => (name, IkMethod::Qp),
@@ -125,56 +142,116 @@ fn paper_config(name: &str) -> Result<Option<(GestureConfig, IkMethod)>, Harness
         Some(b) => (b, AngleMapping::Symbols),
         None => (base, AngleMapping::StateMeans),
     };
-    if base == "paper" {
-        return Ok(Some((
-            GestureConfig {
-                mapping,
-                ..GestureConfig::default()
-            },
-            ik,
-        )));
-    }
-    let Some(rest) = base.strip_prefix("paper-") else {
-        return Ok(None);
+    let (rest, aligned) = match base.strip_prefix("paper-aligned") {
+        Some(rest) => (rest, true),
+        None => match base.strip_prefix("paper") {
+            Some(rest) => (rest, false),
+            None => return Ok(None),
+        },
     };
     let bad = || HarnessError::UnknownAgent {
         name: name.to_string(),
         known: "paper, paper-n<N>-m<M> (N >= 1 intervals, M >= 2 symbols, e.g. paper-n12-m9), \
-                each with -symbols for the paper's symbol-to-angle mapping and/or -pinv for \
-                the paper's pseudo-inverse IK (in that order)"
+                paper-aligned or paper-aligned-n<N>-m<M> (reproduced from time-aligned models \
+                of that N, M), each with -symbols for the paper's symbol-to-angle mapping \
+                and/or -pinv for the paper's pseudo-inverse IK (in that order)"
             .to_string(),
     };
-    let (n, m) = rest.split_once("-m").ok_or_else(bad)?;
-    let n: usize = n
-        .strip_prefix('n')
-        .and_then(|n| n.parse().ok())
-        .ok_or_else(bad)?;
-    let m: usize = m.parse().map_err(|_| bad())?;
+    let (intervals, symbols) = if rest.is_empty() {
+        (PAPER_INTERVALS, PAPER_SYMBOLS)
+    } else {
+        let rest = rest.strip_prefix("-n").ok_or_else(bad)?;
+        let (n, m) = rest.split_once("-m").ok_or_else(bad)?;
+        (n.parse().map_err(|_| bad())?, m.parse().map_err(|_| bad())?)
+    };
     let config = GestureConfig {
-        intervals: n,
-        symbols: m,
+        intervals,
+        symbols,
         mapping,
+        alignment: if aligned {
+            TimeAlignment::Barycentre
+        } else {
+            TimeAlignment::Intervals
+        },
         ..GestureConfig::default()
     };
     config.validate().map_err(|_| bad())?;
-    Ok(Some((config, ik)))
+    let (gesture, reproduction) = if aligned {
+        (GestureConfig::default(), Some(config))
+    } else {
+        (config, None)
+    };
+    Ok(Some(PaperConfig {
+        gesture,
+        reproduction,
+        ik,
+        ..PaperConfig::default()
+    }))
 }
 
-/// The paper's agent called `name` with level-4 configuration `gesture`: one training session
-/// of the letters' models for every episode of the spec, its own seed per trial.
-fn paper_agent(name: &str, gesture: GestureConfig, ik: IkMethod) -> AgentSpec {
+/// The paper's agent called `name` with configuration `config`: one training session of the
+/// letters' models for every episode of the spec, its own seed per trial.
+fn paper_agent(name: &str, config: PaperConfig) -> AgentSpec {
     let letters: Arc<std::sync::OnceLock<LetterModels>> = Arc::default();
     AgentSpec::new(name, move |cx| {
         let letters = letters
-            .get_or_init(|| LetterModels::trained(cx.scene, gesture, LETTER_TRAINING_SEED))
+            .get_or_init(|| {
+                LetterModels::trained_for(
+                    cx.scene,
+                    config.gesture,
+                    config.reproduction.unwrap_or(config.gesture),
+                    LETTER_TRAINING_SEED,
+                )
+            })
             .clone();
         let config = PaperConfig {
-            gesture,
             seed: PAPER_AGENT_SEED.wrapping_add(cx.trial as u64),
-            ik,
+            ..config
         };
         Ok(AnyAgent::Plain(Box::new(PaperAgent::new(
             cx.scene, letters, config,
         )?)))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_names_set_recognition_and_reproduction() {
+        let plain = paper_config("paper").unwrap().unwrap();
+        assert_eq!(plain.gesture, GestureConfig::default());
+        assert_eq!(plain.reproduction, None);
+        assert_eq!(plain.ik, IkMethod::Qp);
+
+        let finer = paper_config("paper-n12-m9-pinv").unwrap().unwrap();
+        assert_eq!((finer.gesture.intervals, finer.gesture.symbols), (12, 9));
+        assert_eq!(finer.gesture.alignment, TimeAlignment::Intervals);
+        assert_eq!(finer.reproduction, None);
+        assert_eq!(finer.ik, IkMethod::PseudoInverse);
+
+        // Aligned: recognised by the paper's models, reproduced from the named ones.
+        let best = paper_config(BEST_PAPER_AGENT).unwrap().unwrap();
+        assert_eq!(best.gesture, GestureConfig::default());
+        let r = best.reproduction.unwrap();
+        assert_eq!((r.intervals, r.symbols), (20, 13));
+        assert_eq!(r.alignment, TimeAlignment::Barycentre);
+        assert_eq!(r.mapping, AngleMapping::StateMeans);
+        let aligned = paper_config("paper-aligned-symbols").unwrap().unwrap();
+        let r = aligned.reproduction.unwrap();
+        assert_eq!((r.intervals, r.symbols), (PAPER_INTERVALS, PAPER_SYMBOLS));
+        assert_eq!(r.mapping, AngleMapping::Symbols);
+
+        assert!(paper_config("oracle").unwrap().is_none());
+        for bad in [
+            "paper-aligned-n0-m5",
+            "paper-n7",
+            "paper-alignedx",
+            "paper-n7-m1",
+        ] {
+            let e = paper_config(bad).err().unwrap();
+            assert!(e.to_string().contains(bad), "{bad}: {e}");
+        }
+    }
 }

@@ -20,7 +20,7 @@ use crate::harness::{Report, benchmark, means, write_atomically};
 use crate::paper::gesture::GestureConfig;
 use crate::paper::protocol::{GestureProtocol, gesture_protocol, held_out_seed};
 use crate::runner::{EpisodeRecord, Failure};
-use crate::{AgentSpec, BenchmarkOptions, HarnessError, REFERENCE_AGENTS};
+use crate::{AgentSpec, BEST_PAPER_AGENT, BenchmarkOptions, HarnessError, REFERENCE_AGENTS};
 
 /// One row of the paper's Table 1, "Imitation performance for the different levels of
 /// imitation": the error (cost function averaged over the trials) in percent.
@@ -58,10 +58,12 @@ pub const PAPER_TABLE_1: [PaperRow; 4] = [
     },
 ];
 
-/// The agents of `imitgym table1` by default: the paper's agent first, then the reference
-/// agents beside it.
+/// The agents of `imitgym table1` by default: the paper's agent first, the same with the
+/// best level-4 reproduction found ([`BEST_PAPER_AGENT`]), then the reference agents beside
+/// them.
 pub fn table1_agents() -> Vec<String> {
-    std::iter::once("paper")
+    ["paper", BEST_PAPER_AGENT]
+        .into_iter()
         .chain(REFERENCE_AGENTS)
         .map(str::to_string)
         .collect()

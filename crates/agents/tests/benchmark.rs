@@ -9,7 +9,11 @@
 //!   either IK: `paper` plans its reaches with the QP, `paper-pinv` with the paper's
 //!   pseudo-inverse, which runs every task), every non-reporting agent 100 %.
 //! - The paper's agent's mean reproduction error is at most 2 % on levels 1-2 (box-goal,
-//!   box-sequence, box-direction) and at most 5 % on level 3, on `discover` and on gestures.
+//!   box-sequence, box-direction) and at most 5 % on level 3, on `discover` and on gestures;
+//!   the same agent with the best level-4 reproduction found ([`BEST_PAPER_AGENT`]) at most 2 %
+//!   on gestures. Table 1 (every episode at its true strategy's level, `discover`'s
+//!   included): at most 2 % on levels 1–2, 5 % on levels 3–4 (2 % for [`BEST_PAPER_AGENT`]),
+//!   retrieval 0 %, and a diagonal strategy confusion matrix.
 //! - The oracle's mean error is at most 5 % on every manipulation task and at most 2 % on
 //!   gestures; doing nothing scores 100 %.
 //! - The default (relocated) reproduction layout keeps clear of every stroke of the
@@ -24,7 +28,8 @@ use std::sync::{Arc, Mutex};
 
 use imitgym_agents::paper::strategy::determine;
 use imitgym_agents::{
-    AgentSpec, AnyAgent, BenchmarkOptions, REFERENCE_AGENTS, Report, benchmark, reference_agent,
+    AgentSpec, AnyAgent, BEST_PAPER_AGENT, BenchmarkOptions, REFERENCE_AGENTS, Report, Table1,
+    benchmark, reference_agent,
 };
 use imitgym_env::layout::Stroke;
 use imitgym_env::{
@@ -170,7 +175,7 @@ fn one_harness_run_of_every_task() {
     let trials = trials();
     let findings: Findings = Arc::new(Mutex::new(Vec::new()));
     let f = Arc::clone(&findings);
-    let mut agents: Vec<AgentSpec> = ["paper", "paper-pinv"]
+    let mut agents: Vec<AgentSpec> = ["paper", BEST_PAPER_AGENT, "paper-pinv"]
         .iter()
         .chain(&REFERENCE_AGENTS)
         .chain(&REPLAYS[1..])
@@ -274,11 +279,8 @@ fn one_harness_run_of_every_task() {
                 );
                 let bound = if manipulation { 5.0 } else { 2.0 };
                 check(e <= bound, format!("{task}: oracle {e:.2} % > {bound} %"));
-            } else if agent == "paper" {
-                check(
-                    !s.privileged,
-                    format!("{task}: the paper's agent is not privileged"),
-                );
+            } else if agent == "paper" || agent == BEST_PAPER_AGENT {
+                check(!s.privileged, format!("{task}: {agent} is not privileged"));
                 let wrong: Vec<_> = s
                     .episodes
                     .iter()
@@ -287,11 +289,13 @@ fn one_harness_run_of_every_task() {
                     .collect();
                 check(
                     wrong.is_empty(),
-                    format!("{task}: the paper's agent retrieved wrongly: {wrong:#?}"),
+                    format!("{task}: {agent} retrieved wrongly: {wrong:#?}"),
                 );
-                // The paper's robot reached 10 % on levels 1-2 and 5-30 % on level 3.
+                // The paper's robot reached 10 % on levels 1-2, 5-30 % on level 3 and 5 % on
+                // gestures; the best discretisation found reproduces the letters within 2 %.
                 let bound = match task.as_str() {
                     "box-goal" | "box-sequence" | "box-direction" => 2.0,
+                    "gesture-letters" if agent == BEST_PAPER_AGENT => 2.0,
                     _ => 5.0,
                 };
                 let worst: Vec<_> = s
@@ -302,9 +306,7 @@ fn one_harness_run_of_every_task() {
                     .collect();
                 check(
                     e <= bound,
-                    format!(
-                        "{task}: the paper's agent {e:.2} % > {bound} % (over 10 %: {worst:?})"
-                    ),
+                    format!("{task}: {agent} {e:.2} % > {bound} % (over 10 %: {worst:?})"),
                 );
             } else if agent == "paper-pinv" {
                 // The same observation process; the reaches by the paper's pseudo-inverse,
@@ -337,6 +339,58 @@ fn one_harness_run_of_every_task() {
             }
         }
     }
+    // Table 1: every episode at the level of its true strategy, `discover`'s included.
+    let table1 = Table1::from_report(report);
+    for row in &table1.levels {
+        for agent in ["paper", BEST_PAPER_AGENT] {
+            let Some(l) = row.agents.get(agent) else {
+                check(
+                    false,
+                    format!("Table 1 level {}: no {agent}", row.paper.level),
+                );
+                continue;
+            };
+            let e = l.reproduction_error_percent.unwrap_or(100.0);
+            let bound = match (row.paper.level, agent) {
+                (1 | 2, _) => 2.0,
+                (4, BEST_PAPER_AGENT) => 2.0,
+                _ => 5.0,
+            };
+            check(
+                e <= bound,
+                format!(
+                    "Table 1 level {}: {agent} {e:.2} % > {bound} % ({} episodes)",
+                    row.paper.level, l.episodes
+                ),
+            );
+            check(
+                l.retrieval_error_percent == Some(0.0),
+                format!(
+                    "Table 1 level {}: {agent} retrieval {:?} %",
+                    row.paper.level, l.retrieval_error_percent
+                ),
+            );
+        }
+    }
+    // The confusion matrix of the strategies is diagonal.
+    for agent in ["paper", BEST_PAPER_AGENT] {
+        let off: Vec<_> = table1
+            .confusion
+            .get(agent)
+            .into_iter()
+            .flatten()
+            .flat_map(|(truth, row)| {
+                row.iter()
+                    .filter(move |(reported, _)| *reported != truth)
+                    .map(move |(reported, n)| (truth.clone(), reported.clone(), *n))
+            })
+            .collect();
+        check(
+            off.is_empty() && table1.confusion.contains_key(agent),
+            format!("{agent}'s strategy confusion off the diagonal: {off:?}"),
+        );
+    }
+
     assert!(
         failed.is_empty(),
         "{} checks failed:\n{}",

@@ -126,6 +126,29 @@ pub struct GestureConfig {
     /// does on noisy recordings is measured by `tests/gesture_data.rs`
     /// (`the_emission_floor_keeps_noisy_recordings_finite`).
     pub emission_pseudo_count: f64,
+    /// How a set of training examples is normalised in time before it is segmented: each
+    /// on its own clock (the paper's), or aligned to their common time warp first.
+    #[serde(default)]
+    pub alignment: TimeAlignment,
+}
+
+/// How the training examples of a gesture are normalised in time before each is cut into N
+/// intervals ([`encode_set`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TimeAlignment {
+    /// The paper's: each example's drawing cut into N intervals of equal length of its own
+    /// time. Repetitions paced differently put the same point of the letter at different
+    /// normalised times, and the models' state means average them (a corner comes out
+    /// rounded).
+    #[default]
+    Intervals,
+    /// The examples' drawings first aligned in time to their DTW barycentre
+    /// ([`super::alignment`]), then each cut into N intervals of equal length of the
+    /// barycentre's time: the same point of the letter falls at the same normalised time in
+    /// every example. Only a *set* of examples is aligned; an example encoded alone
+    /// ([`encode`], as for recognition) is its own barycentre.
+    Barycentre,
 }
 
 impl Default for GestureConfig {
@@ -136,6 +159,7 @@ impl Default for GestureConfig {
             threshold: PAPER_THRESHOLD,
             mapping: AngleMapping::StateMeans,
             emission_pseudo_count: DEFAULT_EMISSION_PSEUDO_COUNT,
+            alignment: TimeAlignment::Intervals,
         }
     }
 }
@@ -223,6 +247,67 @@ pub fn encode(
     config: &GestureConfig,
 ) -> Result<Encoded, GestureError> {
     config.validate()?;
+    let (a, b) = drawing_span(name, time, joints)?;
+    let drawing = joints.slice(s![a..b, ..]);
+    Ok(encode_drawing(
+        drawing,
+        drawing,
+        time[b - 1] - time[a],
+        config,
+    ))
+}
+
+/// Encodes a set of training examples (`(name, time, joints)`, as for [`encode`]) with
+/// `config`, aligned to each other in time first when `config.alignment` says so
+/// ([`TimeAlignment::Barycentre`]).
+///
+/// # Errors
+/// As [`encode`], naming the example.
+pub fn encode_set(
+    examples: &[(&str, ArrayView1<f64>, ArrayView2<f64>)],
+    config: &GestureConfig,
+) -> Result<Vec<Encoded>, GestureError> {
+    config.validate()?;
+    match config.alignment {
+        TimeAlignment::Intervals => examples
+            .iter()
+            .map(|(name, time, joints)| encode(name, *time, *joints, config))
+            .collect(),
+        TimeAlignment::Barycentre => {
+            let mut spans = Vec::with_capacity(examples.len());
+            for (name, time, joints) in examples {
+                spans.push(drawing_span(name, *time, *joints)?);
+            }
+            let drawings: Vec<ArrayView2<f64>> = examples
+                .iter()
+                .zip(&spans)
+                .map(|((_, _, joints), &(a, b))| joints.slice(s![a..b, ..]))
+                .collect();
+            let aligned = super::alignment::align_drawings(&drawings).ok_or_else(|| {
+                GestureError::Malformed {
+                    example: examples.first().map_or("(none)", |e| e.0).to_string(),
+                    what: "the examples' drawings could not be aligned in time".into(),
+                }
+            })?;
+            Ok(examples
+                .iter()
+                .zip(&spans)
+                .zip(drawings.iter().zip(&aligned))
+                .map(|(((_, time, _), &(a, b)), (drawing, aligned))| {
+                    encode_drawing(*drawing, aligned.view(), time[b - 1] - time[a], config)
+                })
+                .collect())
+        }
+    }
+}
+
+/// Checks an example (lengths, finite values, increasing times) and finds its drawing, the
+/// [`active_span`] (half-open sample range).
+fn drawing_span(
+    name: &str,
+    time: ArrayView1<f64>,
+    joints: ArrayView2<f64>,
+) -> Result<(usize, usize), GestureError> {
     let malformed = |what: String| GestureError::Malformed {
         example: name.to_string(),
         what,
@@ -246,12 +331,22 @@ pub fn encode(
             "time stamps are not finite and increasing".into(),
         ));
     }
-    let (a, b) = active_span(joints).ok_or_else(|| GestureError::NoMotion {
+    active_span(joints).ok_or_else(|| GestureError::NoMotion {
         example: name.to_string(),
-    })?;
-    let drawing = joints.slice(s![a..b, ..]);
-    let points = segment_points(drawing, config.intervals + 1);
-    let mut range: Vec<[f64; 2]> = (0..joints.ncols())
+    })
+}
+
+/// Encodes a drawing: `drawing` (the example's angles over its drawing) gives the ranges
+/// the angles are quantised over, `timed` (the same drawing, or it aligned in time) the N + 1
+/// segmentation points, `duration` the drawing's duration (s).
+fn encode_drawing(
+    drawing: ArrayView2<f64>,
+    timed: ArrayView2<f64>,
+    duration: f64,
+    config: &GestureConfig,
+) -> Encoded {
+    let points = segment_points(timed, config.intervals + 1);
+    let mut range: Vec<[f64; 2]> = (0..drawing.ncols())
         .map(|c| {
             let col = drawing.column(c);
             [
@@ -275,12 +370,12 @@ pub fn encode(
         .enumerate()
         .map(|(c, &[lo, hi])| quantize(points.column(c), config.symbols, lo, hi))
         .collect();
-    Ok(Encoded {
+    Encoded {
         symbols,
         range,
         points,
-        duration: time[b - 1] - time[a],
-    })
+        duration,
+    }
 }
 
 /// The models of one gesture: one HMM per channel with the scale of its training examples.
@@ -520,10 +615,7 @@ impl GestureLibrary {
     ) -> Result<Self, GestureError> {
         let mut gestures = Vec::new();
         for (label, examples) in labelled {
-            let encoded = examples
-                .into_iter()
-                .map(|(key, time, channels)| encode(key, time, channels, config))
-                .collect::<Result<Vec<_>, _>>()?;
+            let encoded = encode_set(&examples, config)?;
             gestures.push(GestureModels::train(label, &encoded, config)?);
         }
         Ok(GestureLibrary { gestures })
@@ -566,7 +658,8 @@ pub fn training_performances(
     Ok(out)
 }
 
-/// One letter's performances encoded (`<label>/<k>`) with `config`.
+/// One letter's performances encoded (`<label>/<k>`) with `config`, as a training set
+/// ([`encode_set`]: aligned in time to each other when the configuration says so).
 ///
 /// # Errors
 /// A performance without motion, as [`encode`] reports it.
@@ -575,18 +668,15 @@ pub fn encode_performances(
     performances: &[GestureDemo],
     config: &GestureConfig,
 ) -> Result<Vec<Encoded>, GestureError> {
-    performances
+    let names: Vec<String> = (0..performances.len())
+        .map(|k| format!("{label}/{k}"))
+        .collect();
+    let examples: Vec<_> = performances
         .iter()
-        .enumerate()
-        .map(|(k, g)| {
-            encode(
-                &format!("{label}/{k}"),
-                g.time.view(),
-                g.joints.view(),
-                config,
-            )
-        })
-        .collect()
+        .zip(&names)
+        .map(|(g, name)| (name.as_str(), g.time.view(), g.joints.view()))
+        .collect();
+    encode_set(&examples, config)
 }
 
 /// The paper's training session for the letters: the [`training_performances`] encoded and
@@ -600,10 +690,22 @@ pub fn train_letters(
     per_letter: usize,
     seed: u64,
 ) -> Result<GestureLibrary, AgentError> {
+    Ok(library_from(
+        &training_performances(scene, per_letter, seed)?,
+        config,
+    )?)
+}
+
+/// One gesture's models per letter of `performances`, encoded as training sets with
+/// `config`.
+fn library_from(
+    performances: &[(Letter, Vec<GestureDemo>)],
+    config: &GestureConfig,
+) -> Result<GestureLibrary, GestureError> {
     let mut gestures = Vec::new();
-    for (letter, performances) in training_performances(scene, per_letter, seed)? {
-        let label = letter_label(letter);
-        let examples = encode_performances(&label, &performances, config)?;
+    for (letter, performances) in performances {
+        let label = letter_label(*letter);
+        let examples = encode_performances(&label, performances, config)?;
         gestures.push(GestureModels::train(&label, &examples, config)?);
     }
     Ok(GestureLibrary { gestures })
@@ -628,11 +730,30 @@ pub fn mean_extent(examples: &[Encoded]) -> (Vec<[f64; 2]>, f64) {
 
 /// The letters' models of [`train_letters`], trained on first use and then shared by every
 /// clone of this handle (every episode of an agent factory): one training session, whatever
-/// the number of episodes, and none for an agent that never sees a gesture.
+/// the number of episodes, and none for an agent that never sees a gesture. It may hold a
+/// second library, trained on the same performances with another configuration, that
+/// reproduces the letters ([`LetterModels::trained_for`]).
 #[derive(Clone)]
 pub struct LetterModels {
-    source: Option<(Scene, GestureConfig, u64)>,
-    cell: Arc<OnceLock<Result<Arc<GestureLibrary>, String>>>,
+    source: Option<TrainingSource>,
+    cell: Arc<OnceLock<Result<Libraries, String>>>,
+}
+
+/// What a [`LetterModels`] trains from: the scene, the recognising and the reproducing
+/// configuration, and the training session's seed.
+#[derive(Clone)]
+struct TrainingSource {
+    scene: Scene,
+    recognition: GestureConfig,
+    reproduction: GestureConfig,
+    seed: u64,
+}
+
+/// The recognising and the reproducing library (the same one when their configurations are).
+#[derive(Clone)]
+struct Libraries {
+    recognition: Arc<GestureLibrary>,
+    reproduction: Arc<GestureLibrary>,
 }
 
 impl std::fmt::Debug for LetterModels {
@@ -647,36 +768,84 @@ impl LetterModels {
     /// The models [`train_letters`] makes for `scene` with `config` and `seed`
     /// ([`TRAINING_PER_LETTER`](super::TRAINING_PER_LETTER) performances of each letter).
     pub fn trained(scene: &Scene, config: GestureConfig, seed: u64) -> Self {
+        Self::trained_for(scene, config, config, seed)
+    }
+
+    /// Two libraries trained on the same session of [`TRAINING_PER_LETTER`](super::TRAINING_PER_LETTER)
+    /// performances per letter: one with `recognition` ([`LetterModels::get`]), one with
+    /// `reproduction` ([`LetterModels::reproduction`]; the same library when the
+    /// configurations are equal).
+    pub fn trained_for(
+        scene: &Scene,
+        recognition: GestureConfig,
+        reproduction: GestureConfig,
+        seed: u64,
+    ) -> Self {
         LetterModels {
-            source: Some((scene.clone(), config, seed)),
+            source: Some(TrainingSource {
+                scene: scene.clone(),
+                recognition,
+                reproduction,
+                seed,
+            }),
             cell: Arc::default(),
         }
     }
 
-    /// A library given whole (for example trained on a user's own recordings).
+    /// A library given whole (for example trained on a user's own recordings), which both
+    /// recognises and reproduces.
     pub fn given(library: GestureLibrary) -> Self {
+        let library = Arc::new(library);
         let cell = OnceLock::new();
-        let _ = cell.set(Ok(Arc::new(library)));
+        let _ = cell.set(Ok(Libraries {
+            recognition: library.clone(),
+            reproduction: library,
+        }));
         LetterModels {
             source: None,
             cell: Arc::new(cell),
         }
     }
 
-    /// The library, trained now if it has not been.
+    fn libraries(&self) -> Result<&Libraries, AgentError> {
+        let r = self.cell.get_or_init(|| {
+            let Some(src) = &self.source else {
+                return Err("no letter models were given".to_string());
+            };
+            let failed =
+                |e: &dyn std::fmt::Display| format!("training the letters' models failed: {e}");
+            let performances =
+                training_performances(&src.scene, super::TRAINING_PER_LETTER, src.seed)
+                    .map_err(|e| failed(&e))?;
+            let recognition =
+                Arc::new(library_from(&performances, &src.recognition).map_err(|e| failed(&e))?);
+            let reproduction = if src.reproduction == src.recognition {
+                recognition.clone()
+            } else {
+                Arc::new(library_from(&performances, &src.reproduction).map_err(|e| failed(&e))?)
+            };
+            Ok(Libraries {
+                recognition,
+                reproduction,
+            })
+        });
+        r.as_ref().map_err(|e| e.clone().into())
+    }
+
+    /// The recognising library, trained now if it has not been.
     ///
     /// # Errors
     /// The training's error (the same message on every call).
     pub fn get(&self) -> Result<Arc<GestureLibrary>, AgentError> {
-        let r = self.cell.get_or_init(|| match &self.source {
-            Some((scene, config, seed)) => {
-                train_letters(scene, config, super::TRAINING_PER_LETTER, *seed)
-                    .map(Arc::new)
-                    .map_err(|e| format!("training the letters' models failed: {e}"))
-            }
-            None => Err("no letter models were given".to_string()),
-        });
-        r.clone().map_err(Into::into)
+        Ok(self.libraries()?.recognition.clone())
+    }
+
+    /// The reproducing library, trained now if it has not been.
+    ///
+    /// # Errors
+    /// The training's error (the same message on every call).
+    pub fn reproduction(&self) -> Result<Arc<GestureLibrary>, AgentError> {
+        Ok(self.libraries()?.reproduction.clone())
     }
 }
 

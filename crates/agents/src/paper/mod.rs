@@ -8,7 +8,7 @@
 //! | weights | eq. 2–3, Section 4.2.2 | [`strategy::weights`] |
 //! | metric J | eq. 1, Section 4.2 | [`metric`], on D and the reproduction's D′ |
 //! | levels 1–3 | Sections 4.2.1–4.2.2 | [`manipulation`]: target object, three target points, hand |
-//! | level 4 | Sections 4.2.3, 5 | [`gesture`]: N = 7, M = 5 HMMs, threshold −0.3, spline |
+//! | level 4 | Sections 4.2.3, 5 | [`gesture`]: N = 7, M = 5 HMMs, threshold −0.3, spline; optionally reproduced from other models ([`PaperConfig::reproduction`], [`alignment`]) |
 //! | discretisation | Section 4.2.3, Fig. 6 | [`discretise`] |
 //!
 //! The letters' models come from a training session of its own before any episode, as in the
@@ -16,6 +16,7 @@
 //! [`LETTER_TRAINING_SEED`]), shared by every episode of an agent factory. An episode's five
 //! demonstrations are unlabelled: they are recognised against those models.
 
+pub mod alignment;
 pub mod dataset;
 pub mod discretise;
 pub mod gesture;
@@ -55,8 +56,12 @@ pub const PAPER_AGENT_SEED: u64 = 0xB111_A2D0_0004;
 /// How the paper's agent is set up.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PaperConfig {
-    /// Level 4's N, M and threshold.
+    /// Level 4's N, M and threshold: the models that recognise the gesture, and reproduce
+    /// it unless `reproduction` is given.
     pub gesture: GestureConfig,
+    /// The models that reproduce a recognised gesture (their N, M, mapping and time
+    /// alignment), trained on the same training session; `None`: the recognising ones.
+    pub reproduction: Option<GestureConfig>,
     /// Seed of its own random choices.
     pub seed: u64,
     /// The IK of its reaches (levels 1–3): the QP by default, or the paper's pseudo-inverse
@@ -68,6 +73,7 @@ impl Default for PaperConfig {
     fn default() -> Self {
         PaperConfig {
             gesture: GestureConfig::default(),
+            reproduction: None,
             seed: PAPER_AGENT_SEED,
             ik: IkMethod::Qp,
         }
@@ -173,19 +179,45 @@ impl PaperAgent {
                     .then((a.2 / a.1 as f64).total_cmp(&(b.2 / b.1 as f64)))
             })
             .and_then(|v| v.0.clone());
+        let reproducing = self.config.reproduction.unwrap_or(cfg);
         let new_models;
-        let models: &GestureModels = match winner.as_deref().and_then(|l| library.get(l)) {
-            Some(m) => {
+        let reproduction_library = self.letters.reproduction()?;
+        let models: &GestureModels = match winner
+            .as_deref()
+            .and_then(|l| library.get(l).map(|m| (l, m)))
+        {
+            Some((label, m)) => {
                 self.recognised = Letter::ALL
                     .into_iter()
                     .find(|&l| letter_label(l) == m.label)
                     .map(Recognition::Letter);
-                m
+                reproduction_library.get(label).unwrap_or(m)
             }
             None => {
-                // No model passed: a new set of models, from this episode's demonstrations.
+                // No model passed: a new set of models, from this episode's demonstrations
+                // (encoded again as a training set when the reproducing models are not the
+                // recognising ones).
                 self.recognised = Some(Recognition::New);
-                new_models = GestureModels::train("new", &encoded, &cfg)?;
+                new_models = if self.config.reproduction.is_some() {
+                    let names: Vec<String> = (1..=observed.demonstrations.len())
+                        .map(|k| format!("demonstration {k}"))
+                        .collect();
+                    let examples: Vec<_> = observed
+                        .demonstrations
+                        .iter()
+                        .zip(&names)
+                        .filter_map(|(d, name)| match d {
+                            ObservedDemonstration::Gesture { time, joints } => {
+                                Some((name.as_str(), time.view(), joints.view()))
+                            }
+                            _ => None,
+                        })
+                        .collect();
+                    let set = gesture::encode_set(&examples, &reproducing)?;
+                    GestureModels::train("new", &set, &reproducing)?
+                } else {
+                    GestureModels::train("new", &encoded, &cfg)?
+                };
                 &new_models
             }
         };

@@ -15,8 +15,7 @@ use serde::Serialize;
 use super::LETTER_TRAINING_SEED;
 use super::TRAINING_PER_LETTER;
 use super::gesture::{
-    GestureConfig, GestureLibrary, LetterModels, encode_performances, letter_label,
-    training_performances,
+    GestureConfig, GestureLibrary, LetterModels, encode, letter_label, training_performances,
 };
 
 /// Added to a benchmark's seed to draw the held-out performances, so that they never share the
@@ -96,7 +95,14 @@ pub fn recognise_held_out(
     for (letter, performances) in training_performances(scene, held_out_per_letter, held_out_seed)?
     {
         let label = letter_label(letter);
-        for e in encode_performances(&label, &performances, &config)? {
+        for (k, g) in performances.iter().enumerate() {
+            // Each held-out performance on its own, as a robot meets it.
+            let e = encode(
+                &format!("{label}/{k}"),
+                g.time.view(),
+                g.joints.view(),
+                &config,
+            )?;
             let r = library.recognise(&e, config.threshold)?;
             out.performances += 1;
             match r.label.as_deref() {

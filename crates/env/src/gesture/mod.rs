@@ -27,10 +27,11 @@ pub use perform::{
 };
 pub use plane::{DrawingPlane, LETTER_HEIGHT, PLANE_DROP, PLANE_FORWARD};
 pub use score::{
-    ACTIVE_SPEED, DTW_BAND, EXTRA_MOTION_ALLOWANCE, GestureTerms, MAX_SEGMENTS, MIN_RELATIVE_RANGE,
-    MIN_SEGMENT_SAMPLES, REST_SPEED, SCORE_POINTS, SMOOTHING_HALF_WINDOW,
-    TEMPLATE_ALIGNMENT_ROUNDS, active_span, gesture_error_percent, gesture_template, gesture_terms,
-    joint_speed, motion_segments, shape, shape_error_percent, smooth,
+    ACTIVE_SPEED, Alignment, DTW_BAND, EXTRA_MOTION_ALLOWANCE, GestureTerms, MAX_SEGMENTS,
+    MIN_RELATIVE_RANGE, MIN_SEGMENT_SAMPLES, REST_SPEED, SCORE_POINTS, SMOOTHING_HALF_WINDOW,
+    TEMPLATE_ALIGNMENT_ROUNDS, active_span, dtw_barycentre, gesture_error_percent,
+    gesture_template, gesture_terms, joint_speed, motion_segments, shape, shape_error_percent,
+    smooth,
 };
 pub use variation::{
     AMPLITUDE_SPREAD, GestureVariation, JOINT_NOISE_STD, MAX_AMPLITUDE, MAX_SPEED, MAX_WARP,

@@ -265,29 +265,62 @@ fn normalise(mut a: Array2<f64>) -> Option<Array2<f64>> {
 /// The template of a set of demonstrations (each T_i × J at 100 Hz): the mean of their
 /// active spans' shapes ([`SCORE_POINTS`] points), each first aligned in time to the running
 /// mean by the same time warping as [`shape_error_percent`] ([`TEMPLATE_ALIGNMENT_ROUNDS`]
-/// rounds, DTW barycentre averaging), then normalised again. Without the alignment, averaging
-/// repetitions paced differently would blur the corners of the letter. Demonstrations without
-/// motion, or with another number of joints than the first usable one, are left out; `None`
-/// if none is usable.
+/// rounds, DTW barycentre averaging: [`dtw_barycentre`]), then normalised again. Without the
+/// alignment, averaging repetitions paced differently would blur the corners of the letter.
+/// Demonstrations without motion, or with another number of joints than the first usable
+/// one, are left out; `None` if none is usable.
 pub fn gesture_template(demos: &[ArrayView2<f64>]) -> Option<Array2<f64>> {
     let shapes: Vec<Array2<f64>> = demos
         .iter()
         .filter_map(|d| shape(*d, active_span(*d)?, SCORE_POINTS))
         .collect();
     let j = shapes.first()?.ncols();
-    let shapes: Vec<&Array2<f64>> = shapes.iter().filter(|s| s.ncols() == j).collect();
-    let mut sum = Array2::zeros((SCORE_POINTS, j));
-    for s in &shapes {
-        sum += *s;
+    let shapes: Vec<ArrayView2<f64>> = shapes
+        .iter()
+        .filter(|s| s.ncols() == j)
+        .map(|s| s.view())
+        .collect();
+    barycentre(&shapes)
+}
+
+/// The DTW barycentre of `shapes` (each P × J, as from [`shape`]; the same P and J), as in
+/// [`gesture_template`]: their mean, then [`TEMPLATE_ALIGNMENT_ROUNDS`] rounds of averaging
+/// each shape's points aligned to the current mean ([`shape_error_percent`]'s time warping),
+/// normalised after each round; with each shape's alignment to it, as (barycentre, shape)
+/// index pairs from (0, 0) to (P − 1, P − 1). `None` for no shapes, shapes of different
+/// dimensions, or a mean that does not move.
+pub fn dtw_barycentre(shapes: &[ArrayView2<f64>]) -> Option<(Array2<f64>, Vec<Alignment>)> {
+    let template = barycentre(shapes)?;
+    let paths = shapes
+        .iter()
+        .map(|s| align(template.view(), *s).map(|(_, path)| path))
+        .collect::<Option<Vec<_>>>()?;
+    Some((template, paths))
+}
+
+/// An alignment in time of two shapes: (first, second) index pairs from (0, 0) to the last
+/// of both, each step advancing one or both.
+pub type Alignment = Vec<(usize, usize)>;
+
+/// [`dtw_barycentre`] without the final alignments.
+fn barycentre(shapes: &[ArrayView2<f64>]) -> Option<Array2<f64>> {
+    let dim = shapes.first()?.dim();
+    if shapes.iter().any(|s| s.dim() != dim) {
+        return None;
+    }
+    let (p, j) = dim;
+    let mut sum = Array2::zeros((p, j));
+    for s in shapes {
+        sum += s;
     }
     let mut template = normalise(sum / shapes.len() as f64)?;
     for _ in 0..TEMPLATE_ALIGNMENT_ROUNDS {
-        let mut sum = Array2::<f64>::zeros((SCORE_POINTS, j));
-        for s in &shapes {
-            let (_, path) = align(template.view(), s.view())?;
+        let mut sum = Array2::<f64>::zeros((p, j));
+        for s in shapes {
+            let (_, path) = align(template.view(), *s)?;
             // Each template point gets the mean of the shape's points aligned to it.
-            let mut count = vec![0usize; SCORE_POINTS];
-            let mut acc = Array2::<f64>::zeros((SCORE_POINTS, j));
+            let mut count = vec![0usize; p];
+            let mut acc = Array2::<f64>::zeros((p, j));
             for &(a, b) in &path {
                 count[a] += 1;
                 let mut row = acc.row_mut(a);
