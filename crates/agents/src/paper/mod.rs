@@ -23,6 +23,7 @@ pub mod gesture;
 pub mod manipulation;
 pub mod metric;
 pub mod protocol;
+pub mod steering;
 pub mod strategy;
 
 use std::collections::BTreeMap;
@@ -32,14 +33,15 @@ use imitgym_env::{
     Action, Agent, AgentError, Demonstrator, Direction, Discovery, EpisodeKind, Invariant,
     Observation, Observed, ObservedDemonstration, Recognition, Reproduction, StrategyKind,
 };
-use imitgym_sim::{Hand, IkMethod, Scene};
+use imitgym_sim::{Hand, IkMethod, ReachPlanner, Scene, Simulation};
 use ndarray::{Array2, Axis};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::reference::TargetStream;
 use gesture::{Encoded, GestureConfig, GestureModels, LetterModels, encode, letter_label};
-use manipulation::PushQueue;
+use manipulation::{PlannedPush, PushQueue};
+use steering::Steering;
 use strategy::Determination;
 
 /// Performances of each letter in the training session: the paper's "each gesture was
@@ -93,6 +95,14 @@ pub struct PaperAgent {
     recognised: Option<Recognition>,
     encoded: Vec<Encoded>,
     metric: BTreeMap<String, f64>,
+    /// Its own reach planners (right, left), for turning a directed push's stroke.
+    planners: Box<[ReachPlanner; 2]>,
+    /// The hands' positions at rest (right, left).
+    rest_hands: [[f64; 3]; 2],
+    /// The aims its pushes are planned with, per hand and direction (rad).
+    aims: [[f64; 8]; 2],
+    /// The directed push in progress, watched ([`steering`]).
+    steering: Option<Steering>,
 }
 
 impl std::fmt::Debug for PaperAgent {
@@ -114,7 +124,21 @@ impl PaperAgent {
         config: PaperConfig,
     ) -> Result<Self, AgentError> {
         config.gesture.validate()?;
+        if let Some(r) = &config.reproduction {
+            r.validate()?;
+        }
+        let sim = Simulation::new(scene);
         Ok(PaperAgent {
+            planners: Box::new([
+                ReachPlanner::with_method(scene, Hand::Right, true, config.ik)?,
+                ReachPlanner::with_method(scene, Hand::Left, true, config.ik)?,
+            ]),
+            rest_hands: [
+                sim.hand_position(Hand::Right),
+                sim.hand_position(Hand::Left),
+            ],
+            aims: [[0.0; 8]; 2],
+            steering: None,
             demonstrator: Demonstrator::with_ik(scene, config.ik)?,
             letters,
             rng: ChaCha8Rng::seed_from_u64(config.seed),
@@ -240,6 +264,41 @@ impl PaperAgent {
     }
 }
 
+impl PaperAgent {
+    /// Aims `hand`'s pushes in `d` by `aim` (the demonstrator's planner and the agent's own
+    /// record of it).
+    fn set_aim(&mut self, hand: Hand, d: Direction, aim: f64) {
+        self.demonstrator.set_aim(hand, d, aim);
+        self.aims[hand.index()][d.index()] = aim.clamp(
+            -imitgym_env::demonstrator::MAX_AIM,
+            imitgym_env::demonstrator::MAX_AIM,
+        );
+    }
+
+    /// Starts sending the push `p`, planned from `now`; a push in the demonstrated direction
+    /// (s21) is watched ([`steering`]).
+    fn start_push(
+        &mut self,
+        p: PlannedPush,
+        now: &Observation,
+        invariant: Option<Invariant>,
+        dt: f64,
+    ) {
+        self.steering = matches!(invariant, Some(Invariant::Direction(_))).then(|| {
+            let b = now.box_pose[p.box_index];
+            Steering::new(
+                p.box_index,
+                [b[0], b[1], b[2]],
+                p.direction,
+                p.hand,
+                self.aims[p.hand.index()][p.direction.index()],
+                dt,
+            )
+        });
+        self.stream = TargetStream::new(p.targets);
+    }
+}
+
 impl Agent for PaperAgent {
     fn observe(&mut self, observed: &Observed, first: &Observation) -> Result<(), AgentError> {
         self.observed = Some(observed.clone());
@@ -247,6 +306,7 @@ impl Agent for PaperAgent {
         self.recognised = None;
         self.encoded.clear();
         self.queue = None;
+        self.steering = None;
         self.stream = TargetStream::default();
         let determination = strategy::determine(observed);
         self.determination = Some(determination.clone());
@@ -256,17 +316,20 @@ impl Agent for PaperAgent {
         // Plans depend on this episode only, not on the ones before; pushes aim against the
         // drift the demonstrations showed.
         self.demonstrator.forget();
+        for p in self.planners.iter_mut() {
+            p.reset();
+        }
+        self.aims = [[0.0; 8]; 2];
         for (h, row) in manipulation::observed_drift(observed).iter().enumerate() {
             for (d, drift) in row.iter().enumerate() {
                 if let Some(drift) = drift {
-                    self.demonstrator
-                        .set_aim(Hand::BOTH[h], Direction::ALL[d], -drift);
+                    self.set_aim(Hand::BOTH[h], Direction::ALL[d], -drift);
                 }
             }
         }
         let mut queue = PushQueue::new(&determination, observed, &mut self.rng);
         if let Some(p) = queue.next(&mut self.demonstrator, observed, first)? {
-            self.stream = TargetStream::new(p.targets);
+            self.start_push(p, first, determination.invariant, observed.dt);
         }
         self.queue = Some(queue);
         Ok(())
@@ -274,15 +337,40 @@ impl Agent for PaperAgent {
 
     fn act(&mut self, observation: &Observation) -> Result<Action, AgentError> {
         let observed = self.observed.as_ref().ok_or("act called before observe")?;
+        let dt = observed.dt;
         // Back at rest after a push: plan the next one (s12, or s21 when the path fell
         // short) from where the boxes are now.
+        let mut next = None;
         if self.stream.finished()
             && let Some(queue) = self.queue.as_mut()
             && !queue.is_done()
-            && let Some(p) = queue.next(&mut self.demonstrator, observed, observation)?
         {
-            self.stream = TargetStream::new(p.targets);
+            next = queue.next(&mut self.demonstrator, observed, observation)?;
         }
+        if let Some(p) = next {
+            let invariant = self.determination.as_ref().and_then(|d| d.invariant);
+            self.start_push(p, observation, invariant, dt);
+        }
+        // A directed push whose box heads off the direction is turned.
+        if let Some(st) = self.steering.as_mut() {
+            let p = observation.box_pose[st.box_index];
+            if let Some(aim) = st.judge(self.stream.sent(), [p[0], p[1], p[2]]) {
+                let h = st.hand.index();
+                if let Some(targets) = st.turned(
+                    &mut self.planners[h],
+                    &self.stream.last_sent(),
+                    observation.hand_pos[h],
+                    self.rest_hands[h],
+                    aim,
+                    dt,
+                )? {
+                    let (hand, direction) = (st.hand, st.direction);
+                    self.stream = TargetStream::new(targets);
+                    self.set_aim(hand, direction, aim);
+                }
+            }
+        }
+        let observed = self.observed.as_ref().ok_or("act called before observe")?;
         Ok(self.stream.next(observed))
     }
 

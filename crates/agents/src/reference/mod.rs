@@ -45,6 +45,20 @@ impl TargetStream {
         self.k >= self.targets.len()
     }
 
+    /// How many targets have been sent: the index of the next one.
+    pub(crate) fn sent(&self) -> usize {
+        self.k
+    }
+
+    /// The target last sent (the first before any is sent; rest for an empty stream).
+    pub(crate) fn last_sent(&self) -> [f64; N_JOINTS] {
+        self.targets
+            .get(self.k.saturating_sub(1))
+            .or(self.targets.last())
+            .copied()
+            .unwrap_or(REST_POSTURE)
+    }
+
     pub(crate) fn next(&mut self, observed: &Observed) -> Action {
         let q = self
             .targets
