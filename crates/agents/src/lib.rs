@@ -18,4 +18,4 @@ pub use registry::{
     reference_agent,
 };
 pub use runner::{AnyAgent, EpisodeRecord, Failure, run_episode};
-pub use table1::{PAPER_TABLE_1, Table1, run_table1, table1_agents};
+pub use table1::{PAPER_TABLE_1, Table1, TableIk, run_table1, table1_agents, with_ik};

@@ -69,6 +69,37 @@ pub fn table1_agents() -> Vec<String> {
         .collect()
 }
 
+/// Which IK the paper's agents of a Table 1 plan their reaches with (`imitgym table1 --ik`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TableIk {
+    /// The QP (Clarabel), the default.
+    #[default]
+    Qp,
+    /// The paper's pseudo-inverse with null-space optimisation (footnote 1).
+    Pinv,
+    /// Each paper's agent with both, side by side.
+    Both,
+}
+
+/// `names` with each of the paper's agents (a name starting with `paper`) planning with `ik`:
+/// a `-pinv` suffix added for [`TableIk::Pinv`], the agent followed by its `-pinv` twin for
+/// [`TableIk::Both`]; a name that already has the suffix, and every other agent, unchanged.
+pub fn with_ik(names: &[String], ik: TableIk) -> Vec<String> {
+    let mut out = Vec::with_capacity(names.len() * 2);
+    for n in names {
+        let paper = n.starts_with("paper") && !n.ends_with("-pinv");
+        match ik {
+            TableIk::Pinv if paper => out.push(format!("{n}-pinv")),
+            TableIk::Both if paper => {
+                out.push(n.clone());
+                out.push(format!("{n}-pinv"));
+            }
+            _ => out.push(n.clone()),
+        }
+    }
+    out
+}
+
 /// Table 1 of `agents` on `tasks`: the [`benchmark`] pooled by level ([`Table1::from_report`])
 /// and, when a task is at level 4, the paper's protocol beside it ([`gesture_protocol`] with
 /// the paper's N = 7, M = 5, `options.trials` held-out performances per letter drawn from
@@ -368,6 +399,34 @@ mod tests {
                 .map(|(a, p, eps)| (a.to_string(), AgentSummary::of(p, eps)))
                 .collect(),
         }
+    }
+
+    #[test]
+    fn the_ik_choice_renames_only_the_papers_agents() {
+        let names: Vec<String> = ["paper", "paper-aligned-n20-m13", "oracle", "paper-pinv"]
+            .map(String::from)
+            .to_vec();
+        assert_eq!(with_ik(&names, TableIk::Qp), names);
+        assert_eq!(
+            with_ik(&names, TableIk::Pinv),
+            [
+                "paper-pinv",
+                "paper-aligned-n20-m13-pinv",
+                "oracle",
+                "paper-pinv"
+            ]
+        );
+        assert_eq!(
+            with_ik(&names, TableIk::Both),
+            [
+                "paper",
+                "paper-pinv",
+                "paper-aligned-n20-m13",
+                "paper-aligned-n20-m13-pinv",
+                "oracle",
+                "paper-pinv"
+            ]
+        );
     }
 
     #[test]

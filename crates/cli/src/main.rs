@@ -99,8 +99,8 @@ enum Cmd {
         /// Task ids, comma-separated (default: every built-in task).
         #[arg(long, value_delimiter = ',')]
         tasks: Vec<String>,
-        /// Agent names, comma-separated (default: paper, oracle, replay, modal-copy, random,
-        /// do-nothing).
+        /// Agent names, comma-separated (default: paper, paper-aligned-n20-m13, oracle,
+        /// replay, modal-copy, random, do-nothing).
         #[arg(long, value_delimiter = ',')]
         agents: Vec<String>,
         /// Worker threads (0: one per core).
@@ -112,6 +112,10 @@ enum Cmd {
         /// Also write the JSON to this file.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// The IK of the paper's agents: the QP, the paper's pseudo-inverse (a `-pinv`
+        /// suffix on each), or both side by side.
+        #[arg(long, value_enum, default_value_t = IkArg::Qp)]
+        ik: IkArg,
     },
     /// The paper's figures (Fig. 6-9) and Table 1 measured on this build: PNG figures, their
     /// data as JSON and an index.md showing them, in --out.
@@ -243,6 +247,27 @@ enum CacheCmd {
     Clear,
 }
 
+/// `imitgym table1 --ik`.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum IkArg {
+    /// The QP (Clarabel).
+    Qp,
+    /// The paper's pseudo-inverse.
+    Pinv,
+    /// Both, each paper's agent twice.
+    Both,
+}
+
+impl From<IkArg> for imitgym_agents::TableIk {
+    fn from(ik: IkArg) -> Self {
+        match ik {
+            IkArg::Qp => imitgym_agents::TableIk::Qp,
+            IkArg::Pinv => imitgym_agents::TableIk::Pinv,
+            IkArg::Both => imitgym_agents::TableIk::Both,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 enum BenchKind {
     /// Raw mj_step vs Simulation::step, and OSMesa frames per second.
@@ -303,6 +328,7 @@ fn main() -> ExitCode {
             workers,
             json,
             out,
+            ik,
         } => table1::run(&table1::Args {
             tasks,
             agents,
@@ -311,6 +337,7 @@ fn main() -> ExitCode {
             workers,
             json,
             out,
+            ik: ik.into(),
         }),
         Cmd::Report {
             out,

@@ -72,6 +72,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         workers: args.workers,
         json: false,
         out: None,
+        ik: imitgym_agents::TableIk::Qp,
     })?;
     eprintln!("  {:.1} s", t.elapsed().as_secs_f64());
     let command = std::env::args().collect::<Vec<_>>().join(" ");

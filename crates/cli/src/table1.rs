@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use imitgym_agents::{BenchmarkOptions, Table1, run_table1, table1_agents};
+use imitgym_agents::{BenchmarkOptions, Table1, TableIk, run_table1, table1_agents, with_ik};
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -22,13 +22,20 @@ pub struct Args {
     pub json: bool,
     /// Also write the JSON here (atomically).
     pub out: Option<std::path::PathBuf>,
+    /// The IK of the paper's agents.
+    pub ik: TableIk,
 }
 
 /// Runs the benchmark and pools it into Table 1: the agents' names (in column order) and the
 /// table.
 pub fn measure(args: &Args) -> anyhow::Result<(Vec<String>, Table1)> {
     let tasks = crate::bench::agents::tasks_or_builtin(&args.tasks);
-    let (names, agents) = crate::bench::agents::agents_or(&args.agents, table1_agents)?;
+    let names = if args.agents.is_empty() {
+        table1_agents()
+    } else {
+        args.agents.clone()
+    };
+    let (names, agents) = crate::bench::agents::agents_or(&with_ik(&names, args.ik), Vec::new)?;
     let table = run_table1(
         &agents,
         &tasks,

@@ -197,6 +197,8 @@ fn table1_pools_the_report_by_level_beside_the_papers_numbers() {
             "paper,do-nothing",
             "--trials",
             "1",
+            "--ik",
+            "both",
             "--out",
         ])
         .arg(&json)
@@ -225,6 +227,13 @@ fn table1_pools_the_report_by_level_beside_the_papers_numbers() {
         level1["agents"]["do-nothing"]["retrieval_error_percent"],
         100.0
     );
+    // --ik both: the paper's agent with the pseudo-inverse beside it, the others once.
+    assert_eq!(level1["agents"]["paper-pinv"]["episodes"], 1);
+    assert_eq!(
+        level1["agents"]["paper-pinv"]["retrieval_error_percent"],
+        0.0
+    );
+    assert_eq!(level1["agents"].as_object().unwrap().len(), 3);
     assert!(v["levels"][3]["agents"].as_object().unwrap().is_empty());
 }
 

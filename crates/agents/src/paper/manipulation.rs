@@ -18,7 +18,8 @@
 //!    boxes ([`Demonstrator::plan_clear_push`]); the joint targets are then sent one per
 //!    control step and tracked by the torque controller. Each push is planned from what the
 //!    robot sees when it is at rest (for s12, after the previous push); the agent does not
-//!    rehearse on a copy of the world.
+//!    rehearse on a copy of the world. A push in the demonstrated direction (s21) is watched
+//!    while it happens and its stroke turned if the box heads off ([`super::steering`]).
 //!
 //! One push, except for s12: one push reproduces the goal, the path or the hand–object
 //! relation, and each further push is one more chance to disturb another box.

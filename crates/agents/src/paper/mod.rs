@@ -8,6 +8,7 @@
 //! | weights | eq. 2–3, Section 4.2.2 | [`strategy::weights`] |
 //! | metric J | eq. 1, Section 4.2 | [`metric`], on D and the reproduction's D′ |
 //! | levels 1–3 | Sections 4.2.1–4.2.2 | [`manipulation`]: target object, three target points, hand |
+//! | closing the loop | (open loop in the paper) | [`steering`]: a directed push (s21) turned when its box heads off |
 //! | level 4 | Sections 4.2.3, 5 | [`gesture`]: N = 7, M = 5 HMMs, threshold −0.3, spline; optionally reproduced from other models ([`PaperConfig::reproduction`], [`alignment`]) |
 //! | discretisation | Section 4.2.3, Fig. 6 | [`discretise`] |
 //!
