@@ -177,6 +177,8 @@ pub struct Table1 {
     /// Level 4 by the paper's protocol (held-out performances recognised one by one), when
     /// the run had a level-4 task ([`run_table1`]).
     pub gesture_protocol: Option<GestureProtocol>,
+    /// The paper's own Table 1 ([`PAPER_TABLE_1`]), for a reader of the JSON alone.
+    pub paper: &'static [PaperRow],
 }
 
 impl Table1 {
@@ -232,6 +234,7 @@ impl Table1 {
             levels,
             confusion,
             gesture_protocol: None,
+            paper: &PAPER_TABLE_1,
         }
     }
 

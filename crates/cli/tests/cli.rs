@@ -219,6 +219,10 @@ fn table1_pools_the_report_by_level_beside_the_papers_numbers() {
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     assert_eq!(v["trials"], 1);
     assert_eq!(v["tasks"]["box-goal"]["level"], 1);
+    // The paper's own figures beside the measured ones.
+    assert_eq!(v["paper"][0]["level"], 1);
+    assert_eq!(v["paper"][0]["robot_learning_percent"], "10");
+    assert_eq!(v["paper"][3]["simulation_retrieval_percent"], 0.0);
     let level1 = &v["levels"][0];
     assert_eq!(level1["paper"]["level"], 1);
     assert_eq!(level1["agents"]["paper"]["episodes"], 1);

@@ -306,6 +306,22 @@ pub struct PushPlan {
 }
 
 impl PushPlan {
+    /// `push`, then the last few millimetres from its end back to the exact rest posture in
+    /// joint space, in [`LEG_TIME_S`].
+    ///
+    /// # Errors
+    /// A non-finite end posture.
+    pub fn returning(push: JointTrajectory) -> Result<Self, imitgym_sim::SimError> {
+        let (_, knots) = push.knots();
+        let q_end = *knots.last().expect("a trajectory has knots");
+        let back = JointTrajectory::from_knots(
+            vec![0.0, LEG_TIME_S],
+            vec![q_end, REST_POSTURE],
+            &[true, true],
+        )?;
+        Ok(PushPlan { push, back })
+    }
+
     /// The joint targets of the plan, one per control step of `dt`, as an imitator's
     /// `joint_position` actions send them (each the plan's posture at the end of its step),
     /// then [`SETTLE_S`] more at rest: exactly what the oracle's rehearsal sends.
@@ -882,14 +898,7 @@ impl Demonstrator {
         let Some(push) = self.plan_push(q_start, box_pos, d, hand)? else {
             return Ok(None);
         };
-        let (_, knots) = push.knots();
-        let q_end = *knots.last().expect("a trajectory has knots");
-        let back = JointTrajectory::from_knots(
-            vec![0.0, LEG_TIME_S],
-            vec![q_end, REST_POSTURE],
-            &[true, true],
-        )?;
-        Ok(Some(PushPlan { push, back }))
+        Ok(Some(PushPlan::returning(push)?))
     }
 
     /// Performs one demonstration in `layout`: pushes chosen one after another by `choose`,

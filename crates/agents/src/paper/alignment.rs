@@ -14,7 +14,7 @@
 //! HMMs encode the letter rather than the spread of its pacing. Amplitude, speed and the
 //! models are as the paper's; only the time axis of the training set is shared.
 
-use imitgym_env::gesture::{SCORE_POINTS, dtw_barycentre, shape};
+use imitgym_env::gesture::{SCORE_POINTS, dtw_barycentre, shape, warp_onto};
 use ndarray::{Array2, ArrayView2};
 
 use super::discretise::segment_points;
@@ -40,19 +40,11 @@ pub fn align_drawings(drawings: &[ArrayView2<f64>]) -> Option<Vec<Array2<f64>>> 
             .iter()
             .zip(&paths)
             .map(|(d, path)| {
-                let resampled = segment_points(*d, ALIGNMENT_POINTS);
-                let mut sum = Array2::<f64>::zeros(resampled.dim());
-                let mut count = vec![0usize; ALIGNMENT_POINTS];
-                for &(a, b) in path {
-                    count[a] += 1;
-                    let mut row = sum.row_mut(a);
-                    row += &resampled.row(b);
-                }
-                for (a, &n) in count.iter().enumerate() {
-                    let mut row = sum.row_mut(a);
-                    row /= n.max(1) as f64;
-                }
-                sum
+                warp_onto(
+                    path,
+                    segment_points(*d, ALIGNMENT_POINTS).view(),
+                    ALIGNMENT_POINTS,
+                )
             })
             .collect(),
     )

@@ -16,10 +16,10 @@
 
 use imitgym_env::Direction;
 use imitgym_env::demonstrator::{
-    APPROACH_HEIGHT, APPROACH_TIME_S, HAND_OBJECT_DISTANCE, LEG_TIME_S, MAX_AIM, RETURN_TIME_S,
-    SETTLE_S,
+    APPROACH_HEIGHT, APPROACH_TIME_S, HAND_OBJECT_DISTANCE, LEG_TIME_S, MAX_AIM, PushPlan,
+    RETURN_TIME_S,
 };
-use imitgym_sim::{Hand, JointTrajectory, N_JOINTS, REST_POSTURE, ReachError, ReachPlanner};
+use imitgym_sim::{Hand, N_JOINTS, ReachError, ReachPlanner};
 
 /// Box travel (m) after which the heading of a directed push is judged: 2 cm, a seventh of a
 /// push (the box starts to move when the hand reaches it, half-way through the stroke, and
@@ -144,19 +144,7 @@ impl Steering {
             Err(ReachError::Unreachable { .. }) => return Ok(None),
             Err(e) => return Err(e),
         };
-        let (_, knots) = push.knots();
-        let q_end = *knots.last().expect("a trajectory has knots");
-        let back = JointTrajectory::from_knots(
-            vec![0.0, LEG_TIME_S],
-            vec![q_end, REST_POSTURE],
-            &[true, true],
-        )?;
-        let mut out = Vec::new();
-        for (t, settle) in [(&push, 0.0), (&back, SETTLE_S)] {
-            let steps = ((t.duration() + settle) / dt).ceil() as usize;
-            out.extend((0..steps).map(|s| t.sample((s + 1) as f64 * dt).0));
-        }
-        Ok(Some(out))
+        Ok(Some(PushPlan::returning(push)?.targets(dt)))
     }
 }
 

@@ -31,7 +31,7 @@ pub use score::{
     MIN_RELATIVE_RANGE, MIN_SEGMENT_SAMPLES, REST_SPEED, SCORE_POINTS, SMOOTHING_HALF_WINDOW,
     TEMPLATE_ALIGNMENT_ROUNDS, active_span, dtw_barycentre, gesture_error_percent,
     gesture_template, gesture_terms, joint_speed, motion_segments, shape, shape_error_percent,
-    smooth,
+    smooth, warp_onto,
 };
 pub use variation::{
     AMPLITUDE_SPREAD, GestureVariation, JOINT_NOISE_STD, MAX_AMPLITUDE, MAX_SPEED, MAX_WARP,

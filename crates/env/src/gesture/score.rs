@@ -302,6 +302,24 @@ pub fn dtw_barycentre(shapes: &[ArrayView2<f64>]) -> Option<(Array2<f64>, Vec<Al
 /// of both, each step advancing one or both.
 pub type Alignment = Vec<(usize, usize)>;
 
+/// `series` (rows in the second index of `path`) carried onto the first index of `path`, an
+/// [`Alignment`] to a shape of `len` rows: row a of the result is the mean of the rows of
+/// `series` aligned to a (zero where none is).
+pub fn warp_onto(path: &[(usize, usize)], series: ArrayView2<f64>, len: usize) -> Array2<f64> {
+    let mut count = vec![0usize; len];
+    let mut acc = Array2::<f64>::zeros((len, series.ncols()));
+    for &(a, b) in path {
+        count[a] += 1;
+        let mut row = acc.row_mut(a);
+        row += &series.row(b);
+    }
+    for (a, &n) in count.iter().enumerate() {
+        let mut row = acc.row_mut(a);
+        row /= n.max(1) as f64;
+    }
+    acc
+}
+
 /// [`dtw_barycentre`] without the final alignments.
 fn barycentre(shapes: &[ArrayView2<f64>]) -> Option<Array2<f64>> {
     let dim = shapes.first()?.dim();
@@ -318,19 +336,7 @@ fn barycentre(shapes: &[ArrayView2<f64>]) -> Option<Array2<f64>> {
         let mut sum = Array2::<f64>::zeros((p, j));
         for s in shapes {
             let (_, path) = align(template.view(), *s)?;
-            // Each template point gets the mean of the shape's points aligned to it.
-            let mut count = vec![0usize; p];
-            let mut acc = Array2::<f64>::zeros((p, j));
-            for &(a, b) in &path {
-                count[a] += 1;
-                let mut row = acc.row_mut(a);
-                row += &s.row(b);
-            }
-            for (a, &n) in count.iter().enumerate() {
-                let mut row = acc.row_mut(a);
-                row /= n.max(1) as f64;
-            }
-            sum += &acc;
+            sum += &warp_onto(&path, *s, p);
         }
         template = normalise(sum / shapes.len() as f64)?;
     }
