@@ -76,9 +76,10 @@ pub const BEST_PAPER_AGENT: &str = "paper-aligned-n20-m13";
 pub const RANDOM_AGENT_SEED: u64 = 0x05EE_D0FA_6E47;
 
 /// An agent by name: `paper` (the paper's agent, [`PaperAgent`]; `paper-n<N>-m<M>` with
-/// another level-4 discretisation, a `-symbols` suffix for the paper's symbol-to-angle
-/// mapping, a `-pinv` suffix for the paper's pseudo-inverse IK) or a reference agent (see
-/// [`REFERENCE_AGENTS`]).
+/// another level-4 discretisation, `paper-aligned[-n<N>-m<M>]` reproducing the letters from
+/// time-aligned models ([`BEST_PAPER_AGENT`] the best found), a `-symbols` suffix for the
+/// paper's symbol-to-angle mapping, a `-pinv` suffix for the paper's pseudo-inverse IK) or a
+/// reference agent (see [`REFERENCE_AGENTS`]).
 pub fn reference_agent(name: &str) -> Result<AgentSpec, HarnessError> {
     let replay_index = match name {
         "replay" => Some(0),

@@ -83,18 +83,24 @@ pub enum TableIk {
 
 /// `names` with each of the paper's agents (a name starting with `paper`) planning with `ik`:
 /// a `-pinv` suffix added for [`TableIk::Pinv`], the agent followed by its `-pinv` twin for
-/// [`TableIk::Both`]; a name that already has the suffix, and every other agent, unchanged.
+/// [`TableIk::Both`]; a name that already has the suffix, and every other agent, unchanged;
+/// each name once (the first time it comes).
 pub fn with_ik(names: &[String], ik: TableIk) -> Vec<String> {
-    let mut out = Vec::with_capacity(names.len() * 2);
+    let mut out: Vec<String> = Vec::with_capacity(names.len() * 2);
+    let mut push = |n: String| {
+        if !out.contains(&n) {
+            out.push(n);
+        }
+    };
     for n in names {
         let paper = n.starts_with("paper") && !n.ends_with("-pinv");
         match ik {
-            TableIk::Pinv if paper => out.push(format!("{n}-pinv")),
+            TableIk::Pinv if paper => push(format!("{n}-pinv")),
             TableIk::Both if paper => {
-                out.push(n.clone());
-                out.push(format!("{n}-pinv"));
+                push(n.clone());
+                push(format!("{n}-pinv"));
             }
-            _ => out.push(n.clone()),
+            _ => push(n.clone()),
         }
     }
     out
@@ -163,7 +169,8 @@ pub struct LevelRow {
 }
 
 /// Table 1: the report it was pooled from (every episode, the `bench agents` JSON shape) and
-/// the rows by level. Serialises as the report's JSON with a `"levels"` key added.
+/// the rows by level. Serialises as the report's JSON with `"levels"`, `"confusion"`, `"gesture_protocol"` and
+/// `"paper"` keys added.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Table1 {
     /// The harness's report.
@@ -412,12 +419,7 @@ mod tests {
         assert_eq!(with_ik(&names, TableIk::Qp), names);
         assert_eq!(
             with_ik(&names, TableIk::Pinv),
-            [
-                "paper-pinv",
-                "paper-aligned-n20-m13-pinv",
-                "oracle",
-                "paper-pinv"
-            ]
+            ["paper-pinv", "paper-aligned-n20-m13-pinv", "oracle"]
         );
         assert_eq!(
             with_ik(&names, TableIk::Both),
@@ -427,7 +429,6 @@ mod tests {
                 "paper-aligned-n20-m13",
                 "paper-aligned-n20-m13-pinv",
                 "oracle",
-                "paper-pinv"
             ]
         );
     }

@@ -87,8 +87,9 @@ enum Cmd {
         #[command(subcommand)]
         command: GesturesCmd,
     },
-    /// The paper's Table 1 reproduced: the paper's agent and the reference agents on every
-    /// task, pooled by level of imitation, beside the paper's numbers.
+    /// The paper's Table 1 reproduced: the paper's agent (also with its best level 4) and the
+    /// reference agents on every task, pooled by level of imitation, beside the paper's
+    /// numbers.
     Table1 {
         /// Trials (seeded episodes) per task; the crate README's table has 50.
         #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..=100_000))]
@@ -106,7 +107,8 @@ enum Cmd {
         /// Worker threads (0: one per core).
         #[arg(long, default_value_t = 0)]
         workers: usize,
-        /// Print the JSON (the report with a "levels" key) instead of the table.
+        /// Print the JSON (the report with "levels", "confusion", "gesture_protocol" and
+        /// "paper" keys) instead of the table.
         #[arg(long)]
         json: bool,
         /// Also write the JSON to this file.

@@ -2,9 +2,10 @@
 //! HMMs, recognised by their normalised log-likelihood against the paper's threshold, and
 //! reproduced from the models' most likely sequences through a third-order spline.
 //!
-//! - **Encoding** ([`encode`]): the demonstration's drawing (its
-//!   [`active_span`]: from the first motion to the last) is
-//!   normalised in time by cutting it into N intervals of equal length, and in amplitude by
+//! - **Encoding** ([`encode`]; a training set with [`encode_set`]): the demonstration's
+//!   drawing (its [`active_span`]: from the first motion to the last) is normalised in time
+//!   by cutting it into N intervals of equal length (of its own time, the paper's, or of the
+//!   set's common time after aligning the set, [`TimeAlignment::Barycentre`]), and in amplitude by
 //!   mapping each joint's N + 1 points ([`segment_points`]) onto M angles evenly spaced between
 //!   that joint's extremes in the drawing ([`quantize`]). A joint that moves less than
 //!   [`MIN_RELATIVE_RANGE`] of the most-moving one is quantised over that share of its range
@@ -146,8 +147,8 @@ pub enum TimeAlignment {
     /// The examples' drawings first aligned in time to their DTW barycentre
     /// ([`super::alignment`]), then each cut into N intervals of equal length of the
     /// barycentre's time: the same point of the letter falls at the same normalised time in
-    /// every example. Only a *set* of examples is aligned; an example encoded alone
-    /// ([`encode`], as for recognition) is its own barycentre.
+    /// every example. Only a *set* of examples is aligned ([`encode_set`]); recognition
+    /// encodes each example alone ([`encode`]), without alignment.
     Barycentre,
 }
 
@@ -268,6 +269,9 @@ pub fn encode_set(
     config: &GestureConfig,
 ) -> Result<Vec<Encoded>, GestureError> {
     config.validate()?;
+    if examples.is_empty() {
+        return Ok(Vec::new());
+    }
     match config.alignment {
         TimeAlignment::Intervals => examples
             .iter()
@@ -662,7 +666,8 @@ pub fn training_performances(
 /// ([`encode_set`]: aligned in time to each other when the configuration says so).
 ///
 /// # Errors
-/// A performance without motion, as [`encode`] reports it.
+/// A performance without motion, as [`encode`] reports it, or performances that cannot be
+/// aligned (as [`encode_set`]).
 pub fn encode_performances(
     label: &str,
     performances: &[GestureDemo],

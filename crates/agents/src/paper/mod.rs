@@ -117,8 +117,10 @@ impl std::fmt::Debug for PaperAgent {
 }
 
 impl PaperAgent {
-    /// An agent with the robot's own kinematics (`scene`'s), the letters' models `letters`
-    /// (trained with the same [`GestureConfig`]), and `config`.
+    /// An agent with the robot's own kinematics (`scene`'s), the letters' models `letters`,
+    /// and `config`. `letters` recognise with `config.gesture` and reproduce with
+    /// `config.reproduction` (or `config.gesture`): [`LetterModels::trained_for`] with those
+    /// two configurations ([`LetterModels::trained`] when `reproduction` is `None`).
     pub fn new(
         scene: &Scene,
         letters: LetterModels,
@@ -216,7 +218,12 @@ impl PaperAgent {
                     .into_iter()
                     .find(|&l| letter_label(l) == m.label)
                     .map(Recognition::Letter);
-                reproduction_library.get(label).unwrap_or(m)
+                reproduction_library.get(label).ok_or_else(|| {
+                    format!(
+                        "the reproducing models have no gesture `{label}` (train the letters \
+                         with LetterModels::trained_for and this agent's configurations)"
+                    )
+                })?
             }
             None => {
                 // No model passed: a new set of models, from this episode's demonstrations
@@ -269,6 +276,9 @@ impl PaperAgent {
     /// Aims `hand`'s pushes in `d` by `aim` (the demonstrator's planner and the agent's own
     /// record of it).
     fn set_aim(&mut self, hand: Hand, d: Direction, aim: f64) {
+        if !aim.is_finite() {
+            return;
+        }
         self.demonstrator.set_aim(hand, d, aim);
         self.aims[hand.index()][d.index()] = aim.clamp(
             -imitgym_env::demonstrator::MAX_AIM,
@@ -357,18 +367,21 @@ impl Agent for PaperAgent {
             let p = observation.box_pose[st.box_index];
             if let Some(aim) = st.judge(self.stream.sent(), [p[0], p[1], p[2]]) {
                 let h = st.hand.index();
-                if let Some(targets) = st.turned(
+                let (hand, direction) = (st.hand, st.direction);
+                let turned = st.turned(
                     &mut self.planners[h],
                     &self.stream.last_sent(),
                     observation.hand_pos[h],
                     self.rest_hands[h],
                     aim,
                     dt,
-                )? {
-                    let (hand, direction) = (st.hand, st.direction);
+                )?;
+                if let Some(targets) = turned {
                     self.stream = TargetStream::new(targets);
-                    self.set_aim(hand, direction, aim);
                 }
+                // What the box did is worth knowing for a further push even when this one
+                // could not be turned.
+                self.set_aim(hand, direction, aim);
             }
         }
         let observed = self.observed.as_ref().ok_or("act called before observe")?;

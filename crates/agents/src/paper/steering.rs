@@ -52,7 +52,8 @@ pub struct Steering {
     pub aim: f64,
     /// The stroke's planned end (the paper's X_O + C, aimed).
     pub stroke_end: [f64; 3],
-    /// The control steps of the stroke in the push's targets (half-open).
+    /// The indices of the stroke's targets in the push's targets (half-open): the values of
+    /// the target stream's count of targets sent while the stroke's targets are being sent.
     pub stroke_steps: (usize, usize),
     /// Whether the heading has been judged (once per push).
     pub judged: bool,
@@ -71,9 +72,10 @@ impl Steering {
     ) -> Self {
         let u = aimed(direction, aim);
         let c = HAND_OBJECT_DISTANCE;
-        // Target s is the plan at (s + 1) dt; the stroke is the third leg (after the approach
-        // above the run-up point and the descent to it), two legs long.
-        let step = |t: f64| ((t / dt).round() as usize).saturating_sub(1);
+        // Target s is the plan at (s + 1) dt, so the targets of (t0, t1] are s in
+        // [t0 / dt, t1 / dt); the stroke is the third leg (after the approach above the
+        // run-up point and the descent to it), two legs long.
+        let step = |t: f64| (t / dt).round() as usize;
         let t0 = APPROACH_TIME_S + LEG_TIME_S;
         Steering {
             box_index,
@@ -164,7 +166,7 @@ mod tests {
         let d = Direction::ALL[3];
         let u = d.unit();
         let mut s = Steering::new(0, [0.4, 0.0, 0.8], d, Hand::Right, 0.2, 0.01);
-        assert_eq!(s.stroke_steps, (99, 179));
+        assert_eq!(s.stroke_steps, (100, 180));
         let at = |dist: f64, off: f64| {
             let (sin, cos) = off.sin_cos();
             let v = [u[0] * cos - u[1] * sin, u[0] * sin + u[1] * cos];

@@ -10,8 +10,9 @@
 //!
 //! Baum-Welch runs without pseudo-counts and from an ergodic random start on both sides, so
 //! the final log-likelihoods must agree (reported as `agrees`). Each sample times `inner` calls;
-//! the time reported is the median over samples of the time per call. If `python3 -c "import
-//! hmmlearn"` fails, `"hmmlearn"` is `null` and `"hmmlearn_reason"` says why. `speedup` is
+//! the time reported is the median over samples of the time per call. The interpreter is
+//! `$IMITGYM_PYTHON` or `python3`; if it cannot `import hmmlearn`, `"hmmlearn"` is `null` and
+//! `"hmmlearn_reason"` says why. `speedup` is
 //! hmmlearn's median over ours; `speedup_of_minima` the same for the fastest samples, which
 //! is less disturbed by other work on a shared machine.
 
@@ -189,13 +190,14 @@ fn hmmlearn_input(cases: &[Case]) -> Value {
 
 /// hmmlearn's output, or why there is none.
 fn run_hmmlearn(cases: &[Case]) -> std::result::Result<Value, String> {
-    let probe = Command::new("python3")
+    let python = super::python();
+    let probe = Command::new(&python)
         .args(["-c", "import hmmlearn"])
         .output()
-        .map_err(|e| format!("python3 could not be started: {e}"))?;
+        .map_err(|e| format!("{python} could not be started: {e}"))?;
     if !probe.status.success() {
         return Err(format!(
-            "python3 -c \"import hmmlearn\" failed (pip install hmmlearn): {}",
+            "{python} -c \"import hmmlearn\" failed (pip install hmmlearn): {}",
             String::from_utf8_lossy(&probe.stderr).trim()
         ));
     }
@@ -204,18 +206,18 @@ fn run_hmmlearn(cases: &[Case]) -> std::result::Result<Value, String> {
         return Err(format!("{} not found", script.display()));
     }
     let run = || -> Result<Value> {
-        let mut child = Command::new("python3")
+        let mut child = Command::new(&python)
             .arg(&script)
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
-            .context("starting python3")?;
+            .with_context(|| format!("starting {python}"))?;
         let input = serde_json::to_vec(&hmmlearn_input(cases))?;
         child
             .stdin
             .take()
-            .context("stdin of python3")?
+            .with_context(|| format!("stdin of {python}"))?
             .write_all(&input)?;
         let out = child.wait_with_output()?;
         if !out.status.success() {

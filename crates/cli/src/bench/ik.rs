@@ -212,7 +212,7 @@ fn mink_spec(kind: DbChain, ticks: &[Tick]) -> Result<Value> {
 
 /// Runs `scripts/bench_mink.py` on `spec`; `Err(reason)` if mink cannot run here.
 fn run_mink(spec: &Value) -> std::result::Result<Value, String> {
-    let python = std::env::var("IMITGYM_PYTHON").unwrap_or_else(|_| "python3".into());
+    let python = super::python();
     let probe = Command::new(&python)
         .args(["-c", "import mink, mujoco, qpsolvers"])
         .output()

@@ -305,6 +305,9 @@ pub type Alignment = Vec<(usize, usize)>;
 /// `series` (rows in the second index of `path`) carried onto the first index of `path`, an
 /// [`Alignment`] to a shape of `len` rows: row a of the result is the mean of the rows of
 /// `series` aligned to a (zero where none is).
+///
+/// # Panics
+/// If a pair of `path` is out of range (a first index ≥ `len`, a second ≥ `series.nrows()`).
 pub fn warp_onto(path: &[(usize, usize)], series: ArrayView2<f64>, len: usize) -> Array2<f64> {
     let mut count = vec![0usize; len];
     let mut acc = Array2::<f64>::zeros((len, series.ncols()));
