@@ -10,7 +10,8 @@ use imitgym_agents::{BenchmarkOptions, Table1, TableIk, run_table1, table1_agent
 pub struct Args {
     /// Task ids (empty: every built-in task).
     pub tasks: Vec<String>,
-    /// Agent names (empty: the paper's agent and the reference agents).
+    /// Agent names (empty: [`table1_agents`], the paper's agent, its best level 4 and the
+    /// reference agents).
     pub agents: Vec<String>,
     /// Trials per task.
     pub trials: usize,
