@@ -38,7 +38,8 @@ test: setup fmt-check clippy cargo-test doc
 	@echo "make test: all checks passed"
 
 # The shared harness run of crates/agents/tests/benchmark.rs over 50 seeds per task instead
-# of CI's 3 (release build, about 50 minutes on 2 cores); the report goes to out/benchmark-50.json.
+# of CI's 3 (release build, 2 cores: about 45 minutes, 21 once the demonstrations are in
+# IMITGYM_CACHE); the report goes to out/benchmark-50.json.
 test-50: setup
 	mkdir -p out
 	IMITGYM_BENCHMARK_TRIALS=50 IMITGYM_BENCHMARK_JSON=$(CURDIR)/out/benchmark-50.json \

@@ -21,8 +21,8 @@
 //!   the episodes of every manipulation task.
 //!
 //! `IMITGYM_BENCHMARK_TRIALS=50` runs the same assertions over 50 seeds per task (`make
-//! test-50`, a release build: about 50 minutes on 2 cores); `IMITGYM_BENCHMARK_JSON=path`
-//! also writes the report.
+//! test-50`, a release build on 2 cores: about 45 minutes, 21 with the demonstrations already
+//! in the on-disk cache); `IMITGYM_BENCHMARK_JSON=path` also writes the report.
 
 use std::sync::{Arc, Mutex};
 
