@@ -31,6 +31,14 @@ pub enum HarnessError {
     /// Table 1's level-4 protocol (held-out performances of the letters) could not run.
     #[error("Table 1's level-4 protocol: {0}")]
     Protocol(String),
+    /// A report (or an agent's) read from JSON is malformed.
+    #[error("cannot read {what}: {reason}")]
+    Parse {
+        /// What was read.
+        what: &'static str,
+        /// serde's message: what is wrong, and where.
+        reason: String,
+    },
     /// Writing the report failed; nothing half-written is left at `path`.
     #[error("cannot write {path}: {reason}")]
     Write {

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use imitgym_env::{Env, EnvConfig, ResetOptions, TaskSpec, sub_seed};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::HarnessError;
 use crate::registry::{AgentContext, AgentSpec};
@@ -24,6 +24,10 @@ pub struct BenchmarkOptions {
     pub seed: u64,
     /// Trials (episodes) per task and agent.
     pub trials: usize,
+    /// The first trial's number: the run covers trials `first_trial .. first_trial + trials`
+    /// (0 for a whole benchmark; a distributed run gives each part its own range and joins
+    /// the parts with [`Report::merge`]).
+    pub first_trial: usize,
     /// Worker threads (0: one per core). Results do not depend on it.
     pub workers: usize,
     /// Reset options of every episode (the task's reproduction layout by default).
@@ -37,6 +41,7 @@ impl Default for BenchmarkOptions {
         BenchmarkOptions {
             seed: 0,
             trials: 10,
+            first_trial: 0,
             workers: 0,
             reset: ResetOptions::default(),
             progress: true,
@@ -50,7 +55,7 @@ pub fn episode_seed(seed: u64, trial: usize) -> u64 {
 }
 
 /// One agent's results on one task.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AgentSummary {
     /// The agent read the ground truth: its numbers are a ceiling, not a result.
     pub privileged: bool,
@@ -114,7 +119,7 @@ pub(crate) fn means(episodes: &[&EpisodeRecord]) -> (Option<f64>, Option<f64>, O
 }
 
 /// One task's results.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TaskReport {
     /// The paper's level (0 for `discover`).
     pub level: u8,
@@ -125,12 +130,15 @@ pub struct TaskReport {
 /// A benchmark's results: `{"seed", "trials", "tasks": {task: {"level", "agents": {agent:
 /// {"privileged", "reproduction_error_percent", "retrieval_error_percent", "success_rate",
 /// "episodes": [...]}}}}}`, the shape Table 1's JSON uses too.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Report {
     /// The benchmark seed.
     pub seed: u64,
     /// Trials per task and agent.
     pub trials: usize,
+    /// The number of the first trial (0 unless this is a part of a distributed run).
+    #[serde(default)]
+    pub first_trial: usize,
     /// Worker threads used.
     pub workers: usize,
     /// Wall time of the whole run (s).
@@ -153,6 +161,117 @@ impl Report {
     /// Writes the JSON to `path` through a temporary file and a rename.
     pub fn write_json(&self, path: &Path) -> Result<(), HarnessError> {
         write_atomically(path, self.to_json())
+    }
+
+    /// A report read back from its JSON ([`Report::to_json`]).
+    ///
+    /// # Errors
+    /// [`HarnessError::Parse`] with serde's message (what, where).
+    pub fn from_json(json: &str) -> Result<Self, HarnessError> {
+        serde_json::from_str(json).map_err(|e| HarnessError::Parse {
+            what: "a benchmark report",
+            reason: e.to_string(),
+        })
+    }
+
+    /// Joins the reports of parts of one benchmark (same seed and agents, each part some
+    /// tasks and a range of trials, as [`BenchmarkOptions::first_trial`] sets) into the report
+    /// of the whole: each task's episodes in trial order, the summaries computed again from
+    /// them, exactly as one run of [`benchmark`] over all the trials gives (every record depends
+    /// only on its task, seed and agent). `workers` and `wall_time_s` are the whole run's.
+    ///
+    /// # Errors
+    /// [`HarnessError::Option`] if the parts differ in seed or agents, or a task's trials do
+    /// not cover `0 .. trials` exactly once, or the tasks have different trial counts.
+    pub fn merge(
+        parts: Vec<Report>,
+        workers: usize,
+        wall_time_s: f64,
+    ) -> Result<Self, HarnessError> {
+        let bad = |value: String, allowed: &str| HarnessError::Option {
+            name: "parts",
+            value,
+            allowed: allowed.to_string(),
+        };
+        let Some(seed) = parts.first().map(|p| p.seed) else {
+            return Err(bad("[]".into(), "at least one part"));
+        };
+        if let Some(p) = parts.iter().find(|p| p.seed != seed) {
+            return Err(bad(
+                format!("seeds {seed} and {}", p.seed),
+                "one benchmark seed",
+            ));
+        }
+        // task -> (first_trial, trials, per-agent summaries)
+        let mut by_task: BTreeMap<String, Vec<(usize, usize, TaskReport)>> = BTreeMap::new();
+        for p in parts {
+            for (task, report) in p.tasks {
+                by_task
+                    .entry(task)
+                    .or_default()
+                    .push((p.first_trial, p.trials, report));
+            }
+        }
+        let mut trials = None;
+        let mut tasks = BTreeMap::new();
+        for (task, mut pieces) in by_task {
+            pieces.sort_by_key(|(first, _, _)| *first);
+            let mut next = 0;
+            for (first, n, _) in &pieces {
+                if *first != next {
+                    return Err(bad(
+                        format!("task {task}: a part starting at trial {first}, expected {next}"),
+                        "parts whose trials cover 0..trials once",
+                    ));
+                }
+                next += n;
+            }
+            if *trials.get_or_insert(next) != next {
+                return Err(bad(
+                    format!(
+                        "task {task} has {next} trials, another {}",
+                        trials.unwrap_or(0)
+                    ),
+                    "the same number of trials for every task",
+                ));
+            }
+            let level = pieces[0].2.level;
+            let names: Vec<String> = pieces[0].2.agents.keys().cloned().collect();
+            let mut agents = BTreeMap::new();
+            for name in names {
+                let mut privileged = false;
+                let mut episodes = Vec::with_capacity(next);
+                for (_, _, piece) in &mut pieces {
+                    let Some(summary) = piece.agents.remove(&name) else {
+                        return Err(bad(
+                            format!("task {task}: agent {name} missing from a part"),
+                            "the same agents in every part",
+                        ));
+                    };
+                    privileged |= summary.privileged;
+                    episodes.extend(summary.episodes);
+                }
+                agents.insert(name, AgentSummary::of(privileged, episodes));
+            }
+            if let Some((_, _, extra)) = pieces.iter().find(|(_, _, p)| !p.agents.is_empty()) {
+                return Err(bad(
+                    format!(
+                        "task {task}: agents {:?} in only some parts",
+                        extra.agents.keys()
+                    ),
+                    "the same agents in every part",
+                ));
+            }
+            tasks.insert(task, TaskReport { level, agents });
+        }
+        Ok(Report {
+            seed,
+            trials: trials.unwrap_or(0),
+            first_trial: 0,
+            workers,
+            wall_time_s,
+            tasks,
+        })
     }
 }
 
@@ -214,6 +333,7 @@ pub fn benchmark(
         .collect::<Result<_, _>>()?;
     let t0 = Instant::now();
     let units = tasks.len() * options.trials;
+    let first_trial = options.first_trial;
     let workers = match options.workers {
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
         w => w,
@@ -259,12 +379,12 @@ pub fn benchmark(
                         }
                     }
                     let env = envs.get_mut(&task).expect("made above");
-                    let seed = episode_seed(options.seed, trial);
+                    let seed = episode_seed(options.seed, first_trial + trial);
                     let mut row = Vec::with_capacity(agents.len());
                     for spec in agents {
                         let cx = AgentContext {
                             scene: env.scene(),
-                            trial,
+                            trial: first_trial + trial,
                         };
                         let made = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                             (spec.factory)(&cx)
@@ -310,6 +430,7 @@ pub fn benchmark(
     let mut report = Report {
         seed: options.seed,
         trials: options.trials,
+        first_trial,
         workers,
         wall_time_s: 0.0,
         tasks: BTreeMap::new(),

@@ -6,7 +6,7 @@ use imitgym_env::{
     Action, Agent, AgentError, Discovery, Env, EnvError, Invariant, Observation, PrivilegedAgent,
     Reproduction, ResetOptions, Score, StrategyKind,
 };
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// An agent of either kind, as the harness holds it.
 pub enum AnyAgent {
@@ -66,7 +66,7 @@ impl AnyAgent {
 }
 
 /// The record of one episode of one agent.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeRecord {
     /// The task id.
     pub task: String,
@@ -133,7 +133,7 @@ impl EpisodeRecord {
 }
 
 /// Why an episode did not run to its end.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", content = "message", rename_all = "snake_case")]
 pub enum Failure {
     /// The demonstrator (or the env's reset) failed: the episode does not count.

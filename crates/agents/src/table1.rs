@@ -440,6 +440,7 @@ mod tests {
         let report = Report {
             seed: 0,
             trials: 2,
+            first_trial: 0,
             workers: 1,
             wall_time_s: 1.0,
             tasks: [

@@ -50,6 +50,35 @@ fn results_do_not_depend_on_the_number_of_workers_and_the_json_has_the_table_sha
     assert_eq!(one.workers, 1);
     assert_eq!(two.workers, 2);
     assert_eq!(without_times(&one), without_times(&two));
+    // A distributed run: each part one task and one trial, read back from JSON and merged,
+    // is the same report.
+    let mut parts = Vec::new();
+    for task in &tasks {
+        for first_trial in [1, 0] {
+            let part = benchmark(
+                &agents,
+                std::slice::from_ref(task),
+                &BenchmarkOptions {
+                    trials: 1,
+                    first_trial,
+                    ..options(1)
+                },
+            )
+            .unwrap();
+            parts.push(imitgym_agents::Report::from_json(&part.to_json()).unwrap());
+        }
+    }
+    let merged = imitgym_agents::Report::merge(parts.clone(), 2, 0.0).unwrap();
+    assert_eq!(without_times(&merged), without_times(&one));
+    parts.pop();
+    assert!(matches!(
+        imitgym_agents::Report::merge(parts, 2, 0.0),
+        Err(HarnessError::Option { name: "parts", .. })
+    ));
+    assert!(matches!(
+        imitgym_agents::Report::from_json("{\"seed\": 1}"),
+        Err(HarnessError::Parse { .. })
+    ));
     let json: serde_json::Value = serde_json::from_str(&two.to_json()).unwrap();
     assert_eq!(json["seed"], 3);
     assert_eq!(json["trials"], 2);

@@ -9,7 +9,7 @@
 use std::collections::BTreeMap;
 
 use imitgym_sim::Simulation;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::env::Reproduction;
 use crate::gesture::Letter;
@@ -63,7 +63,7 @@ pub trait PrivilegedAgent: Send {
 
 /// A recognised gesture: one of the known letters, or a new one (no model passed the
 /// recognition threshold).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Recognition {
     /// A known letter.
     Letter(Letter),
@@ -73,7 +73,8 @@ pub enum Recognition {
 
 /// The probability of each of the paper's strategies in one episode (eq. 5–8 for s11, s21,
 /// s31, s32, and the agent's own definitions for s12 and s4).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct StrategyProbabilities {
     /// P(s11): move one specific box.
     pub s11: f64,
@@ -122,7 +123,12 @@ impl StrategyProbabilities {
 /// The harness compares `strategy` and `invariant` with the ground truth: the retrieval error
 /// (Table 1's "simulation retrieval") is the share of episodes in which either differs, or
 /// in which the agent reported nothing.
-#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+///
+/// It reads back from its JSON (every field optional, unknown fields an error), which is how an
+/// agent written in another language reports: `{"strategy": "s21", "invariant": {"strategy":
+/// "s21", "direction": 3}}`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Discovery {
     /// The strategy the agent found (s11 ... s4).
     pub strategy: Option<StrategyKind>,

@@ -112,3 +112,133 @@ impl serde::Serialize for Invariant {
         m.end()
     }
 }
+
+/// The map [`Invariant`]'s `Serialize` writes, read back: what an agent written in another
+/// language (the Python layer sends its reports as JSON) reports. A box is named as in
+/// [`imitgym_sim::BOX_NAMES`] or given by its index.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct InvariantMap {
+    strategy: StrategyKind,
+    #[serde(rename = "box")]
+    box_: Option<BoxRef>,
+    order: Option<Vec<BoxRef>>,
+    direction: Option<u8>,
+    hand: Option<String>,
+    letter: Option<Letter>,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(untagged)]
+enum BoxRef {
+    Index(usize),
+    Name(String),
+}
+
+impl BoxRef {
+    fn index(&self) -> Result<usize, String> {
+        use imitgym_sim::BOX_NAMES;
+        match self {
+            BoxRef::Index(i) if *i < N_BOXES => Ok(*i),
+            BoxRef::Name(n) => BOX_NAMES
+                .iter()
+                .position(|b| b == n)
+                .ok_or_else(|| format!("unknown box `{n}` (boxes: {})", BOX_NAMES.join(", "))),
+            BoxRef::Index(i) => Err(format!("box index {i} is not below {N_BOXES}")),
+        }
+    }
+}
+
+impl TryFrom<InvariantMap> for Invariant {
+    type Error = String;
+
+    fn try_from(m: InvariantMap) -> Result<Self, String> {
+        let need = |what: &str| format!("a {} invariant needs `{what}`", m.strategy.name());
+        Ok(match m.strategy {
+            StrategyKind::S11 => {
+                Invariant::Box(m.box_.as_ref().ok_or_else(|| need("box"))?.index()?)
+            }
+            StrategyKind::S12 => {
+                let order = m.order.as_ref().ok_or_else(|| need("order"))?;
+                let idx = order
+                    .iter()
+                    .map(BoxRef::index)
+                    .collect::<Result<Vec<_>, _>>()?;
+                let mut sorted = idx.clone();
+                sorted.sort_unstable();
+                if sorted != [0, 1, 2] {
+                    return Err(format!(
+                        "`order` must name each of the {N_BOXES} boxes once"
+                    ));
+                }
+                Invariant::Sequence([idx[0], idx[1], idx[2]])
+            }
+            StrategyKind::S21 => {
+                let k = m.direction.ok_or_else(|| need("direction"))?;
+                Invariant::Direction(
+                    Direction::from_number(k)
+                        .ok_or_else(|| format!("direction {k} is not in 1..=8"))?,
+                )
+            }
+            StrategyKind::S31 => match m.hand.as_deref().ok_or_else(|| need("hand"))? {
+                "right" => Invariant::Hand(Hand::Right),
+                "left" => Invariant::Hand(Hand::Left),
+                other => return Err(format!("unknown hand `{other}` (right or left)")),
+            },
+            StrategyKind::S32 => Invariant::ClosestHand,
+            StrategyKind::S4 => Invariant::Letter(m.letter.ok_or_else(|| need("letter"))?),
+            StrategyKind::Discover => {
+                return Err("`discover` is a task, not a strategy an invariant belongs to".into());
+            }
+        })
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Invariant {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let map = InvariantMap::deserialize(d)?;
+        Invariant::try_from(map).map_err(serde::de::Error::custom)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every invariant reads back from what it serialises to, and a bad map says what is wrong.
+    #[test]
+    fn invariants_round_trip_through_json() {
+        let all = [
+            Invariant::Box(1),
+            Invariant::Sequence([2, 0, 1]),
+            Invariant::Direction(Direction::ALL[5]),
+            Invariant::Hand(Hand::Left),
+            Invariant::ClosestHand,
+            Invariant::Letter(Letter::C),
+        ];
+        for inv in all {
+            let json = serde_json::to_string(&inv).unwrap();
+            let back: Invariant = serde_json::from_str(&json).unwrap();
+            assert_eq!(back, inv, "{json}");
+        }
+        let by_index: Invariant = serde_json::from_str(r#"{"strategy":"s11","box":2}"#).unwrap();
+        assert_eq!(by_index, Invariant::Box(2));
+        for (bad, says) in [
+            (r#"{"strategy":"s11"}"#, "needs `box`"),
+            (r#"{"strategy":"s11","box":"box_red"}"#, "unknown box"),
+            (
+                r#"{"strategy":"s12","order":[0,0,1]}"#,
+                "each of the 3 boxes once",
+            ),
+            (r#"{"strategy":"s21","direction":9}"#, "not in 1..=8"),
+            (r#"{"strategy":"s31","hand":"both"}"#, "unknown hand"),
+            (r#"{"strategy":"s4","letter":"Z"}"#, "unknown variant"),
+            (r#"{"strategy":"s11","box":0,"colour":1}"#, "unknown field"),
+        ] {
+            let err = serde_json::from_str::<Invariant>(bad)
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(says), "{bad}: {err}");
+        }
+    }
+}

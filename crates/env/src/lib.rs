@@ -39,7 +39,7 @@ pub use relocation::{DEMONSTRATION_ATTEMPTS, RESERVED_LAYOUT_ATTEMPTS, RESERVED_
 pub use score::Score;
 pub use spaces::{Action, ActionMode, BoxSpace, DictSpace, Observation};
 pub use task::{ReproductionLayout, StrategyKind, TaskSpec};
-pub use vec_env::{VecEnv, VecStep, sub_seed};
+pub use vec_env::{AutoReset, VecEnv, VecStep, sub_seed};
 
 #[cfg(test)]
 mod thread_model {

@@ -72,6 +72,70 @@ impl Score {
     }
 }
 
+/// A score read back from its JSON (a report gathered from other processes, as the Python
+/// layer's distributed benchmark does), the terms in the order written. Their names are
+/// interned: a handful of distinct names exist (`miss`, `spill`, `diverged`, ...), each kept
+/// once for the process's life.
+impl<'de> serde::Deserialize<'de> for Score {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Raw {
+            error_percent: f64,
+            success: bool,
+            terms: Terms,
+        }
+        struct Terms(Vec<(String, f64)>);
+        impl<'de> serde::Deserialize<'de> for Terms {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                struct Visit;
+                impl<'de> serde::de::Visitor<'de> for Visit {
+                    type Value = Terms;
+                    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                        f.write_str("a map of term names to values")
+                    }
+                    fn visit_map<A: serde::de::MapAccess<'de>>(
+                        self,
+                        mut map: A,
+                    ) -> Result<Terms, A::Error> {
+                        let mut out = Vec::new();
+                        while let Some(entry) = map.next_entry::<String, f64>()? {
+                            out.push(entry);
+                        }
+                        Ok(Terms(out))
+                    }
+                }
+                d.deserialize_map(Visit)
+            }
+        }
+        let raw = Raw::deserialize(d)?;
+        Ok(Score {
+            error_percent: raw.error_percent,
+            success: raw.success,
+            terms: raw
+                .terms
+                .0
+                .into_iter()
+                .map(|(k, v)| (intern(k), v))
+                .collect(),
+        })
+    }
+}
+
+/// The one `&'static str` of each term name read back.
+fn intern(name: String) -> &'static str {
+    static NAMES: std::sync::Mutex<Vec<&'static str>> = std::sync::Mutex::new(Vec::new());
+    let mut names = NAMES
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    if let Some(n) = names.iter().find(|n| **n == name) {
+        return n;
+    }
+    let leaked: &'static str = Box::leak(name.into_boxed_str());
+    names.push(leaked);
+    leaked
+}
+
 /// Edit distance between two sequences.
 fn levenshtein(a: &[usize], b: &[usize]) -> usize {
     let mut prev: Vec<usize> = (0..=b.len()).collect();
@@ -160,6 +224,18 @@ mod tests {
     use super::*;
     use crate::direction::Direction;
     use imitgym_sim::Hand;
+
+    /// A score reads back from its JSON, terms in order, names interned once.
+    #[test]
+    fn a_score_round_trips_through_json() {
+        let s = Score::from_terms(vec![("miss", 0.25), ("spill", 0.5)]);
+        let json = serde_json::to_string(&s).unwrap();
+        let back: Score = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, s, "{json}");
+        let again: Score = serde_json::from_str(&json).unwrap();
+        assert!(std::ptr::eq(back.terms[0].0, again.terms[0].0));
+        assert!(serde_json::from_str::<Score>(r#"{"error_percent":1,"success":true}"#).is_err());
+    }
 
     fn hit(b: usize, d: u8, hand: Hand, closer: bool) -> Event {
         let dir = Direction::from_number(d).unwrap();

@@ -14,7 +14,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crate::spaces::{Action, Observation};
-use crate::{Env, EnvConfig, EnvError, Observed, ResetOptions, Step, panic_message};
+use crate::{Env, EnvConfig, EnvError, Observed, ResetOptions, Step, StepInfo, panic_message};
 
 /// How long an idle worker spins for the next step before it sleeps (s): a few control steps,
 /// so that a training loop that steps continuously never pays a thread wake-up.
@@ -32,13 +32,30 @@ pub fn sub_seed(base: u64, index: usize, episode: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// When a sub-env whose episode ended starts its next one (gymnasium's autoreset modes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AutoReset {
+    /// In the step that ends the episode: the step's entry carries the final step and the next
+    /// episode's first observation, which the next action applies to.
+    #[default]
+    SameStep,
+    /// In the step after: the step that ends the episode returns only the final step; the next
+    /// [`VecEnv::step`] ignores that sub-env's action, resets it, and its entry is the reset
+    /// (gymnasium's `AutoresetMode.NEXT_STEP`).
+    NextStep,
+}
+
 /// What a sub-env reports from a batched step.
 #[derive(Debug, Clone)]
 pub struct VecStep {
     /// The step as the sub-env returned it (when the episode ended, its final observation).
+    /// For an entry that is a [`AutoReset::NextStep`] reset: the new episode's first
+    /// observation, reward 0, neither terminated nor truncated, an empty info.
     pub step: Step,
-    /// When the episode ended: the first observation and info of the next episode, which the
-    /// next action applies to.
+    /// [`AutoReset::SameStep`]: when the episode ended, the first observation and the observed
+    /// view of the next episode, which the next action applies to. [`AutoReset::NextStep`]:
+    /// set when this entry is the reset of a sub-env whose episode ended in the previous step
+    /// (its action was ignored).
     pub reset: Option<(Observation, Observed)>,
 }
 
@@ -47,6 +64,9 @@ struct Shard {
     envs: Vec<Env>,
     indices: Vec<usize>,
     episodes: Vec<u64>,
+    /// [`AutoReset::NextStep`]: the sub-envs whose episode ended in the last step.
+    pending: Vec<bool>,
+    autoreset: AutoReset,
     base: u64,
     options: ResetOptions,
 }
@@ -69,6 +89,7 @@ impl Shard {
                 self.base = *base;
                 self.options = *options;
                 self.episodes.iter_mut().for_each(|e| *e = 0);
+                self.pending.iter_mut().for_each(|p| *p = false);
                 let mut out = Vec::with_capacity(self.envs.len());
                 for (env, &i) in self.envs.iter_mut().zip(&self.indices) {
                     out.push((i, env.reset(Some(sub_seed(*base, i, 0)), *options)?));
@@ -77,18 +98,45 @@ impl Shard {
             }
             Job::Step(actions) => {
                 let mut out = Vec::with_capacity(self.envs.len());
-                for ((env, &i), episode) in self
+                for (((env, &i), episode), pending) in self
                     .envs
                     .iter_mut()
                     .zip(&self.indices)
                     .zip(self.episodes.iter_mut())
+                    .zip(self.pending.iter_mut())
                 {
-                    let step = env.step(&actions[i])?;
-                    let reset = if step.terminated || step.truncated {
+                    let next = |env: &mut Env, episode: &mut u64| {
                         *episode += 1;
-                        Some(env.reset(Some(sub_seed(self.base, i, *episode)), self.options)?)
-                    } else {
-                        None
+                        env.reset(Some(sub_seed(self.base, i, *episode)), self.options)
+                    };
+                    if *pending {
+                        *pending = false;
+                        let (first, observed) = next(env, episode)?;
+                        let step = Step {
+                            observation: first.clone(),
+                            reward: 0.0,
+                            terminated: false,
+                            truncated: false,
+                            info: StepInfo::default(),
+                        };
+                        out.push((
+                            i,
+                            VecStep {
+                                step,
+                                reset: Some((first, observed)),
+                            },
+                        ));
+                        continue;
+                    }
+                    let step = env.step(&actions[i])?;
+                    let ended = step.terminated || step.truncated;
+                    let reset = match self.autoreset {
+                        AutoReset::SameStep if ended => Some(next(env, episode)?),
+                        AutoReset::NextStep if ended => {
+                            *pending = true;
+                            None
+                        }
+                        _ => None,
                     };
                     out.push((i, VecStep { step, reset }));
                 }
@@ -170,8 +218,19 @@ impl VecEnv {
         Self::with_threads(config, n, threads)
     }
 
-    /// `n` environments on `threads` threads (the caller's included).
+    /// `n` environments on `threads` threads (the caller's included), resetting in the step
+    /// that ends an episode ([`AutoReset::SameStep`]).
     pub fn with_threads(config: &EnvConfig, n: usize, threads: usize) -> Result<Self, EnvError> {
+        Self::with_autoreset(config, n, threads, AutoReset::SameStep)
+    }
+
+    /// `n` environments on `threads` threads (the caller's included), with `autoreset`.
+    pub fn with_autoreset(
+        config: &EnvConfig,
+        n: usize,
+        threads: usize,
+        autoreset: AutoReset,
+    ) -> Result<Self, EnvError> {
         if n == 0 {
             return Err(EnvError::Option {
                 name: "num_envs",
@@ -185,6 +244,8 @@ impl VecEnv {
                 envs: Vec::new(),
                 indices: Vec::new(),
                 episodes: Vec::new(),
+                pending: Vec::new(),
+                autoreset,
                 base: 0,
                 options: ResetOptions::default(),
             })
@@ -194,6 +255,7 @@ impl VecEnv {
             s.envs.push(Env::new(config)?);
             s.indices.push(i);
             s.episodes.push(0);
+            s.pending.push(false);
         }
         let local = shards.remove(0);
         let mut workers = Vec::with_capacity(shards.len());

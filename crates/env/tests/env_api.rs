@@ -1,8 +1,8 @@
 //! The Env API: determinism, typed errors for bad input, action modes, VecEnv, export.
 
 use imitgym_env::{
-    Action, ActionMode, Env, EnvConfig, EnvError, ReproductionLayout, ResetOptions, TaskSpec,
-    VecEnv, sub_seed, write_npz,
+    Action, ActionMode, AutoReset, Env, EnvConfig, EnvError, ReproductionLayout, ResetOptions,
+    TaskSpec, VecEnv, sub_seed, write_npz,
 };
 
 fn digest(env: &Env) -> u64 {
@@ -353,6 +353,48 @@ fn vec_env_auto_resets_with_the_next_sub_seed() {
     // The new episodes run on.
     assert!(
         venv.step(&vec![hold; 3])
+            .unwrap()
+            .iter()
+            .all(|s| s.reset.is_none())
+    );
+}
+
+#[test]
+fn vec_env_next_step_autoreset_resets_in_the_step_after_and_ignores_that_action() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("short.toml");
+    std::fs::write(
+        &path,
+        "id = \"short\"\nstrategy = \"s31\"\nlevel = 3\ndescription = \"five steps\"\nhorizon_s = 0.05\n",
+    )
+    .unwrap();
+    let cfg = EnvConfig::new(path.to_str().unwrap());
+    let mut venv = VecEnv::with_autoreset(&cfg, 2, 2, AutoReset::NextStep).unwrap();
+    venv.reset(9, ResetOptions::default()).unwrap();
+    let hold = Action::JointPosition(vec![0.0; 30]);
+    for k in 1..=5 {
+        let out = venv.step(&vec![hold.clone(); 2]).unwrap();
+        assert!(
+            out.iter()
+                .all(|s| s.step.truncated == (k == 5) && s.reset.is_none())
+        );
+    }
+    // The step after the end: a reset with the next sub-seed, whatever the action (a NaN).
+    let out = venv
+        .step(&vec![Action::JointPosition(vec![f64::NAN; 30]); 2])
+        .unwrap();
+    for (i, s) in out.iter().enumerate() {
+        let (first, observed) = s.reset.as_ref().expect("a reset entry");
+        let mut alone = Env::new(&cfg).unwrap();
+        let expected = alone
+            .reset(Some(sub_seed(9, i, 1)), ResetOptions::default())
+            .unwrap();
+        assert_eq!((first, observed), (&expected.0, &expected.1));
+        assert_eq!(&s.step.observation, first);
+        assert!(!s.step.terminated && !s.step.truncated && s.step.reward == 0.0);
+    }
+    assert!(
+        venv.step(&vec![hold; 2])
             .unwrap()
             .iter()
             .all(|s| s.reset.is_none())

@@ -22,13 +22,13 @@ pub use kinematics::{MjKinematics, TRUNK_JOINTS};
 pub use layout::{
     ARM_JOINTS, BOX_NAMES, BoxIndex, Hand, JOINT_NAMES, JointIndex, Layout, N_BOXES, N_JOINTS,
 };
-pub use mujoco_log::init;
+pub use mujoco_log::{defer_to_host, init};
 pub use reach::{
     IK_MAX_JOINT_VELOCITY, IkMethod, JointTrajectory, KNOT_MAX_ITERATIONS, KNOT_TOLERANCE,
     KNOTS_PER_SEGMENT, ReachError, ReachPlanner, minimum_jerk,
 };
 pub use recorder::{BOX_RATE_HZ, Frame, JOINT_RATE_HZ, Recorder, Recording, derivative};
-pub use scene::{REST_POSTURE, Scene};
+pub use scene::{BUILTIN_MJCF, REST_POSTURE, Scene};
 pub use simulation::{
     BoxPose, Checkpoint, Command, Divergence, FRAME_SKIP, Simulation, StepOutcome,
 };

@@ -39,6 +39,20 @@ pub fn init() {
     });
 }
 
+/// Leaves MuJoCo's process-wide log handler to the host: after this call, [`init`] installs
+/// nothing, and MuJoCo's messages go wherever the process's other MuJoCo user sends them (for
+/// the `mujoco` Python package, MuJoCo's own handler: warnings to stderr and `MUJOCO_LOG.TXT`).
+///
+/// For a library loaded into a process that owns MuJoCo already: imitgym's Python extension
+/// shares the `mujoco` wheel's `libmujoco`, and importing it must not change that package's
+/// behaviour. Divergence detection does not depend on the handler (it reads `mjData.warning`).
+/// Returns whether it took effect (`false`: [`init`] had already installed imitgym's handler).
+pub fn defer_to_host() -> bool {
+    let mut deferred = false;
+    INIT.call_once(|| deferred = true);
+    deferred
+}
+
 /// The handler: one `log` record per message, and errors also to stderr. Runs on whichever
 /// thread MuJoCo warns on and must not panic (it is called across the C boundary).
 fn handle(message: &MjLogMessage) {

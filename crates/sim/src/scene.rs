@@ -15,6 +15,13 @@ const SCENE_XML: &str = include_str!("../../../mjcf/scene.xml");
 /// The robot, included by [`SCENE_XML`].
 const ROBOT_XML: &str = include_str!("../../../mjcf/db_humanoid.xml");
 
+/// The built-in scene's MJCF files, `(name, text)`: `scene.xml`, which includes
+/// `db_humanoid.xml`. Written into one directory they load with any MuJoCo 3.17 (the Python
+/// benchmark loads them with the `mujoco` package to compare a pure-Python env on the same
+/// scene).
+pub const BUILTIN_MJCF: [(&str, &str); 2] =
+    [("scene.xml", SCENE_XML), ("db_humanoid.xml", ROBOT_XML)];
+
 /// The rest posture, in joint order: arms forward with the elbows bent so that the hands wait
 /// 10 cm above the table's front edge, the head tilted down toward the table, trunk and legs
 /// straight. An assumption (the paper only says "rest positions"); it is the posture the
@@ -42,7 +49,7 @@ impl Scene {
     pub fn builtin() -> Result<Self, SimError> {
         crate::init();
         let mut vfs = MjVfs::new();
-        for (name, text) in [("scene.xml", SCENE_XML), ("db_humanoid.xml", ROBOT_XML)] {
+        for (name, text) in BUILTIN_MJCF {
             vfs.add_from_buffer(name, text.as_bytes())
                 .map_err(|e| SimError::ModelCompile {
                     path: None,
