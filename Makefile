@@ -11,7 +11,8 @@ export LD_LIBRARY_PATH := $(CURDIR)/.mujoco/lib$(if $(LD_LIBRARY_PATH),:$(LD_LIB
 # user's cache directory (set IMITGYM_CACHE=off to compute every demonstration).
 export IMITGYM_CACHE ?= $(CURDIR)/target/imitgym-cache
 
-.PHONY: setup demo test test-50 build fmt-check clippy doc cargo-test clean-mujoco
+.PHONY: setup demo test test-50 build fmt-check clippy doc cargo-test clean-mujoco \
+	python python-venv test-python test-ecosystem
 
 setup:
 	@./scripts/setup.sh
@@ -34,7 +35,48 @@ doc: setup
 cargo-test: setup
 	$(CARGO) test --workspace
 
-test: setup fmt-check clippy cargo-test doc
+# The Python package (python/): a virtual environment of its own with the newest gymnasium
+# and the test set-up (Ray, Minari, mypy), the extension built by maturin (dev profile:
+# optimised like the tests, sharing their compiled dependencies) and installed into it.
+PYTHON ?= python3
+PY_DIR := $(CURDIR)/target/python
+PY_VENV := $(PY_DIR)/venv
+PY_VENV_MIN := $(PY_DIR)/venv-gymnasium-0.29
+
+python-venv:
+	@test -x $(PY_VENV)/bin/python || $(PYTHON) -m venv $(PY_VENV)
+	$(PY_VENV)/bin/pip install -q --disable-pip-version-check -r python/requirements-test.txt
+
+python: setup python-venv
+	rm -rf $(PY_DIR)/wheels
+	cd python && PYO3_PYTHON=$(PY_VENV)/bin/python $(PY_VENV)/bin/maturin build --profile dev \
+		--out $(PY_DIR)/wheels
+	$(PY_VENV)/bin/pip install -q --disable-pip-version-check --force-reinstall --no-deps \
+		$(PY_DIR)/wheels/imitgym-*.whl
+
+# pytest (run from target/python, so that the source tree does not shadow the installed
+# package; two processes) under the newest gymnasium, then the single env's API under the
+# lowest supported one (0.29.1; the vector env needs 1.0): its checker on a manipulation and
+# the gesture id, determinism, wrappers, pickling and errors (the demonstrations come from
+# the cache the first run filled; every id's checker runs under the newest).
+test-python: python
+	cd $(PY_DIR) && $(PY_VENV)/bin/python -m pytest $(CURDIR)/python/tests -q -p no:cacheprovider \
+		-n 2 --dist worksteal
+	@test -x $(PY_VENV_MIN)/bin/python || $(PYTHON) -m venv $(PY_VENV_MIN)
+	$(PY_VENV_MIN)/bin/pip install -q --disable-pip-version-check \
+		-r python/requirements-test-gymnasium-0.29.txt
+	$(PY_VENV_MIN)/bin/pip install -q --disable-pip-version-check --force-reinstall --no-deps \
+		$(PY_DIR)/wheels/imitgym-*.whl
+	cd $(PY_DIR) && $(PY_VENV_MIN)/bin/python -m pytest $(CURDIR)/python/tests/test_env.py -q \
+		-p no:cacheprovider -k "BoxGoal or GestureLetters or registered or same_seed or wrappers or bad_input or pickles or task_files"
+
+# Stable-Baselines3's env checker and SubprocVecEnv with two workers: they need torch, too
+# large for CI, so this is run by hand (the result is in BENCHMARKS.md).
+test-ecosystem: python
+	$(PY_VENV)/bin/pip install -q --disable-pip-version-check "stable-baselines3>=2.4"
+	cd $(PY_DIR) && $(PY_VENV)/bin/python -m pytest $(CURDIR)/python/tests/ecosystem -q -p no:cacheprovider
+
+test: setup fmt-check clippy cargo-test doc test-python
 	@echo "make test: all checks passed"
 
 # The shared harness run of crates/agents/tests/benchmark.rs over 50 seeds per task instead

@@ -1,0 +1,184 @@
+//! `imitgym._core.benchmark` and `merge_reports`: the Rust harness over Rust agents (by name)
+//! and Python agents (through [`PyAgent`]), reports as JSON text.
+
+use imitgym_agents::{
+    AgentSpec, AnyAgent, BenchmarkOptions, Report, Table1, benchmark as run, reference_agent,
+};
+use imitgym_env::{
+    Action, ActionMode, Agent, AgentError, Discovery, Observation, Observed, Reproduction,
+};
+use numpy::PyArrayMethods;
+use pyo3::prelude::*;
+use pyo3::types::PyList;
+
+use crate::convert;
+use crate::env::reset_options;
+use crate::errors::{guard, harness_err, raise};
+
+/// A Python object with `observe(observed)`, `act(observation)`, `report()` (and optionally
+/// `finish(reproduction)`) as an [`Agent`]: each call takes the GIL, converts, and calls.
+struct PyAgent {
+    object: Py<PyAny>,
+    mode: ActionMode,
+    discovery: Option<Discovery>,
+}
+
+/// A Python exception as an agent error: its type, message and traceback.
+fn agent_error(py: Python<'_>, e: PyErr) -> AgentError {
+    let tb = e
+        .traceback(py)
+        .and_then(|t| t.format().ok())
+        .unwrap_or_default();
+    format!(
+        "{}{tb}",
+        e.into_value(py)
+            .bind(py)
+            .repr()
+            .map_or_else(|_| "an exception".into(), |r| r.to_string())
+    )
+    .into()
+}
+
+impl PyAgent {
+    fn call<T>(
+        &self,
+        f: impl FnOnce(Python<'_>, &Bound<'_, PyAny>) -> PyResult<T>,
+    ) -> Result<T, AgentError> {
+        Python::attach(|py| f(py, self.object.bind(py)).map_err(|e| agent_error(py, e)))
+    }
+}
+
+impl Agent for PyAgent {
+    fn observe(&mut self, observed: &Observed, _first: &Observation) -> Result<(), AgentError> {
+        self.mode = observed.action_mode;
+        self.discovery = None;
+        self.call(|py, agent| {
+            agent.call_method1("observe", (convert::observed(py, observed)?,))?;
+            Ok(())
+        })
+    }
+
+    fn act(&mut self, observation: &Observation) -> Result<Action, AgentError> {
+        let values: Vec<f64> = self.call(|py, agent| {
+            let a = agent.call_method1("act", (convert::observation(py, observation)?,))?;
+            let np = py.import("numpy")?;
+            let flat = np
+                .call_method1("asarray", (a, "float64"))?
+                .call_method0("ravel")?;
+            let arr = flat.cast_into::<numpy::PyArray1<f64>>()?;
+            Ok(arr.to_vec()?)
+        })?;
+        Ok(Action::from_flat(self.mode, &values)?)
+    }
+
+    fn finish(&mut self, reproduction: &Reproduction) -> Result<(), AgentError> {
+        let json = self.call(|py, agent| {
+            if agent.hasattr("finish")? {
+                agent.call_method1("finish", (convert::reproduction(py, reproduction)?,))?;
+            }
+            let report = agent.call_method0("report")?;
+            if report.is_none() {
+                return Ok(None);
+            }
+            Ok(Some(convert::json_dumps(&report)?))
+        })?;
+        self.discovery = match json {
+            None => None,
+            Some(text) => Some(serde_json::from_str(&text).map_err(|e| {
+                format!("the agent's report() is not a valid discovery ({e}): {text}")
+            })?),
+        };
+        Ok(())
+    }
+
+    fn report(&self) -> Option<Discovery> {
+        self.discovery.clone()
+    }
+}
+
+/// Runs the benchmark: `agents` a list of `(name, agent)`, where `agent` is `None` for the Rust
+/// agent of that name and otherwise a Python object, copied (`copy.deepcopy`) for each
+/// episode. Returns the report's JSON.
+#[pyfunction]
+#[pyo3(signature = (agents, tasks, trials, seed = 0, first_trial = 0, workers = 0, layout = None, progress = false))]
+#[allow(clippy::too_many_arguments)]
+pub fn benchmark(
+    py: Python<'_>,
+    agents: Vec<(String, Option<Py<PyAny>>)>,
+    tasks: Vec<String>,
+    trials: usize,
+    seed: u64,
+    first_trial: usize,
+    workers: usize,
+    layout: Option<&str>,
+    progress: bool,
+) -> PyResult<String> {
+    guard("benchmark", || {
+        let deepcopy: Py<PyAny> = py.import("copy")?.getattr("deepcopy")?.unbind();
+        let mut specs = Vec::with_capacity(agents.len());
+        for (name, object) in agents {
+            match object {
+                None => specs.push(reference_agent(&name).map_err(harness_err)?),
+                Some(prototype) => {
+                    let deepcopy = deepcopy.clone_ref(py);
+                    specs.push(AgentSpec::new(&name, move |_cx| {
+                        let object = Python::attach(|py| {
+                            deepcopy
+                                .call1(py, (prototype.bind(py),))
+                                .map_err(|e| agent_error(py, e))
+                        })?;
+                        Ok(AnyAgent::Plain(Box::new(PyAgent {
+                            object,
+                            mode: ActionMode::default(),
+                            discovery: None,
+                        })))
+                    }));
+                }
+            }
+        }
+        let options = BenchmarkOptions {
+            seed,
+            trials,
+            first_trial,
+            workers,
+            reset: reset_options(layout)?,
+            progress,
+        };
+        let report = py
+            .detach(|| run(&specs, &tasks, &options))
+            .map_err(harness_err)?;
+        Ok(report.to_json())
+    })
+}
+
+/// Joins the JSON reports of parts of one benchmark (`imitgym_agents::Report::merge`).
+#[pyfunction]
+pub fn merge_reports(
+    parts: Bound<'_, PyList>,
+    workers: usize,
+    wall_time_s: f64,
+) -> PyResult<String> {
+    guard("merge_reports", || {
+        let mut reports = Vec::with_capacity(parts.len());
+        for p in parts.iter() {
+            let text: String = p
+                .extract()
+                .map_err(|_| raise("ReportError", "merge_reports takes JSON texts".into()))?;
+            reports.push(Report::from_json(&text).map_err(harness_err)?);
+        }
+        Ok(Report::merge(reports, workers, wall_time_s)
+            .map_err(harness_err)?
+            .to_json())
+    })
+}
+
+/// Table 1 pooled from a report's JSON (`imitgym_agents::Table1::from_report`): `(json,
+/// markdown)`, the JSON being the report's with `levels`, `confusion` and `paper` added, the
+/// Markdown a row per level for `agents`.
+#[pyfunction]
+pub fn table1(report: &str, agents: Vec<String>) -> PyResult<(String, String)> {
+    guard("table1", || {
+        let table = Table1::from_report(Report::from_json(report).map_err(harness_err)?);
+        Ok((table.to_json(), table.markdown(&agents)))
+    })
+}

@@ -1,0 +1,192 @@
+//! `imitgym._core.Env`: one `imitgym_env::Env`, the GIL released while it works.
+
+use imitgym_env::{
+    Action, ActionMode, CacheSetting, Env, EnvConfig, ReproductionLayout, ResetOptions, TaskSpec,
+};
+use imitgym_sim::render::Camera;
+use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use crate::convert;
+use crate::errors::{env_err, guard, raise};
+
+/// How a cache option from Python reads: `None` the default (`IMITGYM_CACHE` or the platform's
+/// cache directory), `"off"`, or a directory.
+pub fn cache_setting(cache: Option<&str>) -> CacheSetting {
+    match cache {
+        None => CacheSetting::Default,
+        Some("off") => CacheSetting::Off,
+        Some(dir) => CacheSetting::Dir(dir.into()),
+    }
+}
+
+/// The options of one reset, from Python's (`layout`: a reproduction layout's name).
+pub fn reset_options(layout: Option<&str>) -> PyResult<ResetOptions> {
+    Ok(ResetOptions {
+        layout: layout
+            .map(ReproductionLayout::parse)
+            .transpose()
+            .map_err(env_err)?,
+    })
+}
+
+/// A box space as `(shape, low, high)`.
+fn space<'py>(py: Python<'py>, b: &imitgym_env::BoxSpace) -> PyResult<Bound<'py, PyTuple>> {
+    let shape = PyTuple::new(py, &b.shape)?;
+    let low = PyArray1::from_slice(py, &b.low).reshape(b.shape.clone())?;
+    let high = PyArray1::from_slice(py, &b.high).reshape(b.shape.clone())?;
+    PyTuple::new(py, [shape.into_any(), low.into_any(), high.into_any()])
+}
+
+/// A task's description: `id`, `strategy`, `level`, `description`, `demonstrations`,
+/// `horizon_s`, `reproduction` (the layout).
+pub fn task_dict<'py>(py: Python<'py>, spec: &TaskSpec) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("id", &spec.id)?;
+    d.set_item("strategy", spec.strategy.name())?;
+    d.set_item("level", spec.level)?;
+    d.set_item("description", &spec.description)?;
+    d.set_item("demonstrations", spec.demonstrations)?;
+    d.set_item("horizon_s", spec.horizon_s)?;
+    d.set_item("reproduction", spec.layout.reproduction.name())?;
+    Ok(d)
+}
+
+/// What `step` returns: `(observation, reward, terminated, truncated, info)`.
+type StepTuple<'py> = (Bound<'py, PyDict>, f64, bool, bool, Bound<'py, PyDict>);
+
+/// One imitation environment (see `imitgym.ImitgymEnv` for the gymnasium interface).
+#[pyclass(module = "imitgym._core", name = "Env")]
+pub struct PyEnv {
+    env: Env,
+}
+
+/// The action of `mode` in `values` (float64, C-contiguous, flat), checked by Rust.
+pub fn action(mode: ActionMode, values: &PyReadonlyArray1<'_, f64>) -> PyResult<Action> {
+    let v = values
+        .as_slice()
+        .map_err(|e| raise("ActionError", format!("the action array: {e}")))?;
+    Action::from_flat(mode, v).map_err(env_err)
+}
+
+#[pymethods]
+impl PyEnv {
+    /// An env of `task` (a built-in id or a task TOML file).
+    #[new]
+    #[pyo3(signature = (task, action_mode = "joint_position", cache = None))]
+    fn new(py: Python<'_>, task: &str, action_mode: &str, cache: Option<&str>) -> PyResult<Self> {
+        guard("Env()", || {
+            let mut config = EnvConfig::new(task).with_cache(cache_setting(cache));
+            config.action_mode = ActionMode::parse(action_mode).map_err(env_err)?;
+            let env = py.detach(|| Env::new(&config)).map_err(env_err)?;
+            Ok(PyEnv { env })
+        })
+    }
+
+    /// The task's description (see [`task_dict`]).
+    fn task<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        task_dict(py, self.env.spec())
+    }
+
+    /// Control steps per episode.
+    #[getter]
+    fn horizon(&self) -> usize {
+        self.env.horizon()
+    }
+
+    /// Control period (s).
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.env.dt()
+    }
+
+    /// The action mode's name.
+    #[getter]
+    fn action_mode(&self) -> &'static str {
+        self.env.action_mode().name()
+    }
+
+    /// The observation space: a list of `(name, shape, low, high)`, in observation order.
+    fn observation_space<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<Vec<(String, Bound<'py, PyTuple>)>> {
+        self.env
+            .observation_space()
+            .entries
+            .iter()
+            .map(|b| Ok((b.name.to_string(), space(py, b)?)))
+            .collect()
+    }
+
+    /// The action space: `(shape, low, high)`.
+    fn action_space<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        space(py, &self.env.action_space())
+    }
+
+    /// Starts an episode: `(observation, observed)`.
+    #[pyo3(signature = (seed = None, layout = None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+        layout: Option<&str>,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+        guard("Env.reset", || {
+            let options = reset_options(layout)?;
+            let env = &mut self.env;
+            let (first, observed) = py.detach(|| env.reset(seed, options)).map_err(env_err)?;
+            Ok((
+                convert::observation(py, &first)?,
+                convert::observed(py, &observed)?,
+            ))
+        })
+    }
+
+    /// One control step: `(observation, reward, terminated, truncated, info)`.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<StepTuple<'py>> {
+        guard("Env.step", || {
+            let action = self::action(self.env.action_mode(), &action)?;
+            let env = &mut self.env;
+            let step = py.detach(|| env.step(&action)).map_err(env_err)?;
+            Ok((
+                convert::observation(py, &step.observation)?,
+                step.reward,
+                step.terminated,
+                step.truncated,
+                convert::step_info(py, &step.info)?,
+            ))
+        })
+    }
+
+    /// The current state rendered from the named `camera` (OSMesa): `(height, width, 3)` uint8.
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        camera: &str,
+        width: u32,
+        height: u32,
+    ) -> PyResult<Bound<'py, numpy::PyArray3<u8>>> {
+        guard("Env.render", || {
+            let camera = Camera::Named(camera.to_string());
+            let env = &self.env;
+            let image = py
+                .detach(|| env.render(&camera, width, height))
+                .map_err(env_err)?;
+            let (w, h) = image.dimensions();
+            let a = ndarray::Array3::from_shape_vec((h as usize, w as usize, 3), image.into_raw())
+                .map_err(|e| raise("RenderError", e.to_string()))?;
+            Ok(a.into_pyarray(py))
+        })
+    }
+
+    /// The current observation.
+    fn observe<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        convert::observation(py, &self.env.observe())
+    }
+}

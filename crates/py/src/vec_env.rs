@@ -1,0 +1,143 @@
+//! `imitgym._core.VecEnv`: `imitgym_env::VecEnv` with gymnasium's `NEXT_STEP` autoreset, the
+//! GIL released while its threads step.
+
+use imitgym_env::{Action, ActionMode, AutoReset, EnvConfig, VecEnv};
+use numpy::{IntoPyArray, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::convert;
+use crate::env::{cache_setting, reset_options};
+use crate::errors::{env_err, guard, raise};
+
+/// N envs of one task stepped in parallel on threads.
+#[pyclass(module = "imitgym._core", name = "VecEnv")]
+pub struct PyVecEnv {
+    venv: VecEnv,
+    mode: ActionMode,
+}
+
+#[pymethods]
+impl PyVecEnv {
+    /// `num_envs` envs of `task` on `threads` threads (0: one per core, at most `num_envs`).
+    #[new]
+    #[pyo3(signature = (task, num_envs, action_mode = "joint_position", threads = 0, cache = None))]
+    fn new(
+        py: Python<'_>,
+        task: &str,
+        num_envs: usize,
+        action_mode: &str,
+        threads: usize,
+        cache: Option<&str>,
+    ) -> PyResult<Self> {
+        guard("VecEnv()", || {
+            let mut config = EnvConfig::new(task).with_cache(cache_setting(cache));
+            let mode = ActionMode::parse(action_mode).map_err(env_err)?;
+            config.action_mode = mode;
+            let threads = match threads {
+                0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+                t => t,
+            };
+            let venv = py
+                .detach(|| VecEnv::with_autoreset(&config, num_envs, threads, AutoReset::NextStep))
+                .map_err(env_err)?;
+            Ok(PyVecEnv { venv, mode })
+        })
+    }
+
+    /// Number of sub-envs.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.venv.len()
+    }
+
+    /// Resets every sub-env (sub-env i with `sub_seed(seed, i, 0)`): `(observations, observed)`,
+    /// the observations stacked, `observed` a list of N observed dicts.
+    #[pyo3(signature = (seed, layout = None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: u64,
+        layout: Option<&str>,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyList>)> {
+        guard("VecEnv.reset", || {
+            let options = reset_options(layout)?;
+            let venv = &mut self.venv;
+            let out = py.detach(|| venv.reset(seed, options)).map_err(env_err)?;
+            let obs: Vec<_> = out.iter().map(|(o, _)| o).collect();
+            let observed = PyList::empty(py);
+            for (_, o) in &out {
+                observed.append(convert::observed(py, o)?)?;
+            }
+            Ok((convert::observations(py, &obs)?, observed))
+        })
+    }
+
+    /// One step of every sub-env, `actions` of shape (N, action length): `(observations,
+    /// rewards, terminated, truncated, diverged, events)`. `events` lists only the sub-envs
+    /// with more to say, as `(i, info)`: an episode's end (`info` has `score` and
+    /// `reproduction`), or a reset in this step (its episode ended in the previous one; its
+    /// action was ignored), `{"observed": ...}`, the new episode's observed view.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<(
+        Bound<'py, PyDict>,
+        Bound<'py, numpy::PyArray1<f64>>,
+        Bound<'py, numpy::PyArray1<bool>>,
+        Bound<'py, numpy::PyArray1<bool>>,
+        Bound<'py, numpy::PyArray1<bool>>,
+        Bound<'py, PyList>,
+    )> {
+        guard("VecEnv.step", || {
+            let view = actions.as_array();
+            if view.nrows() != self.venv.len() || view.ncols() != self.mode.len() {
+                return Err(raise(
+                    "ActionError",
+                    format!(
+                        "actions of shape ({}, {}) for {} envs in {} mode: expected ({}, {})",
+                        view.nrows(),
+                        view.ncols(),
+                        self.venv.len(),
+                        self.mode.name(),
+                        self.venv.len(),
+                        self.mode.len()
+                    ),
+                ));
+            }
+            let batch: Vec<Action> = view
+                .rows()
+                .into_iter()
+                .map(|row| Action::from_flat(self.mode, &row.to_vec()))
+                .collect::<Result<_, _>>()
+                .map_err(env_err)?;
+            let venv = &mut self.venv;
+            let out = py.detach(|| venv.step(&batch)).map_err(env_err)?;
+            let obs: Vec<_> = out.iter().map(|s| &s.step.observation).collect();
+            let rewards: Vec<f64> = out.iter().map(|s| s.step.reward).collect();
+            let terminated: Vec<bool> = out.iter().map(|s| s.step.terminated).collect();
+            let truncated: Vec<bool> = out.iter().map(|s| s.step.truncated).collect();
+            let diverged: Vec<bool> = out.iter().map(|s| s.step.info.diverged).collect();
+            let events = PyList::empty(py);
+            for (i, s) in out.iter().enumerate() {
+                if let Some((_, observed)) = &s.reset {
+                    let d = PyDict::new(py);
+                    d.set_item("observed", convert::observed(py, observed)?)?;
+                    events.append((i, d))?;
+                } else if s.step.info.score.is_some() {
+                    events.append((i, convert::step_info(py, &s.step.info)?))?;
+                }
+            }
+            Ok((
+                convert::observations(py, &obs)?,
+                ndarray::Array1::from(rewards).into_pyarray(py),
+                ndarray::Array1::from(terminated).into_pyarray(py),
+                ndarray::Array1::from(truncated).into_pyarray(py),
+                ndarray::Array1::from(diverged).into_pyarray(py),
+                events,
+            ))
+        })
+    }
+}

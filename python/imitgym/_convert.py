@@ -1,0 +1,58 @@
+"""Python shapes of what the Rust core returns: the events' structured array, the spaces."""
+
+from __future__ import annotations
+
+from typing import Any, Dict, List
+
+import numpy as np
+from gymnasium import spaces
+
+#: The dtype of a demonstration's (or reproduction's) events: one row per hit, the columns of
+#: the ``.npz`` export. ``hand`` is 0 for the right hand and 1 for the left; ``direction`` is
+#: the paper's compass number 1..8 (d1 = +x, counter-clockwise by 45 degrees); ``closer`` is
+#: c1, the hand whose shoulder was the closer one to the box.
+EVENT_DTYPE = np.dtype(
+    [
+        ("start", "<f8"),
+        ("end", "<f8"),
+        ("box", "<i8"),
+        ("direction", "<i8"),
+        ("hand", "<i8"),
+        ("closer", "?"),
+        ("displacement", "<f8", (2,)),
+    ]
+)
+
+
+def events(columns: Dict[str, np.ndarray]) -> np.ndarray:
+    """The events' columns as one structured array of :data:`EVENT_DTYPE`."""
+    out = np.empty(len(columns["start"]), dtype=EVENT_DTYPE)
+    for name in EVENT_DTYPE.names or ():
+        out[name] = columns[name]
+    return out
+
+
+def observed(view: Dict[str, Any]) -> Dict[str, Any]:
+    """The observed view with every ``events`` made a structured array (in place)."""
+    for demo in view["demonstrations"]:
+        if "events" in demo:
+            demo["events"] = events(demo["events"])
+    return view
+
+
+def step_info(info: Dict[str, Any]) -> Dict[str, Any]:
+    """A step's info with the reproduction's events made a structured array (in place)."""
+    reproduction = info.get("reproduction")
+    if reproduction is not None:
+        reproduction["events"] = events(reproduction["events"])
+    return info
+
+
+def box(shape: Any, low: np.ndarray, high: np.ndarray) -> spaces.Box:
+    """A float64 gymnasium Box."""
+    return spaces.Box(low=low, high=high, shape=tuple(shape), dtype=np.float64)
+
+
+def dict_space(entries: List[Any]) -> spaces.Dict:
+    """The observation space: a Dict of Boxes, one per named entry."""
+    return spaces.Dict({name: box(*desc) for name, desc in entries})

@@ -1,0 +1,101 @@
+"""Type stubs of the extension module ``imitgym._core`` (checked by ``mypy.stubtest``)."""
+
+from typing import Any, Dict, List, Optional, Tuple
+
+import numpy as np
+import numpy.typing as npt
+from typing import final
+
+__all__ = [
+    "BEST_PAPER_AGENT",
+    "Env",
+    "REFERENCE_AGENTS",
+    "VecEnv",
+    "benchmark",
+    "control_dt",
+    "episode_seed",
+    "merge_reports",
+    "scene_files",
+    "sub_seed",
+    "table1",
+    "table1_agents",
+    "task_ids",
+    "task_info",
+    "__version__",
+]
+
+__version__: str
+BEST_PAPER_AGENT: str
+REFERENCE_AGENTS: List[str]
+
+_Obs = Dict[str, npt.NDArray[np.float64]]
+_Space = Tuple[Tuple[int, ...], npt.NDArray[np.float64], npt.NDArray[np.float64]]
+
+@final
+class Env:
+    def __new__(
+        cls, task: str, action_mode: str = "joint_position", cache: Optional[str] = None
+    ) -> Env: ...
+    def task(self) -> Dict[str, Any]: ...
+    @property
+    def horizon(self) -> int: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def action_mode(self) -> str: ...
+    def observation_space(self) -> List[Tuple[str, _Space]]: ...
+    def action_space(self) -> _Space: ...
+    def reset(
+        self, seed: Optional[int] = None, layout: Optional[str] = None
+    ) -> Tuple[_Obs, Dict[str, Any]]: ...
+    def step(
+        self, action: npt.NDArray[np.float64]
+    ) -> Tuple[_Obs, float, bool, bool, Dict[str, Any]]: ...
+    def render(self, camera: str, width: int, height: int) -> npt.NDArray[np.uint8]: ...
+    def observe(self) -> _Obs: ...
+
+@final
+class VecEnv:
+    def __new__(
+        cls,
+        task: str,
+        num_envs: int,
+        action_mode: str = "joint_position",
+        threads: int = 0,
+        cache: Optional[str] = None,
+    ) -> VecEnv: ...
+    @property
+    def num_envs(self) -> int: ...
+    def reset(
+        self, seed: int, layout: Optional[str] = None
+    ) -> Tuple[_Obs, List[Dict[str, Any]]]: ...
+    def step(
+        self, actions: npt.NDArray[np.float64]
+    ) -> Tuple[
+        _Obs,
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        List[Tuple[int, Dict[str, Any]]],
+    ]: ...
+
+def task_ids() -> List[str]: ...
+def control_dt() -> float: ...
+def task_info(task: str) -> Dict[str, Any]: ...
+def sub_seed(base: int, index: int, episode: int) -> int: ...
+def episode_seed(seed: int, trial: int) -> int: ...
+def table1_agents() -> List[str]: ...
+def benchmark(
+    agents: List[Tuple[str, Optional[Any]]],
+    tasks: List[str],
+    trials: int,
+    seed: int = 0,
+    first_trial: int = 0,
+    workers: int = 0,
+    layout: Optional[str] = None,
+    progress: bool = False,
+) -> str: ...
+def merge_reports(parts: List[str], workers: int, wall_time_s: float) -> str: ...
+def table1(report: str, agents: List[str]) -> Tuple[str, str]: ...
+def scene_files() -> List[Tuple[str, str]]: ...

@@ -1,0 +1,326 @@
+"""``imitgym.benchmark``: any agent (Rust or Python) x tasks x seeded trials -> the report of
+``imitgym table1``, on this machine's cores or on Ray.
+
+The Rust harness runs every episode (``imitgym_agents::benchmark``): the same seeds, the same
+scoring and retrieval error as the command line. A Python agent is any object with
+``observe(observed) -> None`` (``observed``: the episode's observed view, the dict that
+``ImitgymEnv.reset`` returns as info), ``act(observation) -> action`` and ``report() -> dict``
+(what it discovered: ``{"strategy": "s21", "invariant": {"strategy": "s21", "direction": 3}}``,
+every key optional; see :func:`discovery`), and optionally ``finish(reproduction)``. Each
+episode gets a fresh ``copy.deepcopy`` of it, as each gets a fresh Rust agent.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
+
+from . import _convert, _core
+from .errors import OptionError
+
+#: Every built-in task, in Table 1's order.
+ALL_TASKS: Tuple[str, ...] = (
+    "box-goal",
+    "box-sequence",
+    "box-direction",
+    "hand-choice",
+    "hand-closest",
+    "gesture-letters",
+    "discover",
+)
+
+
+class RustAgent:
+    """An agent of the Rust core, by name (``"paper"``, ``"oracle"``, ``"replay"``, ...): the
+    harness makes it for each episode. It is not stepped from Python."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def __repr__(self) -> str:
+        return f"RustAgent({self.name!r})"
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, RustAgent) and other.name == self.name
+
+    def __hash__(self) -> int:
+        return hash(self.name)
+
+
+class PaperAgent(RustAgent):
+    """The paper's agent (Billard et al., 2004), in Rust: strategy discovery by the metric's
+    probabilities, the policies of levels 1-3, and the gesture HMMs of level 4.
+
+    ``aligned=True`` reproduces letters from time-aligned models (the best found is the
+    default of ``imitgym table1``: ``BEST_PAPER_AGENT``); ``intervals``/``symbols`` set the
+    level-4 discretisation; ``ik="pinv"`` plans with the paper's pseudo-inverse instead of the
+    Clarabel QP.
+    """
+
+    def __init__(
+        self,
+        aligned: bool = False,
+        intervals: Optional[int] = None,
+        symbols: Optional[int] = None,
+        ik: str = "qp",
+    ) -> None:
+        if ik not in ("qp", "pinv"):
+            raise OptionError(f"bad option `ik` = {ik!r}: 'qp' or 'pinv'")
+        if (intervals is None) != (symbols is None):
+            raise OptionError("give both `intervals` and `symbols`, or neither")
+        name = "paper-aligned" if aligned else "paper"
+        if intervals is not None:
+            name += f"-n{int(intervals)}-m{int(symbols)}"  # type: ignore[arg-type]
+        if ik == "pinv":
+            name += "-pinv"
+        super().__init__(name)
+
+
+def agent(name: str) -> RustAgent:
+    """The Rust agent called ``name`` (checked when the benchmark starts)."""
+    return RustAgent(name)
+
+
+AgentLike = Any
+
+
+def _named(agents: Any) -> List[Tuple[str, Any]]:
+    """``[(name, agent)]`` from one agent, a list of agents, or a ``{name: agent}`` dict."""
+    if isinstance(agents, Mapping):
+        pairs = [(str(k), v) for k, v in agents.items()]
+    elif isinstance(agents, (list, tuple)):
+        pairs = [(_name_of(a), a) for a in agents]
+    else:
+        pairs = [(_name_of(agents), agents)]
+    if not pairs:
+        raise OptionError("bad option `agent` = []: at least one agent")
+    names = [n for n, _ in pairs]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise OptionError(f"two agents are called {dup}: pass a dict {{name: agent}}")
+    for name, a in pairs:
+        if isinstance(a, (RustAgent, str)):
+            continue
+        missing = [m for m in ("observe", "act", "report") if not callable(getattr(a, m, None))]
+        if missing:
+            raise OptionError(
+                f"agent {name!r} has no {', '.join(missing)}: an agent is a RustAgent or an "
+                "object with observe(observed), act(observation) and report()"
+            )
+    return pairs
+
+
+def _name_of(a: Any) -> str:
+    if isinstance(a, str):
+        return a
+    if isinstance(a, RustAgent):
+        return a.name
+    return str(getattr(a, "name", type(a).__name__))
+
+
+def _payload(pairs: List[Tuple[str, Any]]) -> List[Tuple[str, Any]]:
+    """What ``_core.benchmark`` takes: ``(name, None)`` for a Rust agent (by its own name),
+    ``(name, object)`` for a Python one."""
+    out = []
+    for name, a in pairs:
+        if isinstance(a, str):
+            out.append((a, None))
+        elif isinstance(a, RustAgent):
+            out.append((a.name, None))
+        else:
+            out.append((name, a))
+    return out
+
+
+class Report(dict):  # type: ignore[type-arg]
+    """The report of ``imitgym table1 --json``: ``seed``, ``trials``, ``tasks`` (per task, per
+    agent: ``privileged``, ``reproduction_error_percent``, ``retrieval_error_percent``,
+    ``success_rate``, ``episodes``), ``levels`` (Table 1 by level), ``confusion`` and
+    ``paper`` (the paper's own Table 1)."""
+
+    markdown: str
+
+    def to_dataframe(self) -> Any:
+        """One row per (task, agent, episode), with the summary columns; needs pandas."""
+        try:
+            import pandas as pd
+        except ImportError as e:  # pragma: no cover - depends on the environment
+            raise ImportError("Report.to_dataframe needs pandas: pip install pandas") from e
+        rows = []
+        for task, t in self["tasks"].items():
+            for agent_name, s in t["agents"].items():
+                for trial, e in enumerate(s["episodes"]):
+                    failure = e.get("failure")
+                    rows.append(
+                        {
+                            "task": task,
+                            "level": e["level"],
+                            "agent": agent_name,
+                            "privileged": s["privileged"],
+                            "trial": self.get("first_trial", 0) + trial,
+                            "seed": e["seed"],
+                            "error_percent": e["error_percent"],
+                            "success": e["success"],
+                            "retrieved": e["retrieved"],
+                            "true_strategy": e["true_strategy"],
+                            "reported_strategy": (e.get("discovery") or {}).get("strategy"),
+                            "steps": e["steps"],
+                            "diverged": e["diverged"],
+                            "failure": None if failure is None else failure["kind"],
+                            "wall_time_s": e["wall_time_s"],
+                        }
+                    )
+        return pd.DataFrame(rows)
+
+
+def _progress(total: int, enabled: bool) -> Any:
+    if not enabled:
+        return None
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, unit="episode", desc="imitgym benchmark")
+
+
+def _chunks(tasks: Sequence[str], trials: int, size: int) -> List[Tuple[str, int, int]]:
+    """``(task, first_trial, trials)`` parts covering every task's trials once."""
+    return [(t, k, min(size, trials - k)) for t in tasks for k in range(0, trials, size)]
+
+
+def benchmark(
+    agent: AgentLike,
+    tasks: Union[str, Iterable[str], None] = None,
+    trials: int = 10,
+    seed: int = 0,
+    *,
+    workers: int = 0,
+    layout: Optional[str] = None,
+    backend: str = "local",
+    progress: bool = True,
+    ray_address: Optional[str] = None,
+    chunk: Optional[int] = None,
+) -> Report:
+    """Runs ``agent`` (one agent, a list, or ``{name: agent}``) on ``trials`` seeded episodes of
+    each of ``tasks`` (every built-in task by default) and returns the report of
+    ``imitgym table1``.
+
+    Trial ``k`` of every task has the seed ``imitgym.episode_seed(seed, k)``; every episode's
+    result depends only on its task, seed and agent, so the report is the same for any
+    ``workers``, ``backend`` and ``chunk``. ``backend="local"`` runs on ``workers`` threads (0:
+    one per core); ``backend="ray"`` runs each part (a task's ``chunk`` trials) as a Ray task
+    that makes its env by id in its own worker (``ray.init(address=ray_address)`` unless Ray
+    is initialised already). Progress goes to a tqdm bar when tqdm is installed.
+    """
+    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
+        raise OptionError(f"bad option `trials` = {trials!r}: at least 1")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**64:
+        raise OptionError(f"bad option `seed` = {seed!r}: an integer in 0..2**64")
+    if backend not in ("local", "ray"):
+        raise OptionError(f"bad option `backend` = {backend!r}: 'local' or 'ray'")
+    task_list = list(ALL_TASKS) if tasks is None else [tasks] if isinstance(tasks, str) else list(tasks)
+    pairs = _payload(_named(agent))
+    t0 = time.monotonic()
+    if backend == "ray":
+        parts, used = _run_ray(pairs, task_list, trials, seed, layout, progress, ray_address, chunk or 1)
+    else:
+        parts, used = _run_local(pairs, task_list, trials, seed, workers, layout, progress, chunk)
+    merged = parts[0] if len(parts) == 1 else _core.merge_reports(parts, used, time.monotonic() - t0)
+    table, markdown = _core.table1(merged, [n for n, _ in pairs])
+    report = Report(json.loads(table))
+    report["wall_time_s"] = time.monotonic() - t0
+    report.markdown = markdown
+    return report
+
+
+def _run_local(
+    pairs: List[Tuple[str, Any]], tasks: List[str], trials: int, seed: int, workers: int,
+    layout: Optional[str], progress: bool, chunk: Optional[int],
+) -> Tuple[List[str], int]:
+    import os
+
+    threads = workers or os.cpu_count() or 1
+    bar = _progress(len(tasks) * trials, progress)
+    if bar is None and chunk is None:
+        # One run, with the Rust harness's own progress bar on stderr.
+        return [_core.benchmark(pairs, tasks, trials, seed, 0, workers, layout, progress)], threads
+    size = chunk or max(1, 2 * threads)
+    parts = []
+    try:
+        for task, first, n in _chunks(tasks, trials, size):
+            parts.append(_core.benchmark(pairs, [task], n, seed, first, workers, layout, False))
+            if bar is not None:
+                bar.update(n)
+    finally:
+        if bar is not None:
+            bar.close()
+    return parts, threads
+
+
+def _run_ray(
+    pairs: List[Tuple[str, Any]], tasks: List[str], trials: int, seed: int,
+    layout: Optional[str], progress: bool, address: Optional[str], chunk: int,
+) -> Tuple[List[str], int]:
+    try:
+        import ray
+    except ImportError as e:
+        raise ImportError("backend='ray' needs ray: pip install 'imitgym[ray]'") from e
+    if not ray.is_initialized():
+        ray.init(address=address)
+    run = ray.remote(_ray_part)
+    parts = _chunks(tasks, trials, chunk)
+    futures = [run.remote(pairs, task, first, n, seed, layout) for task, first, n in parts]
+    bar = _progress(len(tasks) * trials, progress)
+    index = {f: i for i, f in enumerate(futures)}
+    results: List[Optional[str]] = [None] * len(futures)
+    pending = list(futures)
+    try:
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            for f in done:
+                i = index[f]
+                results[i] = ray.get(f)
+                if bar is not None:
+                    bar.update(parts[i][2])
+    finally:
+        if bar is not None:
+            bar.close()
+    cpus = int(ray.cluster_resources().get("CPU", 1))
+    return [r for r in results if r is not None], cpus
+
+
+def _ray_part(
+    pairs: List[Tuple[str, Any]], task: str, first: int, n: int, seed: int, layout: Optional[str]
+) -> str:
+    """One part of a Ray benchmark, in a Ray worker: its own env, one thread."""
+    from imitgym import _core as core
+
+    return core.benchmark(pairs, [task], n, seed, first, 1, layout, False)
+
+
+def discovery(
+    strategy: Optional[str] = None, **invariant: Any
+) -> Dict[str, Any]:
+    """A report for ``report()``: ``discovery("s11", box="box_pink")``, ``discovery("s12",
+    order=["box_blue", "box_green", "box_pink"])``, ``discovery("s21", direction=3)``,
+    ``discovery("s31", hand="left")``, ``discovery("s32")``, ``discovery("s4", letter="A")``
+    (boxes by name or index 0..3)."""
+    if strategy is None:
+        return {}
+    inv = {"strategy": strategy, **invariant}
+    return {"strategy": strategy, "invariant": inv}
+
+
+__all__ = [
+    "ALL_TASKS",
+    "EVENT_DTYPE",
+    "PaperAgent",
+    "Report",
+    "RustAgent",
+    "agent",
+    "benchmark",
+    "discovery",
+]
+
+EVENT_DTYPE = _convert.EVENT_DTYPE

@@ -1,0 +1,171 @@
+"""``ImitgymEnv``: one imitation trial of the paper per episode, as a ``gymnasium.Env``."""
+
+from __future__ import annotations
+
+from typing import Any, Dict, Optional, Tuple
+
+import gymnasium
+import numpy as np
+
+from . import _convert, _core
+from .errors import ActionError, OptionError, ResetNeeded
+
+#: Reproduction layouts a reset may ask for (``options={"layout": ...}`` or ``layout=``).
+LAYOUTS = ("relocated", "shuffled", "jittered", "same")
+#: The scene's cameras ``render`` can use.
+CAMERAS = ("overview", "top", "r_eye", "l_eye")
+#: Seeds are unsigned 64-bit integers (the Rust core's ``u64``).
+MAX_SEED = 2**64 - 1
+
+
+def _positive_int(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0:
+        raise OptionError(f"bad option `{name}` = {value!r}: a positive integer")
+    return int(value)
+
+
+class ImitgymEnv(gymnasium.Env):
+    """An imitgym task as a gymnasium env.
+
+    At ``reset`` the scripted demonstrator performs the task five times (or they come from the
+    demonstration cache); ``info["demonstrations"]`` holds the five as the paper's robot
+    perceived them (boxes at 60 Hz; joints and hands at 100 Hz, with derivatives; the events as
+    a structured array of :data:`imitgym.EVENT_DTYPE`), and the rest of ``info`` the robot's own
+    body (``shoulders``, ``joint_ranges``, ``joint_names``), ``dt``, ``horizon`` and ``kind``:
+    nothing of the ground truth (task, seed, invariant). The agent then acts in a new layout
+    and is scored at the horizon: the last step's reward is ``1 - error/100`` and its info has
+    the ``score`` and the ``reproduction`` (its recording and events).
+
+    Arguments: ``task`` (a built-in id such as ``"box-goal"`` or a task TOML file),
+    ``action_mode`` (``joint_position``, ``joint_torque`` or ``hand_targets``), ``layout`` (the
+    reproduction layout, the task's by default), ``render_mode`` (``None`` or ``"rgb_array"``),
+    ``width``, ``height`` and ``camera`` of the rendered frames, ``cache`` (the demonstration
+    cache directory, ``"off"``, or ``None`` for ``IMITGYM_CACHE`` or the platform's).
+    """
+
+    metadata: Dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 100}
+
+    def __init__(
+        self,
+        task: str = "box-goal",
+        action_mode: str = "joint_position",
+        layout: Optional[str] = None,
+        render_mode: Optional[str] = None,
+        width: int = 480,
+        height: int = 360,
+        camera: str = "overview",
+        cache: Optional[str] = None,
+    ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise OptionError(
+                f"bad option `render_mode` = {render_mode!r}: None or 'rgb_array'"
+            )
+        if layout is not None and layout not in LAYOUTS:
+            raise OptionError(f"bad option `layout` = {layout!r}: one of {', '.join(LAYOUTS)}")
+        if camera not in CAMERAS:
+            raise OptionError(f"bad option `camera` = {camera!r}: one of {', '.join(CAMERAS)}")
+        self._args = dict(
+            task=task,
+            action_mode=action_mode,
+            layout=layout,
+            render_mode=render_mode,
+            width=_positive_int("width", width),
+            height=_positive_int("height", height),
+            camera=camera,
+            cache=cache,
+        )
+        self._core: Optional[_core.Env] = _core.Env(task, action_mode, cache)
+        self.render_mode = render_mode
+        self.task = self._core.task()
+        self.metadata = dict(type(self).metadata, render_fps=int(round(1.0 / self._core.dt)))
+        self.observation_space = _convert.dict_space(self._core.observation_space())
+        self.action_space = _convert.box(*self._core.action_space())
+        self._action_shape = self.action_space.shape
+        self._action_size = int(np.prod(self._action_shape))
+
+    # Pickling: the constructor's arguments; the Rust env (and any GL context) is made anew in
+    # the process that unpickles.
+    def __getstate__(self) -> Dict[str, Any]:
+        return dict(self._args)
+
+    def __setstate__(self, state: Dict[str, Any]) -> None:
+        self.__init__(**state)  # type: ignore[misc]
+
+    def _env(self) -> _core.Env:
+        if self._core is None:
+            raise ResetNeeded("the env is closed")
+        return self._core
+
+    @property
+    def dt(self) -> float:
+        """The control period (s)."""
+        return self._env().dt
+
+    @property
+    def horizon(self) -> int:
+        """Control steps per episode."""
+        return self._env().horizon
+
+    def reset(
+        self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None
+    ) -> Tuple[Dict[str, np.ndarray], Dict[str, Any]]:
+        """Starts an episode. ``seed`` is the episode's seed (the same seed gives the same
+        demonstrations and, for the same actions, bit-identical observations); without one,
+        the next seed of the env's generator (seeded by the last ``seed``). ``options`` may
+        hold ``layout``."""
+        if seed is not None and (
+            isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED
+        ):
+            raise OptionError(f"bad option `seed` = {seed!r}: an integer in 0..2**64")
+        super().reset(seed=seed)
+        layout = self._args["layout"]
+        if options:
+            unknown = set(options) - {"layout"}
+            if unknown:
+                raise OptionError(
+                    f"bad reset options {sorted(unknown)}: the only option is `layout`"
+                )
+            layout = options.get("layout", layout)
+            if layout is not None and layout not in LAYOUTS:
+                raise OptionError(
+                    f"bad option `layout` = {layout!r}: one of {', '.join(LAYOUTS)}"
+                )
+        episode = int(seed) if seed is not None else int(self.np_random.integers(0, 2**63))
+        obs, observed = self._env().reset(episode, layout)
+        info = _convert.observed(observed)
+        return obs, info
+
+    def step(
+        self, action: Any
+    ) -> Tuple[Dict[str, np.ndarray], float, bool, bool, Dict[str, Any]]:
+        """One control step (10 ms). The action must have the action space's shape and a real
+        dtype; values outside the space are clipped, NaN and infinities are an error."""
+        a = np.asarray(action)
+        if a.dtype.kind not in "fiu":
+            raise ActionError(f"an action of dtype {a.dtype}: a real (float or integer) array")
+        if a.shape != self._action_shape:
+            raise ActionError(
+                f"an action of shape {a.shape}: the {self._args['action_mode']} action space "
+                f"has shape {self._action_shape}"
+            )
+        flat = np.ascontiguousarray(a, dtype=np.float64).reshape(self._action_size)
+        obs, reward, terminated, truncated, info = self._env().step(flat)
+        if "reproduction" in info:
+            _convert.step_info(info)
+        return obs, reward, terminated, truncated, info
+
+    def render(self) -> Optional[np.ndarray]:  # type: ignore[override]
+        """The current state as an ``(height, width, 3)`` uint8 frame (``render_mode=
+        "rgb_array"``), rendered headless with OSMesa; ``None`` without a render mode."""
+        if self.render_mode is None:
+            gymnasium.logger.warn(
+                "render() called without a render_mode: make the env with render_mode='rgb_array'"
+            )
+            return None
+        a = self._args
+        return self._env().render(a["camera"], a["width"], a["height"])
+
+    def close(self) -> None:
+        """Frees the Rust env. Idempotent."""
+        self._core = None
+        super().close()

@@ -1,0 +1,154 @@
+"""``ImitgymVectorEnv``: N envs of one task stepped on Rust threads (gymnasium >= 1.0)."""
+
+from __future__ import annotations
+
+from typing import Any, Dict, List, Optional, Tuple
+
+import gymnasium
+import numpy as np
+from gymnasium.vector.utils import batch_space
+
+from . import _convert, _core
+from .envs import LAYOUTS, MAX_SEED
+from .errors import ActionError, OptionError
+
+try:  # gymnasium >= 1.0
+    from gymnasium.vector import AutoresetMode
+
+    _NEXT_STEP: Any = AutoresetMode.NEXT_STEP
+except ImportError:  # pragma: no cover - gymnasium 1.0 had no enum yet
+    _NEXT_STEP = "NextStep"
+
+
+def _object_array(values: List[Any]) -> np.ndarray:
+    out = np.empty(len(values), dtype=object)
+    for i, v in enumerate(values):
+        out[i] = v
+    return out
+
+
+class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
+    """``num_envs`` envs of ``task`` stepped in parallel by the Rust core's threads, with the
+    GIL released while they step.
+
+    Sub-env ``i``'s episode ``k`` after ``reset(seed=s)`` has the seed
+    ``imitgym.sub_seed(s, i, k)``, so results do not depend on threads or timing. Autoreset is
+    gymnasium's ``NEXT_STEP``: the step that ends an episode returns its final observation,
+    and the next step ignores that sub-env's action and returns the new episode's first
+    observation (reward 0); its ``infos["demonstrations"]`` then holds the new episode's
+    demonstrations. ``threads=0`` uses one thread per core (at most ``num_envs``).
+    """
+
+    metadata: Dict[str, Any] = {"autoreset_mode": _NEXT_STEP, "render_modes": []}
+
+    def __init__(
+        self,
+        task: str = "box-goal",
+        num_envs: int = 1,
+        action_mode: str = "joint_position",
+        layout: Optional[str] = None,
+        threads: int = 0,
+        cache: Optional[str] = None,
+        max_episode_steps: Optional[int] = None,
+        render_mode: Optional[str] = None,
+    ) -> None:
+        if render_mode is not None:
+            raise OptionError(
+                f"bad option `render_mode` = {render_mode!r}: the vector env does not render "
+                "(render a single ImitgymEnv)"
+            )
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise OptionError(f"bad option `num_envs` = {num_envs!r}: at least 1")
+        if layout is not None and layout not in LAYOUTS:
+            raise OptionError(f"bad option `layout` = {layout!r}: one of {', '.join(LAYOUTS)}")
+        self._args = dict(
+            task=task, num_envs=int(num_envs), action_mode=action_mode, layout=layout,
+            threads=threads, cache=cache, max_episode_steps=max_episode_steps,
+        )
+        self._core = _core.VecEnv(task, int(num_envs), action_mode, threads, cache)
+        one = _core.Env(task, action_mode, cache)
+        if max_episode_steps is not None and max_episode_steps != one.horizon:
+            raise OptionError(
+                f"bad option `max_episode_steps` = {max_episode_steps}: episodes of {task} "
+                f"last {one.horizon} steps"
+            )
+        self.num_envs = int(num_envs)
+        self.render_mode = None
+        self.single_observation_space = _convert.dict_space(one.observation_space())
+        self.single_action_space = _convert.box(*one.action_space())
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.metadata = dict(type(self).metadata, render_fps=int(round(1.0 / one.dt)))
+        self._layout = layout
+        self._action_size = int(np.prod(self.single_action_space.shape))
+        self._np_random_seed: Optional[int] = None
+
+    def __getstate__(self) -> Dict[str, Any]:
+        return dict(self._args)
+
+    def __setstate__(self, state: Dict[str, Any]) -> None:
+        self.__init__(**state)  # type: ignore[misc]
+
+    def reset(
+        self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None
+    ) -> Tuple[Dict[str, np.ndarray], Dict[str, Any]]:
+        """Resets every sub-env: sub-env ``i`` gets ``sub_seed(seed, i, 0)``; without a seed, a
+        base seed from the vector env's generator. ``options`` may hold ``layout``."""
+        if seed is not None and (
+            isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED
+        ):
+            raise OptionError(
+                f"bad option `seed` = {seed!r}: one integer in 0..2**64 (sub-env i's seed is "
+                "imitgym.sub_seed(seed, i, 0))"
+            )
+        super().reset(seed=seed)
+        layout = self._layout
+        if options:
+            unknown = set(options) - {"layout"}
+            if unknown:
+                raise OptionError(f"bad reset options {sorted(unknown)}: the only option is `layout`")
+            layout = options.get("layout", layout)
+            if layout is not None and layout not in LAYOUTS:
+                raise OptionError(f"bad option `layout` = {layout!r}: one of {', '.join(LAYOUTS)}")
+        base = int(seed) if seed is not None else int(self.np_random.integers(0, 2**63))
+        obs, observed = self._core.reset(base, layout)
+        infos = {
+            "demonstrations": _object_array([_convert.observed(o)["demonstrations"] for o in observed]),
+            "_demonstrations": np.ones(self.num_envs, dtype=bool),
+        }
+        return obs, infos
+
+    def step(
+        self, actions: Any
+    ) -> Tuple[Dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, Dict[str, Any]]:
+        """Steps every sub-env; ``actions`` has shape ``(num_envs, *single_action_space.shape)``."""
+        a = np.asarray(actions)
+        want = (self.num_envs,) + tuple(self.single_action_space.shape or ())
+        if a.dtype.kind not in "fiu":
+            raise ActionError(f"actions of dtype {a.dtype}: a real (float or integer) array")
+        if a.shape != want:
+            raise ActionError(f"actions of shape {a.shape}: expected {want}")
+        flat = np.ascontiguousarray(a, dtype=np.float64).reshape(self.num_envs, self._action_size)
+        obs, rewards, terminated, truncated, diverged, events = self._core.step(flat)
+        infos: Dict[str, Any] = {"diverged": diverged, "_diverged": np.ones(self.num_envs, dtype=bool)}
+        if events:
+            n = self.num_envs
+            columns: Dict[str, List[Any]] = {}
+            for i, info in events:
+                if "observed" in info:
+                    columns.setdefault("demonstrations", [None] * n)[i] = _convert.observed(
+                        info["observed"]
+                    )["demonstrations"]
+                else:
+                    columns.setdefault("score", [None] * n)[i] = info["score"]
+                    columns.setdefault("reproduction", [None] * n)[i] = _convert.step_info(info)[
+                        "reproduction"
+                    ]
+            for key, values in columns.items():
+                infos[key] = _object_array(values)
+                infos["_" + key] = np.array([v is not None for v in values], dtype=bool)
+        return obs, rewards, terminated, truncated, infos
+
+    def close_extras(self, **kwargs: Any) -> None:
+        """Stops the Rust threads."""
+        self._core = None  # type: ignore[assignment]

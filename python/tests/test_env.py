@@ -1,0 +1,244 @@
+"""The single env: gymnasium's checker on every id, determinism, wrappers, rendering, the
+observed view, pickling, and clear errors for bad input."""
+
+from __future__ import annotations
+
+import multiprocessing
+import pickle
+import subprocess
+import sys
+import textwrap
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import imitgym
+
+IDS = sorted(imitgym.TASKS)
+OBSERVED_KEYS = {"kind", "demonstrations", "shoulders", "joint_ranges", "joint_names", "dt",
+                 "horizon", "action_mode"}
+
+
+def same(a, b) -> bool:
+    """Deep equality of nested dicts/lists of arrays (bit for bit)."""
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)):
+        return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b))
+    if isinstance(a, np.ndarray):
+        return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+    return a == b
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_check_env_passes_with_and_without_rendering(env_id):
+    for render_mode in (None, "rgb_array"):
+        env = gymnasium.make(env_id, render_mode=render_mode, width=64, height=48)
+        check_env(env.unwrapped, skip_render_check=False)
+        env.close()
+        env.close()  # idempotent
+
+
+def test_every_id_is_registered_with_its_horizon_and_makes_without_importing_first():
+    for env_id, task in imitgym.TASKS.items():
+        spec = gymnasium.spec(env_id)
+        env = gymnasium.make(env_id)
+        assert spec.max_episode_steps == env.unwrapped.horizon, env_id
+        assert env.unwrapped.task["id"] == task
+        assert env.metadata["render_fps"] == round(1 / env.unwrapped.dt)
+    code = "import gymnasium; e = gymnasium.make('imitgym:imitgym/HandChoice-v0'); print(type(e.unwrapped).__name__)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "ImitgymEnv"
+
+
+def test_the_same_seed_gives_the_same_demonstrations_and_observations():
+    a, b = imitgym.ImitgymEnv("box-goal"), imitgym.ImitgymEnv("box-goal")
+    obs_a, info_a = a.reset(seed=5)
+    obs_b, info_b = b.reset(seed=5)
+    assert same(obs_a, obs_b) and same(info_a, info_b)
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        act = rng.uniform(-1, 1, size=30)
+        sa, sb = a.step(act), b.step(act)
+        assert same(sa[0], sb[0]) and sa[1:4] == sb[1:4]
+    # Unseeded resets continue the generator the last seed set: the same sequence.
+    assert same(a.reset()[1], b.reset()[1])
+    assert not same(a.reset(seed=6)[1]["demonstrations"][0]["box_pos"],
+                    info_a["demonstrations"][0]["box_pos"])
+
+
+def test_the_observed_view_is_the_fair_one():
+    env = imitgym.ImitgymEnv("discover")
+    _, info = env.reset(seed=1)
+    assert set(info) == OBSERVED_KEYS
+    assert info["kind"] == "manipulation" and len(info["demonstrations"]) == 5
+    d = info["demonstrations"][0]
+    assert d["box_time"][1] - d["box_time"][0] == pytest.approx(1 / 60)
+    assert d["joint_time"][1] - d["joint_time"][0] == pytest.approx(1 / 100)
+    assert d["box_pos"].shape == (len(d["box_time"]), 3, 3)
+    assert d["joint_pos"].shape == d["joint_vel"].shape == d["joint_acc"].shape
+    assert d["hand_pos"].shape == (len(d["joint_time"]), 2, 3)
+    assert d["events"].dtype == imitgym.EVENT_DTYPE and len(d["events"]) in (1, 3)
+    assert set(d["events"]["direction"]) <= set(range(1, 9))
+    text = repr(info).lower()
+    for secret in ("seed", "invariant", "strategy", "push", "discover", "truth"):
+        assert secret not in text, secret
+    g = imitgym.ImitgymEnv("gesture-letters")
+    _, ginfo = g.reset(seed=2)
+    assert ginfo["kind"] == "gesture"
+    assert set(ginfo["demonstrations"][0]) == {"kind", "time", "joints", "joint_names"}
+    assert ginfo["demonstrations"][0]["joints"].shape[1] == 4
+
+
+def test_the_last_step_has_the_score_and_the_reproduction():
+    env = imitgym.ImitgymEnv("box-goal")
+    env.reset(seed=3)
+    hold = np.zeros(30)
+    for t in range(env.horizon):
+        obs, reward, terminated, truncated, info = env.step(hold)
+        assert obs["time"][0] == pytest.approx((t + 1) * env.dt, abs=1e-9) or t + 1 == env.horizon
+        if t + 1 < env.horizon:
+            assert reward == 0.0 and not truncated and "score" not in info
+    assert truncated and not terminated
+    assert info["score"]["error_percent"] == pytest.approx(100.0)
+    assert reward == pytest.approx(1 - info["score"]["error_percent"] / 100)
+    rep = info["reproduction"]
+    assert rep["events"].dtype == imitgym.EVENT_DTYPE and len(rep["events"]) == 0
+    assert rep["joint_pos"].shape[1] == 30
+
+
+def test_wrappers_work():
+    env = gymnasium.wrappers.FlattenObservation(gymnasium.make("imitgym/BoxGoal-v0"))
+    obs, _ = env.reset(seed=3)
+    assert obs.shape == (106,) and env.observation_space.contains(obs)
+    env = gymnasium.wrappers.RecordEpisodeStatistics(
+        gymnasium.wrappers.TimeLimit(imitgym.ImitgymEnv("box-goal"), max_episode_steps=20)
+    )
+    env.reset(seed=3)
+    for _ in range(20):
+        _, _, terminated, truncated, info = env.step(env.action_space.sample())
+    assert truncated and info["episode"]["l"] == 20
+
+
+def test_rendered_frames_are_images_of_the_scene():
+    env = imitgym.ImitgymEnv("box-goal", render_mode="rgb_array", width=160, height=120)
+    env.reset(seed=3)
+    frame = env.render()
+    assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
+    assert frame.std() > 10, "a frame of one colour"
+    top = imitgym.ImitgymEnv("box-goal", render_mode="rgb_array", width=160, height=120,
+                             camera="top")
+    top.reset(seed=3)
+    assert not np.array_equal(top.render(), frame), "two cameras, one picture"
+    # The robot moves: the picture changes.
+    raise_arms = np.zeros(30)
+    raise_arms[[0, 7]] = 1.0
+    for _ in range(60):
+        env.step(raise_arms)
+    assert np.abs(env.render().astype(int) - frame.astype(int)).mean() > 0.5
+    assert imitgym.ImitgymEnv("box-goal").render() is None
+
+
+def _reset_in_child(payload: bytes, queue) -> None:
+    env = pickle.loads(payload)
+    obs, _ = env.reset(seed=3)
+    queue.put(obs["box_pose"].tobytes())
+
+
+def test_an_env_pickles_and_remakes_itself_in_another_process():
+    env = gymnasium.make("imitgym/BoxGoal-v0", layout="shuffled")
+    payload = pickle.dumps(env.unwrapped)
+    obs, _ = env.reset(seed=3)
+    ctx = multiprocessing.get_context("spawn")
+    queue = ctx.Queue()
+    p = ctx.Process(target=_reset_in_child, args=(payload, queue))
+    p.start()
+    got = queue.get(timeout=300)
+    p.join(timeout=60)
+    assert p.exitcode == 0 and got == obs["box_pose"].tobytes()
+
+
+def test_bad_input_raises_clear_typed_errors():
+    env = imitgym.ImitgymEnv("box-goal")
+    with pytest.raises(gymnasium.error.ResetNeeded, match="before reset"):
+        env.step(np.zeros(30))
+    env.reset(seed=3)
+    with pytest.raises(ValueError, match=r"shape \(29,\)"):
+        env.step(np.zeros(29))
+    with pytest.raises(imitgym.ActionError, match="dtype"):
+        env.step(np.array(["a"] * 30))
+    with pytest.raises(imitgym.ActionError, match=r"action\[4\] is NaN"):
+        a = np.zeros(30)
+        a[4] = np.nan
+        env.step(a)
+    with pytest.raises(imitgym.ActionError, match="inf"):
+        env.step(np.full(30, np.inf))
+    env.step(np.zeros(30, dtype=np.float32))  # any real dtype is converted
+    with pytest.raises(gymnasium.error.Error):
+        gymnasium.make("imitgym/NoSuchTask-v0")
+    with pytest.raises(imitgym.UnknownTaskError, match="unknown task"):
+        imitgym.ImitgymEnv("no-such-task")
+    with pytest.raises(imitgym.OptionError, match="action_mode"):
+        imitgym.ImitgymEnv("box-goal", action_mode="teleport")
+    with pytest.raises(imitgym.OptionError, match="render_mode"):
+        imitgym.ImitgymEnv("box-goal", render_mode="human")
+    with pytest.raises(imitgym.OptionError, match="camera"):
+        imitgym.ImitgymEnv("box-goal", camera="ceiling")
+    with pytest.raises(imitgym.OptionError, match="width"):
+        imitgym.ImitgymEnv("box-goal", width=0)
+    with pytest.raises(imitgym.OptionError, match="layout"):
+        env.reset(seed=3, options={"layout": "upside-down"})
+    with pytest.raises(imitgym.OptionError, match="colour"):
+        env.reset(seed=3, options={"colour": "red"})
+    with pytest.raises(imitgym.OptionError, match="seed"):
+        env.reset(seed=2**64)
+    hand = imitgym.ImitgymEnv("box-goal", action_mode="hand_targets")
+    assert hand.action_space.shape == (2, 3)
+    hand.reset(seed=3)
+    with pytest.raises(imitgym.ActionError):
+        hand.step(np.zeros(30))
+    env.close()
+    with pytest.raises(imitgym.ImitgymError, match="closed"):
+        env.step(np.zeros(30))
+
+
+def test_task_files_and_their_errors(tmp_path, short_task):
+    env = imitgym.make_from_file(short_task)
+    assert env.horizon == 10
+    bad = tmp_path / "bad.toml"
+    bad.write_text('id = "bad"\nstrategy = "s11"\nlevel = 1\ndescription = "x"\nhorizon_s = -1\n')
+    with pytest.raises(imitgym.TaskSpecError, match="bad.toml"):
+        imitgym.make_from_file(str(bad))
+    bad.write_text("id = ")
+    with pytest.raises(imitgym.TaskSpecError, match="line 1"):
+        imitgym.make_from_file(str(bad))
+
+
+def test_importing_imitgym_leaves_the_mujoco_package_as_it_was(tmp_path):
+    """MuJoCo's warnings from the mujoco package still go to its own handler (stderr and
+    MUJOCO_LOG.TXT) after imitgym is imported and has loaded its scene."""
+    code = textwrap.dedent(
+        """
+        import os, sys, mujoco
+        if sys.argv[1] == "with":
+            import imitgym
+            imitgym.ImitgymEnv("box-goal")
+        m = mujoco.MjModel.from_xml_string(
+            "<mujoco><worldbody><body><freejoint/><geom size='.1'/></body></worldbody></mujoco>")
+        d = mujoco.MjData(m)
+        d.qpos[0] = float("nan")
+        mujoco.mj_step(m, d)
+        print(d.warning[mujoco.mjtWarning.mjWARN_BADQPOS].number, os.path.exists("MUJOCO_LOG.TXT"))
+        """
+    )
+    results = []
+    for mode in ("without", "with"):
+        cwd = tmp_path / mode
+        cwd.mkdir()
+        out = subprocess.run([sys.executable, "-c", code, mode], cwd=cwd, capture_output=True,
+                             text=True, check=True)
+        log = (cwd / "MUJOCO_LOG.TXT").read_text()
+        results.append((out.stdout.strip(), "WARNING" in out.stderr + out.stdout, "QPOS" in log))
+    assert results[0] == results[1] == ("1 True", True, True), results

@@ -1,0 +1,109 @@
+"""The vector env: trajectories equal to single envs with the same seeds, NEXT_STEP autoreset,
+make_vec, the GIL released while it steps, and its errors."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import gymnasium
+import numpy as np
+import pytest
+
+import imitgym
+
+if int(gymnasium.__version__.split(".")[0]) < 1:
+    pytest.skip("the vector env needs gymnasium >= 1.0", allow_module_level=True)
+
+from imitgym.vector import ImitgymVectorEnv  # noqa: E402
+
+
+def test_make_vec_returns_the_rust_vector_env():
+    venv = gymnasium.make_vec("imitgym/BoxGoal-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    assert isinstance(venv, ImitgymVectorEnv) and venv.num_envs == 2
+    assert venv.metadata["autoreset_mode"] == gymnasium.vector.AutoresetMode.NEXT_STEP
+    assert venv.observation_space["joint_pos"].shape == (2, 30)
+    venv.close()
+
+
+def test_trajectories_equal_single_envs_with_the_same_seeds_across_autoresets(short_task):
+    n, base, steps = 3, 11, 25  # 10-step episodes: two autoresets per sub-env
+    venv = ImitgymVectorEnv(short_task, num_envs=n, threads=2)
+    singles = [imitgym.make_from_file(short_task) for _ in range(n)]
+    obs, infos = venv.reset(seed=base)
+    episode = [0] * n
+    expect = [s.reset(seed=imitgym.sub_seed(base, i, 0))[0] for i, s in enumerate(singles)]
+    for i in range(n):
+        assert all(np.array_equal(obs[k][i], expect[i][k]) for k in obs)
+    assert infos["_demonstrations"].all() and len(infos["demonstrations"][0]) == 5
+    rng = np.random.default_rng(1)
+    pending = [False] * n
+    for _ in range(steps):
+        actions = rng.uniform(-1, 1, size=(n, 30))
+        obs, rewards, term, trunc, infos = venv.step(actions)
+        for i, s in enumerate(singles):
+            if pending[i]:
+                episode[i] += 1
+                o, _ = s.reset(seed=imitgym.sub_seed(base, i, episode[i]))
+                r, te, tr = 0.0, False, False
+                assert infos["_demonstrations"][i]
+                pending[i] = False
+            else:
+                o, r, te, tr, info = s.step(actions[i])
+                if te or tr:
+                    pending[i] = True
+                    assert infos["_score"][i]
+                    assert infos["score"][i] == info["score"]
+            assert all(np.array_equal(obs[k][i], o[k]) for k in obs), (i, episode[i])
+            assert (rewards[i], term[i], trunc[i]) == (r, te, tr)
+    assert min(episode) == 2
+
+
+def _counting(work) -> int:
+    """How far a Python thread counts while ``work()`` runs in this one."""
+    counter = [0]
+    stop = threading.Event()
+
+    def count():
+        while not stop.is_set():
+            counter[0] += 1
+
+    t = threading.Thread(target=count)
+    t.start()
+    try:
+        time.sleep(0.02)
+        before = counter[0]
+        work()
+        return counter[0] - before
+    finally:
+        stop.set()
+        t.join()
+
+
+def test_the_gil_is_released_while_the_vector_env_resets_and_steps():
+    venv = ImitgymVectorEnv("box-goal", num_envs=2, threads=2, cache="off")
+    # One call of about a second in Rust (the demonstrator performs both sub-envs' episodes):
+    # a thread that needed the GIL could not count at all during it.
+    start = time.perf_counter()
+    during_reset = _counting(lambda: venv.reset(seed=3))
+    elapsed = time.perf_counter() - start
+    assert elapsed > 0.2 and during_reset > 10_000, (elapsed, during_reset)
+    actions = np.zeros((2, 30))
+    assert _counting(lambda: [venv.step(actions) for _ in range(200)]) > 0
+
+
+def test_bad_vector_input_raises_clear_errors():
+    venv = ImitgymVectorEnv("box-goal", num_envs=2)
+    venv.reset(seed=3)
+    with pytest.raises(imitgym.ActionError, match=r"\(2, 30\)"):
+        venv.step(np.zeros((3, 30)))
+    with pytest.raises(imitgym.ActionError, match="NaN"):
+        venv.step(np.full((2, 30), np.nan))
+    with pytest.raises(imitgym.OptionError, match="num_envs"):
+        ImitgymVectorEnv("box-goal", num_envs=0)
+    with pytest.raises(imitgym.OptionError, match="seed"):
+        venv.reset(seed=[1, 2])
+    with pytest.raises(imitgym.OptionError, match="max_episode_steps"):
+        ImitgymVectorEnv("box-goal", num_envs=1, max_episode_steps=5)
+    with pytest.raises(imitgym.UnknownTaskError):
+        ImitgymVectorEnv("no-such-task", num_envs=1)
