@@ -21,6 +21,7 @@ from .envs import ImitgymEnv
 from .errors import (
     ActionError,
     BenchmarkError,
+    DataError,
     DemonstratorError,
     FileError,
     ImitgymError,
@@ -62,6 +63,7 @@ __all__ = [
     "TASKS",
     "ActionError",
     "BenchmarkError",
+    "DataError",
     "DemonstratorError",
     "FileError",
     "ImitgymEnv",

@@ -20,7 +20,8 @@ EVENT_DTYPE = np.dtype(
         ("hand", "<i8"),
         ("closer", "?"),
         ("displacement", "<f8", (2,)),
-    ]
+    ],
+    align=True,
 )
 
 
@@ -38,6 +39,26 @@ def observed(view: Dict[str, Any]) -> Dict[str, Any]:
         if "events" in demo:
             demo["events"] = events(demo["events"])
     return view
+
+
+def columns(events_array: np.ndarray) -> Dict[str, np.ndarray]:
+    """A structured events array back as the columns the Rust core reads."""
+    return {name: np.ascontiguousarray(events_array[name]) for name in EVENT_DTYPE.names or ()}
+
+
+def observed_columns(view: Dict[str, Any]) -> Dict[str, Any]:
+    """A copy of the observed view with every ``events`` as columns (for a Rust agent)."""
+    out = dict(view)
+    out["demonstrations"] = [
+        dict(d, events=columns(d["events"])) if "events" in d and isinstance(d["events"], np.ndarray) else d
+        for d in view["demonstrations"]
+    ]
+    return out
+
+
+def reproduction_columns(reproduction: Dict[str, Any]) -> Dict[str, Any]:
+    """A copy of the reproduction with its events as columns (for a Rust agent)."""
+    return dict(reproduction, events=columns(reproduction["events"]))
 
 
 def step_info(info: Dict[str, Any]) -> Dict[str, Any]:

@@ -194,7 +194,7 @@ def measure(reps: int, xml: str, sizes: List[int]) -> Dict[str, Any]:
                                               np.zeros((n, 30)))
         av = gymnasium.vector.AsyncVectorEnv([lambda: TorqueEnv(xml) for _ in range(n)])
         runs[f"async_vector_{n}"] = _Vector(
-            av, n, window, np.zeros((n,) + av.single_action_space.shape, dtype=np.float32))
+            av, n, window, np.zeros((n,) + tuple(av.single_action_space.shape or ()), dtype=np.float32))
     times: Dict[str, List[float]] = {k: [] for k in runs}
     py_physics: List[float] = []
     for _ in range(reps):

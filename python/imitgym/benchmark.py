@@ -32,11 +32,47 @@ ALL_TASKS: Tuple[str, ...] = (
 
 
 class RustAgent:
-    """An agent of the Rust core, by name (``"paper"``, ``"oracle"``, ``"replay"``, ...): the
-    harness makes it for each episode. It is not stepped from Python."""
+    """An agent of the Rust core, by name (``"paper"``, ``"replay"``, ``"modal-copy"``, ...).
 
-    def __init__(self, name: str) -> None:
+    In :func:`benchmark` the Rust harness makes a fresh one for each episode. It can also be
+    stepped from Python like any agent: ``observe(info)`` with the info of
+    ``ImitgymEnv.reset`` (or the same shapes from your own data), ``act(observation)``,
+    ``finish(info["reproduction"])`` at the end and ``report()``. Privileged agents (the
+    oracle) read the ground truth and run only in :func:`benchmark`. Pickles by name.
+    """
+
+    def __init__(self, name: str, trial: int = 0) -> None:
         self.name = name
+        self.trial = trial
+        self._core: Optional[_core.Agent] = None
+
+    def __getstate__(self) -> Dict[str, Any]:
+        return {"name": self.name, "trial": self.trial}
+
+    def __setstate__(self, state: Dict[str, Any]) -> None:
+        RustAgent.__init__(self, state["name"], state.get("trial", 0))
+
+    def _agent(self) -> _core.Agent:
+        if self._core is None:
+            self._core = _core.Agent(self.name, self.trial)
+        return self._core
+
+    def observe(self, observed: Dict[str, Any]) -> None:
+        """Watches the demonstrations of a new episode (a fresh Rust agent each time)."""
+        self._core = None
+        self._agent().observe(_convert.observed_columns(observed))
+
+    def act(self, observation: Dict[str, Any]) -> Any:
+        """The action for this observation."""
+        return self._agent().act(observation)
+
+    def finish(self, reproduction: Dict[str, Any]) -> None:
+        """Sees the reproduction at the end of the episode (the paper's agent computes J)."""
+        self._agent().finish(_convert.reproduction_columns(reproduction))
+
+    def report(self) -> Optional[Dict[str, Any]]:
+        """What the agent discovered (``None`` before an episode)."""
+        return json.loads(self._agent().report_json())
 
     def __repr__(self) -> str:
         return f"RustAgent({self.name!r})"
@@ -150,25 +186,25 @@ class Report(dict):  # type: ignore[type-arg]
         rows = []
         for task, t in self["tasks"].items():
             for agent_name, s in t["agents"].items():
-                for trial, e in enumerate(s["episodes"]):
-                    failure = e.get("failure")
+                for trial, ep in enumerate(s["episodes"]):
+                    failure = ep.get("failure")
                     rows.append(
                         {
                             "task": task,
-                            "level": e["level"],
+                            "level": ep["level"],
                             "agent": agent_name,
                             "privileged": s["privileged"],
                             "trial": self.get("first_trial", 0) + trial,
-                            "seed": e["seed"],
-                            "error_percent": e["error_percent"],
-                            "success": e["success"],
-                            "retrieved": e["retrieved"],
-                            "true_strategy": e["true_strategy"],
-                            "reported_strategy": (e.get("discovery") or {}).get("strategy"),
-                            "steps": e["steps"],
-                            "diverged": e["diverged"],
+                            "seed": ep["seed"],
+                            "error_percent": ep["error_percent"],
+                            "success": ep["success"],
+                            "retrieved": ep["retrieved"],
+                            "true_strategy": ep["true_strategy"],
+                            "reported_strategy": (ep.get("discovery") or {}).get("strategy"),
+                            "steps": ep["steps"],
+                            "diverged": ep["diverged"],
                             "failure": None if failure is None else failure["kind"],
-                            "wall_time_s": e["wall_time_s"],
+                            "wall_time_s": ep["wall_time_s"],
                         }
                     )
         return pd.DataFrame(rows)

@@ -64,7 +64,7 @@ class ImitgymEnv(gymnasium.Env):
             raise OptionError(f"bad option `layout` = {layout!r}: one of {', '.join(LAYOUTS)}")
         if camera not in CAMERAS:
             raise OptionError(f"bad option `camera` = {camera!r}: one of {', '.join(CAMERAS)}")
-        self._args = dict(
+        self._args: Dict[str, Any] = dict(
             task=task,
             action_mode=action_mode,
             layout=layout,

@@ -27,6 +27,11 @@ class ActionError(ImitgymError, ValueError):
     """An action of the wrong shape, dtype or mode, or with a NaN or infinite value."""
 
 
+class DataError(ImitgymError, ValueError):
+    """Data handed to a Rust agent (an observed view, an observation, a reproduction) is
+    malformed: a missing key, an array of the wrong shape or dtype, an event out of range."""
+
+
 class OptionError(ImitgymError, ValueError):
     """An unknown or out-of-range option (action mode, layout, camera, seed, ...)."""
 
@@ -72,6 +77,7 @@ __all__ = [
     "UnknownTaskError",
     "TaskSpecError",
     "ActionError",
+    "DataError",
     "OptionError",
     "ResetNeeded",
     "DemonstratorError",

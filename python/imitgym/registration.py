@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Dict
+from typing import Any, Dict
 
 import gymnasium
 
@@ -33,7 +33,9 @@ def register_all() -> None:
     for env_id, task in TASKS.items():
         if env_id in registered:
             continue
-        extra = {"vector_entry_point": "imitgym.vector:ImitgymVectorEnv"} if has_vector else {}
+        extra: Dict[str, Any] = (
+            {"vector_entry_point": "imitgym.vector:ImitgymVectorEnv"} if has_vector else {}
+        )
         gymnasium.register(
             id=env_id,
             entry_point="imitgym.envs:ImitgymEnv",

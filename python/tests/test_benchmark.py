@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -122,8 +124,36 @@ def test_bad_benchmark_options_raise():
         imitgym.benchmark([imitgym.agent("oracle"), imitgym.agent("oracle")])
 
 
-def test_the_paper_agent_runs_from_python(short_task):
+def test_the_paper_agent_stepped_from_python_is_the_one_the_harness_runs():
     assert imitgym.PaperAgent(aligned=True, intervals=20, symbols=13).name == imitgym.BEST_PAPER_AGENT
     r = imitgym.benchmark(imitgym.PaperAgent(), tasks=["box-goal"], trials=1, progress=False)
     s = r["tasks"]["box-goal"]["agents"]["paper"]
     assert s["agent_failures"] == 0 and s["retrieval_error_percent"] == 0.0
+    # The same agent, seed and env, stepped by hand: the same score and the same report.
+    agent, env = imitgym.PaperAgent(), imitgym.ImitgymEnv("box-goal")
+    obs, info = env.reset(seed=imitgym.episode_seed(0, 0))
+    agent.observe(info)
+    while True:
+        obs, reward, terminated, truncated, step_info = env.step(agent.act(obs))
+        if terminated or truncated:
+            break
+    agent.finish(step_info["reproduction"])
+    episode = s["episodes"][0]
+    assert step_info["score"]["error_percent"] == episode["error_percent"]
+    assert agent.report() == episode["discovery"]
+    # A copy is a fresh agent of the same name.
+    assert pickle.loads(pickle.dumps(agent)).name == "paper"
+
+
+def test_a_rust_agent_refuses_malformed_data():
+    agent = imitgym.PaperAgent()
+    env = imitgym.ImitgymEnv("box-goal")
+    _, info = env.reset(seed=3)
+    broken = dict(info, shoulders=np.zeros((3, 3)))
+    with pytest.raises(imitgym.DataError, match="shoulders"):
+        agent.observe(broken)
+    del info["demonstrations"][0]["box_pos"]
+    with pytest.raises(imitgym.DataError, match="box_pos"):
+        agent.observe(info)
+    with pytest.raises(imitgym.OptionError, match="ground truth"):
+        imitgym.agent("oracle").observe(info)

@@ -24,7 +24,14 @@ def test_minari_records_three_episodes_and_the_dataset_reloads(tmp_path, monkeyp
             _, _, terminated, truncated, _ = env.step(env.action_space.sample())
             if terminated or truncated:
                 break
-    dataset = env.create_dataset(dataset_id="imitgym/short/test-v0", algorithm_name="random")
+    dataset = env.create_dataset(
+        dataset_id="imitgym/short/test-v0",
+        algorithm_name="random",
+        author="imitgym tests",
+        author_email="tests@imitgym.invalid",
+        code_permalink="https://github.com/imitgym/imitgym",
+        description="three random episodes of a ten-step box-goal task",
+    )
     env.close()
     loaded = minari.load_dataset("imitgym/short/test-v0")
     assert loaded.total_episodes == 3 and loaded.total_steps == 30
@@ -34,8 +41,8 @@ def test_minari_records_three_episodes_and_the_dataset_reloads(tmp_path, monkeyp
     assert dataset.total_episodes == 3
 
 
-def test_the_stubs_match_the_extension():
+def test_the_stubs_match_the_extension(tmp_path):
     pytest.importorskip("mypy")
     out = subprocess.run([sys.executable, "-m", "mypy.stubtest", "imitgym._core"],
-                         capture_output=True, text=True)
+                         capture_output=True, text=True, cwd=tmp_path)
     assert out.returncode == 0, out.stdout + out.stderr

@@ -214,3 +214,223 @@ pub fn json_dumps(value: &Bound<'_, PyAny>) -> PyResult<String> {
         .call_method1("dumps", (value,))?
         .extract()
 }
+
+// Python values as Rust values: what a Python caller hands a Rust agent (the dicts above, or
+// the same shapes from the caller's own data), checked array by array.
+
+use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+
+/// The array `key` of `d` as float64 (or bool) of `ndim` dimensions.
+fn array<'py, T: numpy::Element + Clone>(
+    d: &Bound<'py, PyDict>,
+    key: &str,
+    shape: &[Option<usize>],
+) -> PyResult<ndarray::ArrayD<T>> {
+    let bad = |why: String| crate::errors::raise("DataError", format!("`{key}`: {why}"));
+    let value = d
+        .get_item(key)?
+        .ok_or_else(|| crate::errors::raise("DataError", format!("missing `{key}`")))?;
+    // Any array-like of a convertible dtype, made aligned and C-contiguous (a field of a
+    // packed structured array is neither, and rust-numpy reads only aligned memory).
+    let py = d.py();
+    let value = py
+        .import("numpy")?
+        .call_method1("require", (value, numpy::dtype::<T>(py), "CA"))
+        .map_err(|e| {
+            bad(format!(
+                "not convertible to {}: {e}",
+                std::any::type_name::<T>()
+            ))
+        })?;
+    let a = value
+        .cast_into::<PyArrayDyn<T>>()
+        .map_err(|_| bad(format!("not a {} NumPy array", std::any::type_name::<T>())))?;
+    let got = a.shape().to_vec();
+    let fits = got.len() == shape.len()
+        && got
+            .iter()
+            .zip(shape)
+            .all(|(g, s)| s.is_none_or(|s| s == *g));
+    if !fits {
+        return Err(bad(format!(
+            "shape {got:?}, expected {shape:?} (None: any)"
+        )));
+    }
+    Ok(a.readonly().as_array().to_owned())
+}
+
+fn dim<T, D: ndarray::Dimension>(a: ndarray::ArrayD<T>) -> ndarray::Array<T, D> {
+    a.into_dimensionality::<D>().expect("the shape was checked")
+}
+
+/// A [`Recording`] from the arrays [`recording`] writes.
+fn recording_from<'py>(d: &Bound<'py, PyDict>) -> PyResult<Recording> {
+    use ndarray::{Ix1, Ix2, Ix3};
+    let t = |k| array::<f64>(d, k, &[None]).map(dim::<f64, Ix1>);
+    let boxes = |k| array::<f64>(d, k, &[None, Some(N_BOXES), Some(3)]).map(dim::<f64, Ix3>);
+    let joints = |k| array::<f64>(d, k, &[None, Some(N_JOINTS)]).map(dim::<f64, Ix2>);
+    let hands = |k| array::<f64>(d, k, &[None, Some(2), Some(3)]).map(dim::<f64, Ix3>);
+    Ok(Recording {
+        box_time: t("box_time")?,
+        box_pos: boxes("box_pos")?,
+        box_vel: boxes("box_vel")?,
+        box_acc: boxes("box_acc")?,
+        joint_time: t("joint_time")?,
+        joint_pos: joints("joint_pos")?,
+        joint_vel: joints("joint_vel")?,
+        joint_acc: joints("joint_acc")?,
+        hand_pos: hands("hand_pos")?,
+        hand_vel: hands("hand_vel")?,
+        hand_acc: hands("hand_acc")?,
+        contacts: dim(array::<bool>(
+            d,
+            "contacts",
+            &[None, Some(2), Some(N_BOXES)],
+        )?),
+    })
+}
+
+/// Events from the columns [`events`] writes.
+fn events_from<'py>(d: &Bound<'py, PyDict>) -> PyResult<Vec<Event>> {
+    let f = |k| array::<f64>(d, k, &[None]);
+    let i = |k| array::<i64>(d, k, &[None]);
+    let (start, end) = (f("start")?, f("end")?);
+    let (boxes, directions, hands) = (i("box")?, i("direction")?, i("hand")?);
+    let closer = array::<bool>(d, "closer", &[None])?;
+    let disp = array::<f64>(d, "displacement", &[None, Some(2)])?;
+    let n = start.len();
+    if [
+        end.len(),
+        boxes.len(),
+        directions.len(),
+        hands.len(),
+        closer.len(),
+        disp.shape()[0],
+    ]
+    .iter()
+    .any(|&m| m != n)
+    {
+        return Err(crate::errors::raise(
+            "DataError",
+            "the event columns differ in length".into(),
+        ));
+    }
+    (0..n)
+        .map(|k| {
+            let bad = |what: &str| crate::errors::raise("DataError", format!("event {k}: {what}"));
+            let box_index = usize::try_from(boxes[k])
+                .ok()
+                .filter(|b| *b < N_BOXES)
+                .ok_or_else(|| bad("box outside 0..3"))?;
+            let direction = u8::try_from(directions[k])
+                .ok()
+                .and_then(imitgym_env::Direction::from_number)
+                .ok_or_else(|| bad("direction outside 1..8"))?;
+            let hand = match hands[k] {
+                0 => imitgym_sim::Hand::Right,
+                1 => imitgym_sim::Hand::Left,
+                _ => return Err(bad("hand not 0 (right) or 1 (left)")),
+            };
+            Ok(Event {
+                start: start[k],
+                end: end[k],
+                box_index,
+                direction,
+                hand,
+                closer: closer[k],
+                displacement: [disp[[k, 0]], disp[[k, 1]]],
+            })
+        })
+        .collect()
+}
+
+fn dict_item<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+    d.get_item(key)?
+        .ok_or_else(|| crate::errors::raise("DataError", format!("missing `{key}`")))
+}
+
+/// An [`Observed`] from the dict [`observed`] writes (events as columns).
+pub fn observed_from<'py>(d: &Bound<'py, PyDict>) -> PyResult<Observed> {
+    use imitgym_env::{ActionMode, EpisodeKind};
+    let kind = match dict_item(d, "kind")?.extract::<String>()?.as_str() {
+        "manipulation" => EpisodeKind::Manipulation,
+        "gesture" => EpisodeKind::Gesture,
+        other => {
+            return Err(crate::errors::raise(
+                "DataError",
+                format!("unknown kind `{other}`"),
+            ));
+        }
+    };
+    let mut demonstrations = Vec::new();
+    for demo in dict_item(d, "demonstrations")?.try_iter()? {
+        let demo = demo?.cast_into::<PyDict>()?;
+        demonstrations.push(match kind {
+            EpisodeKind::Manipulation => ObservedDemonstration::Manipulation {
+                recording: recording_from(&demo)?,
+                events: events_from(&dict_item(&demo, "events")?.cast_into::<PyDict>()?)?,
+            },
+            EpisodeKind::Gesture => ObservedDemonstration::Gesture {
+                time: dim(array::<f64>(&demo, "time", &[None])?),
+                joints: dim(array::<f64>(
+                    &demo,
+                    "joints",
+                    &[None, Some(GESTURE_JOINTS.len())],
+                )?),
+            },
+        });
+    }
+    let shoulders: ndarray::Array2<f64> = dim(array::<f64>(d, "shoulders", &[Some(2), Some(3)])?);
+    let ranges: ndarray::Array2<f64> =
+        dim(array::<f64>(d, "joint_ranges", &[Some(N_JOINTS), Some(2)])?);
+    let dt: f64 = dict_item(d, "dt")?.extract()?;
+    let horizon: usize = dict_item(d, "horizon")?.extract()?;
+    let mode = ActionMode::parse(&dict_item(d, "action_mode")?.extract::<String>()?)
+        .map_err(crate::errors::env_err)?;
+    let shoulders = [
+        [shoulders[[0, 0]], shoulders[[0, 1]], shoulders[[0, 2]]],
+        [shoulders[[1, 0]], shoulders[[1, 1]], shoulders[[1, 2]]],
+    ];
+    let joint_ranges: Vec<[f64; 2]> = ranges.rows().into_iter().map(|r| [r[0], r[1]]).collect();
+    let observation_space = Observation::space(&joint_ranges, &shoulders, horizon as f64 * dt);
+    Ok(Observed {
+        kind,
+        demonstrations: demonstrations.into(),
+        shoulders,
+        joint_ranges,
+        dt,
+        horizon,
+        action_mode: mode,
+        action_space: mode.space(),
+        observation_space,
+    })
+}
+
+/// An [`Observation`] from the dict [`observation`] writes.
+pub fn observation_from<'py>(d: &Bound<'py, PyDict>) -> PyResult<Observation> {
+    let flat = |k: &str, shape: &[Option<usize>]| -> PyResult<Vec<f64>> {
+        Ok(array::<f64>(d, k, shape)?.iter().copied().collect())
+    };
+    let jp = flat("joint_pos", &[Some(N_JOINTS)])?;
+    let jv = flat("joint_vel", &[Some(N_JOINTS)])?;
+    let hp = flat("hand_pos", &[Some(2), Some(3)])?;
+    let bp = flat("box_pose", &[Some(N_BOXES), Some(7)])?;
+    let bv = flat("box_vel", &[Some(N_BOXES), Some(6)])?;
+    let t = flat("time", &[Some(1)])?;
+    Ok(Observation {
+        time: t[0],
+        joint_pos: std::array::from_fn(|i| jp[i]),
+        joint_vel: std::array::from_fn(|i| jv[i]),
+        hand_pos: std::array::from_fn(|h| std::array::from_fn(|k| hp[3 * h + k])),
+        box_pose: std::array::from_fn(|b| std::array::from_fn(|k| bp[7 * b + k])),
+        box_vel: std::array::from_fn(|b| std::array::from_fn(|k| bv[6 * b + k])),
+    })
+}
+
+/// A [`Reproduction`] from the dict [`reproduction`] writes (events as columns).
+pub fn reproduction_from<'py>(d: &Bound<'py, PyDict>) -> PyResult<Reproduction> {
+    Ok(Reproduction {
+        recording: recording_from(d)?,
+        events: events_from(&dict_item(d, "events")?.cast_into::<PyDict>()?)?,
+    })
+}

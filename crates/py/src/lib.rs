@@ -1,6 +1,7 @@
 //! `imitgym._core`, the extension module of the `imitgym` Python package: conversion and error
 //! mapping over the Rust crates, no logic (see the crate README).
 
+mod agent;
 mod benchmark;
 mod convert;
 mod env;
@@ -74,6 +75,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add_class::<env::PyEnv>()?;
     m.add_class::<vec_env::PyVecEnv>()?;
+    m.add_class::<agent::PyRustAgent>()?;
     m.add_function(wrap_pyfunction!(task_ids, m)?)?;
     m.add_function(wrap_pyfunction!(control_dt, m)?)?;
     m.add_function(wrap_pyfunction!(scene_files, m)?)?;
