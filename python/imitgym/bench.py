@@ -85,17 +85,22 @@ def make_mujoco_env_class() -> Any:
     return TorqueEnv
 
 
+#: The single env's episode: the vector env's sub-env 0 after ``reset(seed=0)``, so that both
+#: step the same states.
+SEED = _core.sub_seed(0, 0, 0)
+
+
 class _Imitgym:
-    """imitgym's single env: one window of steps from a reset of the cached seed 0."""
+    """imitgym's single env: one window of steps from a reset of the (cached) seed SEED."""
 
     def __init__(self) -> None:
         self.env = ImitgymEnv("box-goal")
-        _, self.info = self.env.reset(seed=0)
+        _, self.info = self.env.reset(seed=SEED)
         self.window = self.env.horizon - 1
         self.hold = np.zeros(30)
 
     def window_s(self) -> float:
-        self.env.reset(seed=0)  # from the demonstration cache; not timed
+        self.env.reset(seed=SEED)  # from the demonstration cache; not timed
         t0 = time.perf_counter()
         for _ in range(self.window):
             self.env.step(self.hold)
@@ -113,7 +118,7 @@ class _ImitgymPhysics:
 
         self.mujoco = mujoco
         env, names = ours.env, ours.info["joint_names"]
-        env.reset(seed=0)
+        env.reset(seed=SEED)
         self.states = [
             {k: v.copy() for k, v in env.step(ours.hold)[0].items()} for _ in range(ours.window)
         ]

@@ -81,6 +81,8 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
         self.metadata = dict(type(self).metadata, render_fps=int(round(1.0 / one.dt)))
         self._layout = layout
         self._action_size = int(np.prod(self.single_action_space.shape))
+        self._batch_shape = (self.num_envs,) + tuple(self.single_action_space.shape or ())
+        self._flat_shape = (self.num_envs, self._action_size)
         self._np_random_seed: Optional[int] = None
 
     def __getstate__(self) -> Dict[str, Any]:
@@ -123,12 +125,11 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
     ) -> Tuple[Dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, Dict[str, Any]]:
         """Steps every sub-env; ``actions`` has shape ``(num_envs, *single_action_space.shape)``."""
         a = np.asarray(actions)
-        want = (self.num_envs,) + tuple(self.single_action_space.shape or ())
+        if a.shape != self._batch_shape:
+            raise ActionError(f"actions of shape {a.shape}: expected {self._batch_shape}")
         if a.dtype.kind not in "fiu":
             raise ActionError(f"actions of dtype {a.dtype}: a real (float or integer) array")
-        if a.shape != want:
-            raise ActionError(f"actions of shape {a.shape}: expected {want}")
-        flat = np.ascontiguousarray(a, dtype=np.float64).reshape(self.num_envs, self._action_size)
+        flat = np.ascontiguousarray(a, dtype=np.float64).reshape(self._flat_shape)
         obs, rewards, terminated, truncated, diverged, events = self._core.step(flat)
         infos: Dict[str, Any] = {"diverged": diverged, "_diverged": np.ones(self.num_envs, dtype=bool)}
         if events:

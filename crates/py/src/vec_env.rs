@@ -2,7 +2,7 @@
 //! GIL released while its threads step.
 
 use imitgym_env::{Action, ActionMode, AutoReset, EnvConfig, VecEnv};
-use numpy::{IntoPyArray, PyReadonlyArray2};
+use numpy::{PyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -92,25 +92,28 @@ impl PyVecEnv {
         Bound<'py, PyList>,
     )> {
         guard("VecEnv.step", || {
-            let view = actions.as_array();
-            if view.nrows() != self.venv.len() || view.ncols() != self.mode.len() {
+            let shape = actions.shape();
+            let (n, len) = (self.venv.len(), self.mode.len());
+            if shape != [n, len] {
                 return Err(raise(
                     "ActionError",
                     format!(
-                        "actions of shape ({}, {}) for {} envs in {} mode: expected ({}, {})",
-                        view.nrows(),
-                        view.ncols(),
-                        self.venv.len(),
+                        "actions of shape ({}, {}) for {n} envs in {} mode: expected ({n}, {len})",
+                        shape[0],
+                        shape[1],
                         self.mode.name(),
-                        self.venv.len(),
-                        self.mode.len()
                     ),
                 ));
             }
-            let batch: Vec<Action> = view
-                .rows()
-                .into_iter()
-                .map(|row| Action::from_flat(self.mode, &row.to_vec()))
+            let flat = actions.as_slice().map_err(|e| {
+                raise(
+                    "ActionError",
+                    format!("the actions array: {e} (pass a C-contiguous array)"),
+                )
+            })?;
+            let batch: Vec<Action> = flat
+                .chunks(len)
+                .map(|row| Action::from_flat(self.mode, row))
                 .collect::<Result<_, _>>()
                 .map_err(env_err)?;
             let venv = &mut self.venv;
@@ -132,10 +135,10 @@ impl PyVecEnv {
             }
             Ok((
                 convert::observations(py, &obs)?,
-                ndarray::Array1::from(rewards).into_pyarray(py),
-                ndarray::Array1::from(terminated).into_pyarray(py),
-                ndarray::Array1::from(truncated).into_pyarray(py),
-                ndarray::Array1::from(diverged).into_pyarray(py),
+                PyArray1::from_vec(py, rewards),
+                PyArray1::from_vec(py, terminated),
+                PyArray1::from_vec(py, truncated),
+                PyArray1::from_vec(py, diverged),
                 events,
             ))
         })
