@@ -27,7 +27,8 @@ EVENT_DTYPE = np.dtype(
 
 def events(columns: Dict[str, np.ndarray]) -> np.ndarray:
     """The events' columns as one structured array of :data:`EVENT_DTYPE`."""
-    out = np.empty(len(columns["start"]), dtype=EVENT_DTYPE)
+    # zeros, not empty: the aligned dtype has padding, which must not hold stale bytes.
+    out = np.zeros(len(columns["start"]), dtype=EVENT_DTYPE)
     for name in EVENT_DTYPE.names or ():
         out[name] = columns[name]
     return out

@@ -3,7 +3,7 @@ scene.
 
 1. ``env.step`` of ``imitgym/BoxGoal-v0`` from Python (a constant joint_position action, the
    middle of every joint range: the computed-torque controller, the Dict observation and the
-   info included).
+   info included), on the episodes of the N = 2 vector env's two sub-envs in turn.
 2. A pure-Python ``gymnasium.envs.mujoco.MujocoEnv`` over the same scene (the built-in MJCF,
    written out), the same frame skip, applying torques only, with the time inside
    ``mujoco.mj_step`` measured. imitgym's physics time is measured on the same states: each
@@ -85,22 +85,26 @@ def make_mujoco_env_class() -> Any:
     return TorqueEnv
 
 
-#: The single env's episode: the vector env's sub-env 0 after ``reset(seed=0)``, so that both
-#: step the same states.
-SEED = _core.sub_seed(0, 0, 0)
+#: The single env's episodes: those of the vector env's sub-envs 0 and 1 after
+#: ``reset(seed=0)``, in turn, so that the single env steps the states the N = 2 vector env
+#: steps (episodes differ in cost by their layouts).
+SEEDS = (_core.sub_seed(0, 0, 0), _core.sub_seed(0, 1, 0))
+SEED = SEEDS[0]
 
 
 class _Imitgym:
-    """imitgym's single env: one window of steps from a reset of the (cached) seed SEED."""
+    """imitgym's single env: one window of steps from a reset of (cached) SEEDS in turn."""
 
     def __init__(self) -> None:
         self.env = ImitgymEnv("box-goal")
         _, self.info = self.env.reset(seed=SEED)
         self.window = self.env.horizon - 1
         self.hold = np.zeros(30)
+        self.windows = 0
 
     def window_s(self) -> float:
-        self.env.reset(seed=SEED)  # from the demonstration cache; not timed
+        self.env.reset(seed=SEEDS[self.windows % len(SEEDS)])  # from the cache; not timed
+        self.windows += 1
         t0 = time.perf_counter()
         for _ in range(self.window):
             self.env.step(self.hold)
@@ -109,19 +113,22 @@ class _Imitgym:
 
 
 class _ImitgymPhysics:
-    """``mj_step`` alone on the states of imitgym's window: each recorded state loaded into
+    """``mj_step`` alone on the states of imitgym's windows: each recorded state loaded into
     the scene's model (the `mujoco` package, the same libmujoco) and stepped ``FRAME_SKIP``
-    times; only the stepping is timed."""
+    times; only the stepping is timed (a window of each episode of SEEDS in turn)."""
 
     def __init__(self, ours: _Imitgym, xml: str) -> None:
         import mujoco
 
         self.mujoco = mujoco
         env, names = ours.env, ours.info["joint_names"]
-        env.reset(seed=SEED)
-        self.states = [
-            {k: v.copy() for k, v in env.step(ours.hold)[0].items()} for _ in range(ours.window)
-        ]
+        self.episodes = []
+        for seed in SEEDS:
+            env.reset(seed=seed)
+            self.episodes.append(
+                [{k: v.copy() for k, v in env.step(ours.hold)[0].items()} for _ in range(ours.window)]
+            )
+        self.windows = 0
         self.model = mujoco.MjModel.from_xml_path(xml)
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -131,7 +138,9 @@ class _ImitgymPhysics:
 
     def window_s(self) -> float:
         data, physics = self.data, 0.0
-        for s in self.states:
+        states = self.episodes[self.windows % len(self.episodes)]
+        self.windows += 1
+        for s in states:
             data.qpos[self.qadr] = s["joint_pos"]
             data.qvel[self.vadr] = s["joint_vel"]
             for k, (a, v) in enumerate(self.boxes):

@@ -319,16 +319,21 @@ fn layout_options_and_npz_export() {
     );
 }
 
-#[test]
-fn vec_env_auto_resets_with_the_next_sub_seed() {
-    let dir = tempfile::tempdir().unwrap();
+/// A task of five-step s31 episodes, written into `dir`: episodes that end within a test.
+fn five_step_task(dir: &tempfile::TempDir) -> EnvConfig {
     let path = dir.path().join("short.toml");
     std::fs::write(
         &path,
         "id = \"short\"\nstrategy = \"s31\"\nlevel = 3\ndescription = \"five steps\"\nhorizon_s = 0.05\n",
     )
     .unwrap();
-    let cfg = EnvConfig::new(path.to_str().unwrap());
+    EnvConfig::new(path.to_str().unwrap())
+}
+
+#[test]
+fn vec_env_auto_resets_with_the_next_sub_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = five_step_task(&dir);
     let mut venv = VecEnv::with_threads(&cfg, 3, 2).unwrap();
     venv.reset(9, ResetOptions::default()).unwrap();
     let hold = Action::JointPosition(vec![0.0; 30]);
@@ -362,13 +367,7 @@ fn vec_env_auto_resets_with_the_next_sub_seed() {
 #[test]
 fn vec_env_next_step_autoreset_resets_in_the_step_after_and_ignores_that_action() {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("short.toml");
-    std::fs::write(
-        &path,
-        "id = \"short\"\nstrategy = \"s31\"\nlevel = 3\ndescription = \"five steps\"\nhorizon_s = 0.05\n",
-    )
-    .unwrap();
-    let cfg = EnvConfig::new(path.to_str().unwrap());
+    let cfg = five_step_task(&dir);
     let mut venv = VecEnv::with_autoreset(&cfg, 2, 2, AutoReset::NextStep).unwrap();
     venv.reset(9, ResetOptions::default()).unwrap();
     let hold = Action::JointPosition(vec![0.0; 30]);
