@@ -18,6 +18,32 @@ CAMERAS = ("overview", "top", "r_eye", "l_eye")
 MAX_SEED = 2**64 - 1
 
 
+def check_layout(layout: Optional[str]) -> Optional[str]:
+    """``layout`` if it is ``None`` or one of :data:`LAYOUTS`, else an ``OptionError``."""
+    if layout is not None and layout not in LAYOUTS:
+        raise OptionError(f"bad option `layout` = {layout!r}: one of {', '.join(LAYOUTS)}")
+    return layout
+
+
+def check_seed(seed: Any, hint: str = "") -> None:
+    """An ``OptionError`` unless ``seed`` is ``None`` or an integer in 0..2**64."""
+    if seed is not None and (
+        isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED
+    ):
+        raise OptionError(f"bad option `seed` = {seed!r}: an integer in 0..2**64{hint}")
+
+
+def reset_layout(options: Optional[Dict[str, Any]], default: Optional[str]) -> Optional[str]:
+    """The reproduction layout a reset's ``options`` ask for (``default`` without one); any
+    other option is an ``OptionError``."""
+    if not options:
+        return default
+    unknown = set(options) - {"layout"}
+    if unknown:
+        raise OptionError(f"bad reset options {sorted(unknown)}: the only option is `layout`")
+    return check_layout(options.get("layout", default))
+
+
 def _positive_int(name: str, value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0:
         raise OptionError(f"bad option `{name}` = {value!r}: a positive integer")
@@ -60,8 +86,7 @@ class ImitgymEnv(gymnasium.Env):
             raise OptionError(
                 f"bad option `render_mode` = {render_mode!r}: None or 'rgb_array'"
             )
-        if layout is not None and layout not in LAYOUTS:
-            raise OptionError(f"bad option `layout` = {layout!r}: one of {', '.join(LAYOUTS)}")
+        check_layout(layout)
         if camera not in CAMERAS:
             raise OptionError(f"bad option `camera` = {camera!r}: one of {', '.join(CAMERAS)}")
         self._args: Dict[str, Any] = dict(
@@ -113,23 +138,9 @@ class ImitgymEnv(gymnasium.Env):
         demonstrations and, for the same actions, bit-identical observations); without one,
         the next seed of the env's generator (seeded by the last ``seed``). ``options`` may
         hold ``layout``."""
-        if seed is not None and (
-            isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED
-        ):
-            raise OptionError(f"bad option `seed` = {seed!r}: an integer in 0..2**64")
+        check_seed(seed)
         super().reset(seed=seed)
-        layout = self._args["layout"]
-        if options:
-            unknown = set(options) - {"layout"}
-            if unknown:
-                raise OptionError(
-                    f"bad reset options {sorted(unknown)}: the only option is `layout`"
-                )
-            layout = options.get("layout", layout)
-            if layout is not None and layout not in LAYOUTS:
-                raise OptionError(
-                    f"bad option `layout` = {layout!r}: one of {', '.join(LAYOUTS)}"
-                )
+        layout = reset_layout(options, self._args["layout"])
         episode = int(seed) if seed is not None else int(self.np_random.integers(0, 2**63))
         obs, observed = self._env().reset(episode, layout)
         info = _convert.observed(observed)

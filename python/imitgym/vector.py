@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium.vector.utils import batch_space
 
 from . import _convert, _core
-from .envs import LAYOUTS, MAX_SEED
+from .envs import check_layout, check_seed, reset_layout
 from .errors import ActionError, OptionError
 
 try:  # gymnasium >= 1.0
@@ -59,8 +59,7 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
             )
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise OptionError(f"bad option `num_envs` = {num_envs!r}: at least 1")
-        if layout is not None and layout not in LAYOUTS:
-            raise OptionError(f"bad option `layout` = {layout!r}: one of {', '.join(LAYOUTS)}")
+        check_layout(layout)
         self._args = dict(
             task=task, num_envs=int(num_envs), action_mode=action_mode, layout=layout,
             threads=threads, cache=cache, max_episode_steps=max_episode_steps,
@@ -96,22 +95,9 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
     ) -> Tuple[Dict[str, np.ndarray], Dict[str, Any]]:
         """Resets every sub-env: sub-env ``i`` gets ``sub_seed(seed, i, 0)``; without a seed, a
         base seed from the vector env's generator. ``options`` may hold ``layout``."""
-        if seed is not None and (
-            isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED
-        ):
-            raise OptionError(
-                f"bad option `seed` = {seed!r}: one integer in 0..2**64 (sub-env i's seed is "
-                "imitgym.sub_seed(seed, i, 0))"
-            )
+        check_seed(seed, " (one integer: sub-env i's seed is imitgym.sub_seed(seed, i, 0))")
         super().reset(seed=seed)
-        layout = self._layout
-        if options:
-            unknown = set(options) - {"layout"}
-            if unknown:
-                raise OptionError(f"bad reset options {sorted(unknown)}: the only option is `layout`")
-            layout = options.get("layout", layout)
-            if layout is not None and layout not in LAYOUTS:
-                raise OptionError(f"bad option `layout` = {layout!r}: one of {', '.join(LAYOUTS)}")
+        layout = reset_layout(options, self._layout)
         base = int(seed) if seed is not None else int(self.np_random.integers(0, 2**63))
         obs, observed = self._core.reset(base, layout)
         infos = {
