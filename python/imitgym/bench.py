@@ -12,6 +12,15 @@ scene.
 3. The vector env at N = 1, 2, 4 against ``gymnasium.vector.AsyncVectorEnv`` over the
    pure-Python env.
 
+4. Two Python threads, each stepping its own single env on one of those episodes: what this
+   machine's cores give two envs, the ceiling of any vector env at N = 2.
+
+Every configuration runs one window per round, in turn, ``--reps`` rounds. Figures are medians
+of the windows (``best_*`` the fastest). The vector env's ratio to the single env is also taken
+round by round (``*_paired``: each vector window against the single env's window of the same
+round, then the median), which cancels the drift of a shared machine between rounds; the N = 2
+goal is read on it.
+
 Goals (issue "Python"): imitgym's overhead per step no larger than the pure-Python env's; the
 vector env at least 1.8x the single env at N = 2 and at least 1.5x AsyncVectorEnv at the same N.
 """
@@ -172,6 +181,38 @@ class _PurePython:
         return elapsed
 
 
+class _TwoThreads:
+    """The machine's own ceiling for two sub-envs: two Python threads, each stepping its own
+    single env (the GIL released while Rust steps) through one window of the same episodes
+    the N = 2 vector env steps; the total wall time."""
+
+    def __init__(self, window: int) -> None:
+        self.envs = [ImitgymEnv("box-goal") for _ in SEEDS]
+        self.window = window
+        self.hold = np.zeros(30)
+
+    def window_s(self) -> float:
+        import threading
+
+        for env, seed in zip(self.envs, SEEDS):
+            env.reset(seed=seed)
+        start = threading.Barrier(len(self.envs) + 1)
+
+        def run(env: ImitgymEnv) -> None:
+            start.wait()
+            for _ in range(self.window):
+                env.step(self.hold)
+
+        threads = [threading.Thread(target=run, args=(e,)) for e in self.envs]
+        for t in threads:
+            t.start()
+        start.wait()
+        t0 = time.perf_counter()
+        for t in threads:
+            t.join()
+        return time.perf_counter() - t0
+
+
 class _Vector:
     """A vector env (imitgym's or AsyncVectorEnv over the pure-Python env): total steps of
     one window."""
@@ -203,6 +244,7 @@ def measure(reps: int, xml: str, sizes: List[int]) -> Dict[str, Any]:
         "imitgym_physics": _ImitgymPhysics(ours, xml),
         "pure_python_mujoco_env": theirs,
     }
+    runs["two_threads"] = _TwoThreads(window)
     for n in sizes:
         runs[f"imitgym_vector_{n}"] = _Vector(ImitgymVectorEnv("box-goal", num_envs=n), n, window,
                                               np.zeros((n, 30)))
@@ -245,11 +287,20 @@ def measure(reps: int, xml: str, sizes: List[int]) -> Dict[str, Any]:
             "best_async_vector_env_steps_per_s": n * window / best[a],
             "ratio_to_async": med[a] / med[o],
             "ratio_to_single": n * med["imitgym"] / med[o],
+            # The same ratio window by window (each vector window against the single env's
+            # window of the same round, a second earlier), then the median: the machine's
+            # drift between rounds cancels.
+            "ratio_to_single_paired": float(np.median(
+                [n * t / v for t, v in zip(times["imitgym"], times[o])])),
         }
     for run in runs.values():
         if isinstance(run, _Vector):
             run.venv.close()
-    return {"window_steps": window, "reps": reps, "single": single, "vector": vector}
+    # What the machine gives two threads stepping two envs, paired as above: the vector env
+    # cannot do better than its own cores.
+    ceiling = float(np.median([2 * t / v for t, v in zip(times["imitgym"], times["two_threads"])]))
+    return {"window_steps": window, "reps": reps, "single": single, "vector": vector,
+            "two_threads_over_single_paired": ceiling}
 
 
 def main(argv: List[str] | None = None) -> int:
@@ -268,8 +319,9 @@ def main(argv: List[str] | None = None) -> int:
         <= single["pure_python_mujoco_env"]["overhead_us"],
     }
     if "2" in vector:
-        goals["vector_n2_over_single"] = vector["2"]["ratio_to_single"]
+        goals["vector_n2_over_single"] = vector["2"]["ratio_to_single_paired"]
         goals["vector_n2_over_single_at_least_1.8"] = goals["vector_n2_over_single"] >= 1.8
+        goals["two_threads_over_single"] = m["two_threads_over_single_paired"]
         goals["vector_n2_over_async_at_least_1.5"] = vector["2"]["ratio_to_async"] >= 1.5
     result = {
         "machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0],
@@ -278,6 +330,7 @@ def main(argv: List[str] | None = None) -> int:
         "reps": m["reps"],
         "single": single,
         "vector": vector,
+        "two_threads_over_single_paired": m["two_threads_over_single_paired"],
         "goals": goals,
     }
     if args.json:

@@ -152,15 +152,16 @@ class ImitgymEnv(gymnasium.Env):
         """One control step (10 ms). The action must have the action space's shape and a real
         dtype; values outside the space are clipped, NaN and infinities are an error."""
         a = np.asarray(action)
-        if a.dtype.kind not in "fiu":
-            raise ActionError(f"an action of dtype {a.dtype}: a real (float or integer) array")
+        if a.dtype != np.float64 or not a.flags.c_contiguous:
+            if a.dtype.kind not in "fiu":
+                raise ActionError(f"an action of dtype {a.dtype}: a real (float or integer) array")
+            a = np.ascontiguousarray(a, dtype=np.float64)
         if a.shape != self._action_shape:
             raise ActionError(
                 f"an action of shape {a.shape}: the {self._args['action_mode']} action space "
                 f"has shape {self._action_shape}"
             )
-        flat = np.ascontiguousarray(a, dtype=np.float64).reshape(self._action_size)
-        obs, reward, terminated, truncated, info = self._env().step(flat)
+        obs, reward, terminated, truncated, info = self._env().step(a.reshape(self._action_size))
         if "reproduction" in info:
             _convert.step_info(info)
         return obs, reward, terminated, truncated, info

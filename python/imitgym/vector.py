@@ -10,7 +10,7 @@ from gymnasium.vector.utils import batch_space
 
 from . import _convert, _core
 from .envs import check_layout, check_seed, reset_layout
-from .errors import ActionError, OptionError
+from .errors import ActionError, OptionError, ResetNeeded
 
 try:  # gymnasium >= 1.0
     from gymnasium.vector import AutoresetMode
@@ -82,6 +82,7 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
         self._action_size = int(np.prod(self.single_action_space.shape))
         self._batch_shape = (self.num_envs,) + tuple(self.single_action_space.shape or ())
         self._flat_shape = (self.num_envs, self._action_size)
+        self._all_true = np.ones(self.num_envs, dtype=bool)
         self._np_random_seed: Optional[int] = None
 
     def __getstate__(self) -> Dict[str, Any]:
@@ -99,7 +100,7 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
         super().reset(seed=seed)
         layout = reset_layout(options, self._layout)
         base = int(seed) if seed is not None else int(self.np_random.integers(0, 2**63))
-        obs, observed = self._core.reset(base, layout)
+        obs, observed = self._vec().reset(base, layout)
         infos = {
             "demonstrations": _object_array([_convert.observed(o)["demonstrations"] for o in observed]),
             "_demonstrations": np.ones(self.num_envs, dtype=bool),
@@ -113,11 +114,17 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
         a = np.asarray(actions)
         if a.shape != self._batch_shape:
             raise ActionError(f"actions of shape {a.shape}: expected {self._batch_shape}")
-        if a.dtype.kind not in "fiu":
-            raise ActionError(f"actions of dtype {a.dtype}: a real (float or integer) array")
-        flat = np.ascontiguousarray(a, dtype=np.float64).reshape(self._flat_shape)
-        obs, rewards, terminated, truncated, diverged, events = self._core.step(flat)
-        infos: Dict[str, Any] = {"diverged": diverged, "_diverged": np.ones(self.num_envs, dtype=bool)}
+        if a.dtype != np.float64 or not a.flags.c_contiguous:
+            if a.dtype.kind not in "fiu":
+                raise ActionError(f"actions of dtype {a.dtype}: a real (float or integer) array")
+            a = np.ascontiguousarray(a, dtype=np.float64)
+        obs, rewards, terminated, truncated, diverged, events = self._vec().step(
+            a.reshape(self._flat_shape)
+        )
+        # Every sub-env reports `diverged`. A copy of a prepared mask, because `np.ones` (Python
+        # code) cost about 2 µs of the step's ~10 µs of Python; a copy, because wrappers write
+        # into the masks.
+        infos: Dict[str, Any] = {"diverged": diverged, "_diverged": self._all_true.copy()}
         if events:
             n = self.num_envs
             columns: Dict[str, List[Any]] = {}
@@ -135,6 +142,11 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
                 infos[key] = _object_array(values)
                 infos["_" + key] = np.array([v is not None for v in values], dtype=bool)
         return obs, rewards, terminated, truncated, infos
+
+    def _vec(self) -> _core.VecEnv:
+        if self._core is None:
+            raise ResetNeeded("the vector env is closed")
+        return self._core
 
     def close_extras(self, **kwargs: Any) -> None:
         """Stops the Rust threads."""

@@ -350,13 +350,18 @@ impl VecEnv {
     /// Steps every sub-env with its action, in parallel. A sub-env whose episode ends is reset
     /// at once with its next seed.
     pub fn step(&mut self, actions: &[Action]) -> Result<Vec<VecStep>, EnvError> {
+        self.step_owned(actions.to_vec())
+    }
+
+    /// [`VecEnv::step`] with the batch handed over, so that it is not copied for the workers.
+    pub fn step_owned(&mut self, actions: Vec<Action>) -> Result<Vec<VecStep>, EnvError> {
         if actions.len() != self.n {
             return Err(EnvError::BatchSize {
                 expected: self.n,
                 got: actions.len(),
             });
         }
-        let actions = Arc::new(actions.to_vec());
+        let actions = Arc::new(actions);
         let mut all: Vec<(usize, VecStep)> = Vec::with_capacity(self.n);
         for d in self.run(|| Job::Step(Arc::clone(&actions)))? {
             if let Done::Step(v) = d {

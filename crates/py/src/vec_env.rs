@@ -117,7 +117,7 @@ impl PyVecEnv {
                 .collect::<Result<_, _>>()
                 .map_err(env_err)?;
             let venv = &mut self.venv;
-            let out = py.detach(|| venv.step(&batch)).map_err(env_err)?;
+            let out = py.detach(|| venv.step_owned(batch)).map_err(env_err)?;
             let obs: Vec<_> = out.iter().map(|s| &s.step.observation).collect();
             let rewards: Vec<f64> = out.iter().map(|s| s.step.reward).collect();
             let terminated: Vec<bool> = out.iter().map(|s| s.step.terminated).collect();
