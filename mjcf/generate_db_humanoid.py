@@ -1,12 +1,13 @@
 #!/usr/bin/env python3
-"""Writes mjcf/db_humanoid.xml, the DB humanoid, from the numbers in mjcf/README.md.
+"""Writes mjcf/db_humanoid.xml, the DB humanoid, from the numbers in mjcf/README.md, and the same
+robot as a URDF, mjcf/db_humanoid.urdf (for the URDF importer's round trip).
 
 The robot is written by a script so that the two arms and the two legs are exact mirror images
 and every number lives in one place. Edit this file, then run
 
     python3 mjcf/generate_db_humanoid.py
 
-and commit both files; `crates/sim/tests/model.rs` checks the result (joint names, ranges,
+and commit the files; `crates/sim/tests/model.rs` checks the result (joint names, ranges,
 masses, actuators). Only the Python standard library is used.
 """
 
@@ -245,11 +246,197 @@ def joints_in_order() -> list[tuple[str, str]]:
     return names
 
 
-if __name__ == "__main__":
-    main()
-    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "db_humanoid.xml")
+# ---- The same robot as a URDF (mjcf/db_humanoid.urdf) -------------------------------------
+# Written from the MJCF above, so both files hold one set of numbers. URDF has one joint per
+# link: a body with several joints becomes a chain of empty links (imitgym's importer folds
+# them back into one body). A joint `ref` is folded into its origin (URDF has no ref): MuJoCo
+# rotates a body by q - ref from its written pose, so the URDF origin carries R(axis, -ref)
+# and the same q gives the same pose. Masses: an explicit <inertial>, or the geoms' masses
+# with MuJoCo's own formulas for each shape's inertia. Visuals are every geom (the head's
+# ellipsoid as a sphere), collisions the `contact` geoms; capsules are urdf-rs' <capsule>.
+# `velocity` is required by URDF and unused by imitgym: a nominal 6.28 rad/s.
+URDF_VELOCITY = 6.28
+
+
+def floats(text: str) -> list[float]:
+    return [float(x) for x in text.split()]
+
+
+def axis_angle_rpy(axis: list[float], angle: float) -> tuple[float, float, float]:
+    """Roll, pitch, yaw of the rotation by `angle` about the unit `axis` (Rodrigues)."""
+    x, y, z = axis
+    c, s, t = math.cos(angle), math.sin(angle), 1 - math.cos(angle)
+    r = [[t * x * x + c, t * x * y - s * z, t * x * z + s * y],
+         [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
+         [t * x * z - s * y, t * y * z + s * x, t * z * z + c]]
+    yaw = math.atan2(r[1][0], r[0][0])
+    pitch = math.atan2(-r[2][0], math.hypot(r[2][1], r[2][2]))
+    roll = math.atan2(r[2][1], r[2][2])
+    return roll, pitch, yaw
+
+
+def geom_inertia(g, mass: float) -> tuple[list[float], list[float]]:
+    """(centre, principal moments along the body axes) of one geom, as MuJoCo computes them."""
+    kind = g.get("type", "sphere")
+    size = floats(g.get("size", "0"))
+    if kind == "capsule":
+        a, b = floats(g.get("fromto"))[:3], floats(g.get("fromto"))[3:]
+        assert a[0] == b[0] and a[1] == b[1], "DB's capsules lie along z"
+        centre = [a[0], a[1], (a[2] + b[2]) / 2]
+        r, h = size[0], abs(b[2] - a[2])
+        ms = mass * 4 * r / (4 * r + 3 * h)
+        mc = mass - ms
+        ixx = mc * (3 * r * r + h * h) / 12 + 2 * ms * r * r / 5 + ms * h * (3 * r + 2 * h) / 8
+        izz = mc * r * r / 2 + 2 * ms * r * r / 5
+        return centre, [ixx, ixx, izz]
+    centre = floats(g.get("pos", "0 0 0"))
+    if kind == "sphere":
+        i = 2 * mass * size[0] ** 2 / 5
+        return centre, [i, i, i]
+    if kind == "box":
+        a, b, c = size
+        return centre, [mass * (b * b + c * c) / 3, mass * (a * a + c * c) / 3, mass * (a * a + b * b) / 3]
+    if kind == "ellipsoid":
+        a, b, c = size
+        return centre, [mass * (b * b + c * c) / 5, mass * (a * a + c * c) / 5, mass * (a * a + b * b) / 5]
+    raise ValueError(f"geom type {kind}")
+
+
+def body_inertial(body) -> tuple[float, list[float], list[float]] | None:
+    """(mass, centre, inertia ixx iyy izz ixy ixz iyz) of a body, as MuJoCo's compiler sees it."""
+    explicit = body.find("inertial")
+    if explicit is not None:
+        d = floats(explicit.get("diaginertia"))
+        return float(explicit.get("mass")), floats(explicit.get("pos")), d + [0.0, 0.0, 0.0]
+    parts = [(float(g.get("mass")), *geom_inertia(g, float(g.get("mass"))))
+             for g in body.findall("geom")]
+    if not parts:
+        return None
+    m = sum(p[0] for p in parts)
+    com = [sum(p[0] * p[1][k] for p in parts) / m for k in range(3)]
+    tensor = [[0.0] * 3 for _ in range(3)]
+    for pm, c, moments in parts:
+        d = [c[k] - com[k] for k in range(3)]
+        dd = sum(x * x for x in d)
+        for i in range(3):
+            for j in range(3):
+                tensor[i][j] += (moments[i] if i == j else 0.0) + pm * ((dd if i == j else 0.0) - d[i] * d[j])
+    return m, com, [tensor[0][0], tensor[1][1], tensor[2][2], tensor[0][1], tensor[0][2], tensor[1][2]]
+
+
+def urdf_geometry(g) -> str:
+    kind = g.get("type", "sphere")
+    size = floats(g.get("size", "0"))
+    if kind == "box":
+        return f'<box size="{v(*[2 * x for x in size])}"/>'
+    if kind == "sphere":
+        return f'<sphere radius="{v(size[0])}"/>'
+    if kind == "ellipsoid":
+        return f'<sphere radius="{v(max(size))}"/>'
+    if kind == "capsule":
+        a, b = floats(g.get("fromto"))[:3], floats(g.get("fromto"))[3:]
+        return f'<capsule radius="{v(size[0])}" length="{v(abs(b[2] - a[2]))}"/>'
+    raise ValueError(f"geom type {kind}")
+
+
+def geom_origin(g) -> list[float]:
+    if g.get("type") == "capsule":
+        a, b = floats(g.get("fromto"))[:3], floats(g.get("fromto"))[3:]
+        return [a[0], a[1], (a[2] + b[2]) / 2]
+    return floats(g.get("pos", "0 0 0"))
+
+
+def write_urdf(mjcf_text: str) -> str:
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(mjcf_text)
+    damping = {d.get("class"): float(d.find("joint").get("damping"))
+               for d in root.iter("default") if d.find("joint") is not None and d.get("class") in DYNAMICS}
+    effort = {m.get("joint"): floats(m.get("ctrlrange"))[1] for m in root.iter("motor")}
+    links: list[str] = []
+    joints: list[str] = []
+
+    def link(name: str, body=None) -> None:
+        lines = [f'  <link name="{name}">']
+        if body is not None:
+            inertial = body_inertial(body)
+            if inertial is not None:
+                m, c, i = inertial
+                lines.append(f'    <inertial><origin xyz="{v(*c)}"/><mass value="{v(m)}"/>'
+                             f'<inertia ixx="{v(i[0])}" iyy="{v(i[1])}" izz="{v(i[2])}" '
+                             f'ixy="{v(i[3])}" ixz="{v(i[4])}" iyz="{v(i[5])}"/></inertial>')
+            for g in body.findall("geom"):
+                origin = f'<origin xyz="{v(*geom_origin(g))}"/>'
+                geometry = f"<geometry>{urdf_geometry(g)}</geometry>"
+                lines.append(f"    <visual>{origin}{geometry}</visual>")
+                if g.get("class") == "contact":
+                    lines.append(f"    <collision>{origin}{geometry}</collision>")
+        lines.append("  </link>")
+        links.append("\n".join(lines))
+
+    def joint(name: str, kind: str, parent: str, child: str, xyz, rpy=(0.0, 0.0, 0.0), j=None) -> None:
+        lines = [f'  <joint name="{name}" type="{kind}">',
+                 f'    <parent link="{parent}"/><child link="{child}"/>',
+                 f'    <origin xyz="{v(*xyz)}" rpy="{v(*rpy)}"/>']
+        if j is not None:
+            lo, hi = floats(j.get("range"))
+            lines.append(f'    <axis xyz="{v(*floats(j.get("axis")))}"/>')
+            lines.append(f'    <limit lower="{v(lo)}" upper="{v(hi)}" effort="{v(effort[name])}" '
+                         f'velocity="{v(URDF_VELOCITY)}"/>')
+            lines.append(f'    <dynamics damping="{v(damping[j.get("class")])}" friction="0"/>')
+        lines.append("  </joint>")
+        joints.append("\n".join(lines))
+
+    def body(b, parent: str) -> None:
+        name = b.get("name")
+        pos = floats(b.get("pos", "0 0 0"))
+        js = b.findall("joint")
+        if not js:
+            joint(f"{name}_fixed", "fixed", parent, name, pos)
+        at = parent
+        for k, j in enumerate(js):
+            child = name if k == len(js) - 1 else f"{name}__{j.get('name')}"
+            ref = float(j.get("ref", "0"))
+            rpy = axis_angle_rpy(floats(j.get("axis")), -ref) if ref else (0.0, 0.0, 0.0)
+            joint(j.get("name"), "revolute", at, child, pos if k == 0 else (0, 0, 0), rpy, j)
+            if child != name:
+                link(child)
+            at = child
+        link(name, b)
+        for site in b.findall("site"):
+            if site.get("name").endswith("_hand"):
+                tip = f"{site.get('name')}_tip"
+                joint(f"{tip}_fixed", "fixed", name, tip, floats(site.get("pos")))
+                link(tip)
+        for child in b.findall("body"):
+            body(child, name)
+
+    pelvis = root.find("worldbody/body")
+    link("world")
+    joint("world_to_pelvis", "fixed", "world", "pelvis", floats(pelvis.get("pos")))
+    link("pelvis", pelvis)
+    for child in pelvis.findall("body"):
+        body(child, "pelvis")
+    head = ['<?xml version="1.0"?>',
+            "<!-- Generated by mjcf/generate_db_humanoid.py from db_humanoid.xml: edit that script,",
+            "     not this file. The hands are the links r_hand_tip and l_hand_tip. -->",
+            '<robot name="db_humanoid">']
+    return "\n".join(head + links + joints + ["</robot>"]) + "\n"
+
+
+def write_atomically(path: str, text: str) -> None:
     tmp = path + ".tmp"
     with open(tmp, "w") as f:
-        f.write("\n".join(out) + "\n")
+        f.write(text)
     os.replace(tmp, path)
     print(f"wrote {path}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
+    # An optional output directory (tests/tests/urdf_imitators.rs regenerates both files
+    # there and compares them with the checked-in ones).
+    here = sys.argv[1] if len(sys.argv) > 1 else os.path.dirname(os.path.abspath(__file__))
+    mjcf_text = "\n".join(out) + "\n"
+    write_atomically(os.path.join(here, "db_humanoid.xml"), mjcf_text)
+    write_atomically(os.path.join(here, "db_humanoid.urdf"), write_urdf(mjcf_text))

@@ -8,6 +8,7 @@ mod discover;
 mod gestures;
 mod render;
 mod report;
+mod robot;
 mod table1;
 
 use std::path::PathBuf;
@@ -55,6 +56,11 @@ enum Cmd {
         /// Seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+    },
+    /// Imitators from URDF.
+    Robot {
+        #[command(subcommand)]
+        command: RobotCmd,
     },
     /// Run the demonstrator and write its demonstrations (arrays and events) to a .npz.
     Demonstrate {
@@ -282,6 +288,17 @@ enum BenchKind {
     Ik,
     /// The reference agents scored by the benchmark harness (Table 1's JSON shape).
     Agents,
+    /// URDF → MJCF → compiled world for the project's robots; physics steps/s of each
+    /// imitator against the DB humanoid.
+    Robot,
+}
+
+#[derive(Debug, Subcommand)]
+enum RobotCmd {
+    /// Read a URDF as an imitator: print its joints, limits, hand chains and the conversion's
+    /// warnings, check that it compiles in the imitgym world and holds its rest posture, and
+    /// write the generated MJCF and a picture of it at the table.
+    Check(robot::Args),
 }
 
 fn main() -> ExitCode {
@@ -295,6 +312,9 @@ fn main() -> ExitCode {
             scene,
         } => render::run(&camera, width, height, &out, scene.as_deref()),
         Cmd::Demo { out, task, seed } => demo::run(&out, &task, seed),
+        Cmd::Robot {
+            command: RobotCmd::Check(args),
+        } => robot::check(&args),
         Cmd::Demonstrate { task, seed, out } => demonstrate::run(&task, seed, &out),
         Cmd::Discover { demos, json } => discover::run(&demos, json),
         Cmd::Gestures { command } => match command {
@@ -401,6 +421,7 @@ fn main() -> ExitCode {
                 BenchKind::Env => bench::env::run(),
                 BenchKind::Hmm => bench::hmm::run(),
                 BenchKind::Ik => bench::ik::run(),
+                BenchKind::Robot => bench::robot::run(),
             };
             value.map(|v| {
                 println!(
@@ -413,8 +434,10 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("imitgym: error: {e:#}");
-            ExitCode::FAILURE
+            // One line naming what is wrong (the error's chain, no backtrace), and exit code 2,
+            // as clap's own usage errors.
+            eprintln!("imitgym: error: {}", format!("{e:#}").replace('\n', " "));
+            ExitCode::from(2)
         }
     }
 }

@@ -53,9 +53,10 @@ fn bad_requests_fail_with_a_message_not_a_panic() {
         .args(["render", "--camera", "nosuchcamera", "--out", "/tmp/x.png"])
         .output()
         .unwrap();
-    assert!(!out.status.success());
+    assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("camera named `nosuchcamera`"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
     assert!(!err.contains("panicked"));
     let out = imitgym()
         .args(["render", "--scene", "/nonexistent.xml"])
@@ -69,6 +70,50 @@ fn bad_requests_fail_with_a_message_not_a_panic() {
         .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("frame size"));
+    // --out naming an existing directory: an error, and no temporary file left beside it.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("taken")).unwrap();
+    let out = imitgym()
+        .args(["render", "--width", "64", "--height", "48", "--out"])
+        .arg(dir.path().join("taken"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("directory"));
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, ["taken"], "{names:?}");
+    // A directory for --scene is named as such, and MuJoCo writes no log file.
+    let dir = tempfile::tempdir().unwrap();
+    let out = imitgym()
+        .current_dir(dir.path())
+        .args(["render", "--scene", "."])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("a directory, not an MJCF file"), "{err}");
+    assert!(!dir.path().join("MUJOCO_LOG.TXT").exists());
+    // demo refuses a renderer it cannot use before any work, and leaves no directory.
+    let out = imitgym()
+        .current_dir(dir.path())
+        .env("IMITGYM_GL", "vulkan")
+        .args(["demo", "--out", "demo_out", "--task", "box-goal"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("IMITGYM_GL"));
+    assert!(!dir.path().join("demo_out").exists());
+    let out = imitgym()
+        .current_dir(dir.path())
+        .args(["demo", "--out", "demo_out", "--task", "no-such-task"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no-such-task"));
+    assert!(!dir.path().join("demo_out").exists());
 }
 
 #[test]
@@ -517,4 +562,66 @@ fn cache_build_info_clear() {
         .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("IMITGYM_CACHE"));
+}
+
+#[test]
+fn robot_check_prints_the_chains_writes_the_mjcf_and_renders_the_robot_at_the_table() {
+    let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures");
+    let dir = tempfile::tempdir().unwrap();
+    let (mjcf, png) = (dir.path().join("torso2.xml"), dir.path().join("torso2.png"));
+    let out = imitgym()
+        .args(["robot", "check"])
+        .arg(fixtures.join("robots/torso2.urdf"))
+        .args([
+            "--hands",
+            "right_palm@0,0,-0.1,left_palm@0,0,-0.1",
+            "--package-path",
+        ])
+        .arg(&fixtures)
+        .arg("--mjcf")
+        .arg(&mjcf)
+        .arg("--out")
+        .arg(&png)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains("chain: torso_lift, right_shoulder_pitch"),
+        "{text}"
+    );
+    assert!(
+        text.contains("warning: link \"chest\": visual mesh"),
+        "{text}"
+    );
+    assert!(text.contains("(ok)"), "{text}");
+    assert!(
+        std::fs::read_to_string(&mjcf)
+            .unwrap()
+            .contains("<motor name=\"torso_lift\"")
+    );
+    let (w, h, _, _, _) = png_census(&png);
+    assert_eq!((w, h), (640, 480));
+    // The table and the boxes are there around the robot.
+    let img = image::open(&png).unwrap().to_rgb8();
+    let green = img
+        .pixels()
+        .filter(|p| p.0[1] > 90 && p.0[1] as f32 > 1.8 * p.0[0] as f32)
+        .count();
+    assert!(green > 150, "green box pixels {green}");
+    // A malformed URDF: one line naming the element, no panic.
+    let out = imitgym()
+        .args(["robot", "check"])
+        .arg(fixtures.join("urdf/missing_parent.urdf"))
+        .args(["--hands", "arm"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("shoulder") && err.contains("torso"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
 }

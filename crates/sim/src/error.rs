@@ -33,6 +33,14 @@ pub enum SimError {
         /// The name that was looked for.
         name: String,
     },
+    /// A camera name the model does not have.
+    #[error("the model has no camera named `{name}` (its cameras: {})", cameras.join(", "))]
+    UnknownCamera {
+        /// The name asked for.
+        name: String,
+        /// The cameras the model has.
+        cameras: Vec<String>,
+    },
     /// An element exists but is not of the kind imitgym needs.
     #[error("{kind} `{name}` is malformed: {reason}")]
     BadElement {

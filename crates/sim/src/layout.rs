@@ -126,6 +126,15 @@ pub struct BoxIndex {
     pub half_size: f64,
 }
 
+/// What a geom is to imitgym (see [`Layout::geom_roles`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct GeomRole {
+    /// The box this geom is, if it is one.
+    pub r#box: Option<usize>,
+    /// Whether it is one of the right, the left arm's colliding geoms.
+    pub hand: [bool; 2],
+}
+
 /// The named layout of the imitgym scene, resolved once when the model is loaded.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layout {
@@ -139,6 +148,9 @@ pub struct Layout {
     pub shoulder_sites: [usize; 2],
     /// For each hand (right, left), the ids of the colliding geoms of that arm.
     pub hand_geoms: [Vec<usize>; 2],
+    /// For each geom id: which box it is (`Some(b)`), and whether it belongs to the right and
+    /// to the left arm's colliding geoms, so that a contact is classified without a search.
+    pub geom_roles: Vec<GeomRole>,
     /// Geom id of the table top.
     pub table_geom: usize,
     /// Height of the table's top surface (m).
@@ -266,12 +278,22 @@ impl Layout {
             *m.site_pos.add(3 * table_site + 2) + *m.body_pos.add(3 * body + 2)
         };
         let m = model.ffi();
+        let mut geom_roles = vec![GeomRole::default(); m.ngeom as usize];
+        for (b, bx) in boxes.iter().enumerate() {
+            geom_roles[bx.geom].r#box = Some(b);
+        }
+        for (h, geoms) in hand_geoms.iter().enumerate() {
+            for &g in geoms {
+                geom_roles[g].hand[h] = true;
+            }
+        }
         Ok(Layout {
             joints,
             boxes,
             hand_sites,
             shoulder_sites,
             hand_geoms,
+            geom_roles,
             table_geom,
             table_height,
             dims: (m.nq as usize, m.nv as usize, m.nu as usize),

@@ -1,9 +1,11 @@
 #![doc = include_str!("../README.md")]
 
+mod atomic_file;
 #[cfg(feature = "testing")]
 pub mod bench;
 mod clearance;
 mod error;
+mod imitator;
 mod kinematics;
 mod layout;
 mod mujoco_log;
@@ -16,11 +18,18 @@ mod simulation;
 mod state;
 mod tracker;
 
+pub use atomic_file::{AtomicFile, write_atomically};
 pub use clearance::{Clearance, Sweep};
 pub use error::SimError;
+#[cfg(feature = "render")]
+pub use imitator::render_rest;
+pub use imitator::{
+    HOLD_PERTURBATION, HOLD_SETTLE_S, HoldReport, ServoedJoint, compile_world_with, hold_rest,
+};
 pub use kinematics::{MjKinematics, TRUNK_JOINTS};
 pub use layout::{
-    ARM_JOINTS, BOX_NAMES, BoxIndex, Hand, JOINT_NAMES, JointIndex, Layout, N_BOXES, N_JOINTS,
+    ARM_JOINTS, BOX_NAMES, BoxIndex, GeomRole, Hand, JOINT_NAMES, JointIndex, Layout, N_BOXES,
+    N_JOINTS,
 };
 pub use mujoco_log::{defer_to_host, init};
 pub use reach::{

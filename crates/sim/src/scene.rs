@@ -11,7 +11,7 @@ use crate::layout::{Layout, N_JOINTS};
 
 /// The scene shipped with imitgym (`mjcf/scene.xml`), compiled into the library so that it
 /// works from any directory and from the Python wheel.
-const SCENE_XML: &str = include_str!("../../../mjcf/scene.xml");
+pub(crate) const SCENE_XML: &str = include_str!("../../../mjcf/scene.xml");
 /// The robot, included by [`SCENE_XML`].
 const ROBOT_XML: &str = include_str!("../../../mjcf/db_humanoid.xml");
 
@@ -71,10 +71,17 @@ impl Scene {
         crate::init();
         let path = path.as_ref();
         // MuJoCo's message for a missing file is terse; say which file and why.
-        std::fs::metadata(path).map_err(|e| SimError::ModelFile {
+        let meta = std::fs::metadata(path).map_err(|e| SimError::ModelFile {
             path: path.to_path_buf(),
             reason: e.to_string(),
         })?;
+        if !meta.is_file() {
+            // MuJoCo would try to read a directory as a file ("File size over 2GB").
+            return Err(SimError::ModelFile {
+                path: path.to_path_buf(),
+                reason: "a directory, not an MJCF file".into(),
+            });
+        }
         let model = MjModel::from_xml(path).map_err(|e| SimError::ModelCompile {
             path: Some(path.to_path_buf()),
             message: model_error(e),
@@ -89,6 +96,11 @@ impl Scene {
             path: None,
             message: model_error(e),
         })?;
+        Self::from_model(model, None)
+    }
+
+    /// A scene of a model compiled elsewhere (it must have imitgym's named layout).
+    pub(crate) fn from_compiled(model: MjModel) -> Result<Self, SimError> {
         Self::from_model(model, None)
     }
 
@@ -146,12 +158,7 @@ impl Scene {
 
     /// Id of the camera with this name.
     pub fn camera_id(&self, name: &str) -> Result<usize, SimError> {
-        self.model
-            .name_to_id(MjtObjBase::mjOBJ_CAMERA, name)
-            .ok_or_else(|| SimError::MissingName {
-                kind: "camera",
-                name: name.to_string(),
-            })
+        camera_id(&self.model, name)
     }
 
     /// The largest frame the model's offscreen buffer allows (`<visual><global offwidth
@@ -162,7 +169,20 @@ impl Scene {
     }
 }
 
-fn model_error(e: MjModelError) -> String {
+/// Id of `model`'s camera `name`.
+pub(crate) fn camera_id(model: &MjModel, name: &str) -> Result<usize, SimError> {
+    model
+        .name_to_id(MjtObjBase::mjOBJ_CAMERA, name)
+        .ok_or_else(|| SimError::UnknownCamera {
+            name: name.to_string(),
+            cameras: (0..model.ffi().ncam as usize)
+                .filter_map(|c| model.id_to_name(MjtObjBase::mjOBJ_CAMERA, c))
+                .map(str::to_string)
+                .collect(),
+        })
+}
+
+pub(crate) fn model_error(e: MjModelError) -> String {
     match e {
         MjModelError::LoadFailed(message) => message,
         other => other.to_string(),

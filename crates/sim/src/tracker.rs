@@ -24,6 +24,14 @@ pub struct JointReference<'a> {
     pub qdd: Option<&'a [f64]>,
 }
 
+/// One joint the tracker drives: its `qpos` and `qvel` addresses and its torque limit.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Servo {
+    pub(crate) qpos: usize,
+    pub(crate) dof: usize,
+    pub(crate) torque_limit: f64,
+}
+
 /// τ = M(q)(q̈_d + K_P e + K_D ė) + c(q, q̇) − f_passive(q, q̇), clipped to the torque limits.
 ///
 /// `M`, `c` (gravity, Coriolis) and the passive joint forces (damping) come from MuJoCo's own
@@ -67,10 +75,27 @@ impl TrajectoryTracker {
         reference: &JointReference<'_>,
         tau: &mut [f64; N_JOINTS],
     ) {
+        let servos = layout.joints.iter().map(|j| Servo {
+            qpos: j.qpos,
+            dof: j.dof,
+            torque_limit: j.torque_limit,
+        });
+        self.torques_of(data, servos, reference, tau);
+    }
+
+    /// [`TrajectoryTracker::torques`] for any set of servoed joints (`reference` and `tau` in
+    /// the order of `servos`): the imitators from URDF have their own.
+    pub(crate) fn torques_of(
+        &mut self,
+        data: &MjData<std::sync::Arc<MjModel>>,
+        servos: impl Iterator<Item = Servo> + Clone,
+        reference: &JointReference<'_>,
+        tau: &mut [f64],
+    ) {
         let qpos = data.qpos();
         let qvel = data.qvel();
         self.accel.iter_mut().for_each(|a| *a = 0.0);
-        for (i, j) in layout.joints.iter().enumerate() {
+        for (i, j) in servos.clone().enumerate() {
             let qd = reference.qd.map_or(0.0, |v| v[i]);
             let qdd = reference.qdd.map_or(0.0, |v| v[i]);
             let e = reference.q[i] - qpos[j.qpos];
@@ -89,7 +114,7 @@ impl TrajectoryTracker {
         }
         let bias = data.qfrc_bias();
         let passive = data.qfrc_passive();
-        for (i, j) in layout.joints.iter().enumerate() {
+        for (i, j) in servos.enumerate() {
             let t = self.mass_times_accel[j.dof] + bias[j.dof] - passive[j.dof];
             tau[i] = t.clamp(-j.torque_limit, j.torque_limit);
         }

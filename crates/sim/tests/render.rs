@@ -104,6 +104,14 @@ fn depth_free_camera_eye_cameras_and_gif() -> Result<(), SimError> {
     gif.finish()?;
     let bytes = std::fs::read(&path).unwrap();
     assert_eq!(&bytes[..6], b"GIF89a");
+    // A GIF of no frames is refused, and leaves neither a file nor a temporary one.
+    let dir = tempfile::tempdir().unwrap();
+    let empty = dir.path().join("empty.gif");
+    assert!(matches!(
+        GifWriter::create(&empty, 16, 16, 25.0)?.finish(),
+        Err(SimError::Write { .. })
+    ));
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     Ok(())
 }
 
@@ -121,10 +129,14 @@ fn bad_render_requests_are_typed_errors() {
     ));
     let mut r = Renderer::new(&scene, 64, 48).unwrap();
     match r.render(&sim, &Camera::Named("nope".into())) {
-        Err(SimError::MissingName {
-            kind: "camera",
-            name,
-        }) => assert_eq!(name, "nope"),
+        Err(e @ SimError::UnknownCamera { .. }) => {
+            // The error lists the cameras there are.
+            let text = e.to_string();
+            assert!(
+                text.contains("`nope`") && text.contains("overview, top"),
+                "{text}"
+            );
+        }
         other => panic!("{other:?}"),
     }
     let bad = Camera::Free {
@@ -247,7 +259,7 @@ fn render_rgb_rejects_an_empty_or_oversized_frame() -> Result<(), SimError> {
     assert_eq!(render_rgb(&sim, &cam, 64, 48)?.dimensions(), (64, 48));
     assert!(matches!(
         render_rgb(&sim, &Camera::Named("nope".into()), 64, 48),
-        Err(SimError::MissingName { .. })
+        Err(SimError::UnknownCamera { .. })
     ));
     Ok(())
 }

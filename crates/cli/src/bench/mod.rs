@@ -4,6 +4,7 @@ pub mod agents;
 pub mod env;
 pub mod hmm;
 pub mod ik;
+pub mod robot;
 pub mod step;
 
 /// The Python interpreter the benchmarks compare against (mink, hmmlearn): `$IMITGYM_PYTHON`,

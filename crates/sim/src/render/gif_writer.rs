@@ -6,12 +6,14 @@ use std::path::{Path, PathBuf};
 
 use image::RgbImage;
 
-use crate::SimError;
+use crate::{AtomicFile, SimError};
 
 /// Writes RGB frames into an animated, looping GIF.
 pub struct GifWriter {
     encoder: gif::Encoder<BufWriter<File>>,
-    tmp: PathBuf,
+    /// The temporary file (its handle owned by the encoder): removed if the GIF is never
+    /// finished.
+    target: AtomicFile,
     path: PathBuf,
     size: (u32, u32),
     delay_cs: u16,
@@ -56,8 +58,8 @@ impl GifWriter {
             path: path.clone(),
             reason: e.to_string(),
         };
-        let tmp = super::tmp_path(&path);
-        let file = File::create(&tmp).map_err(|e| err(&e))?;
+        let mut target = AtomicFile::create(&path).map_err(|e| err(&e))?;
+        let file = target.take_file();
         let mut encoder = gif::Encoder::new(BufWriter::new(file), width as u16, height as u16, &[])
             .map_err(|e| err(&e))?;
         encoder
@@ -65,7 +67,7 @@ impl GifWriter {
             .map_err(|e| err(&e))?;
         Ok(GifWriter {
             encoder,
-            tmp,
+            target,
             path,
             size: (width, height),
             delay_cs: (100.0 / fps).round().max(1.0) as u16,
@@ -98,22 +100,27 @@ impl GifWriter {
         self.frames
     }
 
-    /// Finishes the file and moves it into place.
+    /// Finishes the file and moves it into place. A GIF of no frames (which no image reader
+    /// opens) is an error, and nothing is written.
     pub fn finish(self) -> Result<PathBuf, SimError> {
+        if self.frames == 0 {
+            return Err(SimError::Write {
+                path: self.path.clone(),
+                reason: "no frame was pushed (a GIF of no frames opens in no reader)".into(),
+            });
+        }
         let GifWriter {
-            encoder, tmp, path, ..
+            encoder,
+            target,
+            path,
+            ..
         } = self;
         let err = |e: &dyn std::fmt::Display| SimError::Write {
             path: path.clone(),
             reason: e.to_string(),
         };
         let writer = encoder.into_inner().map_err(|e| err(&e))?;
-        writer
-            .into_inner()
-            .map_err(|e| err(&e.error()))?
-            .sync_all()
-            .map_err(|e| err(&e))?;
-        std::fs::rename(&tmp, &path).map_err(|e| err(&e))?;
-        Ok(path)
+        let file = writer.into_inner().map_err(|e| err(&e.error()))?;
+        target.commit_file(file).map_err(|e| err(&e))
     }
 }

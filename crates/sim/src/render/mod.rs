@@ -45,6 +45,19 @@ impl GlBackend {
     }
 }
 
+/// Checks that the back end `IMITGYM_GL` selects is one this build renders with, so that a
+/// command can refuse before any work rather than after it.
+pub fn check_backend() -> Result<(), SimError> {
+    match GlBackend::from_env()? {
+        GlBackend::OsMesa => Ok(()),
+        GlBackend::Egl => Err(SimError::Render {
+            backend: "egl",
+            reason: "this build of imitgym has no EGL back end; unset IMITGYM_GL to use OSMesa"
+                .into(),
+        }),
+    }
+}
+
 /// A camera to render from.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Camera {
@@ -77,7 +90,7 @@ pub struct Renderer {
     mjv: MjvScene,
     /// The renderer's copy of the simulation's data, which `mjv_updateScene` may write to.
     data: MjData<Arc<MjModel>>,
-    scene: Scene,
+    model: Arc<MjModel>,
     option: MjvOption,
     perturb: MjvPerturb,
     width: u32,
@@ -93,8 +106,18 @@ pub struct Renderer {
 impl Renderer {
     /// A renderer of `width` × `height` pixels for `scene`, on the back end `IMITGYM_GL` selects.
     pub fn new(scene: &Scene, width: u32, height: u32) -> Result<Self, SimError> {
+        Self::for_model(Arc::clone(scene.model()), width, height)
+    }
+
+    /// A renderer for any compiled model (an imitator's world, which has no DB layout).
+    pub(crate) fn for_model(
+        model: Arc<MjModel>,
+        width: u32,
+        height: u32,
+    ) -> Result<Self, SimError> {
         crate::init();
-        let (max_w, max_h) = scene.max_frame_size();
+        let g = &model.vis().global;
+        let (max_w, max_h) = (g.offwidth as u32, g.offheight as u32);
         if width == 0 || height == 0 || width > max_w || height > max_h {
             return Err(SimError::OutOfRange {
                 what: "frame size",
@@ -104,19 +127,9 @@ impl Renderer {
                 ),
             });
         }
-        match GlBackend::from_env()? {
-            GlBackend::OsMesa => {}
-            GlBackend::Egl => {
-                return Err(SimError::Render {
-                    backend: "egl",
-                    reason:
-                        "this build of imitgym has no EGL back end; unset IMITGYM_GL to use OSMesa"
-                            .into(),
-                });
-            }
-        }
+        check_backend()?;
         let gl = osmesa::OsMesaContext::new(width, height)?;
-        let model = scene.model();
+        let model = &model;
         // SAFETY: the OSMesa context was just made current on this thread; `Drop` makes it
         // current again before freeing `mjr` and only then destroys it; the renderer never
         // leaves this thread (it is not Send).
@@ -128,7 +141,7 @@ impl Renderer {
             mjv: MjvScene::new(model, MAX_GEOMS),
             mjr: ManuallyDrop::new(mjr),
             data: MjData::new(Arc::clone(model)),
-            scene: scene.clone(),
+            model: Arc::clone(model),
             option: MjvOption::default(),
             perturb: MjvPerturb::default(),
             width,
@@ -147,14 +160,20 @@ impl Renderer {
         (self.width, self.height)
     }
 
-    /// The scene this renderer was made for.
-    pub fn scene(&self) -> &Scene {
-        &self.scene
+    /// The model this renderer was made for.
+    pub fn model(&self) -> &Arc<MjModel> {
+        &self.model
     }
 
-    fn draw(&mut self, sim: &Simulation, camera: &Camera) -> Result<MjrRectangle, SimError> {
+    fn draw(
+        &mut self,
+        source: &MjData<Arc<MjModel>>,
+        camera: &Camera,
+    ) -> Result<MjrRectangle, SimError> {
         let mut cam = match camera {
-            Camera::Named(name) => MjvCamera::new_fixed(self.scene.camera_id(name)?),
+            Camera::Named(name) => {
+                MjvCamera::new_fixed(crate::scene::camera_id(&self.model, name)?)
+            }
             Camera::Free {
                 lookat,
                 distance,
@@ -166,7 +185,7 @@ impl Renderer {
                     "camera distance/azimuth/elevation",
                     &[*distance, *azimuth, *elevation],
                 )?;
-                let mut c = MjvCamera::new_free(self.scene.model());
+                let mut c = MjvCamera::new_free(&self.model);
                 c.lookat = *lookat;
                 c.distance = *distance;
                 c.azimuth = *azimuth;
@@ -176,7 +195,7 @@ impl Renderer {
         };
         // The whole state the scene is built from, positions as the simulation last computed
         // them (so a frame shows exactly what drawing the simulation's own data showed).
-        sim.data()
+        source
             .copy_visual_to(&mut self.data)
             .map_err(|e| SimError::ModelMismatch {
                 what: "the renderer's scene",
@@ -197,11 +216,20 @@ impl Renderer {
     /// (the same MJCF loaded again); named cameras are looked up in the renderer's scene.
     ///
     /// # Errors
-    /// [`SimError::MissingName`] for an unknown camera, [`SimError::NonFinite`] for a free
+    /// [`SimError::UnknownCamera`] for an unknown camera, [`SimError::NonFinite`] for a free
     /// camera with NaN or infinite parameters, [`SimError::ModelMismatch`] for a simulation of
     /// another model, [`SimError::Render`] if OpenGL fails.
     pub fn render(&mut self, sim: &Simulation, camera: &Camera) -> Result<RgbImage, SimError> {
-        let viewport = self.draw(sim, camera)?;
+        self.render_data(sim.data(), camera)
+    }
+
+    /// [`Renderer::render`] of any data of this renderer's model.
+    pub(crate) fn render_data(
+        &mut self,
+        data: &MjData<Arc<MjModel>>,
+        camera: &Camera,
+    ) -> Result<RgbImage, SimError> {
+        let viewport = self.draw(data, camera)?;
         self.mjr
             .read_pixels(Some(&mut self.rgb), None, &viewport)
             .map_err(|e| SimError::Render {
@@ -225,7 +253,7 @@ impl Renderer {
         sim: &Simulation,
         camera: &Camera,
     ) -> Result<Array2<f32>, SimError> {
-        let viewport = self.draw(sim, camera)?;
+        let viewport = self.draw(sim.data(), camera)?;
         self.mjr
             .read_pixels(None, Some(&mut self.depth), &viewport)
             .map_err(|e| SimError::Render {
@@ -264,24 +292,17 @@ impl Drop for Renderer {
 /// Writes `img` as a PNG at `path`, through a temporary file and a rename, so that an
 /// interrupted write never leaves a broken image.
 pub fn save_png(img: &RgbImage, path: &Path) -> Result<(), SimError> {
+    use std::io::Write;
     let err = |e: &dyn std::fmt::Display| SimError::Write {
         path: path.to_path_buf(),
         reason: e.to_string(),
     };
-    let tmp = tmp_path(path);
-    img.save_with_format(&tmp, image::ImageFormat::Png)
-        .map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            err(&e)
-        })?;
-    std::fs::rename(&tmp, path).map_err(|e| err(&e))
-}
-
-/// A sibling temporary path: same directory (so that the rename is atomic), hidden name.
-pub(crate) fn tmp_path(path: &Path) -> std::path::PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+    let mut file = crate::AtomicFile::create(path).map_err(|e| err(&e))?;
+    {
+        let mut w = std::io::BufWriter::new(file.file());
+        img.write_to(&mut w, image::ImageFormat::Png)
+            .map_err(|e| err(&e))?;
+        w.flush().map_err(|e| err(&e))?;
+    }
+    file.commit().map(|_| ()).map_err(|e| err(&e))
 }

@@ -35,7 +35,7 @@ pub fn render_rgb(
     RENDERER.with(|slot| {
         let mut slot = slot.borrow_mut();
         let fits = |r: &Renderer| {
-            r.size() == (width, height) && Arc::ptr_eq(r.scene().model(), sim.scene().model())
+            r.size() == (width, height) && Arc::ptr_eq(r.model(), sim.scene().model())
         };
         let renderer = match slot.take() {
             Some(r) if fits(&r) => slot.insert(r),

@@ -1,0 +1,99 @@
+//! `imitgym bench robot`: URDF → MJCF → compiled model for the project's robots, and each
+//! imitator's physics step rate under the tracker against the DB humanoid's own MJCF.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use imitgym_robot::{HandSpec, Imitator, ImitatorOptions};
+use imitgym_sim::{BUILTIN_MJCF, Scene, compile_world_with, hold_rest};
+use serde_json::{Value, json};
+
+/// Repetitions of each timing; the fastest is kept.
+const ROUNDS: usize = 7;
+/// Simulated time of each stepping run (s): 1000 physics steps.
+const HOLD_S: f64 = 2.0;
+
+fn best<T>(mut f: impl FnMut() -> anyhow::Result<T>) -> anyhow::Result<(f64, T)> {
+    let mut fastest = f64::INFINITY;
+    let mut last = None;
+    for _ in 0..ROUNDS {
+        let t = Instant::now();
+        let out = f()?;
+        fastest = fastest.min(t.elapsed().as_secs_f64());
+        last = Some(out);
+    }
+    Ok((fastest, last.expect("ROUNDS > 0")))
+}
+
+/// Physics steps per second of `mjcf` held at rest (the fastest of [`ROUNDS`] runs).
+fn steps_per_s(mjcf: &str, timestep: f64) -> anyhow::Result<f64> {
+    let mut fastest = f64::INFINITY;
+    for _ in 0..ROUNDS {
+        fastest = fastest.min(hold_rest(mjcf, HOLD_S)?.stepping_s);
+    }
+    Ok((HOLD_S / timestep).ceil() / fastest)
+}
+
+/// Runs the benchmark on `mjcf/db_humanoid.urdf` and the test robots of `tests/fixtures`.
+pub fn run() -> anyhow::Result<Value> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let fixtures = root.join("tests/fixtures");
+    let robots: [(&str, PathBuf, Vec<HandSpec>, Vec<PathBuf>); 3] = [
+        (
+            "db_humanoid.urdf",
+            root.join("mjcf/db_humanoid.urdf"),
+            vec![HandSpec::at("r_hand_tip"), HandSpec::at("l_hand_tip")],
+            vec![],
+        ),
+        (
+            "arm7",
+            fixtures.join("robots/arm7.urdf"),
+            vec![HandSpec::at("tool")],
+            vec![],
+        ),
+        (
+            "torso2",
+            fixtures.join("robots/torso2.urdf"),
+            vec![HandSpec::at("right_palm"), HandSpec::at("left_palm")],
+            vec![fixtures.clone()],
+        ),
+    ];
+    let db_mjcf = BUILTIN_MJCF[1].1;
+    let timestep = Scene::builtin()?.timestep();
+    let db_rate = steps_per_s(db_mjcf, timestep)?;
+    let (db_compile, _) = best(|| Ok(compile_world_with(db_mjcf)?))?;
+    let mut rows = Vec::new();
+    for (name, urdf, hands, packages) in robots {
+        anyhow::ensure!(
+            urdf.is_file(),
+            "{} is missing: run `imitgym bench robot` from a checkout of the repository",
+            urdf.display()
+        );
+        let options = ImitatorOptions {
+            hands,
+            packages,
+            ..Default::default()
+        };
+        let (import_s, imitator) = best(|| Ok(Imitator::from_file(&urdf, &options)?))?;
+        let (compile_s, _) = best(|| Ok(compile_world_with(imitator.mjcf())?))?;
+        let rate = steps_per_s(imitator.mjcf(), timestep)?;
+        rows.push(json!({
+            "robot": name,
+            "actuated_joints": imitator.actuated_joints().len(),
+            "urdf_to_mjcf_ms": import_s * 1e3,
+            "compile_world_ms": compile_s * 1e3,
+            "physics_steps_per_s": rate,
+            "ratio_to_db_humanoid_mjcf": rate / db_rate,
+        }));
+    }
+    Ok(json!({
+        "benchmark": "robot",
+        "rounds": ROUNDS,
+        "hold_s": HOLD_S,
+        "db_humanoid_mjcf": {
+            "compile_world_ms": db_compile * 1e3,
+            "physics_steps_per_s": db_rate,
+        },
+        "robots": rows,
+    }))
+}

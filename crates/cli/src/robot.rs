@@ -1,0 +1,215 @@
+//! `imitgym robot check`: a URDF made into an imitator, shown before it is used.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use imitgym_agents::write_atomically;
+use imitgym_robot::{HandSpec, Imitator, ImitatorOptions, JointKind, Pose};
+use imitgym_sim::render::{Camera, save_png};
+use imitgym_sim::{HOLD_SETTLE_S, hold_rest, render_rest};
+
+/// Simulated time of the rest-posture check (s): the round-trip test's 5 s.
+const HOLD_S: f64 = 5.0;
+
+/// A hold error above this (rad or m) is flagged: the tests' bound.
+const HOLD_TOLERANCE: f64 = 0.01;
+
+/// What `robot check` was asked.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The URDF file.
+    pub urdf: PathBuf,
+    /// The hand links, comma-separated, each `LINK` or `LINK@x,y,z` (an offset in the link's
+    /// frame, m); the first plays the right hand, the second the left.
+    #[arg(long, allow_hyphen_values = true)]
+    pub hands: Option<String>,
+    /// Directories holding the URDF's `package://` packages (repeatable; then
+    /// `ROS_PACKAGE_PATH`).
+    #[arg(long)]
+    pub package_path: Vec<PathBuf>,
+    /// The root link's pose in the world: `x,y,z` or `x,y,z,roll,pitch,yaw` (default the
+    /// origin, where the DB humanoid's pelvis is).
+    #[arg(long, allow_hyphen_values = true)]
+    pub base: Option<String>,
+    /// Write the generated MJCF robot here.
+    #[arg(long)]
+    pub mjcf: Option<PathBuf>,
+    /// Render the robot at the table at rest into this PNG.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Camera of the picture.
+    #[arg(long, default_value = "overview")]
+    pub camera: String,
+}
+
+fn numbers(what: &str, text: &str) -> anyhow::Result<Vec<f64>> {
+    text.split(',')
+        .map(|x| {
+            x.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .with_context(|| format!("{what} {text:?}: {x:?} is not a finite number"))
+        })
+        .collect()
+}
+
+fn hand(spec: &str) -> anyhow::Result<HandSpec> {
+    let (link, offset) = match spec.split_once('@') {
+        None => (spec, [0.0; 3]),
+        Some((link, o)) => match numbers("--hands offset", o)?.as_slice() {
+            [x, y, z] => (link, [*x, *y, *z]),
+            _ => anyhow::bail!("--hands {spec:?}: the offset is x,y,z (m)"),
+        },
+    };
+    Ok(HandSpec {
+        link: link.to_string(),
+        offset,
+        joints: None,
+    })
+}
+
+fn base(text: Option<&str>) -> anyhow::Result<Pose> {
+    let Some(text) = text else {
+        return Ok(Pose::default());
+    };
+    match numbers("--base", text)?.as_slice() {
+        [x, y, z] => Ok(Pose {
+            xyz: [*x, *y, *z],
+            rpy: [0.0; 3],
+        }),
+        [x, y, z, r, p, w] => Ok(Pose {
+            xyz: [*x, *y, *z],
+            rpy: [*r, *p, *w],
+        }),
+        _ => anyhow::bail!("--base {text:?}: x,y,z or x,y,z,roll,pitch,yaw (m, rad)"),
+    }
+}
+
+/// `LINK[@x,y,z][,LINK[@x,y,z]]`: the commas of an offset belong to the hand before them.
+fn hands(text: &str) -> anyhow::Result<Vec<HandSpec>> {
+    let mut specs: Vec<String> = Vec::new();
+    for token in text.split(',') {
+        match specs.last_mut() {
+            Some(last) if last.contains('@') && token.trim().parse::<f64>().is_ok() => {
+                last.push(',');
+                last.push_str(token);
+            }
+            _ => specs.push(token.to_string()),
+        }
+    }
+    specs.iter().map(|s| hand(s)).collect()
+}
+
+fn no_hands(urdf: &Path) -> anyhow::Error {
+    anyhow::anyhow!(
+        "{}: say which links are the hands: --hands LINK[@x,y,z][,LINK[@x,y,z]]",
+        urdf.display()
+    )
+}
+
+/// Checks the URDF, prints what it found, writes the MJCF and the picture when asked.
+pub fn check(args: &Args) -> anyhow::Result<()> {
+    let hands = match &args.hands {
+        Some(text) => hands(text)?,
+        None => return Err(no_hands(&args.urdf)),
+    };
+    let options = ImitatorOptions {
+        hands,
+        base: base(args.base.as_deref())?,
+        packages: args.package_path.clone(),
+    };
+    let imitator = Imitator::from_file(&args.urdf, &options)?;
+    let model = imitator.model();
+    println!(
+        "robot \"{}\": {} links, {} joints ({} actuated), root link \"{}\"",
+        model.name,
+        model.links.len(),
+        model.joints.len(),
+        imitator.actuated_joints().len(),
+        model.links[model.root].name
+    );
+    println!(
+        "{:<28} {:<11} {:>22} {:>10}",
+        "joint", "type", "range", "effort"
+    );
+    for j in &model.joints {
+        let range = j.range.map_or("unlimited".to_string(), |[lo, hi]| {
+            format!("{lo:.3} .. {hi:.3}")
+        });
+        let kind = match (&j.mimic, j.kind) {
+            (Some(m), _) => format!("mimic {}", m.joint),
+            (None, k) => k.name().to_string(),
+        };
+        let effort = match (j.kind, j.effort) {
+            (JointKind::Fixed, _) => "-".to_string(),
+            (_, Some(e)) => format!("{e}"),
+            (_, None) => "default".to_string(),
+        };
+        let range = if j.kind == JointKind::Fixed {
+            "-".into()
+        } else {
+            range
+        };
+        println!("{:<28} {:<11} {range:>22} {effort:>10}", j.name, kind);
+    }
+    for h in imitator.hands() {
+        println!(
+            "hand {} = link \"{}\" + {:?} m; arm from {}; chain: {}",
+            h.site,
+            h.link,
+            h.offset,
+            h.shoulder_joint,
+            h.joints.join(", ")
+        );
+    }
+    for w in imitator.warnings() {
+        println!("warning: {w}");
+    }
+    let hold = hold_rest(imitator.mjcf(), HOLD_S)?;
+    let (worst, at) =
+        hold.max_error
+            .iter()
+            .zip(&hold.joints)
+            .fold((0.0f64, ""), |(w, n), (e, j)| {
+                if *e > w {
+                    (*e, j.name.as_str())
+                } else {
+                    (w, n)
+                }
+            });
+    println!(
+        "compiles in the imitgym world; rest posture held for {HOLD_S} s after {HOLD_SETTLE_S} s of \
+         settling: largest error {worst:.2e}{} ({})",
+        if at.is_empty() {
+            String::new()
+        } else {
+            format!(" at {at}")
+        },
+        if hold.diverged {
+            "DIVERGED"
+        } else if worst < HOLD_TOLERANCE {
+            "ok"
+        } else {
+            "too large: motors too weak, or the robot rests on the table?"
+        }
+    );
+    if let Some(path) = &args.mjcf {
+        write_atomically(path, imitator.mjcf())?;
+        println!("wrote {}", path.display());
+    }
+    if let Some(path) = &args.out {
+        let img = render_rest(
+            imitator.mjcf(),
+            &Camera::Named(args.camera.clone()),
+            640,
+            480,
+        )?;
+        save_png(&img, path)?;
+        println!("wrote {} (640x480, camera {})", path.display(), args.camera);
+    }
+    if hold.diverged {
+        anyhow::bail!("the robot's simulation diverged at rest");
+    }
+    Ok(())
+}

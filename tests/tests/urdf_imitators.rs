@@ -1,0 +1,240 @@
+//! Imitators from URDF (imitgym-robot): the DB humanoid's round trip MJCF → URDF → MJCF, the
+//! test robots compiled in the imitgym world and holding their rest posture, and every
+//! malformed URDF of `tests/fixtures/urdf/` answered by an error naming the element.
+
+use std::path::{Path, PathBuf};
+
+use imitgym_robot::{HandSpec, Imitator, ImitatorOptions, RobotError, Warning};
+use imitgym_sim::{Hand, Scene, Simulation, hold_rest};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures")
+}
+
+fn hand(link: &str, offset: [f64; 3]) -> HandSpec {
+    HandSpec {
+        link: link.into(),
+        offset,
+        joints: None,
+    }
+}
+
+fn db_from_urdf() -> Imitator {
+    let options = ImitatorOptions {
+        hands: vec![HandSpec::at("r_hand_tip"), HandSpec::at("l_hand_tip")],
+        ..Default::default()
+    };
+    Imitator::from_file(root().join("mjcf/db_humanoid.urdf"), &options).unwrap()
+}
+
+fn arm7() -> Imitator {
+    let options = ImitatorOptions {
+        hands: vec![hand("tool", [0.0, 0.0, 0.08])],
+        ..Default::default()
+    };
+    Imitator::from_file(fixtures().join("robots/arm7.urdf"), &options).unwrap()
+}
+
+fn torso2() -> Imitator {
+    let options = ImitatorOptions {
+        hands: vec![
+            hand("right_palm", [0.0, 0.0, -0.1]),
+            hand("left_palm", [0.0, 0.0, -0.1]),
+        ],
+        packages: vec![fixtures()],
+        ..Default::default()
+    };
+    Imitator::from_file(fixtures().join("robots/torso2.urdf"), &options).unwrap()
+}
+
+/// SplitMix64: reproducible configurations without a rand dependency.
+fn uniform(state: &mut u64) -> f64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+#[test]
+fn db_humanoid_round_trip_keeps_names_ranges_and_hand_kinematics() {
+    let imported = db_from_urdf();
+    assert!(imported.warnings().is_empty(), "{:?}", imported.warnings());
+    let builtin = Scene::builtin().unwrap();
+    // The imitgym layout resolves on the imported robot: the same 30 SL hinges with motors
+    // of the same names, the hand and shoulder sites, the arms' contact geoms.
+    let scene = Scene::with_robot(imported.mjcf()).unwrap();
+    let (a, b) = (builtin.layout(), scene.layout());
+    for (ja, jb) in a.joints.iter().zip(&b.joints) {
+        assert_eq!(ja.name, jb.name);
+        assert_eq!(ja.range, jb.range, "{}", ja.name);
+        assert_eq!(ja.torque_limit, jb.torque_limit, "{}", ja.name);
+    }
+    assert_eq!(a.hand_geoms[0].len(), b.hand_geoms[0].len());
+    let mut sa = Simulation::new(&builtin);
+    let mut sb = Simulation::new(&scene);
+    let mut state = 7;
+    let mut worst = 0.0f64;
+    for _ in 0..100 {
+        let q: Vec<f64> = a
+            .joints
+            .iter()
+            .map(|j| j.range[0] + (j.range[1] - j.range[0]) * uniform(&mut state))
+            .collect();
+        sa.set_joint_positions(&q).unwrap();
+        sb.set_joint_positions(&q).unwrap();
+        for h in Hand::BOTH {
+            for (pa, pb) in [
+                (sa.hand_position(h), sb.hand_position(h)),
+                (sa.shoulder_position(h), sb.shoulder_position(h)),
+            ] {
+                let d = (0..3).map(|k| (pa[k] - pb[k]).powi(2)).sum::<f64>().sqrt();
+                worst = worst.max(d);
+            }
+        }
+    }
+    assert!(worst < 1e-6, "hand or shoulder sites differ by {worst} m");
+}
+
+#[test]
+fn test_robots_compile_in_the_world_and_hold_their_rest_posture() {
+    for (name, robot) in [
+        ("db", db_from_urdf()),
+        ("arm7", arm7()),
+        ("torso2", torso2()),
+    ] {
+        let report = hold_rest(robot.mjcf(), 5.0).unwrap();
+        assert!(!report.diverged, "{name} diverged");
+        assert_eq!(report.joints.len(), robot.actuated_joints().len(), "{name}");
+        for (j, e) in report.joints.iter().zip(&report.max_error) {
+            assert!(
+                *e < 0.01,
+                "{name}: joint {} strays {e} from its rest",
+                j.name
+            );
+        }
+    }
+    // The check can fail: with the rest posture bent, a 0.5 N m shoulder cannot hold the arm.
+    let weak = arm7()
+        .mjcf()
+        .replace(
+            r#"joint="joint2" gear="1" ctrllimited="true" ctrlrange="-80 80""#,
+            r#"joint="joint2" gear="1" ctrllimited="true" ctrlrange="-0.5 0.5""#,
+        )
+        .replace(
+            r#"name="joint2" type="hinge" axis="0 1 0" range="-1.7 1.7""#,
+            r#"name="joint2" type="hinge" axis="0 1 0" range="0.8 1.7""#,
+        );
+    let report = hold_rest(&weak, 5.0).unwrap();
+    assert!(report.max_error[1] > 0.01, "{:?}", report.max_error);
+}
+
+#[test]
+fn test_robots_chains_mimics_and_replaced_meshes() {
+    let arm = arm7();
+    let joints: Vec<String> = (1..=7).map(|k| format!("joint{k}")).collect();
+    assert_eq!(arm.hands()[0].joints, joints);
+    assert_eq!(arm.hands()[0].site, "r_hand");
+    let torso = torso2();
+    let right = &torso.hands()[0].joints;
+    assert_eq!(right.first().map(String::as_str), Some("torso_lift"));
+    assert_eq!(right.last().map(String::as_str), Some("right_wrist"));
+    assert!(!right.iter().any(|j| j.contains("finger")));
+    // The mimic fingers: the second has no motor, and follows the first.
+    assert!(
+        !torso
+            .actuated_joints()
+            .iter()
+            .any(|j| j.name == "right_finger_b")
+    );
+    assert!(torso.mjcf().contains(
+        r#"<joint name="mimic_right_finger_b" joint1="right_finger_b" joint2="right_finger_a""#
+    ));
+    // The COLLADA chest cover, named, replaced by the chest's collision box.
+    assert!(
+        torso.warnings().iter().any(|w| matches!(w,
+        Warning::MeshReplaced { link, file, by, .. }
+            if link == "chest" && file.ends_with("chest_cover.dae")
+                && by.contains("collision"))),
+        "{:?}",
+        torso.warnings()
+    );
+    // Continuous joints are unlimited hinges; the lift is a slide.
+    assert!(
+        torso
+            .mjcf()
+            .contains(r#"<joint name="head_pan" type="hinge" axis="0 0 1""#)
+    );
+    assert!(
+        torso
+            .mjcf()
+            .contains(r#"<joint name="torso_lift" type="slide""#)
+    );
+}
+
+#[test]
+fn malformed_urdfs_name_the_element_at_fault() {
+    let cases: [(&str, &[&str]); 9] = [
+        ("not_xml.urdf", &["not_xml.urdf", "not a valid URDF"]),
+        ("missing_parent.urdf", &["shoulder", "torso"]),
+        ("cycle.urdf", &["\"a\"", "two joints"]),
+        ("loop.urdf", &["cycle"]),
+        ("two_roots.urdf", &["base", "stray"]),
+        ("no_limit.urdf", &["elbow", "limit"]),
+        ("zero_axis.urdf", &["wrist", "axis"]),
+        ("missing_mesh.urdf", &["base", "does_not_exist.stl"]),
+        ("duplicate_link.urdf", &["base"]),
+    ];
+    let options = ImitatorOptions {
+        hands: vec![HandSpec::at("base")],
+        ..Default::default()
+    };
+    for (file, needles) in cases {
+        let path = fixtures().join("urdf").join(file);
+        let err = Imitator::from_file(&path, &options).expect_err(file);
+        let text = err.to_string();
+        for n in needles {
+            assert!(text.contains(n), "{file}: {text:?} does not name {n:?}");
+        }
+    }
+    let options = ImitatorOptions {
+        hands: vec![HandSpec::at("gripper")],
+        ..Default::default()
+    };
+    match Imitator::from_file(fixtures().join("robots/arm7.urdf"), &options) {
+        Err(e @ RobotError::UnknownHandLink { .. }) => {
+            assert!(
+                e.to_string().contains("gripper") && e.to_string().contains("tool"),
+                "{e}"
+            )
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn the_checked_in_db_humanoid_files_are_what_the_generator_writes() {
+    let dir = tempfile::tempdir().unwrap();
+    let status = std::process::Command::new("python3")
+        .arg(root().join("mjcf/generate_db_humanoid.py"))
+        .arg(dir.path())
+        .output()
+        .expect("python3 runs the generator");
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    for file in ["db_humanoid.xml", "db_humanoid.urdf"] {
+        let fresh = std::fs::read_to_string(dir.path().join(file)).unwrap();
+        let checked_in = std::fs::read_to_string(root().join("mjcf").join(file)).unwrap();
+        assert!(
+            fresh == checked_in,
+            "mjcf/{file} is not what mjcf/generate_db_humanoid.py writes: run it and commit"
+        );
+    }
+}
