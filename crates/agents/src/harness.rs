@@ -281,21 +281,9 @@ impl Report {
 /// # Errors
 /// [`HarnessError::Write`] naming the file (the temporary file is removed).
 pub fn write_atomically(path: &Path, contents: impl AsRef<[u8]>) -> Result<(), HarnessError> {
-    let err = |e: &dyn std::fmt::Display| HarnessError::Write {
+    imitgym_sim::write_atomically(path, contents).map_err(|e| HarnessError::Write {
         path: path.to_path_buf(),
         reason: e.to_string(),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-    let result = std::fs::write(&tmp, contents.as_ref())
-        .and_then(|()| std::fs::File::open(&tmp)?.sync_all())
-        .and_then(|()| std::fs::rename(&tmp, path));
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        err(&e)
     })
 }
 

@@ -16,9 +16,24 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 /// Frames per second of the GIF (one frame every 4 control steps).
 const GIF_FPS: f64 = 25.0;
+/// Most frames of the reproduction's GIF: 30 s at [`GIF_FPS`]. The paper's tasks (7–18 s, a
+/// frame every 4 control steps: 175–450 frames) fit in real time; a longer task file's
+/// reproduction plays faster (every k-th step), so that rendering and the file stay bounded
+/// (a 600 s horizon would otherwise render 15 000 frames).
+const MAX_GIF_FRAMES: usize = 750;
+
+/// Control steps between two frames of the reproduction's GIF: 4 (25 fps at the 10 ms control
+/// step: real time), more for episodes too long for [`MAX_GIF_FRAMES`].
+fn gif_stride(horizon: usize) -> u64 {
+    horizon.div_ceil(MAX_GIF_FRAMES).max(4) as u64
+}
 
 /// Runs the demonstration for `task` and `seed`, writing pictures into `out`.
 pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
+    // Everything that can be checked before the demonstrations run (they take seconds) and
+    // before the output directory exists: the renderer's back end, the task.
+    imitgym_sim::render::check_backend()?;
+    imitgym_env::TaskSpec::load(task)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut env = Env::new(&EnvConfig::new(task))?;
     println!(
@@ -113,6 +128,7 @@ pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
         )
         .expect("valid template"),
     );
+    let stride = gif_stride(env.horizon());
     let mut obs = first;
     let (score, reproduction) = loop {
         let action = agent
@@ -120,7 +136,7 @@ pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
             .map_err(|e| anyhow::anyhow!("the paper's agent: {e}"))?;
         let step = env.step(&action)?;
         bar.inc(1);
-        if bar.position().is_multiple_of(4) {
+        if bar.position().is_multiple_of(stride) {
             gif.push(&small.render(env.simulation(), &overview)?)?;
         }
         obs = step.observation;
@@ -310,4 +326,18 @@ fn terms(terms: &[(&'static str, f64)]) -> String {
         .map(|(k, v)| format!("{k} {v:.2}"))
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_gif_is_real_time_for_the_papers_tasks_and_bounded_for_long_ones() {
+        // box-sequence (18 s): real time; the longest allowed horizon (600 s): 750 frames.
+        assert_eq!(gif_stride(1800), 4);
+        assert_eq!(gif_stride(5), 4);
+        let longest = (imitgym_env::MAX_HORIZON_S / 0.01).round() as usize;
+        assert!(longest as u64 / gif_stride(longest) <= MAX_GIF_FRAMES as u64);
+    }
 }

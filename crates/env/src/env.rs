@@ -532,7 +532,9 @@ impl Env {
         };
         self.sim.reset();
         layout.apply(&mut self.sim)?;
-        self.sim.start_recording(Recorder::new());
+        self.sim.start_recording(Recorder::for_duration(
+            self.horizon as f64 * self.sim.control_dt(),
+        ));
         let box_start = std::array::from_fn(|b| {
             let p = self.sim.box_pose(b).map(|p| p.pos).unwrap_or([0.0; 3]);
             [p[0], p[1]]
@@ -636,11 +638,8 @@ impl Env {
             }
             Action::JointTorque(a) => {
                 let joints = &self.scene.layout().joints;
-                let tau: Vec<f64> = a
-                    .iter()
-                    .zip(joints)
-                    .map(|(v, j)| v.clamp(-1.0, 1.0) * j.torque_limit)
-                    .collect();
+                let tau: [f64; N_JOINTS] =
+                    std::array::from_fn(|i| a[i].clamp(-1.0, 1.0) * joints[i].torque_limit);
                 self.sim.step(Command::Torque(&tau))?
             }
             Action::HandTargets(targets) => {

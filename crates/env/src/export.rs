@@ -28,14 +28,9 @@ pub fn write_npz(
         path: path.to_path_buf(),
         reason: e.to_string(),
     };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| -> Result<(), EnvError> {
-        let file = File::create(&tmp).map_err(|e| err(&e))?;
-        let mut npz = NpzWriter::new(file);
+    let mut target = imitgym_sim::AtomicFile::create(path).map_err(|e| err(&e))?;
+    let result = (|| -> Result<File, EnvError> {
+        let mut npz = NpzWriter::new(target.take_file());
         let add_err = |e: ndarray_npy::WriteNpzError| err(&e);
         for (i, d) in demos.iter().enumerate() {
             let p = |s: &str| format!("demo{i}_{s}");
@@ -105,15 +100,8 @@ pub fn write_npz(
         }
         npz.add_array("meta", &Array1::from(meta_json.as_bytes().to_vec()))
             .map_err(|e| err(&e))?;
-        let file = npz.finish().map_err(|e| err(&e))?;
-        file.sync_all().map_err(|e| err(&e))?;
-        Ok(())
+        npz.finish().map_err(|e| err(&e))
     })();
-    match result {
-        Ok(()) => std::fs::rename(&tmp, path).map_err(|e| err(&e)),
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            Err(e)
-        }
-    }
+    // On an error `target` drops uncommitted and removes its temporary file.
+    target.commit_file(result?).map(|_| ()).map_err(|e| err(&e))
 }

@@ -38,7 +38,7 @@ pub use observed::{
 pub use relocation::{DEMONSTRATION_ATTEMPTS, RESERVED_LAYOUT_ATTEMPTS, RESERVED_ROOM};
 pub use score::Score;
 pub use spaces::{Action, ActionMode, BoxSpace, DictSpace, Observation};
-pub use task::{ReproductionLayout, StrategyKind, TaskSpec};
+pub use task::{MAX_HORIZON_S, MIN_HORIZON_S, ReproductionLayout, StrategyKind, TaskSpec};
 pub use vec_env::{AutoReset, VecEnv, VecStep, sub_seed};
 
 #[cfg(test)]

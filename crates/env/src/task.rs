@@ -193,6 +193,17 @@ pub struct TaskSpec {
     pub layout: LayoutSpec,
 }
 
+/// The shortest reproduction episode (s): five 10 ms control steps, the least in which an
+/// action is applied, observed and scored (the env tests' five-step task). A shorter horizon
+/// rounded to no step at all: `horizon_s = 1e-9` gave an episode that ended before any action
+/// and scored every imitator 100 %, and a `demo` GIF of no frames. `crates/env/tests/env_api.rs`
+/// checks both sides.
+pub const MIN_HORIZON_S: f64 = 0.05;
+
+/// The longest reproduction episode (s): ten minutes, far beyond the paper's tasks (7–18 s),
+/// so that a typo cannot make a run of hours.
+pub const MAX_HORIZON_S: f64 = 600.0;
+
 fn five() -> usize {
     5
 }
@@ -270,9 +281,12 @@ impl TaskSpec {
                 spec.demonstrations
             )));
         }
-        if !(spec.horizon_s.is_finite() && spec.horizon_s > 0.0 && spec.horizon_s <= 600.0) {
+        if !(spec.horizon_s.is_finite()
+            && (MIN_HORIZON_S..=MAX_HORIZON_S).contains(&spec.horizon_s))
+        {
             return Err(err(format!(
-                "key `horizon_s` = {} must be in (0, 600] s",
+                "key `horizon_s` = {} must be in [{MIN_HORIZON_S}, {MAX_HORIZON_S}] s (at least \
+                 five control steps)",
                 spec.horizon_s
             )));
         }

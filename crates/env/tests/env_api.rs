@@ -64,6 +64,23 @@ fn bad_input_is_a_typed_error() {
     )
     .unwrap_err();
     assert!(err.to_string().contains("level"), "{err}");
+    // Horizons: fewer than five control steps (1e-9 s once gave an empty episode scored
+    // 100 %), or beyond ten minutes, name the key; the bounds themselves are accepted.
+    let task = |h: &str| {
+        TaskSpec::from_toml_str(
+            &format!(
+                "id = \"x\"\nstrategy = \"s11\"\nlevel = 1\ndescription = \"d\"\nhorizon_s = {h}\n"
+            ),
+            "h.toml",
+        )
+    };
+    for bad in ["1e-9", "0.049", "0", "-1", "600.5", "nan", "inf"] {
+        let err = task(bad).expect_err(bad);
+        assert!(err.to_string().contains("horizon_s"), "{bad}: {err}");
+    }
+    for good in ["0.05", "600.0"] {
+        task(good).unwrap();
+    }
 
     let mut env = Env::new(&EnvConfig::new("box-goal")).unwrap();
     assert!(matches!(

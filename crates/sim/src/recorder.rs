@@ -116,6 +116,20 @@ impl Recorder {
         Self::with_rates(BOX_RATE_HZ, JOINT_RATE_HZ).expect("the default rates are valid")
     }
 
+    /// A recorder at the paper's rates with room for `seconds` of samples, so that recording
+    /// an episode of that length never grows its buffers (the env's step allocates nothing).
+    pub fn for_duration(seconds: f64) -> Self {
+        let mut r = Self::new();
+        let samples = |rate: f64| (seconds.max(0.0) * rate).ceil() as usize + 2;
+        let (nb, nj) = (samples(r.boxes.rate), samples(r.joints.rate));
+        r.boxes.times.reserve(nb);
+        r.boxes.values.reserve(nb * 3 * N_BOXES);
+        r.joints.times.reserve(nj);
+        r.joints.values.reserve(nj * (N_JOINTS + 6));
+        r.contacts.reserve(nj * 2 * N_BOXES);
+        r
+    }
+
     /// A recorder at other rates (Hz); each must be finite and positive.
     pub fn with_rates(box_rate: f64, joint_rate: f64) -> Result<Self, SimError> {
         for (what, r) in [("box_rate", box_rate), ("joint_rate", joint_rate)] {

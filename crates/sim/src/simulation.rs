@@ -278,20 +278,15 @@ impl Simulation {
 
     /// Which hand touches which box now: `[hand][box]`.
     pub fn hand_box_contacts(&self) -> [[bool; N_BOXES]; 2] {
-        let layout = self.scene.layout();
+        let roles = &self.scene.layout().geom_roles;
         let mut out = [[false; N_BOXES]; 2];
         for c in self.data.contact() {
-            let (g1, g2) = (c.geom1 as usize, c.geom2 as usize);
-            for (b, bx) in layout.boxes.iter().enumerate() {
-                let other = if g1 == bx.geom {
-                    g2
-                } else if g2 == bx.geom {
-                    g1
-                } else {
-                    continue;
-                };
-                for (touching, geoms) in out.iter_mut().zip(&layout.hand_geoms) {
-                    touching[b] |= geoms.contains(&other);
+            let (r1, r2) = (roles[c.geom1 as usize], roles[c.geom2 as usize]);
+            for (bx, other) in [(r1.r#box, r2), (r2.r#box, r1)] {
+                if let Some(b) = bx {
+                    for (touching, in_arm) in out.iter_mut().zip(other.hand) {
+                        touching[b] |= in_arm;
+                    }
                 }
             }
         }
