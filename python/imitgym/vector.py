@@ -133,6 +133,10 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
                     columns.setdefault("demonstrations", [None] * n)[i] = _convert.observed(
                         info["observed"]
                     )["demonstrations"]
+                elif "panicked" in info:
+                    # The sub-env's step panicked (a bug in imitgym: please report it): its
+                    # episode is terminated there, and it resets in the next step.
+                    columns.setdefault("panicked", [None] * n)[i] = info["panicked"]
                 else:
                     columns.setdefault("score", [None] * n)[i] = info["score"]
                     columns.setdefault("reproduction", [None] * n)[i] = _convert.step_info(info)[

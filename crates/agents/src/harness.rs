@@ -66,10 +66,14 @@ pub struct AgentSummary {
     pub retrieval_error_percent: Option<f64>,
     /// Share of scored episodes with an error of at most 10 % (0..1).
     pub success_rate: Option<f64>,
-    /// Episodes that counted (all but those whose demonstrations failed).
+    /// Episodes that counted (all but those whose demonstrations or env failed).
     pub scored_episodes: usize,
     /// Episodes whose demonstrations (or reset) failed: recorded, left out of the means.
     pub demonstrator_failures: usize,
+    /// Episodes in which the env itself failed mid-episode (its error or panic, not the
+    /// agent's doing): recorded, left out of the means.
+    #[serde(default)]
+    pub env_failures: usize,
     /// Episodes in which the agent failed (error, bad action, panic): scored 100 %.
     pub agent_failures: usize,
     /// Scored episodes in which at least one action was clipped into the action space
@@ -83,8 +87,12 @@ impl AgentSummary {
     pub(crate) fn of(privileged: bool, episodes: Vec<EpisodeRecord>) -> Self {
         let scored: Vec<&EpisodeRecord> = episodes
             .iter()
-            .filter(|e| !matches!(e.failure, Some(Failure::Demonstrator(_))))
+            .filter(|e| !matches!(e.failure, Some(Failure::Demonstrator(_) | Failure::Env(_))))
             .collect();
+        let env_failures = episodes
+            .iter()
+            .filter(|e| matches!(e.failure, Some(Failure::Env(_))))
+            .count();
         let n = scored.len();
         let (reproduction, retrieval, success) = means(&scored);
         AgentSummary {
@@ -93,7 +101,8 @@ impl AgentSummary {
             retrieval_error_percent: retrieval,
             success_rate: success,
             scored_episodes: n,
-            demonstrator_failures: episodes.len() - n,
+            demonstrator_failures: episodes.len() - n - env_failures,
+            env_failures,
             agent_failures: scored
                 .iter()
                 .filter(|e| matches!(e.failure, Some(Failure::Agent(_))))

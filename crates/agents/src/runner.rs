@@ -140,12 +140,16 @@ pub enum Failure {
     Demonstrator(String),
     /// The agent returned an error, a malformed action, or panicked.
     Agent(String),
+    /// The env itself failed in the middle of the episode (its own error, or a panic: a bug of
+    /// imitgym's, not the agent's doing): left out of the means, like a demonstrator failure.
+    Env(String),
 }
 
 /// Resets `env` with `seed` and runs `agent` (called `name` in messages) to the end of the
 /// episode. Never fails: a reset that fails, an agent error, a malformed action (wrong length,
-/// NaN: named with the agent and the step) and an agent's panic are all recorded in the
-/// [`EpisodeRecord`].
+/// NaN: named with the agent and the step), an agent's panic and the env's own panic (in
+/// reset or in a step, named as the env's) are all recorded in the [`EpisodeRecord`]; the
+/// next reset starts `env` afresh.
 pub fn run_episode(
     env: &mut Env,
     agent: &mut AnyAgent,
@@ -155,10 +159,21 @@ pub fn run_episode(
 ) -> EpisodeRecord {
     let t0 = Instant::now();
     let mut record = EpisodeRecord::unscored(&env.spec().id, env.spec().strategy.level(), seed);
-    let first = match env.reset(Some(seed), options) {
-        Ok((first, _)) => first,
-        Err(e) => {
+    let reset = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        env.reset(Some(seed), options)
+    }));
+    let first = match reset {
+        Ok(Ok((first, _))) => first,
+        Ok(Err(e)) => {
             record.failure = Some(Failure::Demonstrator(e.to_string()));
+            record.wall_time_s = t0.elapsed().as_secs_f64();
+            return record;
+        }
+        Err(p) => {
+            record.failure = Some(Failure::Demonstrator(format!(
+                "the env panicked in reset: {}",
+                imitgym_env::panic_message(p.as_ref())
+            )));
             record.wall_time_s = t0.elapsed().as_secs_f64();
             return record;
         }
@@ -174,7 +189,7 @@ pub fn run_episode(
     }));
     let failure = match outcome {
         Ok(Ok(())) => None,
-        Ok(Err(message)) => Some(Failure::Agent(message)),
+        Ok(Err(failure)) => Some(failure),
         Err(p) => Some(Failure::Agent(format!(
             "agent `{name}` panicked: {}",
             imitgym_env::panic_message(p.as_ref())
@@ -198,27 +213,39 @@ fn drive(
     name: &str,
     first: Observation,
     record: &mut EpisodeRecord,
-) -> Result<(), String> {
-    agent
-        .observe(env, &first)
-        .map_err(|e| format!("agent `{name}` failed to observe the demonstrations: {e}"))?;
+) -> Result<(), Failure> {
+    agent.observe(env, &first).map_err(|e| {
+        Failure::Agent(format!(
+            "agent `{name}` failed to observe the demonstrations: {e}"
+        ))
+    })?;
     let mut obs = first;
     let space = env.action_space();
     loop {
         let step_no = record.steps;
         let action = agent
             .act(&obs)
-            .map_err(|e| format!("agent `{name}` failed at step {step_no}: {e}"))?;
+            .map_err(|e| Failure::Agent(format!("agent `{name}` failed at step {step_no}: {e}")))?;
         if action.mode() == env.action_mode() && !space.contains(action.values()) {
             record.clipped_steps += 1;
         }
-        let step = env.step(&action).map_err(|e| match e {
+        // The env's own panic is caught here, so that it is not blamed on the agent.
+        let step = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| env.step(&action)))
+            .map_err(|p| {
+                Failure::Env(format!(
+                    "the env panicked at step {step_no} of agent `{name}`: {}",
+                    imitgym_env::panic_message(p.as_ref())
+                ))
+            })?;
+        let step = step.map_err(|e| match e {
             EnvError::ActionLength { .. }
             | EnvError::ActionNotFinite { .. }
-            | EnvError::ActionMode { .. } => {
-                format!("agent `{name}` sent a bad action at step {step_no}: {e}")
-            }
-            other => format!("the env failed at step {step_no} of agent `{name}`: {other}"),
+            | EnvError::ActionMode { .. } => Failure::Agent(format!(
+                "agent `{name}` sent a bad action at step {step_no}: {e}"
+            )),
+            other => Failure::Env(format!(
+                "the env failed at step {step_no} of agent `{name}`: {other}"
+            )),
         })?;
         record.steps += 1;
         obs = step.observation;
@@ -231,7 +258,9 @@ fn drive(
             }
             if let Some(reproduction) = &step.info.reproduction {
                 agent.finish(reproduction).map_err(|e| {
-                    format!("agent `{name}` failed to finish after step {step_no}: {e}")
+                    Failure::Agent(format!(
+                        "agent `{name}` failed to finish after step {step_no}: {e}"
+                    ))
                 })?;
             }
             return Ok(());

@@ -190,7 +190,7 @@ pub struct Table1 {
 
 impl Table1 {
     /// Pools `report` by level (see the [module docs](self)). Episodes whose demonstrations
-    /// failed are left out, as in the report's aggregates.
+    /// or env failed are left out, as in the report's aggregates.
     pub fn from_report(report: Report) -> Self {
         let mut pooled: BTreeMap<(u8, String), (bool, Vec<&EpisodeRecord>)> = BTreeMap::new();
         let mut confusion: BTreeMap<String, BTreeMap<String, BTreeMap<String, usize>>> =
@@ -198,7 +198,7 @@ impl Table1 {
         for task in report.tasks.values() {
             for (agent, s) in &task.agents {
                 for e in &s.episodes {
-                    if matches!(e.failure, Some(Failure::Demonstrator(_))) {
+                    if matches!(e.failure, Some(Failure::Demonstrator(_) | Failure::Env(_))) {
                         continue;
                     }
                     let slot = pooled

@@ -207,6 +207,39 @@ fn agent_failures_are_recorded_with_the_agent_and_the_step() {
 }
 
 #[test]
+fn an_env_that_panics_is_recorded_as_the_envs_failure_and_the_env_runs_on() {
+    let mut env = Env::new(&EnvConfig::new("box-goal")).unwrap();
+    let mut agent = AnyAgent::Plain(Box::new(
+        imitgym_agents::reference::DoNothingAgent::default(),
+    ));
+    env.inject_panic(3);
+    let r = run_episode(
+        &mut env,
+        &mut agent,
+        "do-nothing",
+        1,
+        ResetOptions::default(),
+    );
+    match &r.failure {
+        Some(Failure::Env(m)) => {
+            assert!(m.starts_with("the env panicked at step 2"), "{m}");
+            assert!(m.contains("injected") && m.contains("`do-nothing`"), "{m}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!((r.error_percent, r.retrieved, r.steps), (100.0, false, 2));
+    // The next episode on the same env is whole.
+    let r = run_episode(
+        &mut env,
+        &mut agent,
+        "do-nothing",
+        1,
+        ResetOptions::default(),
+    );
+    assert!(r.failure.is_none() && r.score.is_some(), "{:?}", r.failure);
+}
+
+#[test]
 fn bad_benchmark_options_are_typed_errors() {
     assert!(matches!(
         reference_agent("genius"),

@@ -116,6 +116,10 @@ pub struct StepInfo {
     pub score: Option<Score>,
     /// At the end of the episode, the reproduction's recording and events.
     pub reproduction: Option<Arc<Reproduction>>,
+    /// A [`crate::VecEnv`] sub-env whose step panicked (a bug: please report it with the
+    /// message): the episode is terminated there, scored as failed, and the sub-env is made
+    /// again; the other sub-envs are not affected.
+    pub panicked: Option<String>,
 }
 
 /// The outcome of one step.
@@ -183,6 +187,9 @@ pub struct Env {
     horizon: usize,
     joint_ranges: Vec<[f64; 2]>,
     observation_space: DictSpace,
+    /// Fault injection for tests: the steps left until a step panics.
+    #[cfg(feature = "testing")]
+    panic_in: Option<usize>,
 }
 
 impl std::fmt::Debug for Env {
@@ -271,7 +278,16 @@ impl Env {
             joint_ranges,
             observation_space,
             scene,
+            #[cfg(feature = "testing")]
+            panic_in: None,
         })
+    }
+
+    /// Fault injection for tests (feature `testing`): the `n`-th [`Env::step`] from now
+    /// (n ≥ 1) panics, as a bug in the env would. For the tests of what survives a panic.
+    #[cfg(feature = "testing")]
+    pub fn inject_panic(&mut self, n: usize) {
+        self.panic_in = Some(n.max(1));
     }
 
     fn make_hand_ik(scene: &Scene) -> Result<HandIk, EnvError> {
@@ -629,6 +645,14 @@ impl Env {
             });
         }
         action.check()?;
+        #[cfg(feature = "testing")]
+        if let Some(n) = self.panic_in.as_mut() {
+            *n -= 1;
+            if *n == 0 {
+                self.panic_in = None;
+                panic!("a panic injected by the test");
+            }
+        }
         let outcome = match action {
             Action::JointPosition(a) => {
                 let target = denormalize_joint_position(&self.joint_ranges, a);

@@ -95,6 +95,14 @@ pub enum EnvError {
         /// What it tried and why it failed.
         what: String,
     },
+    /// A vector env's sub-env panicked while resetting, and again once made anew.
+    #[error("sub-env {index} panicked twice in a row while resetting: {message}")]
+    SubEnvPanicked {
+        /// The sub-env's index in the batch.
+        index: usize,
+        /// The panic's message.
+        message: String,
+    },
     /// A worker thread (of a vector env or of the benchmark harness) panicked.
     #[error("worker thread {worker} panicked: {message}")]
     WorkerPanicked {

@@ -2,11 +2,11 @@
 //! user in the same format), for the observation process on anyone's data.
 
 use std::fs::File;
+use std::io::{Read, Seek};
 use std::path::Path;
 
 use imitgym_sim::{Hand, N_BOXES};
 use ndarray::Array2;
-use ndarray_npy::NpzReader;
 
 use crate::EnvError;
 use crate::direction::Direction;
@@ -26,13 +26,25 @@ pub const EVENT_COLUMNS: usize = 8;
 /// non-finite value, a box outside 0..3, a direction outside 1..8, a hand or closer flag that
 /// is not 0 or 1, or a hit that ends before it starts.
 pub fn read_events_npz(path: &Path) -> Result<Vec<Vec<Event>>, EnvError> {
+    let file = File::open(path).map_err(|e| EnvError::Read {
+        path: path.to_path_buf(),
+        key: None,
+        reason: e.to_string(),
+    })?;
+    read_events_from(file, path)
+}
+
+/// [`read_events_npz`] of a `.npz` already open (or in memory); `path` names it in errors.
+pub fn read_events_from<R: Read + Seek>(
+    reader: R,
+    path: &Path,
+) -> Result<Vec<Vec<Event>>, EnvError> {
     let err = |key: Option<&str>, reason: String| EnvError::Read {
         path: path.to_path_buf(),
         key: key.map(str::to_string),
         reason,
     };
-    let file = File::open(path).map_err(|e| err(None, e.to_string()))?;
-    let mut npz = NpzReader::new(file).map_err(|e| err(None, format!("not a .npz: {e}")))?;
+    let mut npz = crate::npz::open_npz(reader).map_err(|(key, why)| err(key.as_deref(), why))?;
     let names = npz.names().map_err(|e| err(None, e.to_string()))?;
     let mut demos = Vec::new();
     for i in 0.. {

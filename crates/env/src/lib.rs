@@ -12,6 +12,7 @@ pub mod gesture;
 mod import;
 pub mod invariant;
 pub mod layout;
+mod npz;
 pub mod observed;
 mod relocation;
 pub mod score;
@@ -29,15 +30,18 @@ pub use env::{Env, EnvConfig, Reproduction, ResetOptions, Step, StepInfo};
 pub use error::{EnvError, panic_message};
 pub use events::{Event, EventCounts};
 pub use export::write_npz;
-pub use import::{EVENT_COLUMNS, read_events_npz};
+pub use import::{EVENT_COLUMNS, read_events_from, read_events_npz};
 pub use invariant::Invariant;
 pub use layout::BoxLayout;
+pub use npz::{MAX_NPZ_ARRAY_BYTES, MAX_NPZ_ENTRIES, open_npz};
 pub use observed::{
     DemonstrationTruth, EpisodeKind, GestureTruth, GroundTruth, Observed, ObservedDemonstration,
 };
 pub use relocation::{DEMONSTRATION_ATTEMPTS, RESERVED_LAYOUT_ATTEMPTS, RESERVED_ROOM};
 pub use score::Score;
-pub use spaces::{Action, ActionMode, BoxSpace, DictSpace, Observation};
+pub use spaces::{
+    Action, ActionMode, BoxSpace, DictSpace, HAND_TARGET_HIGH, HAND_TARGET_LOW, Observation,
+};
 pub use task::{MAX_HORIZON_S, MIN_HORIZON_S, ReproductionLayout, StrategyKind, TaskSpec};
 pub use vec_env::{AutoReset, VecEnv, VecStep, sub_seed};
 

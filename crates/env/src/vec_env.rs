@@ -61,9 +61,13 @@ pub struct VecStep {
 
 /// Some of the envs, with their global indices and episode counters.
 struct Shard {
+    /// What every env of the shard is made from (again, after a panic).
+    config: EnvConfig,
     envs: Vec<Env>,
     indices: Vec<usize>,
     episodes: Vec<u64>,
+    /// Each env's latest observation: the final observation of an episode cut by a panic.
+    last: Vec<Option<Observation>>,
     /// [`AutoReset::NextStep`]: the sub-envs whose episode ended in the last step.
     pending: Vec<bool>,
     autoreset: AutoReset,
@@ -74,6 +78,8 @@ struct Shard {
 enum Job {
     Reset(u64, ResetOptions),
     Step(Arc<Vec<Action>>),
+    #[cfg(feature = "testing")]
+    InjectPanic(usize, usize),
     Stop,
 }
 
@@ -83,6 +89,87 @@ enum Done {
 }
 
 impl Shard {
+    fn new(config: &EnvConfig, autoreset: AutoReset) -> Self {
+        Shard {
+            config: config.clone(),
+            envs: Vec::new(),
+            indices: Vec::new(),
+            episodes: Vec::new(),
+            last: Vec::new(),
+            pending: Vec::new(),
+            autoreset,
+            base: 0,
+            options: ResetOptions::default(),
+        }
+    }
+
+    fn push(&mut self, index: usize) -> Result<(), EnvError> {
+        self.envs.push(Env::new(&self.config)?);
+        self.indices.push(index);
+        self.episodes.push(0);
+        self.last.push(None);
+        self.pending.push(false);
+        Ok(())
+    }
+
+    /// Resets env `k` (local position) into its episode `episode`, a panic caught: the env is
+    /// made again from the config and reset once more; a second panic is an error.
+    fn reset_one(&mut self, k: usize) -> Result<(Observation, Observed), EnvError> {
+        let seed = sub_seed(self.base, self.indices[k], self.episodes[k]);
+        let options = self.options;
+        let attempt = |env: &mut Env| {
+            catch_unwind(AssertUnwindSafe(|| env.reset(Some(seed), options)))
+                .map_err(|p| panic_message(p.as_ref()))
+        };
+        let out = match attempt(&mut self.envs[k]) {
+            Ok(r) => r?,
+            Err(_) => {
+                self.envs[k] = Env::new(&self.config)?;
+                attempt(&mut self.envs[k]).map_err(|message| EnvError::SubEnvPanicked {
+                    index: self.indices[k],
+                    message,
+                })??
+            }
+        };
+        self.last[k] = Some(out.0.clone());
+        Ok(out)
+    }
+
+    /// Steps env `k` with `action`, a panic caught: the episode ends there (terminated, its
+    /// last observation as the final one, the message in [`StepInfo::panicked`]) and the env
+    /// is made again from the config, to be reset like any env whose episode ended.
+    fn step_one(&mut self, k: usize, action: &Action) -> Result<Step, EnvError> {
+        let env = &mut self.envs[k];
+        let stepped = catch_unwind(AssertUnwindSafe(|| env.step(action)));
+        match stepped {
+            Ok(step) => {
+                let step = step?;
+                self.last[k] = Some(step.observation.clone());
+                Ok(step)
+            }
+            Err(p) => {
+                let message = panic_message(p.as_ref());
+                self.envs[k] = Env::new(&self.config)?;
+                let observation = self.last[k]
+                    .clone()
+                    .ok_or_else(|| EnvError::SubEnvPanicked {
+                        index: self.indices[k],
+                        message: message.clone(),
+                    })?;
+                Ok(Step {
+                    observation,
+                    reward: 0.0,
+                    terminated: true,
+                    truncated: false,
+                    info: StepInfo {
+                        panicked: Some(message),
+                        ..StepInfo::default()
+                    },
+                })
+            }
+        }
+    }
+
     fn run(&mut self, job: &Job) -> Result<Done, EnvError> {
         match job {
             Job::Reset(base, options) => {
@@ -91,27 +178,19 @@ impl Shard {
                 self.episodes.iter_mut().for_each(|e| *e = 0);
                 self.pending.iter_mut().for_each(|p| *p = false);
                 let mut out = Vec::with_capacity(self.envs.len());
-                for (env, &i) in self.envs.iter_mut().zip(&self.indices) {
-                    out.push((i, env.reset(Some(sub_seed(*base, i, 0)), *options)?));
+                for k in 0..self.envs.len() {
+                    out.push((self.indices[k], self.reset_one(k)?));
                 }
                 Ok(Done::Reset(out))
             }
             Job::Step(actions) => {
                 let mut out = Vec::with_capacity(self.envs.len());
-                for (((env, &i), episode), pending) in self
-                    .envs
-                    .iter_mut()
-                    .zip(&self.indices)
-                    .zip(self.episodes.iter_mut())
-                    .zip(self.pending.iter_mut())
-                {
-                    let next = |env: &mut Env, episode: &mut u64| {
-                        *episode += 1;
-                        env.reset(Some(sub_seed(self.base, i, *episode)), self.options)
-                    };
-                    if *pending {
-                        *pending = false;
-                        let (first, observed) = next(env, episode)?;
+                for k in 0..self.envs.len() {
+                    let i = self.indices[k];
+                    if self.pending[k] {
+                        self.pending[k] = false;
+                        self.episodes[k] += 1;
+                        let (first, observed) = self.reset_one(k)?;
                         let step = Step {
                             observation: first.clone(),
                             reward: 0.0,
@@ -128,12 +207,15 @@ impl Shard {
                         ));
                         continue;
                     }
-                    let step = env.step(&actions[i])?;
+                    let step = self.step_one(k, &actions[i])?;
                     let ended = step.terminated || step.truncated;
                     let reset = match self.autoreset {
-                        AutoReset::SameStep if ended => Some(next(env, episode)?),
+                        AutoReset::SameStep if ended => {
+                            self.episodes[k] += 1;
+                            Some(self.reset_one(k)?)
+                        }
                         AutoReset::NextStep if ended => {
-                            *pending = true;
+                            self.pending[k] = true;
                             None
                         }
                         _ => None,
@@ -141,6 +223,13 @@ impl Shard {
                     out.push((i, VecStep { step, reset }));
                 }
                 Ok(Done::Step(out))
+            }
+            #[cfg(feature = "testing")]
+            Job::InjectPanic(index, at) => {
+                if let Some(k) = self.indices.iter().position(|i| i == index) {
+                    self.envs[k].inject_panic(*at);
+                }
+                Ok(Done::Step(Vec::new()))
             }
             Job::Stop => Ok(Done::Step(Vec::new())),
         }
@@ -240,22 +329,10 @@ impl VecEnv {
         }
         let threads = threads.clamp(1, n);
         let mut shards: Vec<Shard> = (0..threads)
-            .map(|_| Shard {
-                envs: Vec::new(),
-                indices: Vec::new(),
-                episodes: Vec::new(),
-                pending: Vec::new(),
-                autoreset,
-                base: 0,
-                options: ResetOptions::default(),
-            })
+            .map(|_| Shard::new(config, autoreset))
             .collect();
         for i in 0..n {
-            let s = &mut shards[i % threads];
-            s.envs.push(Env::new(config)?);
-            s.indices.push(i);
-            s.episodes.push(0);
-            s.pending.push(false);
+            shards[i % threads].push(i)?;
         }
         let local = shards.remove(0);
         let mut workers = Vec::with_capacity(shards.len());
@@ -303,7 +380,15 @@ impl VecEnv {
                 h.thread().unpark();
             }
         }
-        let mut done = vec![self.local.run(&job())];
+        let local = &mut self.local;
+        let mut done = vec![
+            catch_unwind(AssertUnwindSafe(|| local.run(&job()))).unwrap_or_else(|p| {
+                Err(EnvError::WorkerPanicked {
+                    worker: 0,
+                    message: panic_message(p.as_ref()),
+                })
+            }),
+        ];
         for (k, w) in self.workers.iter().enumerate() {
             let want = w.mailbox.posted.load(Ordering::Acquire);
             let start = Instant::now();
@@ -370,6 +455,15 @@ impl VecEnv {
         }
         all.sort_by_key(|(i, _)| *i);
         Ok(all.into_iter().map(|(_, r)| r).collect())
+    }
+}
+
+#[cfg(feature = "testing")]
+impl VecEnv {
+    /// Fault injection for tests: sub-env `index` panics in its `at`-th step from now (see
+    /// [`Env::inject_panic`]).
+    pub fn inject_panic(&mut self, index: usize, at: usize) -> Result<(), EnvError> {
+        self.run(|| Job::InjectPanic(index, at)).map(|_| ())
     }
 }
 

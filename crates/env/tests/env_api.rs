@@ -1,8 +1,8 @@
 //! The Env API: determinism, typed errors for bad input, action modes, VecEnv, export.
 
 use imitgym_env::{
-    Action, ActionMode, AutoReset, Env, EnvConfig, EnvError, ReproductionLayout, ResetOptions,
-    TaskSpec, VecEnv, sub_seed, write_npz,
+    Action, ActionMode, AutoReset, Env, EnvConfig, EnvError, Observation, ReproductionLayout,
+    ResetOptions, TaskSpec, VecEnv, sub_seed, write_npz,
 };
 
 fn digest(env: &Env) -> u64 {
@@ -415,4 +415,60 @@ fn vec_env_next_step_autoreset_resets_in_the_step_after_and_ignores_that_action(
             .iter()
             .all(|s| s.reset.is_none())
     );
+}
+
+#[test]
+fn vec_env_survives_a_panicking_sub_env_on_the_callers_thread_and_on_a_worker() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = five_step_task(&dir);
+    // Three sub-envs on two threads: 0 and 2 on the caller's, 1 on the worker.
+    let mut venv = VecEnv::with_threads(&cfg, 3, 2).unwrap();
+    let first = venv.reset(9, ResetOptions::default()).unwrap();
+    venv.inject_panic(0, 2).unwrap();
+    venv.inject_panic(1, 3).unwrap();
+    let hold = Action::JointPosition(vec![0.0; 30]);
+    let mut alone: Vec<Env> = (0..3).map(|_| Env::new(&cfg).unwrap()).collect();
+    for (i, env) in alone.iter_mut().enumerate() {
+        assert_eq!(
+            env.reset(Some(sub_seed(9, i, 0)), ResetOptions::default())
+                .unwrap(),
+            first[i]
+        );
+    }
+    let mut last: Vec<Observation> = first.iter().map(|(o, _)| o.clone()).collect();
+    for k in 1..=4u64 {
+        let out = venv.step(&vec![hold.clone(); 3]).unwrap();
+        for (i, s) in out.iter().enumerate() {
+            let panics = (i == 0 && k == 2) || (i == 1 && k == 3);
+            if panics {
+                // The episode ends there: terminated, the last observation as the final one,
+                // the message kept, no reward; the sub-env starts its next episode at once.
+                let msg = s
+                    .step
+                    .info
+                    .panicked
+                    .as_deref()
+                    .expect("the panic's message");
+                assert!(msg.contains("injected"), "{msg}");
+                assert!(s.step.terminated && !s.step.truncated && s.step.reward == 0.0);
+                assert_eq!(s.step.observation, last[i]);
+                let (obs, observed) = s.reset.as_ref().expect("the next episode");
+                alone[i] = Env::new(&cfg).unwrap();
+                let expected = alone[i]
+                    .reset(Some(sub_seed(9, i, 1)), ResetOptions::default())
+                    .unwrap();
+                assert_eq!((obs, observed), (&expected.0, &expected.1));
+                last[i] = obs.clone();
+            } else {
+                // Every other step is what the sub-env alone would have done.
+                let expected = alone[i].step(&hold).unwrap();
+                assert_eq!(
+                    s.step.observation, expected.observation,
+                    "sub-env {i} step {k}"
+                );
+                assert!(s.step.info.panicked.is_none() && s.reset.is_none());
+                last[i] = s.step.observation.clone();
+            }
+        }
+    }
 }

@@ -97,7 +97,7 @@ fn recording<'py>(py: Python<'py>, r: &Recording, d: &Bound<'py, PyDict>) -> PyR
 /// Events as columns (the `.npz` export's, `imitgym_env::EVENT_COLUMNS`): `start`, `end` (s),
 /// `box` (0..3), `direction` (1..8), `hand` (0 right, 1 left), `closer` (bool),
 /// `displacement` (n, 2) (m).
-fn events<'py>(py: Python<'py>, events: &[Event]) -> PyResult<Bound<'py, PyDict>> {
+pub fn events<'py>(py: Python<'py>, events: &[Event]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let col = |f: &dyn Fn(&Event) -> f64| Array1::from_iter(events.iter().map(f));
     d.set_item("start", col(&|e| e.start).into_pyarray(py))?;
@@ -193,10 +193,14 @@ pub fn reproduction<'py>(py: Python<'py>, r: &Reproduction) -> PyResult<Bound<'p
     Ok(d)
 }
 
-/// A step's info: `diverged`, and at the end of the episode `score` and `reproduction`.
+/// A step's info: `diverged`, at the end of the episode `score` and `reproduction`, and
+/// `panicked` (the message) for a vector env's sub-env whose step panicked.
 pub fn step_info<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("diverged", info.diverged)?;
+    if let Some(m) = &info.panicked {
+        d.set_item("panicked", m)?;
+    }
     if let Some(s) = &info.score {
         d.set_item("score", score(py, s)?)?;
     }

@@ -41,7 +41,7 @@ fn env_class(e: &EnvError) -> &'static str {
         EnvError::NotRunning { .. } => "ResetNeeded",
         EnvError::Demonstrator { .. } => "DemonstratorError",
         EnvError::Cache { .. } | EnvError::Write { .. } | EnvError::Read { .. } => "FileError",
-        EnvError::WorkerPanicked { .. } => "InternalError",
+        EnvError::WorkerPanicked { .. } | EnvError::SubEnvPanicked { .. } => "InternalError",
         EnvError::Sim(imitgym_sim::SimError::Render { .. }) => "RenderError",
         _ => "SimulationError",
     }

@@ -76,7 +76,7 @@ impl PyVecEnv {
     /// One step of every sub-env, `actions` of shape (N, action length): `(observations,
     /// rewards, terminated, truncated, diverged, events)`. `events` lists only the sub-envs
     /// with more to say, as `(i, info)`: an episode's end (`info` has `score` and
-    /// `reproduction`), or a reset in this step (its episode ended in the previous one; its
+    /// `reproduction`; or `panicked`, its step's panic message), or a reset in this step (its episode ended in the previous one; its
     /// action was ignored), `{"observed": ...}`, the new episode's observed view.
     #[allow(clippy::type_complexity)]
     fn step<'py>(
@@ -129,7 +129,7 @@ impl PyVecEnv {
                     let d = PyDict::new(py);
                     d.set_item("observed", convert::observed(py, observed)?)?;
                     events.append((i, d))?;
-                } else if s.step.info.score.is_some() {
+                } else if s.step.info.score.is_some() || s.step.info.panicked.is_some() {
                     events.append((i, convert::step_info(py, &s.step.info)?))?;
                 }
             }

@@ -6,6 +6,26 @@
 use std::fs::File;
 use std::io;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The temporary files this process is writing now, for [`remove_temporary_files`].
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    // A panic while the list was held leaves it valid: take it anyway.
+    LIVE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Removes every temporary file this process is writing now and returns how many: for a
+/// program's SIGINT/SIGTERM handler (the `imitgym` command installs one), so that an
+/// interrupted write leaves neither half a file nor its temporary behind. The writers' targets
+/// are untouched: an earlier file stays, a committed one is whole.
+pub fn remove_temporary_files() -> usize {
+    live()
+        .drain(..)
+        .filter(|tmp| std::fs::remove_file(tmp).is_ok())
+        .count()
+}
 
 /// A file being written to a temporary path; [`AtomicFile::commit`] moves it into place, and
 /// dropping it uncommitted (an error, a panic) removes it.
@@ -23,6 +43,25 @@ fn tmp_name(path: &Path, pid: u32) -> PathBuf {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     path.with_file_name(format!(".{name}.{pid}.tmp"))
+}
+
+/// Installs, for a program (the `imitgym` command; a library user decides for their own
+/// process), a SIGINT/SIGTERM/SIGHUP handler that calls [`remove_temporary_files`] and then
+/// ends the process as the signal's default action would (so the parent sees it killed by
+/// that signal). The handler runs on a thread of its own, not in signal context.
+pub fn remove_temporary_files_on_signals() -> io::Result<()> {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])?;
+    std::thread::Builder::new()
+        .name("imitgym-signals".into())
+        .spawn(move || {
+            if let Some(signal) = signals.forever().next() {
+                remove_temporary_files();
+                let _ = signal_hook::low_level::emulate_default_handler(signal);
+                std::process::exit(128 + signal);
+            }
+        })?;
+    Ok(())
 }
 
 /// Removes temporary files of `path` left by processes that no longer run (killed while
@@ -71,6 +110,7 @@ impl AtomicFile {
         sweep_stale(&path);
         let tmp = tmp_name(&path, std::process::id());
         let file = File::create(&tmp)?;
+        live().push(tmp.clone());
         Ok(AtomicFile {
             file: Some(file),
             tmp,
@@ -105,8 +145,17 @@ impl AtomicFile {
         drop(file);
         std::fs::rename(&self.tmp, &self.path)?;
         // Renamed: nothing for Drop to remove.
+        forget(&self.tmp);
         self.tmp = PathBuf::new();
         Ok(std::mem::take(&mut self.path))
+    }
+}
+
+/// Takes `tmp` off the list of live temporary files.
+fn forget(tmp: &Path) {
+    let mut list = live();
+    if let Some(i) = list.iter().position(|p| p == tmp) {
+        list.swap_remove(i);
     }
 }
 
@@ -114,6 +163,7 @@ impl Drop for AtomicFile {
     fn drop(&mut self) {
         if !self.tmp.as_os_str().is_empty() {
             let _ = std::fs::remove_file(&self.tmp);
+            forget(&self.tmp);
         }
     }
 }

@@ -18,7 +18,9 @@ mod simulation;
 mod state;
 mod tracker;
 
-pub use atomic_file::{AtomicFile, write_atomically};
+pub use atomic_file::{
+    AtomicFile, remove_temporary_files, remove_temporary_files_on_signals, write_atomically,
+};
 pub use clearance::{Clearance, Sweep};
 pub use error::SimError;
 #[cfg(feature = "render")]

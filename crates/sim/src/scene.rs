@@ -167,6 +167,13 @@ impl Scene {
         let g = &self.model.vis().global;
         (g.offwidth as u32, g.offheight as u32)
     }
+
+    /// The names of the model's cameras, in model order.
+    pub fn camera_names(&self) -> Vec<&str> {
+        (0..self.model.ffi().ncam as usize)
+            .filter_map(|c| self.model.id_to_name(MjtObjBase::mjOBJ_CAMERA, c))
+            .collect()
+    }
 }
 
 /// Id of `model`'s camera `name`.

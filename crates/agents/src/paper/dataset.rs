@@ -9,11 +9,11 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
+use std::io::{Read, Seek};
 use std::path::{Path, PathBuf};
 
 use imitgym_sim::JOINT_RATE_HZ;
 use ndarray::{Array1, Array2};
-use ndarray_npy::NpzReader;
 
 use super::gesture::{GestureConfig, GestureError, GestureLibrary};
 
@@ -70,13 +70,25 @@ pub enum DatasetError {
 /// are not 1-d, a length mismatch, fewer than [`MIN_SAMPLES`] samples, a non-finite value,
 /// time stamps that do not increase, or examples with different numbers of channels.
 pub fn read_gesture_npz(path: &Path) -> Result<Vec<LabelledExample>, DatasetError> {
+    let file = File::open(path).map_err(|e| DatasetError::Read {
+        path: path.to_path_buf(),
+        key: None,
+        reason: e.to_string(),
+    })?;
+    read_gesture_from(file, path)
+}
+
+/// [`read_gesture_npz`] of a `.npz` already open (or in memory); `path` names it in errors.
+pub fn read_gesture_from<R: Read + Seek>(
+    reader: R,
+    path: &Path,
+) -> Result<Vec<LabelledExample>, DatasetError> {
     let err = |key: Option<&str>, reason: String| DatasetError::Read {
         path: path.to_path_buf(),
         key: key.map(str::to_string),
         reason,
     };
-    let file = File::open(path).map_err(|e| err(None, e.to_string()))?;
-    let mut npz = NpzReader::new(file).map_err(|e| err(None, format!("not a .npz: {e}")))?;
+    let mut npz = imitgym_env::open_npz(reader).map_err(|(key, why)| err(key.as_deref(), why))?;
     let names = npz.names().map_err(|e| err(None, e.to_string()))?;
     let names: Vec<String> = names
         .into_iter()

@@ -144,7 +144,7 @@ pub fn table(report: &Report, tasks: &[String], agents: &[String]) -> String {
                 pct(s.retrieval_error_percent),
                 s.success_rate
                     .map_or("-".to_string(), |v| format!("{:.0} %", 100.0 * v)),
-                s.demonstrator_failures + s.agent_failures,
+                s.demonstrator_failures + s.env_failures + s.agent_failures,
                 s.clipped_episodes,
             );
         }
