@@ -26,15 +26,18 @@ from .errors import (
     FileError,
     ImitgymError,
     InternalError,
+    ModelError,
     OptionError,
     RenderError,
     ReportError,
     ResetNeeded,
+    RobotError,
     SimulationError,
     TaskSpecError,
     UnknownAgentError,
     UnknownTaskError,
 )
+from .io import load_robot, load_scene, read_demonstration_events, read_gesture_examples
 from .registration import TASKS, register_all
 
 __version__: str = _core.__version__
@@ -69,12 +72,14 @@ __all__ = [
     "ImitgymEnv",
     "ImitgymError",
     "InternalError",
+    "ModelError",
     "OptionError",
     "PaperAgent",
     "RenderError",
     "Report",
     "ReportError",
     "ResetNeeded",
+    "RobotError",
     "RustAgent",
     "SimulationError",
     "TaskSpecError",
@@ -84,6 +89,10 @@ __all__ = [
     "benchmark",
     "discovery",
     "episode_seed",
+    "load_robot",
+    "load_scene",
     "make_from_file",
+    "read_demonstration_events",
+    "read_gesture_examples",
     "sub_seed",
 ]

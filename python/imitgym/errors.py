@@ -56,6 +56,15 @@ class FileError(ImitgymError, OSError):
     """A file could not be read or written (nothing half-written is left)."""
 
 
+class ModelError(ImitgymError, ValueError):
+    """An MJCF scene MuJoCo cannot compile, or one without imitgym's named robot, table,
+    boxes or cameras (the file and the missing name said)."""
+
+
+class RobotError(ImitgymError, ValueError):
+    """A URDF that is not a robot imitgym can use (the element at fault named)."""
+
+
 class UnknownAgentError(ImitgymError, ValueError):
     """No Rust agent has this name."""
 
@@ -84,6 +93,8 @@ __all__ = [
     "SimulationError",
     "RenderError",
     "FileError",
+    "ModelError",
+    "RobotError",
     "UnknownAgentError",
     "ReportError",
     "BenchmarkError",

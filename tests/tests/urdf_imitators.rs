@@ -1,6 +1,7 @@
 //! Imitators from URDF (imitgym-robot): the DB humanoid's round trip MJCF → URDF → MJCF, the
-//! test robots compiled in the imitgym world and holding their rest posture, and every
-//! malformed URDF of `tests/fixtures/urdf/` answered by an error naming the element.
+//! test robots compiled in the imitgym world and holding their rest posture, and a hand link
+//! that does not exist answered by an error naming the links there are (the malformed URDFs
+//! are in the bad-input corpus, `tests/bad_inputs/urdf/`).
 
 use std::path::{Path, PathBuf};
 
@@ -176,31 +177,10 @@ fn test_robots_chains_mimics_and_replaced_meshes() {
     );
 }
 
+/// The malformed URDFs of `tests/bad_inputs/urdf/` are run by the bad-input corpus tests
+/// (`tests/tests/bad_inputs.rs`); a hand link that does not exist is not a file of its own.
 #[test]
-fn malformed_urdfs_name_the_element_at_fault() {
-    let cases: [(&str, &[&str]); 9] = [
-        ("not_xml.urdf", &["not_xml.urdf", "not a valid URDF"]),
-        ("missing_parent.urdf", &["shoulder", "torso"]),
-        ("cycle.urdf", &["\"a\"", "two joints"]),
-        ("loop.urdf", &["cycle"]),
-        ("two_roots.urdf", &["base", "stray"]),
-        ("no_limit.urdf", &["elbow", "limit"]),
-        ("zero_axis.urdf", &["wrist", "axis"]),
-        ("missing_mesh.urdf", &["base", "does_not_exist.stl"]),
-        ("duplicate_link.urdf", &["base"]),
-    ];
-    let options = ImitatorOptions {
-        hands: vec![HandSpec::at("base")],
-        ..Default::default()
-    };
-    for (file, needles) in cases {
-        let path = fixtures().join("urdf").join(file);
-        let err = Imitator::from_file(&path, &options).expect_err(file);
-        let text = err.to_string();
-        for n in needles {
-            assert!(text.contains(n), "{file}: {text:?} does not name {n:?}");
-        }
-    }
+fn an_unknown_hand_link_names_the_links_there_are() {
     let options = ImitatorOptions {
         hands: vec![HandSpec::at("gripper")],
         ..Default::default()

@@ -9,6 +9,7 @@ mod gestures;
 mod render;
 mod report;
 mod robot;
+mod soak;
 mod table1;
 
 use std::path::PathBuf;
@@ -32,10 +33,10 @@ enum Cmd {
         #[arg(long, default_value = "overview")]
         camera: String,
         /// Width in pixels.
-        #[arg(long, default_value_t = 640)]
+        #[arg(long, default_value_t = 640, allow_negative_numbers = true)]
         width: u32,
         /// Height in pixels.
-        #[arg(long, default_value_t = 480)]
+        #[arg(long, default_value_t = 480, allow_negative_numbers = true)]
         height: u32,
         /// Output PNG.
         #[arg(long, default_value = "scene.png")]
@@ -155,6 +156,24 @@ enum Cmd {
     Cache {
         #[command(subcommand)]
         command: CacheCmd,
+    },
+    /// Drive the env for a long time with random and adversarial actions (full torque
+    /// alternating every step, joint limits slammed, hand targets far outside the workspace,
+    /// joint targets jumping across their range), resetting on termination; print steps per
+    /// second, divergences and resident memory as JSON. Exit code 1 if anything panicked.
+    Soak {
+        /// Control steps in all.
+        #[arg(long, default_value_t = 1_000_000, value_parser = clap::value_parser!(u64).range(1..))]
+        steps: u64,
+        /// Task id or TOML file.
+        #[arg(long, default_value = "box-goal")]
+        task: String,
+        /// Seed of the actions and of the episode seeds.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
     },
     /// Benchmarks, printed as one JSON object.
     Bench {
@@ -302,7 +321,15 @@ enum RobotCmd {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return usage_error(e),
+    };
+    // Interrupted (Ctrl-C, SIGTERM, a closed terminal): the files being written are removed,
+    // their earlier versions kept.
+    if let Err(e) = imitgym_sim::remove_temporary_files_on_signals() {
+        eprintln!("warning: no clean-up on interruption: {e}");
+    }
     let result = match cli.command {
         Cmd::Render {
             camera,
@@ -397,6 +424,29 @@ fn main() -> ExitCode {
             CacheCmd::Info => cache::info(),
             CacheCmd::Clear => cache::clear(),
         },
+        Cmd::Soak {
+            steps,
+            task,
+            seed,
+            quiet,
+        } => match soak::run(&soak::Args {
+            steps,
+            task,
+            seed,
+            quiet,
+        }) {
+            Ok(v) => {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&v).expect("JSON values serialise")
+                );
+                if v["panics"].as_u64() != Some(0) {
+                    return ExitCode::from(1);
+                }
+                Ok(())
+            }
+            Err(e) => Err(e),
+        },
         Cmd::Bench {
             what,
             json,
@@ -437,6 +487,44 @@ fn main() -> ExitCode {
             // One line naming what is wrong (the error's chain, no backtrace), and exit code 2,
             // as clap's own usage errors.
             eprintln!("imitgym: error: {}", format!("{e:#}").replace('\n', " "));
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// `e` as an error of the file `path`: with the path in front unless the message names the
+/// file already (so that every error about a user's file says which file).
+pub(crate) fn in_file<E>(path: &std::path::Path, e: E) -> anyhow::Error
+where
+    E: std::error::Error + Send + Sync + 'static,
+{
+    let message = e.to_string();
+    let named = path
+        .file_name()
+        .is_some_and(|n| message.contains(n.to_string_lossy().as_ref()));
+    if named {
+        anyhow::Error::new(e)
+    } else {
+        anyhow::Error::new(e).context(path.display().to_string())
+    }
+}
+
+/// A bad command line: clap's help and version as clap prints them; any other error as one
+/// line (clap's first: what is wrong and with which argument, without the usage that follows)
+/// and exit code 2.
+fn usage_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp
+        | ErrorKind::DisplayVersion
+        | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
+        _ => {
+            let text = e.render().to_string();
+            let line = text
+                .lines()
+                .find(|l| !l.trim().is_empty())
+                .unwrap_or("bad arguments");
+            eprintln!("imitgym: {line}");
             ExitCode::from(2)
         }
     }

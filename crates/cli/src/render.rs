@@ -14,7 +14,7 @@ pub fn run(
     scene: Option<&Path>,
 ) -> anyhow::Result<()> {
     let scene = match scene {
-        Some(path) => Scene::from_file(path)?,
+        Some(path) => Scene::from_file(path).map_err(|e| crate::in_file(path, e))?,
         None => Scene::builtin()?,
     };
     let sim = Simulation::new(&scene);

@@ -119,7 +119,8 @@ pub fn check(args: &Args) -> anyhow::Result<()> {
         base: base(args.base.as_deref())?,
         packages: args.package_path.clone(),
     };
-    let imitator = Imitator::from_file(&args.urdf, &options)?;
+    let imitator =
+        Imitator::from_file(&args.urdf, &options).map_err(|e| crate::in_file(&args.urdf, e))?;
     let model = imitator.model();
     println!(
         "robot \"{}\": {} links, {} joints ({} actuated), root link \"{}\"",

@@ -613,15 +613,42 @@ fn robot_check_prints_the_chains_writes_the_mjcf_and_renders_the_robot_at_the_ta
         .filter(|p| p.0[1] > 90 && p.0[1] as f32 > 1.8 * p.0[0] as f32)
         .count();
     assert!(green > 150, "green box pixels {green}");
-    // A malformed URDF: one line naming the element, no panic.
+}
+
+#[test]
+fn soak_drives_every_adversary_without_a_panic_and_reports_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    // One-second episodes, so that each of the six adversaries has several in a short run.
+    let task = dir.path().join("short.toml");
+    std::fs::write(
+        &task,
+        "id = \"short-box-goal\"\nstrategy = \"s11\"\nlevel = 1\ndescription = \"one second\"\nhorizon_s = 1.0\n",
+    )
+    .unwrap();
     let out = imitgym()
-        .args(["robot", "check"])
-        .arg(fixtures.join("urdf/missing_parent.urdf"))
-        .args(["--hands", "arm"])
+        .args(["soak", "--steps", "1800", "--quiet", "--task"])
+        .arg(&task)
         .output()
         .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success());
-    assert!(err.contains("shoulder") && err.contains("torso"), "{err}");
-    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["steps"], 1800);
+    assert_eq!(v["panics"], 0, "{v}");
+    assert_eq!(v["errors"], 0, "{v}");
+    let adversaries = v["adversaries"].as_object().unwrap();
+    assert_eq!(adversaries.len(), 6);
+    let mut divergences = 0;
+    for (name, a) in adversaries {
+        assert!(a["episodes"].as_u64().unwrap() >= 2, "{name}: {a}");
+        assert!(a["steps"].as_u64().unwrap() >= a["episodes"].as_u64().unwrap());
+        assert!(a["divergences"].as_u64().unwrap() <= a["episodes"].as_u64().unwrap());
+        divergences += a["divergences"].as_u64().unwrap();
+    }
+    assert_eq!(v["divergences"], divergences);
+    for k in ["start", "warm", "end"] {
+        assert!(v["rss_kb"][k].as_u64().unwrap() > 10_000, "{v}");
+    }
+    assert!(v["rss_growth_percent"].is_number());
+    assert!(v["steps_per_s"].as_f64().unwrap() > 0.0);
 }

@@ -6,6 +6,7 @@ mod benchmark;
 mod convert;
 mod env;
 mod errors;
+mod io;
 mod vec_env;
 
 use imitgym_env::TaskSpec;
@@ -77,6 +78,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vec_env::PyVecEnv>()?;
     m.add_class::<agent::PyRustAgent>()?;
     m.add_function(wrap_pyfunction!(task_ids, m)?)?;
+    m.add_function(wrap_pyfunction!(io::read_events, m)?)?;
+    m.add_function(wrap_pyfunction!(io::read_gestures, m)?)?;
+    m.add_function(wrap_pyfunction!(io::load_scene, m)?)?;
+    m.add_function(wrap_pyfunction!(io::load_robot, m)?)?;
     m.add_function(wrap_pyfunction!(control_dt, m)?)?;
     m.add_function(wrap_pyfunction!(scene_files, m)?)?;
     m.add_function(wrap_pyfunction!(task_info, m)?)?;

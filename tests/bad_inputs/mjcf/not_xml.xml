@@ -1,0 +1,1 @@
+a scene, in prose

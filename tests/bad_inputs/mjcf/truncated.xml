@@ -1,0 +1,37 @@
+<mujoco model="imitgym_scene">
+  <!-- The world of Billard et al. (2004): the DB humanoid mounted at the pelvis, facing a table
+       with three coloured boxes it can push. Dimensions and their sources: mjcf/README.md. -->
+  <compiler angle="radian" autolimits="true"/>
+  <!-- 2 ms physics step: DB's 500 Hz servo rate. implicitfast integrates the joint damping
+       implicitly, which keeps the light wrist and eye links stable at this step. -->
+  <option timestep="0.002" integrator="implicitfast" gravity="0 0 -9.81" cone="elliptic"/>
+  <size memory="8M"/>
+  <statistic center="0.3 0 1.0" extent="1.4"/>
+
+  <visual>
+    <global offwidth="1920" offheight="1080" azimuth="150" elevation="-20"/>
+    <quality shadowsize="2048"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1"/>
+    <map znear="0.01"/>
+  </visual>
+
+  <asset>
+    <texture name="floor" type="2d" builtin="checker" rgb1="0.42 0.44 0.46" rgb2="0.36 0.38 0.40"
+             width="512" height="512"/>
+    <material name="floor" texture="floor" texrepeat="6 6" reflectance="0.05"/>
+    <material name="wood" rgba="0.55 0.40 0.25 1"/>
+    <material name="green" rgba="0.10 0.75 0.20 1"/>
+    <material name="pink" rgba="0.98 0.40 0.70 1"/>
+    <material name="blue" rgba="0.12 0.30 0.95 1"/>
+  </asset>
+
+  <include file="../../../mjcf/db_humanoid.xml"/>
+
+  <worldbody>
+    <light name="key" pos="1.2 -1.0 2.8" dir="-0.4 0.35 -1" diffuse="0.6 0.6 0.6" castshadow="true"/>
+    <light name="fill" pos="-0.5 1.5 2.5" dir="0.3 -0.5 -1" diffuse="0.25 0.25 0.25" castshadow="false"/>
+    <geom name="floor" type="plane" size="3 3 0.1" material="floor" contype="1" conaffinity="3"/>
+
+    <!-- The table: top surface at z = 0.95 m, front edge 0.15 m in front of the pelvis. -->
+    <body name="table" pos="0.45 0 0">
+      <geom name="tabl

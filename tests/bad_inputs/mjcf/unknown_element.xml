@@ -1,0 +1,5 @@
+<mujoco model="odd">
+  <worldbody>
+    <teapot size="1"/>
+  </worldbody>
+</mujoco>
