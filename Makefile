@@ -11,7 +11,7 @@ export LD_LIBRARY_PATH := $(CURDIR)/.mujoco/lib$(if $(LD_LIBRARY_PATH),:$(LD_LIB
 # user's cache directory (set IMITGYM_CACHE=off to compute every demonstration).
 export IMITGYM_CACHE ?= $(CURDIR)/target/imitgym-cache
 
-.PHONY: setup demo test test-50 build fmt-check clippy doc cargo-test clean-mujoco \
+.PHONY: setup demo test test-50 build fmt-check clippy doc cargo-test clean-mujoco fuzz \
 	python python-venv test-python test-ecosystem
 
 setup:
@@ -77,6 +77,7 @@ test-ecosystem: python
 	cd $(PY_DIR) && $(PY_VENV)/bin/python -m pytest $(CURDIR)/python/tests/ecosystem -q -p no:cacheprovider
 
 test: setup fmt-check clippy cargo-test doc test-python
+	$(MAKE) fuzz FUZZ_SECONDS=30
 	@echo "make test: all checks passed"
 
 # The shared harness run of crates/agents/tests/benchmark.rs over 50 seeds per task instead
@@ -86,6 +87,20 @@ test-50: setup
 	mkdir -p out
 	IMITGYM_BENCHMARK_TRIALS=50 IMITGYM_BENCHMARK_JSON=$(CURDIR)/out/benchmark-50.json \
 		$(CARGO) test --release -p imitgym-agents --test benchmark -- --nocapture
+
+# cargo fuzz (libFuzzer) over the parsers of users' files (fuzz/fuzz_targets/): each target for
+# FUZZ_SECONDS, two at a time, from its checked-in seeds (fuzz/corpus/<target>, written by
+# fuzz/seed.py); fuzz/run.sh prints the executions per target and fails on a crash, a hang
+# (10 s) or an out-of-memory (2 GiB). `-s none`: no sanitizer, so the stable toolchain builds
+# it (the parsers have no unsafe code; Rust's panics and aborts are what is looked for). CI
+# runs 30 s a target.
+FUZZ_SECONDS ?= 60
+CARGO_FUZZ_VERSION := 0.13.2
+
+fuzz: setup
+	@cargo fuzz --version 2>/dev/null | grep -q $(CARGO_FUZZ_VERSION) || \
+		$(CARGO) install -q --locked cargo-fuzz --version $(CARGO_FUZZ_VERSION)
+	./fuzz/run.sh $(FUZZ_SECONDS)
 
 clean-mujoco:
 	rm -rf .mujoco

@@ -1,0 +1,8 @@
+<robot name="bad">
+  <link name="base"/>
+  <link name="a"/>
+  <link name="b"/>
+  <joint name="base_a" type="fixed"><parent link="base"/><child link="a"/></joint>
+  <joint name="a_b" type="continuous"><parent link="a"/><child link="b"/></joint>
+  <joint name="b_a" type="continuous"><parent link="b"/><child link="a"/></joint>
+</robot>

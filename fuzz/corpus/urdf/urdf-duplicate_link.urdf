@@ -1,0 +1,4 @@
+<robot name="bad">
+  <link name="base"/>
+  <link name="base"/>
+</robot>
