@@ -21,8 +21,11 @@ pub const MAX_NPZ_ENTRIES: usize = 100_000;
 /// The longest `.npy` header read (bytes); numpy writes 128 or a few hundred.
 const MAX_HEADER_BYTES: usize = 64 << 10;
 
-/// Opens `reader` as a `.npz` after checking every entry (see the [module docs](self)); the
-/// error says what is wrong and names the entry at fault.
+/// Opens `reader` as a `.npz` after checking every entry: each array's `.npy` header is read
+/// before its data, and an array whose claimed size is more than its entry holds or more than
+/// [`MAX_NPZ_ARRAY_BYTES`], a compressed entry, or more than [`MAX_NPZ_ENTRIES`] entries is
+/// refused (`ndarray-npy` allocates what a header claims before reading). The error says what
+/// is wrong and names the entry at fault.
 pub fn open_npz<R: Read + Seek>(mut reader: R) -> Result<NpzReader<R>, (Option<String>, String)> {
     {
         let mut zip =
