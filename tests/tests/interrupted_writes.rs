@@ -1,7 +1,8 @@
 //! Every file imitgym writes goes through `imitgym_sim::AtomicFile` (a temporary file beside
 //! the target, synced, renamed). A writer killed half-way leaves the earlier file or the new
 //! one, never a truncated one; one interrupted by SIGTERM/SIGINT also removes its temporary
-//! file; the temporary file of a killed writer is swept by the next write.
+//! file and ends by that signal, even when the signal lands in its rename; the temporary file
+//! of a killed writer is swept by the next write.
 
 use std::io::{BufRead, BufReader};
 use std::path::Path;
@@ -10,17 +11,21 @@ use std::time::Duration;
 
 use imitgym_tests::{generation_file, whole_generation};
 
-/// Size of the file rewritten by the child (MB): large enough that a write takes tens of
-/// milliseconds, so that the kills land in the middle of writes.
-const FILE_MB: usize = 16;
+/// Size of the file rewritten by the child (KiB): 16 MiB, large enough that a write takes
+/// tens of milliseconds, so that the kills land in the middle of writes.
+const LARGE_KIB: usize = 16 << 10;
+
+/// A small file (KiB): its writes are mostly the sync and the rename, so signals land there
+/// (where a clean-up racing the rename once made the writer exit by its own error instead).
+const SMALL_KIB: usize = 4;
 
 /// Kills (of each signal) per test: every one must leave a whole file.
 const REPETITIONS: usize = 40;
 
-fn start_writer(path: &Path) -> Child {
+fn start_writer(path: &Path, kib: usize) -> Child {
     let mut child = Command::new(env!("CARGO_BIN_EXE_kill_test_writer"))
         .arg(path)
-        .arg(FILE_MB.to_string())
+        .arg(kib.to_string())
         .stdout(Stdio::piped())
         .spawn()
         .unwrap();
@@ -48,22 +53,24 @@ fn delay(k: usize, write: Duration) -> Duration {
     write.mul_f64(3.0 * ((k * 17) % REPETITIONS) as f64 / REPETITIONS as f64)
 }
 
-/// Runs the child `REPETITIONS` times, each ended by `signal` (`KILL`, `TERM`, `INT`) after
-/// [`delay`], the file put back to generation 0 before each; checks the file after each;
-/// returns how many kills found a later generation (the child had completed a write).
-fn interrupt(signal: &str) -> usize {
+/// Runs the child writing a file of `kib` KiB `REPETITIONS` times, each ended by `signal`
+/// (`KILL`, `TERM`, `INT`) after [`delay`], the file put back to generation 0 before each;
+/// checks after each that the child ended by the signal, the file is whole and (but for KILL)
+/// no temporary file is left; returns how many kills found a later generation (the child had
+/// completed a write).
+fn interrupt(signal: &str, kib: usize) -> usize {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("large.bin");
+    let path = dir.path().join("target.bin");
     let t0 = std::time::Instant::now();
-    imitgym_sim::write_atomically(&path, generation_file(0, FILE_MB << 20)).unwrap();
+    imitgym_sim::write_atomically(&path, generation_file(0, kib << 10)).unwrap();
     let write = t0.elapsed();
     let mut completed = 0;
     for k in 0..REPETITIONS {
         if k > 0 {
             // Back to generation 0, so that each kill tells whether the child completed a write.
-            imitgym_sim::write_atomically(&path, generation_file(0, FILE_MB << 20)).unwrap();
+            imitgym_sim::write_atomically(&path, generation_file(0, kib << 10)).unwrap();
         }
-        let mut child = start_writer(&path);
+        let mut child = start_writer(&path, kib);
         std::thread::sleep(delay(k, write));
         let st = Command::new("kill")
             .arg(format!("-{signal}"))
@@ -78,7 +85,11 @@ fn interrupt(signal: &str) -> usize {
             "TERM" => 15,
             _ => 2,
         };
-        assert_eq!(status.signal(), Some(number), "{signal}: {status:?}");
+        assert_eq!(
+            status.signal(),
+            Some(number),
+            "{signal} kill {k} of a {kib} KiB writer: {status:?}"
+        );
         let bytes = std::fs::read(&path).unwrap();
         let generation = whole_generation(&bytes)
             .unwrap_or_else(|why| panic!("{signal} kill {k}: the file is not whole: {why}"));
@@ -99,20 +110,27 @@ fn interrupt(signal: &str) -> usize {
     imitgym_sim::write_atomically(&path, generation_file(0, 16)).unwrap();
     assert_eq!(temporaries(dir.path()), Vec::<String>::new());
     println!(
-        "{signal}: {REPETITIONS} kills, no truncated file, {completed} after a completed write"
+        "{signal}, {kib} KiB: {REPETITIONS} kills, no truncated file, {completed} after a completed write"
     );
     completed
 }
 
 #[test]
 fn sigkill_mid_write_leaves_the_old_file_or_the_new_one() {
-    let completed = interrupt("KILL");
+    let completed = interrupt("KILL", LARGE_KIB);
     // Some kills landed after a write completed, some before: both outcomes were exercised.
     assert!(completed > 0 && completed < REPETITIONS, "{completed}");
 }
 
 #[test]
 fn sigterm_and_sigint_mid_write_leave_a_whole_file_and_no_temporary() {
-    interrupt("TERM");
-    interrupt("INT");
+    interrupt("TERM", LARGE_KIB);
+    interrupt("INT", LARGE_KIB);
+}
+
+#[test]
+fn sigterm_in_the_sync_or_rename_of_small_writes_ends_the_writer_by_the_signal() {
+    let completed = interrupt("TERM", SMALL_KIB);
+    // Small writes complete within the delays: most signals land between or inside them.
+    assert!(completed > 0, "{completed}");
 }

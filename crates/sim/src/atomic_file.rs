@@ -21,8 +21,11 @@ fn live() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
 /// interrupted write leaves neither half a file nor its temporary behind. The writers' targets
 /// are untouched: an earlier file stays, a committed one is whole.
 pub fn remove_temporary_files() -> usize {
-    live()
-        .drain(..)
+    remove_all(&mut live())
+}
+
+fn remove_all(list: &mut Vec<PathBuf>) -> usize {
+    list.drain(..)
         .filter(|tmp| std::fs::remove_file(tmp).is_ok())
         .count()
 }
@@ -48,7 +51,11 @@ fn tmp_name(path: &Path, pid: u32) -> PathBuf {
 /// Installs, for a program (the `imitgym` command; a library user decides for their own
 /// process), a SIGINT/SIGTERM/SIGHUP handler that calls [`remove_temporary_files`] and then
 /// ends the process as the signal's default action would (so the parent sees it killed by
-/// that signal). The handler runs on a thread of its own, not in signal context.
+/// that signal). The handler runs on a thread of its own, not in signal context; it holds the
+/// list of live temporary files until the process ends, so a writer racing it waits in
+/// [`AtomicFile::create`] or [`AtomicFile::commit`] instead of creating a file after the
+/// sweep or failing its rename on the removed temporary file (and exiting on that error before
+/// the signal ends the process).
 pub fn remove_temporary_files_on_signals() -> io::Result<()> {
     use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
     let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])?;
@@ -56,7 +63,9 @@ pub fn remove_temporary_files_on_signals() -> io::Result<()> {
         .name("imitgym-signals".into())
         .spawn(move || {
             if let Some(signal) = signals.forever().next() {
-                remove_temporary_files();
+                // Held until the process ends: no writer creates or renames after this.
+                let mut list = live();
+                remove_all(&mut list);
                 let _ = signal_hook::low_level::emulate_default_handler(signal);
                 std::process::exit(128 + signal);
             }
@@ -109,8 +118,11 @@ impl AtomicFile {
         }
         sweep_stale(&path);
         let tmp = tmp_name(&path, std::process::id());
+        // Created and listed under the lock, so a signal's sweep sees every temporary file.
+        let mut list = live();
         let file = File::create(&tmp)?;
-        live().push(tmp.clone());
+        list.push(tmp.clone());
+        drop(list);
         Ok(AtomicFile {
             file: Some(file),
             tmp,
@@ -143,17 +155,20 @@ impl AtomicFile {
     fn finish(mut self, file: File) -> io::Result<PathBuf> {
         file.sync_all()?;
         drop(file);
+        // Renamed and taken off the list under the lock: a signal's sweep comes before (the
+        // rename then waits for the process to end) or after (nothing left to remove).
+        let mut list = live();
         std::fs::rename(&self.tmp, &self.path)?;
+        forget(&mut list, &self.tmp);
+        drop(list);
         // Renamed: nothing for Drop to remove.
-        forget(&self.tmp);
         self.tmp = PathBuf::new();
         Ok(std::mem::take(&mut self.path))
     }
 }
 
 /// Takes `tmp` off the list of live temporary files.
-fn forget(tmp: &Path) {
-    let mut list = live();
+fn forget(list: &mut Vec<PathBuf>, tmp: &Path) {
     if let Some(i) = list.iter().position(|p| p == tmp) {
         list.swap_remove(i);
     }
@@ -162,8 +177,9 @@ fn forget(tmp: &Path) {
 impl Drop for AtomicFile {
     fn drop(&mut self) {
         if !self.tmp.as_os_str().is_empty() {
+            let mut list = live();
             let _ = std::fs::remove_file(&self.tmp);
-            forget(&self.tmp);
+            forget(&mut list, &self.tmp);
         }
     }
 }

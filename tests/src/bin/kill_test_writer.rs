@@ -2,18 +2,18 @@
 //! [`imitgym_sim::write_atomically`] for ever (generation 1, 2, ...), with the `imitgym`
 //! command's clean-up on SIGINT/SIGTERM, until it is killed.
 //!
-//! Usage: `kill_test_writer PATH MEGABYTES`. Prints `writing` once the first write has begun.
+//! Usage: `kill_test_writer PATH KIBIBYTES`. Prints `writing` once the first write has begun.
 
 use std::io::Write;
 
 fn main() {
     let mut args = std::env::args().skip(1);
-    let (Some(path), Some(mb)) = (args.next(), args.next()) else {
-        eprintln!("usage: kill_test_writer PATH MEGABYTES");
+    let (Some(path), Some(kib)) = (args.next(), args.next()) else {
+        eprintln!("usage: kill_test_writer PATH KIBIBYTES");
         std::process::exit(2);
     };
-    let Ok(mb) = mb.parse::<usize>() else {
-        eprintln!("MEGABYTES: a whole number");
+    let Ok(kib) = kib.parse::<usize>() else {
+        eprintln!("KIBIBYTES: a whole number");
         std::process::exit(2);
     };
     if let Err(e) = imitgym_sim::remove_temporary_files_on_signals() {
@@ -22,7 +22,7 @@ fn main() {
     }
     let mut said = false;
     for generation in 1u64.. {
-        let contents = imitgym_tests::generation_file(generation, mb << 20);
+        let contents = imitgym_tests::generation_file(generation, kib << 10);
         // The write is slow enough to be interrupted: 64 kB at a time.
         let mut file = match imitgym_sim::AtomicFile::create(&path) {
             Ok(f) => f,
