@@ -1,6 +1,7 @@
 # imitgym: the two commands of the README, and the checks CI runs.
 #   make demo   set up, build, and run the main demonstration
-#   make test   set up, then every check: fmt, clippy, tests (doc-tests too), docs
+#   make test   set up, then every check: fmt, clippy (in the tests' build), tests (doc-tests
+#               too), docs, the Python tests, 30 s of fuzzing a target
 SHELL := /bin/bash
 CARGO ?= cargo
 export CARGO_TERM_COLOR ?= never
@@ -11,7 +12,7 @@ export LD_LIBRARY_PATH := $(CURDIR)/.mujoco/lib$(if $(LD_LIBRARY_PATH),:$(LD_LIB
 # user's cache directory (set IMITGYM_CACHE=off to compute every demonstration).
 export IMITGYM_CACHE ?= $(CURDIR)/target/imitgym-cache
 
-.PHONY: setup demo test test-50 build fmt-check clippy doc cargo-test clean-mujoco fuzz \
+.PHONY: setup demo test test-50 build fmt-check clippy doc cargo-test lint-and-test clean-mujoco fuzz \
 	python python-venv test-python test-ecosystem
 
 setup:
@@ -35,6 +36,19 @@ doc: setup
 cargo-test: setup
 	$(CARGO) test --workspace
 
+# `make test` lints while it builds the tests: clippy-driver is the compiler of the workspace's
+# own crates (what `cargo clippy` runs, generating code as well), with `-D warnings` handed over
+# as cargo-clippy hands it (CLIPPY_ARGS). Every target `make clippy` lints is compiled (benches
+# too, by --all-targets --no-run) and the crates are not checked a second time; the Python
+# extension is linted by its maturin build under the same variables.
+CLIPPY_DRIVER = $(shell command -v clippy-driver)
+LINT_ENV = RUSTC_WORKSPACE_WRAPPER=$(CLIPPY_DRIVER) CLIPPY_ARGS=-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__
+
+lint-and-test: setup
+	@test -n "$(CLIPPY_DRIVER)" || { echo "clippy-driver not found: rustup component add clippy" >&2; exit 1; }
+	$(LINT_ENV) $(CARGO) test --workspace --all-targets --no-run
+	$(LINT_ENV) $(CARGO) test --workspace
+
 # The Python package (python/): a virtual environment of its own with the newest gymnasium
 # and the test set-up (Ray, Minari, mypy), the extension built by maturin (dev profile:
 # optimised like the tests, sharing their compiled dependencies) and installed into it.
@@ -49,7 +63,7 @@ python-venv:
 
 python: setup python-venv
 	rm -rf $(PY_DIR)/wheels
-	cd python && PYO3_PYTHON=$(PY_VENV)/bin/python $(PY_VENV)/bin/maturin build --profile dev \
+	cd python && $(PY_BUILD_ENV) PYO3_PYTHON=$(PY_VENV)/bin/python $(PY_VENV)/bin/maturin build --profile dev \
 		--out $(PY_DIR)/wheels
 	$(PY_VENV)/bin/pip install -q --disable-pip-version-check --force-reinstall --no-deps \
 		$(PY_DIR)/wheels/imitgym-*.whl
@@ -76,8 +90,9 @@ test-ecosystem: python
 	$(PY_VENV)/bin/pip install -q --disable-pip-version-check "stable-baselines3>=2.4"
 	cd $(PY_DIR) && $(PY_VENV)/bin/python -m pytest $(CURDIR)/python/tests/ecosystem -q -p no:cacheprovider
 
-test: setup fmt-check clippy cargo-test doc test-python
-	$(MAKE) fuzz FUZZ_SECONDS=30
+test: setup fmt-check lint-and-test doc
+	$(MAKE) test-python PY_BUILD_ENV="$(LINT_ENV)"
+	$(MAKE) fuzz FUZZ_SECONDS=30 FUZZ_DEV=1
 	@echo "make test: all checks passed"
 
 # The shared harness run of crates/agents/tests/benchmark.rs over 50 seeds per task instead
@@ -95,12 +110,15 @@ test-50: setup
 # it (the parsers have no unsafe code; Rust's panics and aborts are what is looked for). CI
 # runs 30 s a target.
 FUZZ_SECONDS ?= 60
+# Non-empty: build the targets unoptimised (fuzz/Cargo.toml's dev profile), a quicker build for
+# short runs; CI sets it.
+FUZZ_DEV ?=
 CARGO_FUZZ_VERSION := 0.13.2
 
 fuzz: setup
 	@cargo fuzz --version 2>/dev/null | grep -q $(CARGO_FUZZ_VERSION) || \
 		$(CARGO) install -q --locked cargo-fuzz --version $(CARGO_FUZZ_VERSION)
-	./fuzz/run.sh $(FUZZ_SECONDS)
+	FUZZ_DEV=$(FUZZ_DEV) ./fuzz/run.sh $(FUZZ_SECONDS)
 
 clean-mujoco:
 	rm -rf .mujoco

@@ -5,18 +5,21 @@
 # Exit code 1 if any target found a crash, a hang (an input over 10 s) or an out-of-memory
 # (an allocation or a resident size over 2 GiB); the input is kept in artifacts/<target>/.
 #   fuzz/run.sh [SECONDS]          (make fuzz FUZZ_SECONDS=...)
+# FUZZ_DEV=1 builds the targets with the dev profile (unoptimised: a quicker build, fewer
+# executions a second; CI's short runs), else the release profile.
 set -uo pipefail
 cd "$(dirname "$0")"
 SECONDS_EACH=${1:-60}
 TARGETS=(task_spec npz_discover npz_gestures urdf)
 JOBS=${FUZZ_JOBS:-2}
+if [ -n "${FUZZ_DEV:-}" ]; then PROFILE=--dev; else PROFILE=--release; fi
 
-cargo fuzz build -s none || exit 1
+cargo fuzz build -s none $PROFILE || exit 1
 
 run() {
   local t=$1
   mkdir -p "target/work/$t" "artifacts/$t"
-  cargo fuzz run -s none "$t" "target/work/$t" "corpus/$t" -- \
+  cargo fuzz run -s none $PROFILE "$t" "target/work/$t" "corpus/$t" -- \
     -max_total_time="$SECONDS_EACH" -rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=10 \
     -print_final_stats=1 -artifact_prefix="artifacts/$t/" >"target/work/$t.log" 2>&1
   echo $? >"target/work/$t.rc"
