@@ -24,7 +24,7 @@ pub use error::IkError;
 pub use kinematics::{Kinematics, SiteFrame};
 pub use limits::{JointPositionLimit, Limit, SiteHalfSpace, VelocityLimit};
 pub use pinv::{PINV_DAMPING, PINV_NULLSPACE_GAIN, PseudoInverseIk, PseudoInverseOptions};
-pub use polish::{POLISH_MAX_ROUNDS, POLISH_TOLERANCE};
+pub use polish::{FAST_PATH_MAX_ROUNDS, POLISH_MAX_ROUNDS, POLISH_TOLERANCE};
 pub use problem::IkProblem;
 pub use qp::{QP_ITERATIVE_REFINEMENT, QP_MAX_ITERATIONS, QpIk, QpIkOptions, UpdateMode};
 pub use solve::{

@@ -153,6 +153,7 @@ impl PseudoInverseIk {
             qp_iterations: 0,
             clipped: 0.0,
             polished: false,
+            interior_point: false,
         })
     }
 

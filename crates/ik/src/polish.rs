@@ -20,6 +20,13 @@ pub const POLISH_TOLERANCE: f64 = 1e-9;
 /// `tests/qp_properties.rs::polished_steps_are_kkt_points` (the share of polished ticks).
 pub const POLISH_MAX_ROUNDS: usize = 4;
 
+/// Active-set corrections the fast path ([`crate::QpIkOptions::fast_path`]) tries from no active
+/// row before it leaves the tick to Clarabel: 16. It starts further from the active set than
+/// polishing does (none of the rows a reach from rest binds), and a round costs a Cholesky
+/// solve of at most a few dozen rows, against a Clarabel solve of tens of interior-point
+/// iterations. The share of ticks it takes is printed by `imitgym bench ik` (`paths`).
+pub const FAST_PATH_MAX_ROUNDS: usize = 16;
+
 /// The exact minimiser of `½ xᵀ H x + cᵀ x` subject to `G x ≤ b`, starting from the active
 /// set that the interior-point slacks `s` and duals `z` suggest (`z_i > s_i`); `None` when
 /// the active-set solves fail or do not reach a KKT point within [`POLISH_TOLERANCE`].
@@ -31,10 +38,32 @@ pub(crate) fn polish(
     s: &[f64],
     z: &[f64],
 ) -> Option<DVector<f64>> {
+    active_set_solve(
+        h,
+        c,
+        g,
+        b,
+        (0..b.len()).filter(|&i| z[i] > s[i]).collect(),
+        POLISH_MAX_ROUNDS,
+    )
+}
+
+/// The exact minimiser of `½ xᵀ H x + cᵀ x` subject to `G x ≤ b` by the active-set rounds of
+/// [`polish`], starting from the rows in `active` (sorted): with none, the first round is the
+/// unconstrained minimiser `−H⁻¹c`, which is the optimum when it keeps every row (the QP is
+/// strictly convex), and the rounds after it add the rows it violates. `None` when no KKT
+/// point within [`POLISH_TOLERANCE`] is reached in `max_rounds` corrections.
+pub(crate) fn active_set_solve(
+    h: &DMatrix<f64>,
+    c: &DVector<f64>,
+    g: &DMatrix<f64>,
+    b: &DVector<f64>,
+    mut active: Vec<usize>,
+    max_rounds: usize,
+) -> Option<DVector<f64>> {
     let chol = h.clone().cholesky()?;
     let hinv_c = chol.solve(c);
-    let mut active: Vec<usize> = (0..b.len()).filter(|&i| z[i] > s[i]).collect();
-    for _ in 0..=POLISH_MAX_ROUNDS {
+    for _ in 0..=max_rounds {
         let (x, lambda) = if active.is_empty() {
             (-&hinv_c, DVector::zeros(0))
         } else {
@@ -50,6 +79,12 @@ pub(crate) fn polish(
             return None;
         }
         let residual = g * &x - b;
+        // The active rows hold as equalities up to the solve's accuracy: a nearly dependent
+        // set of rows (an ill-conditioned Schur complement) can miss them, and so can rows
+        // that no point satisfies together (an infeasible tick). Such a point is no step.
+        if active.iter().any(|&i| residual[i].abs() > POLISH_TOLERANCE) {
+            return None;
+        }
         let violated: Vec<usize> = (0..b.len())
             .filter(|&i| residual[i] > POLISH_TOLERANCE && !active.contains(&i))
             .collect();

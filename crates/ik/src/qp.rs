@@ -9,6 +9,16 @@
 //! built on the first tick and then updated in place (`update_P/q/A/b`), reusing Clarabel's
 //! symbolic factorisation; [`UpdateMode::Rebuild`] builds a new solver every tick instead, for
 //! comparison.
+//!
+//! The fast path ([`QpIkOptions::fast_path`], on by default): the QP is strictly convex (the
+//! damping task makes `H` positive definite), so a point that satisfies its KKT conditions is
+//! its one optimum. Before Clarabel, each tick tries the active-set solve of the polishing step
+//! from no active row: the unconstrained minimiser `−H⁻¹c` (one Cholesky solve) and, if it
+//! leaves some row, up to [`FAST_PATH_MAX_ROUNDS`](crate::FAST_PATH_MAX_ROUNDS) rounds adding
+//! the rows it violates and dropping those with negative multipliers. When that reaches a KKT point within
+//! [`POLISH_TOLERANCE`](crate::POLISH_TOLERANCE) it is the step, the very point that
+//! Clarabel followed by polishing would return; otherwise Clarabel solves the tick.
+//! [`IkStep::interior_point`] says which path a tick took.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -19,7 +29,7 @@ use nalgebra::{DMatrix, DVector, Rotation3, Vector3};
 use crate::error::{IkError, check_len, check_param};
 use crate::kinematics::Kinematics;
 use crate::limits::Shape;
-use crate::polish::polish;
+use crate::polish::{FAST_PATH_MAX_ROUNDS, active_set_solve, polish};
 use crate::problem::IkProblem;
 use crate::solve::{DEFAULT_DT, DifferentialIk, IkSolution, IkStep, StepStatus, solve_to};
 use crate::state::{Frames, State};
@@ -58,6 +68,9 @@ pub struct QpIkOptions {
     pub solve_dt: f64,
     /// Interior-point iteration cap per tick.
     pub qp_max_iterations: u32,
+    /// Try the active-set solve from no active row before Clarabel (the module's fast path);
+    /// `false` sends every tick to Clarabel, for comparison.
+    pub fast_path: bool,
 }
 
 impl Default for QpIkOptions {
@@ -66,6 +79,7 @@ impl Default for QpIkOptions {
             update: UpdateMode::InPlace,
             solve_dt: DEFAULT_DT,
             qp_max_iterations: QP_MAX_ITERATIONS,
+            fast_path: true,
         }
     }
 }
@@ -336,11 +350,11 @@ impl QpIk {
             limit.tighten_bounds(&state, &mut self.lo, &mut self.hi);
         }
         if self.lo.iter().chain(&self.hi).any(|b| b.is_nan()) {
-            return Ok(self.failed(StepStatus::SolverFailed, residual, 0));
+            return Ok(self.failed(StepStatus::SolverFailed, residual, None));
         }
         if self.lo.iter().zip(&self.hi).any(|(lo, hi)| lo > hi) {
             // Some joint's bounds exclude each other: no step satisfies them.
-            return Ok(self.failed(StepStatus::Infeasible, residual, 0));
+            return Ok(self.failed(StepStatus::Infeasible, residual, None));
         }
         self.g.fill(0.0);
         let n_above = self.bounded_above.len();
@@ -365,7 +379,30 @@ impl QpIk {
             && self.linear.iter().all(|v| v.is_finite())
             && self.h.iter().all(|v| v.is_finite()))
         {
-            return Ok(self.failed(StepStatus::SolverFailed, residual, 0));
+            return Ok(self.failed(StepStatus::SolverFailed, residual, None));
+        }
+        if self.options.fast_path
+            && let Some(x) =
+                active_set_solve(
+                    &self.hessian,
+                    &self.linear,
+                    &self.g,
+                    &self.h,
+                    Vec::new(),
+                    FAST_PATH_MAX_ROUNDS,
+                )
+        {
+            let mut dq = x.as_slice().to_vec();
+            let clipped = self.enforce_bounds(&mut dq);
+            return Ok(IkStep {
+                dq,
+                status: StepStatus::Solved,
+                residual,
+                qp_iterations: 0,
+                clipped,
+                polished: true,
+                interior_point: false,
+            });
         }
         let mut k = 0;
         for c in 0..self.dof {
@@ -390,9 +427,9 @@ impl QpIk {
         match status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {}
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                return Ok(self.failed(StepStatus::Infeasible, residual, iterations));
+                return Ok(self.failed(StepStatus::Infeasible, residual, Some(iterations)));
             }
-            _ => return Ok(self.failed(StepStatus::SolverFailed, residual, iterations)),
+            _ => return Ok(self.failed(StepStatus::SolverFailed, residual, Some(iterations))),
         }
         let solution = &solver.solution;
         let polished = polish(
@@ -409,7 +446,7 @@ impl QpIk {
             None => solution.x.clone(),
         };
         if dq.iter().any(|v| !v.is_finite()) {
-            return Ok(self.failed(StepStatus::SolverFailed, residual, iterations));
+            return Ok(self.failed(StepStatus::SolverFailed, residual, Some(iterations)));
         }
         let clipped = self.enforce_bounds(&mut dq);
         Ok(IkStep {
@@ -419,6 +456,7 @@ impl QpIk {
             qp_iterations: iterations,
             clipped,
             polished: is_polished,
+            interior_point: true,
         })
     }
 
@@ -473,15 +511,17 @@ impl QpIk {
         clipped
     }
 
-    /// A zero step with the given status.
-    fn failed(&self, status: StepStatus, residual: f64, iterations: u32) -> IkStep {
+    /// A zero step with the given status, after Clarabel's `iterations` (`None`: found
+    /// before Clarabel ran).
+    fn failed(&self, status: StepStatus, residual: f64, iterations: Option<u32>) -> IkStep {
         IkStep {
             dq: vec![0.0; self.dof],
             status,
             residual,
-            qp_iterations: iterations,
+            qp_iterations: iterations.unwrap_or(0),
             clipped: 0.0,
             polished: false,
+            interior_point: iterations.is_some(),
         }
     }
 

@@ -49,6 +49,12 @@ pub struct IkStep {
     /// Whether the QP step was polished onto its active set (exact optimum); `false` for
     /// the pseudo-inverse and for a step left as the interior-point solver returned it.
     pub polished: bool,
+    /// Whether Clarabel's interior-point solve ran for this tick: `false` when the active-set
+    /// solve from no active row reached the optimum first ([`QpIkOptions::fast_path`]), and
+    /// for the pseudo-inverse.
+    ///
+    /// [`QpIkOptions::fast_path`]: crate::QpIkOptions::fast_path
+    pub interior_point: bool,
 }
 
 /// Outcome of [`solve_to`].

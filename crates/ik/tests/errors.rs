@@ -428,8 +428,10 @@ fn conflicting_limits_are_infeasible_not_an_error() {
 #[test]
 fn solver_failure_is_a_status() {
     let mut chain = arm();
+    // Clarabel on every tick (the fast path would solve this one without it).
     let options = QpIkOptions {
         qp_max_iterations: 1,
+        fast_path: false,
         ..Default::default()
     };
     let mut ik = QpIk::new(&mut chain, DbChain::RightArm.reach_problem(), options).unwrap();

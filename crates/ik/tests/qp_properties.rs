@@ -1,5 +1,6 @@
 //! Properties of every QP tick: the limits hold, zero error gives a zero step, the step is the
-//! QP's exact optimum, and in-place updates give the same steps as rebuilding every tick.
+//! QP's exact optimum, in-place updates give the same steps as rebuilding every tick, and the
+//! fast path (the active-set solve before Clarabel) gives Clarabel's steps.
 
 mod common;
 
@@ -143,15 +144,24 @@ fn kkt_error(
     primal.max(stationarity).max(dual)
 }
 
-/// Nearly every tick is polished onto its active set (the rare unpolished ones are still
-/// interior-point solutions; the share is what `POLISH_MAX_ROUNDS` is chosen for), no tick
-/// fails, and none needs more than half of `QP_MAX_ITERATIONS`.
+/// Clarabel without the fast path ([`QpIkOptions::fast_path`] off, every tick an
+/// interior-point solve).
+fn clarabel_only() -> QpIkOptions {
+    QpIkOptions {
+        fast_path: false,
+        ..QpIkOptions::default()
+    }
+}
+
+/// Clarabel's ticks: nearly every one is polished onto its active set (the rare unpolished
+/// ones are still interior-point solutions; the share is what `POLISH_MAX_ROUNDS` is chosen
+/// for), no tick fails, and none needs more than half of `QP_MAX_ITERATIONS`.
 #[test]
 fn polished_steps_are_kkt_points() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     for kind in DbChain::ALL {
         let mut chain = kind.chain();
-        let mut ik = QpIk::new(&mut chain, kind.reach_problem(), QpIkOptions::default()).unwrap();
+        let mut ik = QpIk::new(&mut chain, kind.reach_problem(), clarabel_only()).unwrap();
         let (mut solved, mut polished, mut failed, mut max_qp) = (0, 0, 0, 0);
         for _ in 0..300 {
             let (q, targets, dt) = random_tick(kind, &mut chain, &mut rng);
@@ -199,9 +209,10 @@ fn in_place_updates_equal_rebuilding() {
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     for kind in DbChain::ALL {
         let mut chain = kind.chain();
+        // Clarabel on every tick: the fast path would leave it little to compare.
         let options = |update| QpIkOptions {
             update,
-            ..QpIkOptions::default()
+            ..clarabel_only()
         };
         let mut in_place = QpIk::new(
             &mut chain,
@@ -316,7 +327,7 @@ fn unconstrained_problem_solves() {
         damping: Some(imitgym_ik::DampingTask::default()),
         ..IkProblem::default()
     };
-    let mut ik = QpIk::new(&mut chain, problem, QpIkOptions::default()).unwrap();
+    let mut ik = QpIk::new(&mut chain, problem, clarabel_only()).unwrap();
     assert_eq!(ik.n_constraints(), 0);
     let q = DbChain::RightArm.rest();
     let hand = chain.frame(&q, 0).unwrap().position;
@@ -328,4 +339,65 @@ fn unconstrained_problem_solves() {
     let exact = -h.clone().cholesky().unwrap().solve(c);
     let diff = (DVector::from_vec(step.dq) - exact).amax();
     assert!(diff <= 1e-12, "differs from −H⁻¹c by {diff:e}");
+}
+
+/// The fast path against Clarabel, both fed the same ticks: random ones (targets up to 60 cm
+/// away, any dt: many leave the limits and need rows) and every tick of reaches from rest to
+/// reachable targets (the planner's ticks). Where the fast path took a tick its step is a KKT
+/// point, and equals Clarabel's step to 1e-8 wherever Clarabel's was polished onto its active
+/// set (where it was not, Clarabel's is the interior-point solution and the fast path's the
+/// exact optimum). Prints the share of ticks on each path.
+#[test]
+fn fast_path_steps_are_clarabels_steps() {
+    let mut rng = ChaCha8Rng::seed_from_u64(23);
+    for kind in DbChain::ALL {
+        let mut chain = kind.chain();
+        let mut fast = QpIk::new(&mut chain, kind.reach_problem(), QpIkOptions::default()).unwrap();
+        let mut clarabel = QpIk::new(&mut chain, kind.reach_problem(), clarabel_only()).unwrap();
+        let mut ticks: Vec<(Vec<f64>, Vec<Vector3<f64>>, f64)> =
+            (0..300).map(|_| random_tick(kind, &mut chain, &mut rng)).collect();
+        for _ in 0..10 {
+            let (_, targets) = common::reachable_targets(kind, &mut chain, &mut rng, 0.01);
+            let mut q = kind.rest();
+            for _ in 0..40 {
+                let step = clarabel.step(&mut chain, &q, &targets, 0.01).unwrap();
+                ticks.push((q.clone(), targets.clone(), 0.01));
+                for (qi, d) in q.iter_mut().zip(&step.dq) {
+                    *qi += d;
+                }
+            }
+        }
+        let (mut on_fast, mut unpolished, mut worst) = (0, 0, 0.0_f64);
+        for (q, targets, dt) in &ticks {
+            let a = fast.step(&mut chain, q, targets, *dt).unwrap();
+            let b = clarabel.step(&mut chain, q, targets, *dt).unwrap();
+            assert!(b.interior_point, "fast_path off: every tick is Clarabel's");
+            assert_eq!(a.status, b.status, "{kind:?}");
+            if a.interior_point || a.status != StepStatus::Solved {
+                continue;
+            }
+            on_fast += 1;
+            assert_eq!(a.qp_iterations, 0);
+            let (h, c) = fast.objective();
+            let (g, bb) = fast.constraints();
+            let kkt = kkt_error(h, c, g, bb, &DVector::from_vec(a.dq.clone()));
+            assert!(kkt <= 1e-9, "{kind:?}: fast-path step with KKT error {kkt:e}");
+            if !b.polished {
+                unpolished += 1;
+                continue;
+            }
+            for (x, y) in a.dq.iter().zip(&b.dq) {
+                worst = worst.max((x - y).abs());
+            }
+        }
+        println!(
+            "{kind:?}: {on_fast} of {} ticks on the fast path, the rest Clarabel's; fast-path \
+             steps within {worst:e} of Clarabel's polished ones ({unpolished} fast-path ticks \
+             where Clarabel's was not polished)",
+            ticks.len()
+        );
+        assert!(worst <= 1e-8, "{kind:?}: fast path and Clarabel differ by {worst:e}");
+        // Both paths were exercised: the comparison compared something.
+        assert!(on_fast > 0 && on_fast < ticks.len(), "{kind:?}: {on_fast}");
+    }
 }

@@ -5,10 +5,11 @@
 //!   hand targets), each with its default problem (`DbChain::reach_problem`: hand position
 //!   tasks, posture, damping, joint position and velocity limits, hands above the table);
 //! * ticks: every tick of reaching `N_TARGETS` seeded random reachable targets from rest
-//!   (`imitgym_ik::workload`), timed one by one for the QP with in-place updates, the QP
-//!   rebuilt every tick and the pseudo-inverse, in `ROUNDS` interleaved rounds; median, p99
-//!   and minimum in µs (the minimum is the figure least disturbed by other work on a shared
-//!   machine);
+//!   (`imitgym_ik::workload`), timed one by one for the QP as configured by default (in-place
+//!   updates, the fast path), the QP with Clarabel on every tick (in place, and rebuilt every
+//!   tick) and the pseudo-inverse, in `ROUNDS` interleaved rounds; median, p99 and minimum in
+//!   µs (the minimum is the figure least disturbed by other work on a shared machine); the
+//!   share of ticks the fast path took, and its steps' largest difference from Clarabel's;
 //! * iterations to 1 mm from rest for the QP and the pseudo-inverse, with the pseudo-inverse's
 //!   joint-limit violations counted;
 //! * mink (Python) on the 7-DOF arm through `scripts/bench_mink.py`, sent the chain, the problem
@@ -50,9 +51,11 @@ const MINK_TICKS: usize = 300;
 const MINK_REPEATS: usize = 3;
 /// Ticks whose steps are compared with mink's.
 const AGREEMENT_TICKS: usize = 50;
-/// The goals: in-place QP tick median on the 7-DOF arm, and speed-up over mink.
+/// The goals: the 7-DOF tick median at most 50 µs and 10× mink's (mink+DAQP, the faster of
+/// its solvers here); the 17-DOF two-hand tick median at most 40 µs.
 const GOAL_7DOF_MEDIAN_US: f64 = 50.0;
 const GOAL_SPEEDUP_OVER_MINK: f64 = 10.0;
+const GOAL_17DOF_MEDIAN_US: f64 = 40.0;
 
 /// Median, p99 and minimum of durations in µs.
 fn stats(mut us: Vec<f64>) -> Value {
@@ -71,39 +74,86 @@ fn counts(mut n: Vec<usize>) -> Value {
     json!({ "median": at(0.5), "p99": at(0.99), "max": n[n.len() - 1] })
 }
 
-/// The three tick kinds of one chain, each timed on every tick in `ROUNDS` interleaved rounds.
-fn time_ticks(kind: DbChain, ticks: &[Tick]) -> Result<[Vec<f64>; 3]> {
+/// The four tick kinds of one chain (the default QP, Clarabel in place, Clarabel rebuilt, the
+/// pseudo-inverse), each timed on every tick in `ROUNDS` interleaved rounds.
+fn time_ticks(kind: DbChain, ticks: &[Tick]) -> Result<[Vec<f64>; 4]> {
     let mut chain = kind.chain();
     let problem = kind.reach_problem();
-    let qp = |chain: &mut SerialChain, update| {
+    let qp = |chain: &mut SerialChain, update, fast_path| {
         let options = QpIkOptions {
             update,
+            fast_path,
             ..QpIkOptions::default()
         };
         QpIk::new(chain, problem.clone(), options)
     };
-    let mut in_place = qp(&mut chain, UpdateMode::InPlace)?;
-    let mut rebuild = qp(&mut chain, UpdateMode::Rebuild)?;
+    let mut default = QpIk::new(&mut chain, problem.clone(), QpIkOptions::default())?;
+    let mut in_place = qp(&mut chain, UpdateMode::InPlace, false)?;
+    let mut rebuild = qp(&mut chain, UpdateMode::Rebuild, false)?;
     let mut pinv = PseudoInverseIk::new(&mut chain, &problem, PseudoInverseOptions::default())?;
-    let mut out: [Vec<f64>; 3] = Default::default();
+    let mut out: [Vec<f64>; 4] = Default::default();
     for _ in 0..ROUNDS {
         for t in ticks {
             let t0 = Instant::now();
-            std::hint::black_box(in_place.step(&mut chain, &t.q, &t.targets, DEFAULT_DT)?);
+            std::hint::black_box(default.step(&mut chain, &t.q, &t.targets, DEFAULT_DT)?);
             out[0].push(t0.elapsed().as_secs_f64() * 1e6);
         }
         for t in ticks {
             let t0 = Instant::now();
-            std::hint::black_box(rebuild.step(&mut chain, &t.q, &t.targets, DEFAULT_DT)?);
+            std::hint::black_box(in_place.step(&mut chain, &t.q, &t.targets, DEFAULT_DT)?);
             out[1].push(t0.elapsed().as_secs_f64() * 1e6);
         }
         for t in ticks {
             let t0 = Instant::now();
-            std::hint::black_box(pinv.step(&mut chain, &t.q, &t.targets, DEFAULT_DT)?);
+            std::hint::black_box(rebuild.step(&mut chain, &t.q, &t.targets, DEFAULT_DT)?);
             out[2].push(t0.elapsed().as_secs_f64() * 1e6);
+        }
+        for t in ticks {
+            let t0 = Instant::now();
+            std::hint::black_box(pinv.step(&mut chain, &t.q, &t.targets, DEFAULT_DT)?);
+            out[3].push(t0.elapsed().as_secs_f64() * 1e6);
         }
     }
     Ok(out)
+}
+
+/// The paths the default QP's ticks took: the share on the fast path, and the largest
+/// difference between a fast-path step and Clarabel's step of the same tick where Clarabel's
+/// was polished onto its active set (where it was not, Clarabel's step is the interior-point
+/// solution, up to ~1e-3 rad off the optimum along the null space, and the fast path's is the
+/// exact optimum: those ticks are counted apart).
+fn paths(kind: DbChain, ticks: &[Tick]) -> Result<Value> {
+    let mut chain = kind.chain();
+    let problem = kind.reach_problem();
+    let mut default = QpIk::new(&mut chain, problem.clone(), QpIkOptions::default())?;
+    let clarabel_only = QpIkOptions {
+        fast_path: false,
+        ..QpIkOptions::default()
+    };
+    let mut clarabel = QpIk::new(&mut chain, problem, clarabel_only)?;
+    let (mut fast, mut unpolished, mut worst) = (0usize, 0usize, 0.0_f64);
+    for t in ticks {
+        let a = default.step(&mut chain, &t.q, &t.targets, DEFAULT_DT)?;
+        if a.interior_point {
+            continue;
+        }
+        fast += 1;
+        let b = clarabel.step(&mut chain, &t.q, &t.targets, DEFAULT_DT)?;
+        if !b.polished {
+            unpolished += 1;
+            continue;
+        }
+        for (x, y) in a.dq.iter().zip(&b.dq) {
+            worst = worst.max((x - y).abs());
+        }
+    }
+    Ok(json!({
+        "fast_path_ticks": fast,
+        "clarabel_ticks": ticks.len() - fast,
+        "fast_path_share": fast as f64 / ticks.len().max(1) as f64,
+        "fast_path_dq_max_abs_difference_from_polished_clarabel": worst,
+        "fast_path_ticks_where_clarabel_was_not_polished": unpolished,
+    }))
 }
 
 /// Iterations to 1 mm from rest for the QP and the pseudo-inverse, on every target set.
@@ -328,7 +378,7 @@ fn mink(kind: DbChain, ticks: &[Tick]) -> Result<(Value, Value)> {
             "chain_dof": kind.dof(),
             "ticks": sample.len(),
             "repeats": MINK_REPEATS,
-            "ours_qp_in_place_tick_us": ours,
+            "ours_qp_tick_us": ours,
             "goal_speedup": GOAL_SPEEDUP_OVER_MINK,
             "solvers": solvers,
             "versions": {
@@ -351,14 +401,20 @@ pub fn run() -> Result<Value> {
         let mut rng = ChaCha8Rng::seed_from_u64(SEED);
         let sets = target_sets(kind, N_TARGETS, &mut || rng.random())?;
         let ticks = reach_ticks(kind, &sets, DEFAULT_MAX_ITERATIONS)?;
-        let [in_place, rebuild, pinv] = time_ticks(kind, &ticks)?;
-        let (in_place, rebuild, pinv) = (stats(in_place), stats(rebuild), stats(pinv));
+        let [default, in_place, rebuild, pinv] = time_ticks(kind, &ticks)?;
+        let (default, in_place, rebuild, pinv) =
+            (stats(default), stats(in_place), stats(rebuild), stats(pinv));
         let ratio =
             |a: &Value, b: &Value, s: &str| a[s].as_f64().zip(b[s].as_f64()).map(|(a, b)| a / b);
-        let goal = (kind == DbChain::RightArm).then(|| {
+        let goal_us = match kind {
+            DbChain::RightArm => Some(GOAL_7DOF_MEDIAN_US),
+            DbChain::TrunkBothArms => Some(GOAL_17DOF_MEDIAN_US),
+            DbChain::TrunkRightArm => None,
+        };
+        let goal = goal_us.map(|g| {
             json!({
-                "qp_in_place_median_us_at_most": GOAL_7DOF_MEDIAN_US,
-                "met": in_place["median"].as_f64().map(|m| m <= GOAL_7DOF_MEDIAN_US),
+                "qp_median_us_at_most": g,
+                "met": default["median"].as_f64().map(|m| m <= g),
             })
         });
         chains.push(json!({
@@ -368,12 +424,15 @@ pub fn run() -> Result<Value> {
             "ticks": ticks.len(),
             "rounds": ROUNDS,
             "tick_us": {
-                "qp_in_place": in_place,
-                "qp_rebuild": rebuild,
+                "qp": default,
+                "qp_clarabel_in_place": in_place,
+                "qp_clarabel_rebuild": rebuild,
                 "pseudo_inverse": pinv,
             },
+            "clarabel_in_place_over_qp": ratio(&in_place, &default, "median"),
             "rebuild_over_in_place": ratio(&rebuild, &in_place, "median"),
             "rebuild_over_in_place_of_minima": ratio(&rebuild, &in_place, "min"),
+            "paths": paths(kind, &ticks)?,
             "goal": goal,
             "iterations_to_1mm": iterations(kind, &sets)?,
         }));
