@@ -69,6 +69,15 @@ pub const PLANNED_CLEARANCE: f64 = 0.0;
 pub const LOOKAHEAD_PLANS: usize = 24;
 /// Look-ahead judgements kept before the memo is cleared (memory bound only).
 const LOOKAHEAD_MEMO: usize = 4096;
+/// Plans kept before the plan memo is cleared (memory bound only: a plan is about 24 kB, so
+/// 512 are 12 MB). The look-ahead plans the same push again and again (hand-closest seed 3:
+/// 3 000 plans, 720 of them different), and every plan is made on a fresh QP solver, so a
+/// remembered plan is exactly the one planning again would make.
+const PLAN_MEMO: usize = 512;
+
+/// What a push's plan is a function of: the start posture, the box position, the direction,
+/// the hand and the aim (as bits).
+type PlanKey = ([u64; N_JOINTS], [u64; 3], usize, usize, u64);
 /// Control steps between the postures of a plan checked against [`PLANNED_CLEARANCE`].
 pub const CLEARANCE_STRIDE: usize = 4;
 /// Margin (m) beyond [`RELOCATION_ARM_CLEARANCE`] that a planned push keeps from the reserved
@@ -260,6 +269,8 @@ pub struct Demonstrator {
     aim: [[f64; 8]; 2],
     /// Look-ahead plans already judged, by (box, direction, hand, box positions).
     lookahead_memo: HashMap<(usize, usize, usize, [u64; 3 * N_BOXES]), bool>,
+    /// Plans made since the last [`Demonstrator::forget`] ([`PLAN_MEMO`]; `None`: unreachable).
+    plan_memo: HashMap<PlanKey, Option<JointTrajectory>>,
     shoulders: [[f64; 3]; 2],
     rest_hands: [[f64; 3]; 2],
     /// The reserved reproduction boxes that the demonstration under way keeps clear of.
@@ -348,13 +359,22 @@ pub type Executed = (Vec<Push>, Vec<[f64; N_JOINTS]>);
 /// Where the demonstrator's time went: counts of what it tried and why it rejected it, and the
 /// time spent planning (IK) and simulating. Reset by [`Demonstrator::demonstrate`] and
 /// [`Demonstrator::execute_pushes`] accumulates into it; read with [`Demonstrator::profile`].
-/// `imitgym bench env` reports it per task.
+/// [`crate::Env::demonstrator_profile`] sums it over the sets of demonstrations a reset tried;
+/// `imitgym demonstrate` prints it and `imitgym bench env` reports it per task.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct DemonstratorProfile {
-    /// Reserved reproduction layouts drawn before these demonstrations succeeded
-    /// ([`crate::RESERVED_LAYOUT_ATTEMPTS`]; 0 for a gesture or a demonstrator
-    /// driven directly); the other counts are of the demonstrations around the last one.
+    /// Reserved reproduction layouts drawn before the demonstrations succeeded
+    /// ([`crate::RESERVED_LAYOUT_ATTEMPTS`]; 0 for a gesture or a demonstrator driven
+    /// directly; set by the env).
     pub reserved_layouts: usize,
+    /// Sets of five demonstrations performed (the env's; one per reserved layout tried, and
+    /// more when no relocated layout fits the demonstrations). The counts below are summed
+    /// over all of them.
+    pub demonstration_sets: usize,
+    /// Time the env spent checking reserved and relocated reproduction layouts (planning
+    /// whether each box can be pushed there), outside the demonstrations.
+    #[serde(serialize_with = "seconds")]
+    pub layout_checks: Duration,
     /// Layouts drawn (a demonstration that finds no way in its layout draws another).
     pub layouts: usize,
     /// Candidate pushes looked at.
@@ -400,6 +420,51 @@ pub struct DemonstratorProfile {
 }
 
 impl DemonstratorProfile {
+    /// Adds `other`'s counts and times to these (not the env's own fields:
+    /// `reserved_layouts`, `demonstration_sets`, `layout_checks`).
+    pub fn add(&mut self, other: &DemonstratorProfile) {
+        // Destructured, so that a new field cannot be forgotten here.
+        let DemonstratorProfile {
+            reserved_layouts: _,
+            demonstration_sets: _,
+            layout_checks: _,
+            layouts,
+            candidates,
+            not_clear,
+            dead_end,
+            unreachable,
+            too_close,
+            reserved,
+            simulated,
+            aborted_other_box,
+            rejected_at_end,
+            kept,
+            abandoned,
+            control_steps_kept,
+            control_steps_wasted,
+            planning,
+            checking,
+            simulating,
+        } = other;
+        self.layouts += layouts;
+        self.candidates += candidates;
+        self.not_clear += not_clear;
+        self.dead_end += dead_end;
+        self.unreachable += unreachable;
+        self.too_close += too_close;
+        self.reserved += reserved;
+        self.simulated += simulated;
+        self.aborted_other_box += aborted_other_box;
+        self.rejected_at_end += rejected_at_end;
+        self.kept += kept;
+        self.abandoned += abandoned;
+        self.control_steps_kept += control_steps_kept;
+        self.control_steps_wasted += control_steps_wasted;
+        self.planning += *planning;
+        self.checking += *checking;
+        self.simulating += *simulating;
+    }
+
     /// What became of the candidates, in one line (for error messages).
     pub fn rejections(&self) -> String {
         format!(
@@ -529,6 +594,7 @@ impl Demonstrator {
             lookahead_budget: 0,
             aim: [[0.0; 8]; 2],
             lookahead_memo: HashMap::new(),
+            plan_memo: HashMap::new(),
             shoulders: [
                 sim.shoulder_position(Hand::Right),
                 sim.shoulder_position(Hand::Left),
@@ -552,6 +618,7 @@ impl Demonstrator {
         self.profile = DemonstratorProfile::default();
         self.aim = [[0.0; 8]; 2];
         self.lookahead_memo.clear();
+        self.plan_memo.clear();
     }
 
     /// The largest joint-limit violation (rad) of any configuration its planners' IK visited
@@ -571,12 +638,6 @@ impl Demonstrator {
         if aim.is_finite() {
             self.aim[hand.index()][d.index()] = aim.clamp(-MAX_AIM, MAX_AIM);
         }
-    }
-
-    /// Records, in the profile, how many reserved reproduction layouts the demonstrations just
-    /// made took.
-    pub(crate) fn note_reserved_layouts(&mut self, n: usize) {
-        self.profile.reserved_layouts = n;
     }
 
     /// Where the time of the last [`Demonstrator::demonstrate`] went (and of every
@@ -879,11 +940,29 @@ impl Demonstrator {
         let top = legs[3].0[2].max(r[2]);
         legs.push(([r[0], r[1], top], RETURN_TIME_S));
         legs.push((r, LEG_TIME_S));
-        match self.planners[hand.index()].plan_legs(q_start, &legs) {
-            Ok(t) => Ok(Some(t)),
-            Err(ReachError::Unreachable { .. }) => Ok(None),
-            Err(e) => Err(e.into()),
+        let key: PlanKey = (
+            q_start.map(f64::to_bits),
+            box_pos.map(f64::to_bits),
+            d.index(),
+            hand.index(),
+            aim.to_bits(),
+        );
+        if let Some(plan) = self.plan_memo.get(&key) {
+            return Ok(plan.clone());
         }
+        let planner = &mut self.planners[hand.index()];
+        // A fresh solver: the plan depends on its inputs alone, so the memo is exact.
+        planner.reset_solver();
+        let plan = match planner.plan_legs(q_start, &legs) {
+            Ok(t) => Some(t),
+            Err(ReachError::Unreachable { .. }) => None,
+            Err(e) => return Err(e.into()),
+        };
+        if self.plan_memo.len() >= PLAN_MEMO {
+            self.plan_memo.clear();
+        }
+        self.plan_memo.insert(key, plan.clone());
+        Ok(plan)
     }
 
     /// [`Demonstrator::plan_push`], then the last few millimetres back to the exact rest
@@ -1165,6 +1244,8 @@ impl Demonstrator {
         });
         let demos = self.demonstrate_around_reserved(sim, invariant, n, jitter, rng);
         self.reserved = None;
+        // The plans are of no use to the next reset's demonstrations: free them.
+        self.plan_memo = HashMap::new();
         demos
     }
 

@@ -2,6 +2,7 @@
 
 use std::collections::HashMap;
 use std::sync::Arc;
+use std::time::Instant;
 
 use imitgym_ik::{
     DampingTask, IkProblem, JointPositionLimit, PositionTask, PostureTask, QpIk, QpIkOptions,
@@ -17,7 +18,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::EnvError;
 use crate::cache::{CacheSetting, CacheStats, DemonstrationCache, DemonstrationSource, Lookup};
-use crate::demonstrator::{Demonstrator, step_toward};
+use crate::demonstrator::{Demonstrator, DemonstratorProfile, step_toward};
 use crate::events::{Event, segment};
 use crate::invariant::Invariant;
 use crate::layout::BoxLayout;
@@ -176,6 +177,8 @@ pub struct Env {
     scene: Scene,
     sim: Simulation,
     demonstrator: Demonstrator,
+    /// Where the last computed demonstrations' time went, over every set tried.
+    profile: DemonstratorProfile,
     hand_ik: Option<HandIk>,
     seed_source: ChaCha8Rng,
     cache: HashMap<u64, Demonstrated>,
@@ -266,6 +269,7 @@ impl Env {
             action_mode,
             sim,
             demonstrator,
+            profile: DemonstratorProfile::default(),
             hand_ik,
             seed_source: ChaCha8Rng::seed_from_u64(0),
             cache: HashMap::new(),
@@ -352,10 +356,12 @@ impl Env {
         self.episode.as_ref().map(|e| &e.observed)
     }
 
-    /// Where the demonstrator's time went in the last demonstrations it performed (a reset
-    /// served from the env's cache of demonstrations leaves it as it was).
-    pub fn demonstrator_profile(&self) -> &crate::demonstrator::DemonstratorProfile {
-        self.demonstrator.profile()
+    /// Where the demonstrator's time went in the last reset that computed its demonstrations,
+    /// summed over every set of five it tried (a set that finds no way around its reserved
+    /// reproduction layout is tried again around another) and with the time spent checking
+    /// those layouts (a reset served from a cache leaves it as it was; zero for gestures).
+    pub fn demonstrator_profile(&self) -> &DemonstratorProfile {
+        &self.profile
     }
 
     /// The truth of the current episode: the answer, for the harness and for privileged
@@ -435,10 +441,12 @@ impl Env {
         let invariant = Invariant::draw(self.spec.strategy, &mut rng);
         let dt = self.sim.control_dt();
         let mut attempt = 0;
+        let mut profile = DemonstratorProfile::default();
         let (observed, truth, relocated) = loop {
             attempt += 1;
             // After RESERVED_LAYOUT_ATTEMPTS, demonstrations with nothing reserved (the
             // relocated layout is then drawn around them afterwards, if it can be).
+            let checking = Instant::now();
             let reserved = if attempt <= RESERVED_LAYOUT_ATTEMPTS {
                 reserved_layout(
                     &mut rng,
@@ -451,6 +459,7 @@ impl Env {
             } else {
                 None
             };
+            profile.layout_checks += checking.elapsed();
             let demos = match invariant {
                 Invariant::Letter(letter) => Demonstrator::demonstrate_gesture(
                     &mut self.sim,
@@ -467,6 +476,10 @@ impl Env {
                     &mut rng,
                 ),
             };
+            if !matches!(invariant, Invariant::Letter(_)) {
+                profile.demonstration_sets += 1;
+                profile.add(self.demonstrator.profile());
+            }
             let demos = match demos {
                 Ok(d) => d,
                 // Demonstrations that found no way around this reserved layout: a new
@@ -477,15 +490,17 @@ impl Env {
             // The relocated layout belongs to the demonstrations: demonstrations around
             // which none can be drawn are drawn again, so that every reset can relocate.
             let (observed, truth): (Vec<_>, Vec<_>) = demos.into_iter().map(|d| d.split()).unzip();
-            let (layout, kept) = relocated_layout(
+            let checking = Instant::now();
+            let relocated = relocated_layout(
                 &mut rng.clone(),
                 reserved.as_ref(),
                 &truth,
                 &observed,
                 &self.scene,
                 &mut self.demonstrator,
-            )
-            .map_err(|e| e.in_episode(&self.spec.id, seed))?;
+            );
+            profile.layout_checks += checking.elapsed();
+            let (layout, kept) = relocated.map_err(|e| e.in_episode(&self.spec.id, seed))?;
             match layout {
                 Some(layout) => break (observed, truth, (layout, kept)),
                 None if attempt < DEMONSTRATION_ATTEMPTS => continue,
@@ -500,12 +515,10 @@ impl Env {
                 }
             }
         };
-        let drawn = if matches!(invariant, Invariant::Letter(_)) {
-            0
-        } else {
-            attempt.min(RESERVED_LAYOUT_ATTEMPTS)
-        };
-        self.demonstrator.note_reserved_layouts(drawn);
+        if !matches!(invariant, Invariant::Letter(_)) {
+            profile.reserved_layouts = attempt.min(RESERVED_LAYOUT_ATTEMPTS);
+        }
+        self.profile = profile;
         Ok(Demonstrated {
             invariant,
             observed: observed.into(),

@@ -325,12 +325,19 @@ impl ReachPlanner {
     }
 
     /// Makes the planner's next plans independent of the ones before
-    /// ([`imitgym_ik::QpIk::reset_solver`]).
+    /// ([`imitgym_ik::QpIk::reset_solver`]) and clears [`ReachPlanner::max_limit_violation`].
     pub fn reset(&mut self) {
+        self.reset_solver();
+        self.max_limit_violation = 0.0;
+    }
+
+    /// Makes the next plan independent of the ones before ([`imitgym_ik::QpIk::reset_solver`]),
+    /// keeping [`ReachPlanner::max_limit_violation`]: a plan made right after this is a pure
+    /// function of its start and legs, so it can be remembered and reused.
+    pub fn reset_solver(&mut self) {
         if let Solver::Qp(ik) = &mut self.ik {
             ik.reset_solver();
         }
-        self.max_limit_violation = 0.0;
     }
 
     fn solve_knot(&mut self, target: Vector3<f64>, q: &[f64]) -> Result<IkSolution, IkError> {

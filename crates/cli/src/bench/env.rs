@@ -23,7 +23,9 @@ const RESET_SEEDS: std::ops::Range<u64> = 2000..2003;
 
 /// Per task: the reset time with demonstrations, over `seeds`, against the physics floor,
 /// the time the kept pushes' control steps take at the rate the demonstrator's own pushes
-/// were simulated at in the same resets (`DemonstratorProfile`), and where the rest went; then
+/// were simulated at in the same resets (`DemonstratorProfile`, summed over every set of
+/// demonstrations a reset tried), and where the rest went (planning, simulating pushes that
+/// were thrown away, checking reproduction layouts); then
 /// the same resets served from the on-disk cache (a fresh env reading what the first wrote
 /// into a temporary directory), and the size of an entry.
 fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
@@ -33,6 +35,7 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
     for task in imitgym_env::TaskSpec::builtin_ids() {
         let mut env = Env::new(&EnvConfig::new(task).with_cache(cache.clone()))?;
         let (mut total, mut floor, mut planning, mut kept, mut wasted) = (0.0, 0.0, 0.0, 0, 0);
+        let (mut simulating, mut layout_checks, mut sets) = (0.0, 0.0, 0);
         let mut worst: f64 = 0.0;
         for seed in seeds.clone() {
             let t = Instant::now();
@@ -46,6 +49,9 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
                 floor += p.simulating.as_secs_f64() * p.control_steps_kept as f64 / steps as f64;
             }
             planning += p.planning.as_secs_f64() + p.checking.as_secs_f64();
+            simulating += p.simulating.as_secs_f64();
+            layout_checks += p.layout_checks.as_secs_f64();
+            sets += p.demonstration_sets;
             kept += p.control_steps_kept;
             wasted += p.control_steps_wasted;
         }
@@ -76,6 +82,9 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
                 "mean_physics_floor_s": floor / n,
                 "reset_over_floor": if floor > 0.0 { total / floor } else { f64::NAN },
                 "mean_planning_s": planning / n,
+                "mean_simulating_s": simulating / n,
+                "mean_layout_checks_s": layout_checks / n,
+                "demonstration_sets": sets,
                 "control_steps_kept": kept,
                 "control_steps_wasted": wasted,
                 "mean_disk_cache_reset_s": disk_total / n,
