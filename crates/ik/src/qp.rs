@@ -382,15 +382,14 @@ impl QpIk {
             return Ok(self.failed(StepStatus::SolverFailed, residual, None));
         }
         if self.options.fast_path
-            && let Some(x) =
-                active_set_solve(
-                    &self.hessian,
-                    &self.linear,
-                    &self.g,
-                    &self.h,
-                    Vec::new(),
-                    FAST_PATH_MAX_ROUNDS,
-                )
+            && let Some(x) = active_set_solve(
+                &self.hessian,
+                &self.linear,
+                &self.g,
+                &self.h,
+                Vec::new(),
+                FAST_PATH_MAX_ROUNDS,
+            )
         {
             let mut dq = x.as_slice().to_vec();
             let clipped = self.enforce_bounds(&mut dq);

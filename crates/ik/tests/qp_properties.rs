@@ -354,8 +354,9 @@ fn fast_path_steps_are_clarabels_steps() {
         let mut chain = kind.chain();
         let mut fast = QpIk::new(&mut chain, kind.reach_problem(), QpIkOptions::default()).unwrap();
         let mut clarabel = QpIk::new(&mut chain, kind.reach_problem(), clarabel_only()).unwrap();
-        let mut ticks: Vec<(Vec<f64>, Vec<Vector3<f64>>, f64)> =
-            (0..300).map(|_| random_tick(kind, &mut chain, &mut rng)).collect();
+        let mut ticks: Vec<(Vec<f64>, Vec<Vector3<f64>>, f64)> = (0..300)
+            .map(|_| random_tick(kind, &mut chain, &mut rng))
+            .collect();
         for _ in 0..10 {
             let (_, targets) = common::reachable_targets(kind, &mut chain, &mut rng, 0.01);
             let mut q = kind.rest();
@@ -381,7 +382,10 @@ fn fast_path_steps_are_clarabels_steps() {
             let (h, c) = fast.objective();
             let (g, bb) = fast.constraints();
             let kkt = kkt_error(h, c, g, bb, &DVector::from_vec(a.dq.clone()));
-            assert!(kkt <= 1e-9, "{kind:?}: fast-path step with KKT error {kkt:e}");
+            assert!(
+                kkt <= 1e-9,
+                "{kind:?}: fast-path step with KKT error {kkt:e}"
+            );
             if !b.polished {
                 unpolished += 1;
                 continue;
@@ -396,7 +400,10 @@ fn fast_path_steps_are_clarabels_steps() {
              where Clarabel's was not polished)",
             ticks.len()
         );
-        assert!(worst <= 1e-8, "{kind:?}: fast path and Clarabel differ by {worst:e}");
+        assert!(
+            worst <= 1e-8,
+            "{kind:?}: fast path and Clarabel differ by {worst:e}"
+        );
         // Both paths were exercised: the comparison compared something.
         assert!(on_fast > 0 && on_fast < ticks.len(), "{kind:?}: {on_fast}");
     }
