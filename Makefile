@@ -90,6 +90,8 @@ test-ecosystem: python
 	$(PY_VENV)/bin/pip install -q --disable-pip-version-check "stable-baselines3>=2.4"
 	cd $(PY_DIR) && $(PY_VENV)/bin/python -m pytest $(CURDIR)/python/tests/ecosystem -q -p no:cacheprovider
 
+# A clean run on the 2-core reference machine: 43 min (2026-12-20), most of it the tests' build
+# (about 50 test binaries); see the CI-time part of the latest issue note for what to cut next.
 test: setup fmt-check lint-and-test doc
 	$(MAKE) test-python PY_BUILD_ENV="$(LINT_ENV)"
 	$(MAKE) fuzz FUZZ_SECONDS=30 FUZZ_DEV=1

@@ -15,9 +15,9 @@
 //! its one optimum. Before Clarabel, each tick tries the active-set solve of the polishing step
 //! from no active row: the unconstrained minimiser `−H⁻¹c` (one Cholesky solve) and, if it
 //! leaves some row, up to [`FAST_PATH_MAX_ROUNDS`](crate::FAST_PATH_MAX_ROUNDS) rounds adding
-//! the rows it violates and dropping those with negative multipliers. When that reaches a KKT point within
-//! [`POLISH_TOLERANCE`](crate::POLISH_TOLERANCE) it is the step, the very point that
-//! Clarabel followed by polishing would return; otherwise Clarabel solves the tick.
+//! the rows it violates and dropping those with negative multipliers. When that reaches a KKT
+//! point within [`POLISH_TOLERANCE`](crate::POLISH_TOLERANCE) it is the step, the very point
+//! that Clarabel followed by polishing would return; otherwise Clarabel solves the tick.
 //! [`IkStep::interior_point`] says which path a tick took.
 
 use clarabel::algebra::CscMatrix;
