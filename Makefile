@@ -13,7 +13,7 @@ export LD_LIBRARY_PATH := $(CURDIR)/.mujoco/lib$(if $(LD_LIBRARY_PATH),:$(LD_LIB
 export IMITGYM_CACHE ?= $(CURDIR)/target/imitgym-cache
 
 .PHONY: setup demo test test-50 build fmt-check clippy doc cargo-test lint-and-test clean-mujoco fuzz \
-	python python-venv test-python test-ecosystem
+	python python-venv python-venv-min python-venvs test-python test-ecosystem
 
 setup:
 	@./scripts/setup.sh
@@ -40,7 +40,10 @@ cargo-test: setup
 # own crates (what `cargo clippy` runs, generating code as well), with `-D warnings` handed over
 # as cargo-clippy hands it (CLIPPY_ARGS). Every target `make clippy` lints is compiled (benches
 # too, by --all-targets --no-run) and the crates are not checked a second time; the Python
-# extension is linted by its maturin build under the same variables.
+# extension is linted by its maturin build under the same variables. The extension stays in
+# this build (`--all-targets` makes an unused test harness of it, about 30 s): its features
+# then take part in the workspace's, so maturin's build of it alone reuses every dependency
+# (left out, maturin compiled nalgebra, clarabel, serde and more again: 3.3 min against 2.2).
 CLIPPY_DRIVER = $(shell command -v clippy-driver)
 LINT_ENV = RUSTC_WORKSPACE_WRAPPER=$(CLIPPY_DRIVER) CLIPPY_ARGS=-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__
 
@@ -61,6 +64,16 @@ python-venv:
 	@test -x $(PY_VENV)/bin/python || $(PYTHON) -m venv $(PY_VENV)
 	$(PY_VENV)/bin/pip install -q --disable-pip-version-check -r python/requirements-test.txt
 
+python-venv-min:
+	@test -x $(PY_VENV_MIN)/bin/python || $(PYTHON) -m venv $(PY_VENV_MIN)
+	$(PY_VENV_MIN)/bin/pip install -q --disable-pip-version-check \
+		-r python/requirements-test-gymnasium-0.29.txt
+
+# Both virtual environments, for `make test` to fill while the tests compile (pip waits on the
+# network and the disk, the compiler on the cores); its output is kept in the log below.
+PY_VENV_LOG := $(CURDIR)/target/python-venvs.log
+python-venvs: python-venv python-venv-min
+
 python: setup python-venv
 	rm -rf $(PY_DIR)/wheels
 	cd python && $(PY_BUILD_ENV) PYO3_PYTHON=$(PY_VENV)/bin/python $(PY_VENV)/bin/maturin build --profile dev \
@@ -76,9 +89,7 @@ python: setup python-venv
 test-python: python
 	cd $(PY_DIR) && $(PY_VENV)/bin/python -m pytest $(CURDIR)/python/tests -q -p no:cacheprovider \
 		-n 2 --dist worksteal
-	@test -x $(PY_VENV_MIN)/bin/python || $(PYTHON) -m venv $(PY_VENV_MIN)
-	$(PY_VENV_MIN)/bin/pip install -q --disable-pip-version-check \
-		-r python/requirements-test-gymnasium-0.29.txt
+	$(MAKE) python-venv-min
 	$(PY_VENV_MIN)/bin/pip install -q --disable-pip-version-check --force-reinstall --no-deps \
 		$(PY_DIR)/wheels/imitgym-*.whl
 	cd $(PY_DIR) && $(PY_VENV_MIN)/bin/python -m pytest $(CURDIR)/python/tests/test_env.py -q \
@@ -92,7 +103,13 @@ test-ecosystem: python
 
 # A clean run on the 2-core reference machine: 43 min (2026-12-20), most of it the tests' build
 # (about 50 test binaries); see the CI-time part of the latest issue note for what to cut next.
-test: setup fmt-check lint-and-test doc
+test: setup fmt-check
+	@mkdir -p target
+	@$(MAKE) python-venvs > $(PY_VENV_LOG) 2>&1 & venvs=$$!; \
+	$(MAKE) lint-and-test doc; status=$$?; \
+	wait $$venvs; venvs_status=$$?; \
+	echo "--- the Python environments, made beside the build ($(PY_VENV_LOG)):"; cat $(PY_VENV_LOG); \
+	test $$status -eq 0 && test $$venvs_status -eq 0
 	$(MAKE) test-python PY_BUILD_ENV="$(LINT_ENV)"
 	$(MAKE) fuzz FUZZ_SECONDS=30 FUZZ_DEV=1
 	@echo "make test: all checks passed"
