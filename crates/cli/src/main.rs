@@ -1,5 +1,6 @@
 //! The `imitgym` command.
 
+mod allocations;
 mod bench;
 mod cache;
 mod demo;
@@ -16,6 +17,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+/// Counts allocations per thread for `imitgym bench env` ([`allocations`]).
+#[global_allocator]
+static ALLOCATOR: allocations::Counting = allocations::Counting;
 
 /// imitgym: the world, the demonstrator and the agent of Billard et al. (2004), headless.
 #[derive(Debug, Parser)]
@@ -310,6 +315,9 @@ enum BenchKind {
     /// URDF → MJCF → compiled world for the project's robots; physics steps/s of each
     /// imitator against the DB humanoid.
     Robot,
+    /// Every benchmark above but `agents`, and the Python front's when `$IMITGYM_PYTHON`
+    /// imports imitgym, with one summary of the performance goals, each met or not.
+    All,
 }
 
 #[derive(Debug, Subcommand)]
@@ -472,6 +480,7 @@ fn main() -> ExitCode {
                 BenchKind::Hmm => bench::hmm::run(),
                 BenchKind::Ik => bench::ik::run(),
                 BenchKind::Robot => bench::robot::run(),
+                BenchKind::All => bench::all::run(!json),
             };
             value.map(|v| {
                 println!(

@@ -1,11 +1,12 @@
-//! `imitgym bench env`: reset time, env step rate against raw physics, VecEnv scaling.
+//! `imitgym bench env`: reset time, env step rate against raw physics, VecEnv scaling, and the
+//! allocations of an env step in each action mode.
 //!
 //! Every rate is the best of [`ROUNDS`] rounds, the variants alternating within each round, so
 //! that a busy moment of the machine does not favour one of them.
 
 use std::time::Instant;
 
-use imitgym_env::{Action, CacheSetting, Env, EnvConfig, ResetOptions, VecEnv};
+use imitgym_env::{Action, ActionMode, CacheSetting, Env, EnvConfig, ResetOptions, VecEnv};
 use imitgym_sim::{Command, FRAME_SKIP, REST_POSTURE, Simulation};
 use serde_json::{Value, json};
 
@@ -20,6 +21,53 @@ const BATCH: [usize; 4] = [1, 2, 4, 8];
 
 /// Fresh seeds reset per task by the per-task reset measurement.
 const RESET_SEEDS: std::ops::Range<u64> = 2000..2003;
+
+/// The episode whose steps' allocations are counted, per action mode.
+const ALLOCATION_SEED: u64 = 1000;
+
+/// The allocations of every step of one whole [`TASK`] episode per action mode, but its last
+/// (which scores the reproduction and hands it back), counted on this thread by the binary's
+/// allocator ([`crate::allocations`]). The performance issue's goal: none, in every mode.
+fn allocations_per_step() -> anyhow::Result<Value> {
+    let mut out = serde_json::Map::new();
+    for (name, mode) in [
+        ("joint_position", ActionMode::JointPosition),
+        ("joint_torque", ActionMode::JointTorque),
+        ("hand_targets", ActionMode::HandTargets),
+    ] {
+        let mut config = EnvConfig::new(TASK).with_cache(CacheSetting::Off);
+        config.action_mode = mode;
+        let mut env = Env::new(&config)?;
+        env.reset(Some(ALLOCATION_SEED), ResetOptions::default())?;
+        let action = match mode {
+            ActionMode::JointPosition => Action::JointPosition(vec![0.1; 30]),
+            ActionMode::JointTorque => Action::JointTorque(vec![0.0; 30]),
+            // Both hands 30 cm ahead of the pelvis, at the height of the hands' rest.
+            ActionMode::HandTargets => Action::HandTargets([[0.3, -0.2, 1.05], [0.3, 0.2, 1.05]]),
+        };
+        let steps = env.horizon() - 1;
+        let (mut total, mut worst, mut allocating) = (0u64, 0u64, 0usize);
+        for _ in 0..steps {
+            let before = crate::allocations::on_this_thread();
+            env.step(&action)?;
+            let n = crate::allocations::on_this_thread() - before;
+            total += n;
+            worst = worst.max(n);
+            allocating += usize::from(n > 0);
+        }
+        out.insert(
+            name.into(),
+            json!({
+                "steps": steps,
+                "allocating_steps": allocating,
+                "allocations": total,
+                "per_step_mean": total as f64 / steps as f64,
+                "per_step_max": worst,
+            }),
+        );
+    }
+    Ok(Value::Object(out))
+}
 
 /// Per task: the reset time with demonstrations, over `seeds`, against the physics floor,
 /// the time the kept pushes' control steps take at the rate the demonstrator's own pushes
@@ -200,6 +248,7 @@ pub fn run() -> anyhow::Result<Value> {
         "env_overhead_percent": 100.0 * (raw_rate / env_rate - 1.0),
         "vec_env": scaling,
         "resets": resets(RESET_SEEDS)?,
+        "allocations_per_step": allocations_per_step()?,
         "two_unsynchronised_threads_speedup_vs_1": (2 * STEPS) as f64 / best_pair / base,
         "raw_physics_two_threads_speedup": 2.0 * best_raw / best_raw_pair,
     }))

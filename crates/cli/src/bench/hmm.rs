@@ -33,6 +33,11 @@ const SCRIPT: &str = concat!(
     "/../../scripts/bench_hmmlearn.py"
 );
 
+/// The performance issue's goals over hmmlearn (same run, same inputs): Baum-Welch at the
+/// paper's size at least 50×, the large case at least 10×.
+const GOAL_PAPER_SPEEDUP: f64 = 50.0;
+const GOAL_LARGE_SPEEDUP: f64 = 10.0;
+
 enum Work {
     BaumWelch {
         start: DiscreteHmm,
@@ -71,7 +76,7 @@ fn cases() -> Result<Vec<Case>> {
         Case {
             name: "paper_baum_welch",
             description: "Baum-Welch, 7 states x 5 symbols, four sequences of 7, 50 iterations",
-            goal: Some(20.0),
+            goal: Some(GOAL_PAPER_SPEEDUP),
             work: Work::BaumWelch {
                 start: paper_start,
                 sequences: sequences(&mut rng, 4, 7, 5),
@@ -94,7 +99,7 @@ fn cases() -> Result<Vec<Case>> {
         Case {
             name: "large_baum_welch",
             description: "Baum-Welch, 20 states x 16 symbols, four sequences of 1000, 20 iterations",
-            goal: Some(5.0),
+            goal: Some(GOAL_LARGE_SPEEDUP),
             work: Work::BaumWelch {
                 start: large_start,
                 sequences: sequences(&mut rng, 4, 1000, 16),

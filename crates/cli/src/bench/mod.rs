@@ -1,6 +1,7 @@
 //! `imitgym bench ...`: measurements printed as one JSON object.
 
 pub mod agents;
+pub mod all;
 pub mod env;
 pub mod hmm;
 pub mod ik;

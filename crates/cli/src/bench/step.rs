@@ -1,19 +1,107 @@
-//! `imitgym bench step`: raw `mj_step` vs `Simulation::step`, and OSMesa frame rate.
+//! `imitgym bench step`: raw `mj_step` vs `Simulation::step`, and the OSMesa frame rate
+//! against MuJoCo's own Python `Renderer` on the same scene, state, camera and size.
+//!
+//! The Python side is `scripts/bench_render.py`, run by `$IMITGYM_PYTHON` (or `python3`) when it
+//! imports `mujoco` and its OSMesa backend works; otherwise `"python_renderer"` is `null` and
+//! `"python_renderer_reason"` says why. imitgym renders [`RENDER_ROUNDS`] rounds before the
+//! Python side and as many after it; each side's figure is its best round (a busy moment of the
+//! machine slows a round, never speeds one up).
 
-use imitgym_sim::Scene;
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+use anyhow::{Context, Result, bail};
 use imitgym_sim::bench::{render_fps, step_throughput};
+use imitgym_sim::{BUILTIN_MJCF, Scene, Simulation};
 use serde_json::{Value, json};
 
 /// Rounds of the alternating raw/sim timing; the best of each is kept.
 const ROUNDS: usize = 7;
 /// Control steps per round (5 physics steps each): 2 s of simulated time.
 const CONTROL_STEPS: usize = 200;
+/// The rendered size and camera: a 640×480 overview, the size of the render figures.
+const WIDTH: u32 = 640;
+const HEIGHT: u32 = 480;
+const CAMERA: &str = "overview";
+/// Frames per render round, and rounds per side before and after the Python renderer.
+const FRAMES: usize = 30;
+const RENDER_ROUNDS: usize = 3;
+/// The goal of the performance issue: imitgym's frames/s at least this many times the Python
+/// renderer's.
+const GOAL_SPEEDUP_OVER_PYTHON: f64 = 1.5;
+
+/// The Python renderer's side, relative to this crate.
+const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scripts/bench_render.py");
+
+/// Runs `scripts/bench_render.py` on the built-in scene at rest; `Err(reason)` if it cannot run.
+fn python_renderer(scene: &Scene) -> std::result::Result<Value, String> {
+    let python = super::python();
+    let spec = json!({
+        "files": BUILTIN_MJCF,
+        "scene": "scene.xml",
+        "qpos": Simulation::new(scene).state().qpos,
+        "width": WIDTH,
+        "height": HEIGHT,
+        "camera": CAMERA,
+        "frames": FRAMES,
+        "rounds": 2 * RENDER_ROUNDS,
+    });
+    let run = || -> Result<Value> {
+        let mut child = Command::new(&python)
+            .arg(SCRIPT)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .with_context(|| format!("{python} could not be started"))?;
+        child
+            .stdin
+            .take()
+            .context("stdin of the render script")?
+            .write_all(spec.to_string().as_bytes())?;
+        let out = child.wait_with_output()?;
+        if !out.status.success() {
+            let err = String::from_utf8_lossy(&out.stderr);
+            bail!(
+                "{python} {SCRIPT} failed (it needs the mujoco package and PyOpenGL; set \
+                 IMITGYM_PYTHON to an interpreter that has them): {}",
+                err.lines().last().unwrap_or("").trim()
+            );
+        }
+        serde_json::from_slice(&out.stdout).context("parsing the render script's JSON")
+    };
+    run().map_err(|e| format!("{e:#}"))
+}
+
+fn best(fps: impl IntoIterator<Item = f64>) -> Option<f64> {
+    fps.into_iter().filter(|f| f.is_finite()).reduce(f64::max)
+}
 
 /// Runs the step benchmark and the 640×480 render benchmark.
-pub fn run() -> anyhow::Result<Value> {
+pub fn run() -> Result<Value> {
     let scene = Scene::builtin()?;
     let s = step_throughput(&scene, ROUNDS, CONTROL_STEPS)?;
-    let fps = render_fps(&scene, 640, 480, 30)?;
+    let mut ours = Vec::new();
+    for _ in 0..RENDER_ROUNDS {
+        ours.push(render_fps(&scene, WIDTH, HEIGHT, FRAMES)?);
+    }
+    let theirs = python_renderer(&scene);
+    for _ in 0..RENDER_ROUNDS {
+        ours.push(render_fps(&scene, WIDTH, HEIGHT, FRAMES)?);
+    }
+    let ours_best = best(ours.iter().copied());
+    let (python, reason) = match &theirs {
+        Ok(v) => (v.clone(), Value::Null),
+        Err(why) => (Value::Null, Value::String(why.clone())),
+    };
+    let theirs_best = best(
+        python["fps"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(Value::as_f64),
+    );
+    let speedup = ours_best.zip(theirs_best).map(|(o, t)| o / t);
     Ok(json!({
         "benchmark": "step",
         "scene": "builtin (DB humanoid, table, 3 boxes)",
@@ -23,6 +111,21 @@ pub fn run() -> anyhow::Result<Value> {
         "simulation_step_physics_steps_per_s": s.sim_physics_steps_per_s,
         "ratio_sim_over_raw": s.ratio,
         "overhead_percent": 100.0 * (1.0 / s.ratio - 1.0),
-        "osmesa_640x480_fps": fps,
+        "render": {
+            "width": WIDTH,
+            "height": HEIGHT,
+            "camera": CAMERA,
+            "frames_per_round": FRAMES,
+            "osmesa_fps_rounds": ours,
+            "osmesa_fps": ours_best,
+            "python_renderer": python,
+            "python_renderer_reason": reason,
+            "python_renderer_fps": theirs_best,
+            "speedup_over_python_renderer": speedup,
+            "goal_speedup": GOAL_SPEEDUP_OVER_PYTHON,
+            "meets_goal": speedup.map(|s| s >= GOAL_SPEEDUP_OVER_PYTHON),
+        },
+        // The figure of earlier runs, kept under its name: the best round.
+        "osmesa_640x480_fps": ours_best,
     }))
 }
