@@ -54,7 +54,9 @@ lint-and-test: setup
 
 # The Python package (python/): a virtual environment of its own with the newest gymnasium
 # and the test set-up (Ray, Minari, mypy), the extension built by maturin (dev profile:
-# optimised like the tests, sharing their compiled dependencies) and installed into it.
+# optimised like the tests, sharing their compiled dependencies, and crates/py's `test-build`
+# feature, which asks for the features the tests turn on in our crates so that those are
+# shared too) and installed into it.
 PYTHON ?= python3
 PY_DIR := $(CURDIR)/target/python
 PY_VENV := $(PY_DIR)/venv
@@ -77,7 +79,7 @@ python-venvs: python-venv python-venv-min
 python: setup python-venv
 	rm -rf $(PY_DIR)/wheels
 	cd python && $(PY_BUILD_ENV) PYO3_PYTHON=$(PY_VENV)/bin/python $(PY_VENV)/bin/maturin build --profile dev \
-		--out $(PY_DIR)/wheels
+		--features test-build --out $(PY_DIR)/wheels
 	$(PY_VENV)/bin/pip install -q --disable-pip-version-check --force-reinstall --no-deps \
 		$(PY_DIR)/wheels/imitgym-*.whl
 
@@ -101,8 +103,9 @@ test-ecosystem: python
 	$(PY_VENV)/bin/pip install -q --disable-pip-version-check "stable-baselines3>=2.4"
 	cd $(PY_DIR) && $(PY_VENV)/bin/python -m pytest $(CURDIR)/python/tests/ecosystem -q -p no:cacheprovider
 
-# A clean run on the 2-core reference machine: 43 min (2026-12-20), most of it the tests' build
-# (about 50 test binaries); see the CI-time part of the latest issue note for what to cut next.
+# A clean run on the 2-core reference machine: 37 min (2026-12-20, a slow phase of the machine;
+# 43 min before proc macros were unoptimised), most of it the tests' build (about 50 test
+# binaries); see the CI-time part of the latest issue note for what to cut next.
 test: setup fmt-check
 	@mkdir -p target
 	@$(MAKE) python-venvs > $(PY_VENV_LOG) 2>&1 & venvs=$$!; \
