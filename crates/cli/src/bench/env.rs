@@ -42,7 +42,7 @@ fn allocations_per_step() -> anyhow::Result<Value> {
         let action = match mode {
             ActionMode::JointPosition => Action::JointPosition(vec![0.1; 30]),
             ActionMode::JointTorque => Action::JointTorque(vec![0.0; 30]),
-            // Both hands 30 cm ahead of the pelvis, at the height of the hands' rest.
+            // Both hands over the table's near half, 10 cm above its top (z = 0.95 m).
             ActionMode::HandTargets => Action::HandTargets([[0.3, -0.2, 1.05], [0.3, 0.2, 1.05]]),
         };
         let steps = env.horizon() - 1;
