@@ -16,12 +16,10 @@
 //! hmmlearn's median over ours; `speedup_of_minima` the same for the fastest samples, which
 //! is less disturbed by other work on a shared machine.
 
-use std::io::Write;
-use std::path::PathBuf;
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use imitgym_hmm::{BaumWelch, DiscreteHmm, Init, Topology};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -206,36 +204,7 @@ fn run_hmmlearn(cases: &[Case]) -> std::result::Result<Value, String> {
             String::from_utf8_lossy(&probe.stderr).trim()
         ));
     }
-    let script = PathBuf::from(SCRIPT);
-    if !script.is_file() {
-        return Err(format!("{} not found", script.display()));
-    }
-    let run = || -> Result<Value> {
-        let mut child = Command::new(&python)
-            .arg(&script)
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .with_context(|| format!("starting {python}"))?;
-        let input = serde_json::to_vec(&hmmlearn_input(cases))?;
-        child
-            .stdin
-            .take()
-            .with_context(|| format!("stdin of {python}"))?
-            .write_all(&input)?;
-        let out = child.wait_with_output()?;
-        if !out.status.success() {
-            bail!(
-                "{} exited with {}: {}",
-                script.display(),
-                out.status,
-                String::from_utf8_lossy(&out.stderr).trim()
-            );
-        }
-        serde_json::from_slice(&out.stdout).context("parsing the script's JSON")
-    };
-    run().map_err(|e| format!("{e:#}"))
+    super::run_script(SCRIPT, &hmmlearn_input(cases), "pip install hmmlearn")
 }
 
 /// Whether two numbers reported by both sides agree to 1e-6 (relative, at least absolute).

@@ -22,11 +22,10 @@
 //! the MuJoCo DB arm instead by building the `Kinematics` from `imitgym_sim` (the workload
 //! and the rest of this file take any `Kinematics`).
 
-use std::io::Write;
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use imitgym_ik::db::DbChain;
 use imitgym_ik::workload::{Tick, reach_ticks, target_sets};
 use imitgym_ik::{
@@ -275,30 +274,7 @@ fn run_mink(spec: &Value) -> std::result::Result<Value, String> {
             err.lines().last().unwrap_or("").trim()
         ));
     }
-    let output = (|| -> Result<Value> {
-        let mut child = Command::new(&python)
-            .arg(SCRIPT)
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .with_context(|| format!("starting {python} {SCRIPT}"))?;
-        child
-            .stdin
-            .take()
-            .context("stdin of the mink script")?
-            .write_all(spec.to_string().as_bytes())?;
-        let out = child.wait_with_output()?;
-        if !out.status.success() {
-            let err = String::from_utf8_lossy(&out.stderr);
-            bail!(
-                "{SCRIPT} failed: {}",
-                err.lines().last().unwrap_or("").trim()
-            );
-        }
-        Ok(serde_json::from_slice(&out.stdout)?)
-    })();
-    output.map_err(|e| format!("{e:#}"))
+    super::run_script(SCRIPT, spec, "pip install mink qpsolvers daqp")
 }
 
 /// mink's figures against ours on the same ticks, or the reason mink could not run.

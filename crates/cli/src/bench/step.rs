@@ -7,10 +7,7 @@
 //! Python side and as many after it; each side's figure is its best round (a busy moment of the
 //! machine slows a round, never speeds one up).
 
-use std::io::Write;
-use std::process::{Command, Stdio};
-
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use imitgym_sim::bench::{render_fps, step_throughput};
 use imitgym_sim::{BUILTIN_MJCF, Scene, Simulation};
 use serde_json::{Value, json};
@@ -35,7 +32,6 @@ const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scripts/bench_r
 
 /// Runs `scripts/bench_render.py` on the built-in scene at rest; `Err(reason)` if it cannot run.
 fn python_renderer(scene: &Scene) -> std::result::Result<Value, String> {
-    let python = super::python();
     let spec = json!({
         "files": BUILTIN_MJCF,
         "scene": "scene.xml",
@@ -46,31 +42,12 @@ fn python_renderer(scene: &Scene) -> std::result::Result<Value, String> {
         "frames": FRAMES,
         "rounds": 2 * RENDER_ROUNDS,
     });
-    let run = || -> Result<Value> {
-        let mut child = Command::new(&python)
-            .arg(SCRIPT)
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .with_context(|| format!("{python} could not be started"))?;
-        child
-            .stdin
-            .take()
-            .context("stdin of the render script")?
-            .write_all(spec.to_string().as_bytes())?;
-        let out = child.wait_with_output()?;
-        if !out.status.success() {
-            let err = String::from_utf8_lossy(&out.stderr);
-            bail!(
-                "{python} {SCRIPT} failed (it needs the mujoco package and PyOpenGL; set \
-                 IMITGYM_PYTHON to an interpreter that has them): {}",
-                err.lines().last().unwrap_or("").trim()
-            );
-        }
-        serde_json::from_slice(&out.stdout).context("parsing the render script's JSON")
-    };
-    run().map_err(|e| format!("{e:#}"))
+    super::run_script(
+        SCRIPT,
+        &spec,
+        "it needs the mujoco package and PyOpenGL; set IMITGYM_PYTHON to an interpreter that \
+         has them",
+    )
 }
 
 fn best(fps: impl IntoIterator<Item = f64>) -> Option<f64> {
