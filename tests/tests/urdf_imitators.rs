@@ -90,8 +90,11 @@ fn db_humanoid_round_trip_keeps_names_ranges_and_hand_kinematics() {
         sb.set_joint_positions(&q).unwrap();
         for h in Hand::BOTH {
             for (pa, pb) in [
-                (sa.hand_position(h), sb.hand_position(h)),
-                (sa.shoulder_position(h), sb.shoulder_position(h)),
+                (sa.hand_position(h).unwrap(), sb.hand_position(h).unwrap()),
+                (
+                    sa.shoulder_position(h).unwrap(),
+                    sb.shoulder_position(h).unwrap(),
+                ),
             ] {
                 let d = (0..3).map(|k| (pa[k] - pb[k]).powi(2)).sum::<f64>().sqrt();
                 worst = worst.max(d);

@@ -17,6 +17,7 @@ use imitgym_env::{
     Action, ActionMode, Env, EnvConfig, HAND_TARGET_HIGH, HAND_TARGET_LOW, ResetOptions,
     panic_message,
 };
+use imitgym_sim::N_JOINTS;
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -88,7 +89,7 @@ impl Adversary {
 
     /// The action of step `t` of an episode.
     fn act(self, t: usize, rng: &mut ChaCha8Rng) -> Action {
-        let n = self.mode().space().low.len();
+        let n = self.mode().space(N_JOINTS, 2).low.len();
         match self {
             Adversary::RandomTargets => {
                 Action::JointPosition((0..n).map(|_| rng.random_range(-1.0..=1.0)).collect())
@@ -116,7 +117,10 @@ impl Adversary {
                     2 => f64::MAX,
                     _ => -f64::MAX,
                 };
-                Action::HandTargets(std::array::from_fn(|h| std::array::from_fn(|k| far(h, k))))
+                Action::HandTargets(
+                    std::array::from_fn::<[f64; 3], 2, _>(|h| std::array::from_fn(|k| far(h, k)))
+                        .into(),
+                )
             }
             Adversary::JumpingTargets => Action::JointPosition(
                 (0..n)

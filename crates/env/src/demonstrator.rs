@@ -294,16 +294,31 @@ impl std::fmt::Debug for Demonstrator {
 /// a smooth stream of targets is tracked without lag and a constant target is held.
 pub fn step_toward(
     sim: &mut Simulation,
-    from: &[f64; N_JOINTS],
-    to: &[f64; N_JOINTS],
+    from: &[f64],
+    to: &[f64],
 ) -> Result<imitgym_sim::StepOutcome, EnvError> {
     let dt = sim.control_dt();
-    let qd: [f64; N_JOINTS] = std::array::from_fn(|i| (to[i] - from[i]) / dt);
+    let mut qd = imitgym_sim::JointValues::with_len(from.len().min(to.len()));
+    for ((v, a), b) in qd.iter_mut().zip(from).zip(to) {
+        *v = (b - a) / dt;
+    }
     Ok(sim.step(Command::Track(JointReference {
         q: from,
         qd: Some(&qd),
         qdd: None,
     }))?)
+}
+
+/// The DB humanoid's posture now, as the demonstrator's planners take it (an error when the
+/// simulation's robot is another imitator).
+pub(crate) fn db_posture(sim: &Simulation) -> Result<[f64; N_JOINTS], EnvError> {
+    let q = sim.joint_positions();
+    q[..].try_into().map_err(|_| {
+        EnvError::demonstrator(format!(
+            "the demonstrator is the DB humanoid ({N_JOINTS} joints); this robot has {}",
+            q.len()
+        ))
+    })
 }
 
 /// A planned push: the hand's legs from rest through the paper's three points and back above
@@ -596,12 +611,12 @@ impl Demonstrator {
             lookahead_memo: HashMap::new(),
             plan_memo: HashMap::new(),
             shoulders: [
-                sim.shoulder_position(Hand::Right),
-                sim.shoulder_position(Hand::Left),
+                sim.shoulder_position(Hand::Right)?,
+                sim.shoulder_position(Hand::Left)?,
             ],
             rest_hands: [
-                sim.hand_position(Hand::Right),
-                sim.hand_position(Hand::Left),
+                sim.hand_position(Hand::Right)?,
+                sim.hand_position(Hand::Left)?,
             ],
             profile: DemonstratorProfile::default(),
         })

@@ -9,7 +9,7 @@ use imitgym_ik::{
     SiteHalfSpace, VelocityLimit,
 };
 use imitgym_sim::{
-    Command, Hand, MjKinematics, N_BOXES, N_JOINTS, REST_POSTURE, Recorder, Recording, Scene,
+    Command, JointValues, MjKinematics, N_BOXES, REST_POSTURE, Recorder, Recording, Scene,
     Simulation,
 };
 use nalgebra::Vector3;
@@ -20,10 +20,11 @@ use crate::EnvError;
 use crate::cache::{CacheSetting, CacheStats, DemonstrationCache, DemonstrationSource, Lookup};
 use crate::demonstrator::{Demonstrator, DemonstratorProfile, step_toward};
 use crate::events::{Event, segment};
+use crate::imitator::{ImitatorBody, ImitatorSetting};
 use crate::invariant::Invariant;
 use crate::layout::BoxLayout;
 use crate::observed::{
-    DemonstrationTruth, EpisodeKind, GroundTruth, Observed, ObservedDemonstration,
+    DemonstrationTruth, EpisodeKind, GroundTruth, ImitatorView, Observed, ObservedDemonstration,
     denormalize_joint_position, normalize_joint_position,
 };
 use crate::relocation::{
@@ -52,6 +53,8 @@ pub struct EnvConfig {
     /// Where demonstrations are kept between processes ([`crate::cache`]; `IMITGYM_CACHE` or
     /// the platform's cache directory by default; only for the built-in scene).
     pub cache: CacheSetting,
+    /// The robot that reproduces: the DB humanoid by default, or a URDF robot.
+    pub imitator: ImitatorSetting,
 }
 
 impl EnvConfig {
@@ -61,7 +64,14 @@ impl EnvConfig {
             task: task.to_string(),
             action_mode: ActionMode::default(),
             cache: CacheSetting::default(),
+            imitator: ImitatorSetting::default(),
         }
+    }
+
+    /// This configuration with another imitator.
+    pub fn with_imitator(mut self, imitator: ImitatorSetting) -> Self {
+        self.imitator = imitator;
+        self
     }
 
     /// This configuration with another cache setting.
@@ -162,7 +172,7 @@ struct Episode {
     observed: Observed,
     truth: GroundTruth,
     step_count: usize,
-    q_target: [f64; N_JOINTS],
+    q_target: JointValues,
     box_start: [[f64; 2]; N_BOXES],
     done: bool,
 }
@@ -174,8 +184,14 @@ struct Episode {
 pub struct Env {
     spec: TaskSpec,
     action_mode: ActionMode,
+    /// The DB humanoid's scene, where the demonstrations are performed.
     scene: Scene,
+    /// The demonstrator's simulation (of `scene`).
+    demo_sim: Simulation,
+    /// The reproduction's simulation, of the imitator's scene.
     sim: Simulation,
+    imitator: ImitatorBody,
+    imitator_view: ImitatorView,
     demonstrator: Demonstrator,
     /// Where the last computed demonstrations' time went, over every set tried.
     profile: DemonstratorProfile,
@@ -209,7 +225,12 @@ impl Env {
     /// An environment for `config.task` on the built-in scene.
     pub fn new(config: &EnvConfig) -> Result<Self, EnvError> {
         let spec = TaskSpec::load(&config.task)?;
-        let mut env = Self::with_spec(spec, config.action_mode, Scene::builtin()?)?;
+        let mut env = Self::with_imitator(
+            spec,
+            config.action_mode,
+            Scene::builtin()?,
+            &config.imitator,
+        )?;
         env.set_cache(&config.cache);
         Ok(env)
     }
@@ -247,27 +268,63 @@ impl Env {
         self.last_source
     }
 
-    /// An environment for a parsed task on a given scene.
+    /// An environment for a parsed task on a given scene (the DB humanoid's, which also
+    /// reproduces).
     pub fn with_spec(
         spec: TaskSpec,
         action_mode: ActionMode,
         scene: Scene,
     ) -> Result<Self, EnvError> {
-        let sim = Simulation::new(&scene);
+        Self::with_imitator(spec, action_mode, scene, &ImitatorSetting::Db)
+    }
+
+    /// An environment for a parsed task whose demonstrations are performed on `scene` (the DB
+    /// humanoid's) and reproduced by `imitator`. A task the imitator cannot be scored on (a
+    /// hand task with one hand) is an [`EnvError::NotApplicable`].
+    pub fn with_imitator(
+        spec: TaskSpec,
+        action_mode: ActionMode,
+        scene: Scene,
+        imitator: &ImitatorSetting,
+    ) -> Result<Self, EnvError> {
+        let imitator = ImitatorBody::make(imitator, &scene)?;
+        imitator.check_task(&spec)?;
+        let demo_sim = Simulation::new(&scene);
+        let sim = Simulation::new(&imitator.scene);
         let demonstrator = Demonstrator::new(&scene)?;
         let hand_ik = if action_mode == ActionMode::HandTargets {
-            Some(Self::make_hand_ik(&scene)?)
+            Some(Self::make_hand_ik(&imitator)?)
         } else {
             None
         };
         let horizon = (spec.horizon_s / sim.control_dt()).round() as usize;
-        let joint_ranges: Vec<[f64; 2]> = scene.layout().joints.iter().map(|j| j.range).collect();
-        let observation_space =
-            Observation::space(&joint_ranges, &demonstrator.shoulders(), spec.horizon_s);
+        let layout = imitator.scene.layout();
+        let joint_ranges: Vec<[f64; 2]> = layout.joints.iter().map(|j| j.range).collect();
+        let hand_bounds = if imitator.is_db() {
+            Observation::db_hand_bounds(&demonstrator.shoulders())
+        } else {
+            layout
+                .hands()
+                .iter()
+                .map(|&h| {
+                    let (anchor, reach) = sim.hand_reach(h)?;
+                    Ok((anchor.map(|a| a - reach), anchor.map(|a| a + reach)))
+                })
+                .collect::<Result<_, EnvError>>()?
+        };
+        let observation_space = Observation::space(&joint_ranges, &hand_bounds, spec.horizon_s);
+        let imitator_view = ImitatorView {
+            name: imitator.name.clone(),
+            joint_names: layout.joints.iter().map(|j| j.name.clone()).collect(),
+            shoulders: imitator.shoulders()?,
+        };
         Ok(Env {
             spec,
             action_mode,
+            demo_sim,
             sim,
+            imitator,
+            imitator_view,
             demonstrator,
             profile: DemonstratorProfile::default(),
             hand_ik,
@@ -294,21 +351,52 @@ impl Env {
         self.panic_in = Some(n.max(1));
     }
 
-    fn make_hand_ik(scene: &Scene) -> Result<HandIk, EnvError> {
-        let mut kin = MjKinematics::both_arms_and_trunk(scene)?;
-        let rest = kin.chain_q(&REST_POSTURE);
+    /// The `hand_targets` mode's IK: on the DB humanoid its trunk and both arms (17 DOF); on
+    /// another imitator every joint of its hands' chains, each hand's site a position task.
+    fn make_hand_ik(imitator: &ImitatorBody) -> Result<HandIk, EnvError> {
+        let scene = &imitator.scene;
+        let (mut kin, rest) = match &imitator.chains {
+            None => {
+                let kin = MjKinematics::both_arms_and_trunk(scene)?;
+                let rest = kin.chain_q(&REST_POSTURE);
+                (kin, rest)
+            }
+            Some(chains) => {
+                let mut joints: Vec<&str> = Vec::new();
+                for j in chains.iter().flatten() {
+                    if !joints.contains(&j.as_str()) {
+                        joints.push(j);
+                    }
+                }
+                let sites = &["r_hand", "l_hand"][..imitator.hands()];
+                let kin = MjKinematics::new(scene, &joints, sites)?;
+                let rest = kin.chain_q(&scene.layout().rest);
+                (kin, rest)
+            }
+        };
         let dof = rest.len();
         let table = scene.layout().table_height;
+        let hands = imitator.hands();
+        // Each hand kept above the table top's plane: the DB humanoid's hands wait above it.
+        // A hand of another imitator that rests below the plane (an arm hanging beside the
+        // table) would have to jump above it in one tick, which no tick can: it gets no such
+        // limit (the table's contact still stops it).
+        let at_rest = Simulation::new(scene);
+        let mut half_spaces = Vec::with_capacity(hands);
+        for (h, &hand) in scene.layout().hands().iter().enumerate() {
+            let limit = SiteHalfSpace::above(h, table);
+            let p = at_rest.hand_position(hand)?;
+            if imitator.is_db() || limit.clearance(&Vector3::from(p)) >= 0.0 {
+                half_spaces.push(limit);
+            }
+        }
         let problem = IkProblem {
-            positions: vec![PositionTask::new(0), PositionTask::new(1)],
+            positions: (0..hands).map(PositionTask::new).collect(),
             posture: Some(PostureTask::new(rest)),
             damping: Some(DampingTask::default()),
             joint_limits: Some(JointPositionLimit::default()),
             velocity_limits: Some(VelocityLimit::uniform(dof, HAND_TARGET_MAX_JOINT_VELOCITY)),
-            half_spaces: vec![
-                SiteHalfSpace::above(0, table),
-                SiteHalfSpace::above(1, table),
-            ],
+            half_spaces,
             ..IkProblem::default()
         };
         let qp = QpIk::new(&mut kin, problem, QpIkOptions::default())?;
@@ -320,9 +408,20 @@ impl Env {
         &self.spec
     }
 
-    /// The scene.
+    /// The scene the imitator reproduces in (the built-in scene for the DB humanoid; the same
+    /// world with its robot for an imitator from URDF).
     pub fn scene(&self) -> &Scene {
+        self.sim.scene()
+    }
+
+    /// The scene the demonstrator performs in: the DB humanoid's.
+    pub fn demonstrator_scene(&self) -> &Scene {
         &self.scene
+    }
+
+    /// The imitator, as an agent is told of it.
+    pub fn imitator(&self) -> &ImitatorView {
+        &self.imitator_view
     }
 
     /// The action mode.
@@ -332,7 +431,8 @@ impl Env {
 
     /// The action space.
     pub fn action_space(&self) -> BoxSpace {
-        self.action_mode.space()
+        self.action_mode
+            .space(self.sim.n_joints(), self.imitator.hands())
     }
 
     /// The observation space: a dict of named boxes ([`Observation::space`]); its
@@ -462,13 +562,13 @@ impl Env {
             profile.layout_checks += checking.elapsed();
             let demos = match invariant {
                 Invariant::Letter(letter) => Demonstrator::demonstrate_gesture(
-                    &mut self.sim,
+                    &mut self.demo_sim,
                     letter,
                     self.spec.demonstrations,
                     &mut rng,
                 ),
                 _ => self.demonstrator.demonstrate(
-                    &mut self.sim,
+                    &mut self.demo_sim,
                     &invariant,
                     self.spec.demonstrations,
                     self.spec.layout.jitter_m,
@@ -578,10 +678,11 @@ impl Env {
             demonstrations: observed_demos,
             shoulders: self.demonstrator.shoulders(),
             joint_ranges: self.joint_ranges.clone(),
+            imitator: self.imitator_view.clone(),
             dt: self.sim.control_dt(),
             horizon: self.horizon,
             action_mode: self.action_mode,
-            action_space: self.action_mode.space(),
+            action_space: self.action_space(),
             observation_space: self.observation_space.clone(),
         };
         let truth = GroundTruth {
@@ -596,7 +697,7 @@ impl Env {
             observed: observed.clone(),
             truth,
             step_count: 0,
-            q_target: REST_POSTURE,
+            q_target: JointValues::from_slice(&self.sim.layout().rest),
             box_start,
             done: false,
         });
@@ -611,10 +712,7 @@ impl Env {
             time: steps as f64 * sim.control_dt(),
             joint_pos: sim.joint_positions(),
             joint_vel: sim.joint_velocities(),
-            hand_pos: [
-                sim.hand_position(Hand::Right),
-                sim.hand_position(Hand::Left),
-            ],
+            hand_pos: sim.hand_positions(),
             box_pose: std::array::from_fn(|b| {
                 let p = sim.box_pose(b).unwrap_or(imitgym_sim::BoxPose {
                     pos: [0.0; 3],
@@ -630,12 +728,12 @@ impl Env {
     }
 
     /// Maps a `joint_position` action in [−1, 1] to joint angles (values outside are clipped).
-    pub fn denormalize_joint_position(&self, a: &[f64]) -> [f64; N_JOINTS] {
+    pub fn denormalize_joint_position(&self, a: &[f64]) -> JointValues {
         denormalize_joint_position(&self.joint_ranges, a)
     }
 
     /// The inverse of [`Env::denormalize_joint_position`].
-    pub fn normalize_joint_position(&self, q: &[f64; N_JOINTS]) -> Vec<f64> {
+    pub fn normalize_joint_position(&self, q: &[f64]) -> Vec<f64> {
         normalize_joint_position(&self.joint_ranges, q)
     }
 
@@ -657,7 +755,7 @@ impl Env {
                 got: action.mode().name(),
             });
         }
-        action.check()?;
+        action.check(self.sim.n_joints(), self.imitator.hands())?;
         #[cfg(feature = "testing")]
         if let Some(n) = self.panic_in.as_mut() {
             *n -= 1;
@@ -674,9 +772,11 @@ impl Env {
                 out
             }
             Action::JointTorque(a) => {
-                let joints = &self.scene.layout().joints;
-                let tau: [f64; N_JOINTS] =
-                    std::array::from_fn(|i| a[i].clamp(-1.0, 1.0) * joints[i].torque_limit);
+                let joints = &self.sim.layout().joints;
+                let mut tau = JointValues::with_len(joints.len());
+                for ((t, a), j) in tau.iter_mut().zip(a).zip(joints) {
+                    *t = a.clamp(-1.0, 1.0) * j.torque_limit;
+                }
                 self.sim.step(Command::Torque(&tau))?
             }
             Action::HandTargets(targets) => {
@@ -737,7 +837,7 @@ impl Env {
             return (Score::diverged(), None);
         };
         let reproduction = recording.map(|recording| Reproduction {
-            events: segment(&recording, &self.demonstrator.shoulders()),
+            events: segment(&recording, &self.imitator_view.shoulders),
             recording,
         });
         if diverged {

@@ -114,6 +114,20 @@ pub enum EnvError {
     /// A simulator error.
     #[error(transparent)]
     Sim(#[from] SimError),
+    /// The imitator's URDF could not be made into a robot.
+    #[error(transparent)]
+    Robot(#[from] imitgym_robot::RobotError),
+    /// The task asks for what the imitator cannot do (two hands of a one-armed robot), or
+    /// what imitgym does not do yet with it.
+    #[error("task `{task}` with imitator `{imitator}`: {reason}")]
+    NotApplicable {
+        /// The task id.
+        task: String,
+        /// The imitator's name.
+        imitator: String,
+        /// Why.
+        reason: String,
+    },
     /// A planning error of the reach primitive.
     #[error(transparent)]
     Reach(#[from] ReachError),

@@ -82,15 +82,23 @@ pub fn hand_name(hand: Hand) -> &'static str {
 }
 
 /// Whether `hand` is the closer hand to a box at `p`, by the distances from the box to the
-/// shoulders (`shoulders[hand.index()]`).
-pub fn is_closer(hand: Hand, p: [f64; 3], shoulders: &[[f64; 3]; 2]) -> bool {
+/// shoulders (`shoulders[hand.index()]`). The one hand of a one-armed robot is the closer.
+pub fn is_closer(hand: Hand, p: [f64; 3], shoulders: &[[f64; 3]]) -> bool {
     let d = |s: &[f64; 3]| (0..3).map(|k| (s[k] - p[k]).powi(2)).sum::<f64>();
-    d(&shoulders[hand.index()]) < d(&shoulders[hand.other().index()])
+    match (
+        shoulders.get(hand.index()),
+        shoulders.get(hand.other().index()),
+    ) {
+        (Some(this), Some(other)) => d(this) < d(other),
+        _ => true,
+    }
 }
 
 /// Segments a recording into hits, in order of their start. `shoulders` are the shoulder
-/// positions used for close-far: the rest posture's, where the choice of hand is made.
-pub fn segment(rec: &Recording, shoulders: &[[f64; 3]; 2]) -> Vec<Event> {
+/// positions used for close-far: the rest posture's, where the choice of hand is made (one
+/// per hand recorded).
+pub fn segment(rec: &Recording, shoulders: &[[f64; 3]]) -> Vec<Event> {
+    let hands = rec.contacts.shape()[1].min(2);
     let n = rec.box_time.len();
     let mut events = Vec::new();
     for b in 0..N_BOXES {
@@ -130,7 +138,7 @@ pub fn segment(rec: &Recording, shoulders: &[[f64; 3]; 2]) -> Vec<Event> {
             let mut touches = [0usize; 2];
             for (k, &tj) in rec.joint_time.iter().enumerate() {
                 if tj >= t0 - CONTACT_LEAD_S && tj <= t1 {
-                    for (h, count) in touches.iter_mut().enumerate() {
+                    for (h, count) in touches.iter_mut().enumerate().take(hands) {
                         *count += usize::from(rec.contacts[[k, h, b]]);
                     }
                 }

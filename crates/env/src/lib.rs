@@ -9,6 +9,7 @@ mod error;
 pub mod events;
 mod export;
 pub mod gesture;
+mod imitator;
 mod import;
 pub mod invariant;
 pub mod layout;
@@ -30,12 +31,14 @@ pub use env::{Env, EnvConfig, Reproduction, ResetOptions, Step, StepInfo};
 pub use error::{EnvError, panic_message};
 pub use events::{Event, EventCounts};
 pub use export::write_npz;
+pub use imitator::ImitatorSetting;
 pub use import::{EVENT_COLUMNS, read_events_from, read_events_npz};
 pub use invariant::Invariant;
 pub use layout::BoxLayout;
 pub use npz::{MAX_NPZ_ARRAY_BYTES, MAX_NPZ_ENTRIES, open_npz};
 pub use observed::{
-    DemonstrationTruth, EpisodeKind, GestureTruth, GroundTruth, Observed, ObservedDemonstration,
+    DemonstrationTruth, EpisodeKind, GestureTruth, GroundTruth, ImitatorView, Observed,
+    ObservedDemonstration,
 };
 pub use relocation::{DEMONSTRATION_ATTEMPTS, RESERVED_LAYOUT_ATTEMPTS, RESERVED_ROOM};
 pub use score::Score;

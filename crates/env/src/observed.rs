@@ -40,7 +40,7 @@
 
 use std::sync::Arc;
 
-use imitgym_sim::{N_JOINTS, Recording};
+use imitgym_sim::{JointValues, Recording};
 use ndarray::{Array1, Array2};
 use serde::Serialize;
 use serde::ser::SerializeStruct;
@@ -161,10 +161,14 @@ pub struct Observed {
     pub kind: EpisodeKind,
     /// The demonstrations, in the order they were performed.
     pub demonstrations: Arc<[ObservedDemonstration]>,
-    /// The robot's shoulder positions at rest (m; right, left): the reference of close-far.
+    /// The demonstrator's shoulder positions at rest (m; right, left): the reference of
+    /// close-far in the demonstrations.
     pub shoulders: [[f64; 3]; 2],
-    /// The robot's joint ranges (rad), SL joint order ([`imitgym_sim::JOINT_NAMES`]).
+    /// The imitator's joint ranges (rad, m for a slide), in its joint order (the SL order,
+    /// [`imitgym_sim::JOINT_NAMES`], on the DB humanoid).
     pub joint_ranges: Vec<[f64; 2]>,
+    /// The imitator: its name, joints and hands.
+    pub imitator: ImitatorView,
     /// Control period (s).
     pub dt: f64,
     /// Control steps in the reproduction.
@@ -177,20 +181,45 @@ pub struct Observed {
     pub observation_space: DictSpace,
 }
 
+/// What an agent is told of the robot it reproduces with (the demonstrator is always the DB
+/// humanoid).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ImitatorView {
+    /// `db` for the DB humanoid, else the URDF's robot name.
+    pub name: String,
+    /// Its actuated joints, in action and observation order.
+    pub joint_names: Vec<String>,
+    /// Its shoulders at rest (m), one per hand (right, then left): the reference of close-far
+    /// in its reproduction. One entry for a one-armed imitator.
+    pub shoulders: Vec<[f64; 3]>,
+}
+
+impl ImitatorView {
+    /// Whether the imitator is the DB humanoid.
+    pub fn is_db(&self) -> bool {
+        self.name == "db"
+    }
+
+    /// Number of hands.
+    pub fn hands(&self) -> usize {
+        self.shoulders.len()
+    }
+}
+
 impl Observed {
     /// Maps joint angles to a `joint_position` action in [−1, 1] (clipped) over the joint ranges.
-    pub fn normalize_joint_position(&self, q: &[f64; N_JOINTS]) -> Vec<f64> {
+    pub fn normalize_joint_position(&self, q: &[f64]) -> Vec<f64> {
         normalize_joint_position(&self.joint_ranges, q)
     }
 
     /// The inverse of [`Observed::normalize_joint_position`] (values outside [−1, 1] clipped).
-    pub fn denormalize_joint_position(&self, a: &[f64]) -> [f64; N_JOINTS] {
+    pub fn denormalize_joint_position(&self, a: &[f64]) -> JointValues {
         denormalize_joint_position(&self.joint_ranges, a)
     }
 }
 
 /// See [`Observed::normalize_joint_position`].
-pub(crate) fn normalize_joint_position(ranges: &[[f64; 2]], q: &[f64; N_JOINTS]) -> Vec<f64> {
+pub(crate) fn normalize_joint_position(ranges: &[[f64; 2]], q: &[f64]) -> Vec<f64> {
     ranges
         .iter()
         .zip(q)
@@ -199,11 +228,12 @@ pub(crate) fn normalize_joint_position(ranges: &[[f64; 2]], q: &[f64; N_JOINTS])
 }
 
 /// See [`Observed::denormalize_joint_position`].
-pub(crate) fn denormalize_joint_position(ranges: &[[f64; 2]], a: &[f64]) -> [f64; N_JOINTS] {
-    std::array::from_fn(|i| {
-        let [lo, hi] = ranges[i];
-        lo + (a.get(i).copied().unwrap_or(0.0).clamp(-1.0, 1.0) + 1.0) * 0.5 * (hi - lo)
-    })
+pub(crate) fn denormalize_joint_position(ranges: &[[f64; 2]], a: &[f64]) -> JointValues {
+    let mut q = JointValues::with_len(ranges.len());
+    for (i, (q, [lo, hi])) in q.iter_mut().zip(ranges).enumerate() {
+        *q = lo + (a.get(i).copied().unwrap_or(0.0).clamp(-1.0, 1.0) + 1.0) * 0.5 * (hi - lo);
+    }
+    q
 }
 
 /// What the demonstrator did in one demonstration (ground truth).

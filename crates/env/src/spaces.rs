@@ -1,6 +1,6 @@
 //! Observation and action spaces, described so that the Python layer builds gymnasium spaces.
 
-use imitgym_sim::{Hand, N_BOXES, N_JOINTS};
+use imitgym_sim::{Hand, HandValues, JointValues, N_BOXES};
 
 use serde::Serialize;
 
@@ -79,16 +79,18 @@ impl DictSpace {
 /// How the imitator acts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ActionMode {
-    /// 30 joint targets in [−1, 1], mapped linearly onto each joint's range and tracked by the
+    /// One target per joint (30 on the DB humanoid) in [−1, 1], mapped linearly onto each
+    /// joint's range and tracked by the
     /// computed-torque controller; over the 10 ms step the reference moves at constant speed
     /// from the previous target to this one (a stream of targets is followed without lag, a
     /// constant target is held).
     #[default]
     JointPosition,
-    /// 30 joint torques in [−1, 1], as fractions of each joint's torque limit.
+    /// One torque per joint in [−1, 1], as fractions of each joint's torque limit.
     JointTorque,
-    /// Desired positions of the right and left hand (m, world frame, 6 numbers); the env moves
-    /// trunk and arms toward them with one QP IK tick per control step.
+    /// Desired positions of the right and left hand (m, world frame, 6 numbers; 3 for a
+    /// one-armed imitator); the env moves the hands' chains (the DB humanoid's trunk and arms)
+    /// toward them with one QP IK tick per control step.
     HandTargets,
 }
 
@@ -123,29 +125,30 @@ impl ActionMode {
         }
     }
 
-    /// Number of values an action of this mode has.
-    #[allow(clippy::len_without_is_empty)] // a mode is not a container
-    pub fn len(self) -> usize {
+    /// Number of values an action of this mode has for a robot with `joints` actuated joints
+    /// and `hands` hands (30 and 2 on the DB humanoid).
+    pub fn len(self, joints: usize, hands: usize) -> usize {
         match self {
-            Self::JointPosition | Self::JointTorque => N_JOINTS,
-            Self::HandTargets => 6,
+            Self::JointPosition | Self::JointTorque => joints,
+            Self::HandTargets => 3 * hands,
         }
     }
 
-    /// The action space: one box named after the mode.
-    pub fn space(self) -> BoxSpace {
+    /// The action space for a robot with `joints` joints and `hands` hands: one box named
+    /// after the mode.
+    pub fn space(self, joints: usize, hands: usize) -> BoxSpace {
         match self {
             Self::JointPosition | Self::JointTorque => BoxSpace::new(
                 self.name(),
-                vec![N_JOINTS],
-                vec![-1.0; N_JOINTS],
-                vec![1.0; N_JOINTS],
+                vec![joints],
+                vec![-1.0; joints],
+                vec![1.0; joints],
             ),
             Self::HandTargets => BoxSpace::new(
                 self.name(),
-                vec![2, 3],
-                HAND_TARGET_LOW.repeat(2),
-                HAND_TARGET_HIGH.repeat(2),
+                vec![hands, 3],
+                HAND_TARGET_LOW.repeat(hands),
+                HAND_TARGET_HIGH.repeat(hands),
             ),
         }
     }
@@ -164,8 +167,8 @@ pub enum Action {
     JointPosition(Vec<f64>),
     /// See [`ActionMode::JointTorque`].
     JointTorque(Vec<f64>),
-    /// See [`ActionMode::HandTargets`]: `[right, left]`.
-    HandTargets([[f64; 3]; 2]),
+    /// See [`ActionMode::HandTargets`]: `[right, left]` (`[right]` for a one-armed imitator).
+    HandTargets(HandValues),
 }
 
 impl Action {
@@ -186,28 +189,33 @@ impl Action {
         }
     }
 
-    /// An action of `mode` from a flat vector (as the Python layer sends), checked: the right
-    /// length and every value finite.
-    pub fn from_flat(mode: ActionMode, values: &[f64]) -> Result<Self, EnvError> {
+    /// An action of `mode` from a flat vector (as the Python layer sends) for a robot with
+    /// `joints` joints and `hands` hands, checked: the right length and every value finite.
+    pub fn from_flat(
+        mode: ActionMode,
+        values: &[f64],
+        joints: usize,
+        hands: usize,
+    ) -> Result<Self, EnvError> {
+        check_length(mode, values.len(), mode.len(joints, hands))?;
         let action = match mode {
             ActionMode::JointPosition => Action::JointPosition(values.to_vec()),
             ActionMode::JointTorque => Action::JointTorque(values.to_vec()),
             ActionMode::HandTargets => {
-                check_length(mode, values.len())?;
-                Action::HandTargets([
-                    [values[0], values[1], values[2]],
-                    [values[3], values[4], values[5]],
-                ])
+                let mut h = HandValues::with_len(hands);
+                h.as_flattened_mut().copy_from_slice(values);
+                Action::HandTargets(h)
             }
         };
-        action.check()?;
+        action.check(joints, hands)?;
         Ok(action)
     }
 
-    /// Checks the length and that every value is finite.
-    pub fn check(&self) -> Result<(), EnvError> {
+    /// Checks the length (for a robot with `joints` joints and `hands` hands) and that every
+    /// value is finite.
+    pub fn check(&self, joints: usize, hands: usize) -> Result<(), EnvError> {
         let v = self.values();
-        check_length(self.mode(), v.len())?;
+        check_length(self.mode(), v.len(), self.mode().len(joints, hands))?;
         match v.iter().position(|x| !x.is_finite()) {
             Some(index) => Err(EnvError::ActionNotFinite {
                 index,
@@ -218,13 +226,13 @@ impl Action {
     }
 }
 
-fn check_length(mode: ActionMode, got: usize) -> Result<(), EnvError> {
-    if got == mode.len() {
+fn check_length(mode: ActionMode, got: usize, expected: usize) -> Result<(), EnvError> {
+    if got == expected {
         Ok(())
     } else {
         Err(EnvError::ActionLength {
             mode: mode.name(),
-            expected: mode.len(),
+            expected,
             got,
         })
     }
@@ -256,26 +264,34 @@ pub const MAX_OBSERVED_BOX_SPEED: [f64; 2] = [10.0, 100.0];
 pub struct Observation {
     /// Time in the episode (s).
     pub time: f64,
-    /// Joint angles (rad), SL joint order.
-    pub joint_pos: [f64; N_JOINTS],
+    /// Joint angles (rad, m for a slide), in the imitator's joint order (SL order on the DB
+    /// humanoid).
+    pub joint_pos: JointValues,
     /// Joint velocities (rad/s).
-    pub joint_vel: [f64; N_JOINTS],
-    /// Hand positions (m): right, left.
-    pub hand_pos: [[f64; 3]; 2],
+    pub joint_vel: JointValues,
+    /// Hand positions (m): right, left (the hands the imitator has).
+    pub hand_pos: HandValues,
     /// Box poses: position (m) and quaternion (w, x, y, z), box order.
     pub box_pose: [[f64; 7]; N_BOXES],
     /// Box velocities: linear (m/s) and angular (rad/s).
     pub box_vel: [[f64; 6]; N_BOXES],
 }
 
-/// Length of [`Observation::to_vec`]: 30 + 30 + 6 + 21 + 18 + 1.
-pub const OBSERVATION_LEN: usize = 2 * N_JOINTS + 6 + 7 * N_BOXES + 6 * N_BOXES + 1;
-
 impl Observation {
+    /// Length of [`Observation::to_vec`]: 30 + 30 + 6 + 21 + 18 + 1 on the DB humanoid.
+    pub fn len(&self) -> usize {
+        2 * self.joint_pos.len() + 3 * self.hand_pos.len() + 7 * N_BOXES + 6 * N_BOXES + 1
+    }
+
+    /// Whether the observation has no value (never: the time is always there).
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
     /// Flattened, in the order of [`Observation::space`]'s entries: joint_pos, joint_vel,
     /// hand_pos, box_pose, box_vel, time.
     pub fn to_vec(&self) -> Vec<f64> {
-        let mut v = Vec::with_capacity(OBSERVATION_LEN);
+        let mut v = Vec::with_capacity(self.len());
         v.extend_from_slice(&self.joint_pos);
         v.extend_from_slice(&self.joint_vel);
         v.extend(self.hand_pos.iter().flatten());
@@ -285,18 +301,30 @@ impl Observation {
         v
     }
 
-    /// The observation space of a robot with these joint ranges, shoulders at rest (right,
-    /// left) and episode length: a dict of named boxes with the bounds physics gives (joint
-    /// ranges with [`JOINT_RANGE_MARGIN`], [`MAX_OBSERVED_JOINT_SPEED`], the hands' reach, the
-    /// room, [`MAX_OBSERVED_BOX_SPEED`], the horizon). Observations are clipped into it.
+    /// The DB humanoid's hand box, one `(low, high)` per hand: [`HAND_REACH`] around the
+    /// midpoint of its shoulders at rest (right, left).
+    pub fn db_hand_bounds(shoulders: &[[f64; 3]; 2]) -> Vec<([f64; 3], [f64; 3])> {
+        let centre: [f64; 3] = std::array::from_fn(|k| 0.5 * (shoulders[0][k] + shoulders[1][k]));
+        let b = (
+            centre.map(|c| c - HAND_REACH),
+            centre.map(|c| c + HAND_REACH),
+        );
+        vec![b, b]
+    }
+
+    /// The observation space of a robot with these joint ranges, hand boxes (one `(low,
+    /// high)` per hand: [`Observation::db_hand_bounds`] on the DB humanoid) and episode
+    /// length: a dict of named boxes with the bounds physics gives (joint ranges with
+    /// [`JOINT_RANGE_MARGIN`], [`MAX_OBSERVED_JOINT_SPEED`], the hands' reach, the room,
+    /// [`MAX_OBSERVED_BOX_SPEED`], the horizon). Observations are clipped into it.
     pub fn space(
         joint_ranges: &[[f64; 2]],
-        shoulders: &[[f64; 3]; 2],
+        hand_bounds: &[([f64; 3], [f64; 3])],
         horizon_s: f64,
     ) -> DictSpace {
-        let centre: [f64; 3] = std::array::from_fn(|k| 0.5 * (shoulders[0][k] + shoulders[1][k]));
-        let hand_lo: Vec<f64> = (0..6).map(|i| centre[i % 3] - HAND_REACH).collect();
-        let hand_hi: Vec<f64> = (0..6).map(|i| centre[i % 3] + HAND_REACH).collect();
+        let n_joints = joint_ranges.len();
+        let hand_lo: Vec<f64> = hand_bounds.iter().flat_map(|b| b.0).collect();
+        let hand_hi: Vec<f64> = hand_bounds.iter().flat_map(|b| b.1).collect();
         let pose_bound = |hi: bool| -> Vec<f64> {
             let s = if hi { 1.0 } else { -1.0 };
             let one = [
@@ -316,7 +344,7 @@ impl Observation {
             entries: vec![
                 BoxSpace::new(
                     "joint_pos",
-                    vec![N_JOINTS],
+                    vec![n_joints],
                     joint_ranges
                         .iter()
                         .map(|r| r[0] - JOINT_RANGE_MARGIN)
@@ -328,11 +356,11 @@ impl Observation {
                 ),
                 BoxSpace::new(
                     "joint_vel",
-                    vec![N_JOINTS],
-                    vec![-MAX_OBSERVED_JOINT_SPEED; N_JOINTS],
-                    vec![MAX_OBSERVED_JOINT_SPEED; N_JOINTS],
+                    vec![n_joints],
+                    vec![-MAX_OBSERVED_JOINT_SPEED; n_joints],
+                    vec![MAX_OBSERVED_JOINT_SPEED; n_joints],
                 ),
-                BoxSpace::new("hand_pos", vec![2, 3], hand_lo, hand_hi),
+                BoxSpace::new("hand_pos", vec![hand_bounds.len(), 3], hand_lo, hand_hi),
                 BoxSpace::new(
                     "box_pose",
                     vec![N_BOXES, 7],
@@ -370,8 +398,8 @@ impl Observation {
         self
     }
 
-    /// Hand position of `hand`.
-    pub fn hand(&self, hand: Hand) -> [f64; 3] {
-        self.hand_pos[hand.index()]
+    /// Hand position of `hand`; `None` for a hand the imitator does not have.
+    pub fn hand(&self, hand: Hand) -> Option<[f64; 3]> {
+        self.hand_pos.get(hand.index()).copied()
     }
 }

@@ -113,7 +113,7 @@ fn bad_input_is_a_typed_error() {
         other => panic!("{other:?}"),
     }
     assert!(matches!(
-        Action::from_flat(ActionMode::HandTargets, &[0.0; 5]),
+        Action::from_flat(ActionMode::HandTargets, &[0.0; 5], 30, 2),
         Err(EnvError::ActionLength {
             expected: 6,
             got: 5,
@@ -123,7 +123,9 @@ fn bad_input_is_a_typed_error() {
     assert!(matches!(
         Action::from_flat(
             ActionMode::HandTargets,
-            &[0.0, 0.0, f64::INFINITY, 0.0, 0.0, 0.0]
+            &[0.0, 0.0, f64::INFINITY, 0.0, 0.0, 0.0],
+            30,
+            2
         ),
         Err(EnvError::ActionNotFinite { index: 2, .. })
     ));
@@ -160,6 +162,7 @@ fn observations_stay_in_the_space() {
         task: "box-goal".into(),
         action_mode: ActionMode::JointTorque,
         cache: Default::default(),
+        imitator: Default::default(),
     })
     .unwrap();
     let (o, observed) = env.reset(Some(3), ResetOptions::default()).unwrap();
@@ -220,13 +223,17 @@ fn torque_and_hand_target_modes_drive_the_robot() {
         task: "box-goal".into(),
         action_mode: ActionMode::HandTargets,
         cache: Default::default(),
+        imitator: Default::default(),
     })
     .unwrap();
     let (obs, _) = env.reset(Some(2), ResetOptions::default()).unwrap();
     let target = [[0.30, -0.30, 1.25], obs.hand_pos[1]];
     let mut last = obs;
     for _ in 0..150 {
-        last = env.step(&Action::HandTargets(target)).unwrap().observation;
+        last = env
+            .step(&Action::HandTargets(target.into()))
+            .unwrap()
+            .observation;
     }
     let d: f64 = (0..3)
         .map(|k| (last.hand_pos[0][k] - target[0][k]).powi(2))
@@ -237,6 +244,7 @@ fn torque_and_hand_target_modes_drive_the_robot() {
         task: "box-goal".into(),
         action_mode: ActionMode::JointTorque,
         cache: Default::default(),
+        imitator: Default::default(),
     })
     .unwrap();
     let (o0, _) = env.reset(Some(2), ResetOptions::default()).unwrap();

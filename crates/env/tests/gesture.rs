@@ -251,7 +251,9 @@ fn same_seed_same_demonstration() {
 #[test]
 fn hand_draws_the_letter_in_the_plane() {
     let plane = DrawingPlane::for_scene(scene()).unwrap();
-    let shoulder = Simulation::new(scene()).shoulder_position(Hand::Right);
+    let shoulder = Simulation::new(scene())
+        .shoulder_position(Hand::Right)
+        .unwrap();
     assert!(
         (plane.centre[1] - shoulder[1]).abs() < 1e-9,
         "centred on the shoulder's y"

@@ -39,7 +39,9 @@ fn allocations_per_step(mode: ActionMode) -> Vec<(usize, usize)> {
     let action = match mode {
         ActionMode::JointPosition => Action::JointPosition(vec![0.1; 30]),
         ActionMode::JointTorque => Action::JointTorque(vec![0.0; 30]),
-        ActionMode::HandTargets => Action::HandTargets([[0.3, -0.2, 1.05], [0.3, 0.2, 1.05]]),
+        ActionMode::HandTargets => {
+            Action::HandTargets([[0.3, -0.2, 1.05], [0.3, 0.2, 1.05]].into())
+        }
     };
     let mut counts = Vec::new();
     for k in 0..env.horizon() - 1 {

@@ -20,6 +20,8 @@ use crate::errors::{guard, harness_err, raise};
 struct PyAgent {
     object: Py<PyAny>,
     mode: ActionMode,
+    /// The imitator's joints and hands, from the observed view.
+    dims: (usize, usize),
     discovery: Option<Discovery>,
 }
 
@@ -51,6 +53,7 @@ impl PyAgent {
 impl Agent for PyAgent {
     fn observe(&mut self, observed: &Observed, _first: &Observation) -> Result<(), AgentError> {
         self.mode = observed.action_mode;
+        self.dims = (observed.joint_ranges.len(), observed.imitator.hands());
         self.discovery = None;
         self.call(|py, agent| {
             agent.call_method1("observe", (convert::observed(py, observed)?,))?;
@@ -68,7 +71,12 @@ impl Agent for PyAgent {
             let arr = flat.cast_into::<numpy::PyArray1<f64>>()?;
             Ok(arr.to_vec()?)
         })?;
-        Ok(Action::from_flat(self.mode, &values)?)
+        Ok(Action::from_flat(
+            self.mode,
+            &values,
+            self.dims.0,
+            self.dims.1,
+        )?)
     }
 
     fn finish(&mut self, reproduction: &Reproduction) -> Result<(), AgentError> {
@@ -130,6 +138,7 @@ pub fn benchmark(
                         Ok(AnyAgent::Plain(Box::new(PyAgent {
                             object,
                             mode: ActionMode::default(),
+                            dims: (imitgym_sim::N_JOINTS, 2),
                             discovery: None,
                         })))
                     }));

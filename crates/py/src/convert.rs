@@ -4,9 +4,10 @@
 
 use imitgym_env::gesture::GESTURE_JOINTS;
 use imitgym_env::{
-    Event, Observation, Observed, ObservedDemonstration, Reproduction, Score, StepInfo,
+    Event, ImitatorView, Observation, Observed, ObservedDemonstration, Reproduction, Score,
+    StepInfo,
 };
-use imitgym_sim::{JOINT_NAMES, N_BOXES, N_JOINTS, Recording};
+use imitgym_sim::{HandValues, JOINT_NAMES, JointValues, N_BOXES, N_JOINTS, Recording};
 use ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, ToPyArray};
 use pyo3::prelude::*;
@@ -396,16 +397,27 @@ pub fn observed_from<'py>(d: &Bound<'py, PyDict>) -> PyResult<Observed> {
         [shoulders[[1, 0]], shoulders[[1, 1]], shoulders[[1, 2]]],
     ];
     let joint_ranges: Vec<[f64; 2]> = ranges.rows().into_iter().map(|r| [r[0], r[1]]).collect();
-    let observation_space = Observation::space(&joint_ranges, &shoulders, horizon as f64 * dt);
+    let observation_space = Observation::space(
+        &joint_ranges,
+        &Observation::db_hand_bounds(&shoulders),
+        horizon as f64 * dt,
+    );
+    // The Python front reproduces with the DB humanoid.
+    let imitator = ImitatorView {
+        name: "db".into(),
+        joint_names: JOINT_NAMES.iter().map(|n| n.to_string()).collect(),
+        shoulders: shoulders.to_vec(),
+    };
     Ok(Observed {
         kind,
         demonstrations: demonstrations.into(),
         shoulders,
         joint_ranges,
+        imitator,
         dt,
         horizon,
         action_mode: mode,
-        action_space: mode.space(),
+        action_space: mode.space(N_JOINTS, 2),
         observation_space,
     })
 }
@@ -423,9 +435,9 @@ pub fn observation_from<'py>(d: &Bound<'py, PyDict>) -> PyResult<Observation> {
     let t = flat("time", &[Some(1)])?;
     Ok(Observation {
         time: t[0],
-        joint_pos: std::array::from_fn(|i| jp[i]),
-        joint_vel: std::array::from_fn(|i| jv[i]),
-        hand_pos: std::array::from_fn(|h| std::array::from_fn(|k| hp[3 * h + k])),
+        joint_pos: JointValues::from_slice(&jp),
+        joint_vel: JointValues::from_slice(&jv),
+        hand_pos: HandValues::from_slice(&[[hp[0], hp[1], hp[2]], [hp[3], hp[4], hp[5]]]),
         box_pose: std::array::from_fn(|b| std::array::from_fn(|k| bp[7 * b + k])),
         box_vel: std::array::from_fn(|b| std::array::from_fn(|k| bv[6 * b + k])),
     })

@@ -62,12 +62,18 @@ pub struct PyEnv {
     env: Env,
 }
 
-/// The action of `mode` in `values` (float64, C-contiguous, flat), checked by Rust.
-pub fn action(mode: ActionMode, values: &PyReadonlyArray1<'_, f64>) -> PyResult<Action> {
+/// The action of `mode` in `values` (float64, C-contiguous, flat) for a robot with `joints`
+/// joints and `hands` hands, checked by Rust.
+pub fn action(
+    mode: ActionMode,
+    joints: usize,
+    hands: usize,
+    values: &PyReadonlyArray1<'_, f64>,
+) -> PyResult<Action> {
     let v = values
         .as_slice()
         .map_err(|e| raise("ActionError", format!("the action array: {e}")))?;
-    Action::from_flat(mode, v).map_err(env_err)
+    Action::from_flat(mode, v, joints, hands).map_err(env_err)
 }
 
 #[pymethods]
@@ -151,7 +157,9 @@ impl PyEnv {
         action: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<StepTuple<'py>> {
         guard("Env.step", || {
-            let action = self::action(self.env.action_mode(), &action)?;
+            let imitator = self.env.imitator();
+            let (joints, hands) = (imitator.joint_names.len(), imitator.hands());
+            let action = self::action(self.env.action_mode(), joints, hands, &action)?;
             let env = &mut self.env;
             let step = py.detach(|| env.step(&action)).map_err(env_err)?;
             Ok((

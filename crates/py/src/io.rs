@@ -58,7 +58,12 @@ pub fn load_scene<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, Py
             .detach(|| imitgym_sim::Scene::from_file(&path))
             .map_err(|e| sim_err(&path, e))?;
         let d = PyDict::new(py);
-        let joints: Vec<&str> = scene.layout().joints.iter().map(|j| j.name).collect();
+        let joints: Vec<&str> = scene
+            .layout()
+            .joints
+            .iter()
+            .map(|j| j.name.as_str())
+            .collect();
         d.set_item("joints", joints)?;
         d.set_item("cameras", scene.camera_names())?;
         d.set_item("timestep", scene.timestep())?;

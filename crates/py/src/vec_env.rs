@@ -2,6 +2,7 @@
 //! GIL released while its threads step.
 
 use imitgym_env::{Action, ActionMode, AutoReset, EnvConfig, VecEnv};
+use imitgym_sim::N_JOINTS;
 use numpy::{PyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -93,7 +94,8 @@ impl PyVecEnv {
     )> {
         guard("VecEnv.step", || {
             let shape = actions.shape();
-            let (n, len) = (self.venv.len(), self.mode.len());
+            // The vector env's imitator is the DB humanoid (Python has no other yet).
+            let (n, len) = (self.venv.len(), self.mode.len(N_JOINTS, 2));
             if shape != [n, len] {
                 return Err(raise(
                     "ActionError",
@@ -113,7 +115,7 @@ impl PyVecEnv {
             })?;
             let batch: Vec<Action> = flat
                 .chunks(len)
-                .map(|row| Action::from_flat(self.mode, row))
+                .map(|row| Action::from_flat(self.mode, row, N_JOINTS, 2))
                 .collect::<Result<_, _>>()
                 .map_err(env_err)?;
             let venv = &mut self.venv;

@@ -50,7 +50,7 @@ pub const SCENE_NAMES: [&str; 11] = [
 ];
 
 /// How to make an imitator of a URDF.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct ImitatorOptions {
     /// One or two hands.
     pub hands: Vec<HandSpec>,

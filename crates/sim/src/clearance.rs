@@ -7,7 +7,7 @@ use std::sync::Arc;
 use mujoco_rs::prelude::*;
 
 use crate::error::check_vector;
-use crate::layout::{N_BOXES, N_JOINTS};
+use crate::layout::N_BOXES;
 use crate::simulation::BoxPose;
 use crate::{Scene, SimError};
 
@@ -39,7 +39,7 @@ pub struct Clearance {
     /// `.clone()` deep-copies).
     model: Arc<MjModel>,
     data: MjData<Arc<MjModel>>,
-    robot_qpos: [usize; N_JOINTS],
+    robot_qpos: Vec<usize>,
     box_qpos: [usize; N_BOXES],
     box_geoms: [usize; N_BOXES],
     arm_geoms: Vec<usize>,
@@ -53,7 +53,7 @@ impl Clearance {
         Clearance {
             model: Arc::clone(scene.model()),
             data: MjData::new(Arc::clone(scene.model())),
-            robot_qpos: std::array::from_fn(|i| layout.joints[i].qpos),
+            robot_qpos: layout.joints.iter().map(|j| j.qpos).collect(),
             box_qpos: std::array::from_fn(|b| layout.boxes[b].qpos),
             box_geoms: std::array::from_fn(|b| layout.boxes[b].geom),
             arm_geoms: layout.hand_geoms.iter().flatten().copied().collect(),
@@ -62,7 +62,7 @@ impl Clearance {
 
     /// Places the robot at posture `q` and the boxes at `boxes` (the scratch copy only).
     pub fn set(&mut self, q: &[f64], boxes: &[BoxPose; N_BOXES]) -> Result<(), SimError> {
-        check_vector("posture", q, N_JOINTS)?;
+        check_vector("posture", q, self.robot_qpos.len())?;
         for b in boxes {
             check_vector("box position", &b.pos, 3)?;
             check_vector("box orientation", &b.quat, 4)?;

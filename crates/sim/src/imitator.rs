@@ -37,6 +37,13 @@ impl Scene {
     pub fn with_robot(robot: &str) -> Result<Self, SimError> {
         Self::from_compiled(compile_world_with(robot)?)
     }
+
+    /// The imitgym world with `robot`, any imitator, in the DB humanoid's place, its layout
+    /// resolved by [`Layout::resolve_imitator`](crate::Layout::resolve_imitator): what the env
+    /// reproduces in when the imitator is not the DB humanoid.
+    pub fn imitator(robot: &str) -> Result<Self, SimError> {
+        Self::from_imitator(compile_world_with(robot)?)
+    }
 }
 
 /// An actuated joint of a compiled robot.

@@ -8,8 +8,7 @@ use mujoco_rs::prelude::*;
 use nalgebra::{Matrix3, Matrix3xX, Vector3};
 
 use crate::error::check_vector;
-use crate::layout::{Hand, JointIndex, N_JOINTS};
-use crate::scene::REST_POSTURE;
+use crate::layout::{Hand, JointIndex};
 use crate::{Scene, SimError};
 
 /// The trunk joints, in the order the chains put them.
@@ -17,7 +16,7 @@ pub const TRUNK_JOINTS: [&str; 3] = ["B_TR", "B_TAA", "B_TFE"];
 
 /// A kinematic chain of chosen robot joints with chosen sites, evaluated by MuJoCo
 /// (`mj_kinematics`, `mj_comPos`, `mj_jacSite`). Joints outside the chain stay at a base
-/// configuration ([`REST_POSTURE`] unless set).
+/// configuration (the robot's rest posture, [`crate::Layout::rest`], unless set).
 #[derive(Debug)]
 pub struct MjKinematics {
     /// The model `data` was made from, shared (`MjData::model` would give a reference that
@@ -28,15 +27,15 @@ pub struct MjKinematics {
     lower: Vec<f64>,
     upper: Vec<f64>,
     sites: Vec<(String, usize)>,
-    robot_qpos: [usize; N_JOINTS],
-    /// The chain's joints' indices (0..30) in the robot's joint order.
+    robot_qpos: Vec<usize>,
+    /// The chain's joints' indices in the robot's joint order.
     indices: Vec<usize>,
     jacp: Vec<f64>,
     jacr: Vec<f64>,
 }
 
 impl MjKinematics {
-    /// A chain of the named joints (SL names, in this order) with the named sites (trait site
+    /// A chain of the named joints (SL names on the DB humanoid, in this order) with the named sites (trait site
     /// index = position in `sites`).
     pub fn new(scene: &Scene, joints: &[&str], sites: &[&str]) -> Result<Self, SimError> {
         crate::init();
@@ -72,12 +71,12 @@ impl MjKinematics {
             upper: chain.iter().map(|j| j.range[1]).collect(),
             joints: chain,
             sites,
-            robot_qpos: std::array::from_fn(|i| layout.joints[i].qpos),
+            robot_qpos: layout.joints.iter().map(|j| j.qpos).collect(),
             indices,
             jacp: vec![0.0; 3 * nv],
             jacr: vec![0.0; 3 * nv],
         };
-        k.set_base_configuration(&REST_POSTURE)?;
+        k.set_base_configuration(&layout.rest)?;
         Ok(k)
     }
 
@@ -115,34 +114,34 @@ impl MjKinematics {
         )
     }
 
-    /// Sets the joints outside the chain (30 angles in joint order; chain entries are ignored).
+    /// Sets the joints outside the chain (one angle per robot joint, in joint order; chain
+    /// entries are ignored).
     pub fn set_base_configuration(&mut self, q: &[f64]) -> Result<(), SimError> {
-        check_vector("base configuration", q, N_JOINTS)?;
-        let addresses = self.robot_qpos;
+        check_vector("base configuration", q, self.robot_qpos.len())?;
         let qpos = self.data.qpos_mut();
-        for (a, &v) in addresses.iter().zip(q) {
-            qpos[*a] = v;
+        for (&a, &v) in self.robot_qpos.iter().zip(q) {
+            qpos[a] = v;
         }
         Ok(())
     }
 
-    /// The chain's joints (SL names).
-    pub fn joint_names(&self) -> Vec<&'static str> {
-        self.joints.iter().map(|j| j.name).collect()
+    /// The chain's joints (SL names on the DB humanoid).
+    pub fn joint_names(&self) -> Vec<&str> {
+        self.joints.iter().map(|j| j.name.as_str()).collect()
     }
 
-    /// Indices (0..30) of the chain's joints in the robot's joint order.
+    /// Indices of the chain's joints in the robot's joint order.
     pub fn joint_indices(&self) -> &[usize] {
         &self.indices
     }
 
-    /// Extracts the chain's angles from 30 robot angles.
-    pub fn chain_q(&self, q30: &[f64; N_JOINTS]) -> Vec<f64> {
+    /// Extracts the chain's angles from the robot's (one per joint).
+    pub fn chain_q(&self, q30: &[f64]) -> Vec<f64> {
         self.indices.iter().map(|&i| q30[i]).collect()
     }
 
-    /// Writes chain angles into 30 robot angles.
-    pub fn write_chain_q(&self, q: &[f64], q30: &mut [f64; N_JOINTS]) {
+    /// Writes chain angles into the robot's.
+    pub fn write_chain_q(&self, q: &[f64], q30: &mut [f64]) {
         for (&i, &v) in self.indices.iter().zip(q) {
             q30[i] = v;
         }

@@ -3,6 +3,7 @@
 use mujoco_rs::prelude::*;
 
 use crate::SimError;
+use crate::inline_vec::MAX_JOINTS;
 
 /// The 30 joints of DB in model order, with Schaal's SL names (DESIGN.md).
 pub const JOINT_NAMES: [&str; N_JOINTS] = [
@@ -55,6 +56,14 @@ impl Hand {
         }
     }
 
+    /// `right` or `left`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Hand::Right => "right",
+            Hand::Left => "left",
+        }
+    }
+
     /// The other hand.
     pub fn other(self) -> Hand {
         match self {
@@ -81,20 +90,13 @@ impl Hand {
             Hand::Left => "l_shoulder",
         }
     }
-
-    fn arm_root_body(self) -> &'static str {
-        match self {
-            Hand::Right => "r_shoulder_fe",
-            Hand::Left => "l_shoulder_fe",
-        }
-    }
 }
 
 /// Where one robot joint lives.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointIndex {
-    /// SL name.
-    pub name: &'static str,
+    /// Name (the SL name on the DB humanoid; the joint's and its motor's on other robots).
+    pub name: String,
     /// MuJoCo joint id.
     pub id: usize,
     /// Address in `qpos`.
@@ -103,11 +105,19 @@ pub struct JointIndex {
     pub dof: usize,
     /// Id of the actuator that drives it.
     pub actuator: usize,
-    /// Joint range (rad).
+    /// Joint range (rad or m); [`UNLIMITED_HINGE_RANGE`] for an unlimited hinge.
     pub range: [f64; 2],
-    /// Torque limit of its actuator (N m).
+    /// Whether the joint's range is a limit of the model (false for an unlimited hinge).
+    pub limited: bool,
+    /// Whether it is a slide (m) rather than a hinge (rad).
+    pub slide: bool,
+    /// Torque limit of its actuator (N m, or N for a slide).
     pub torque_limit: f64,
 }
+
+/// The range an unlimited hinge (a URDF `continuous` joint) is given in the action and
+/// observation spaces (rad): one turn, centred on zero. MuJoCo itself keeps it unlimited.
+pub const UNLIMITED_HINGE_RANGE: [f64; 2] = [-std::f64::consts::PI, std::f64::consts::PI];
 
 /// Where one box lives.
 #[derive(Debug, Clone, PartialEq)]
@@ -138,16 +148,21 @@ pub struct GeomRole {
 /// The named layout of the imitgym scene, resolved once when the model is loaded.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layout {
-    /// The 30 robot joints, in [`JOINT_NAMES`] order.
+    /// The robot's actuated joints: on the DB humanoid the 30 of [`JOINT_NAMES`], in that order
+    /// ([`Layout::resolve`]); on another imitator every motor's joint, in actuator order
+    /// ([`Layout::resolve_imitator`]).
     pub joints: Vec<JointIndex>,
+    /// The rest posture, in joint order: [`crate::REST_POSTURE`] on the DB humanoid; on another
+    /// imitator every joint at 0, clamped into its range.
+    pub rest: Vec<f64>,
     /// The three boxes, in [`BOX_NAMES`] order.
     pub boxes: Vec<BoxIndex>,
-    /// Site ids of the hands (right, left).
-    pub hand_sites: [usize; 2],
-    /// Site ids of the shoulders (right, left).
-    pub shoulder_sites: [usize; 2],
-    /// For each hand (right, left), the ids of the colliding geoms of that arm.
-    pub hand_geoms: [Vec<usize>; 2],
+    /// Site ids of the hands the robot has (right, then left if it has two).
+    pub hand_sites: Vec<usize>,
+    /// Site ids of the shoulders, one per hand.
+    pub shoulder_sites: Vec<usize>,
+    /// For each hand, the ids of the colliding geoms of its arm.
+    pub hand_geoms: Vec<Vec<usize>>,
     /// For each geom id: which box it is (`Some(b)`), and whether it belongs to the right and
     /// to the left arm's colliding geoms, so that a contact is classified without a search.
     pub geom_roles: Vec<GeomRole>,
@@ -157,6 +172,36 @@ pub struct Layout {
     pub table_height: f64,
     /// `nq`, `nv`, `nu` of the model.
     pub dims: (usize, usize, usize),
+}
+
+/// The joint each actuator drives, in actuator order.
+fn actuator_joints(model: &MjModel) -> Vec<usize> {
+    let nu = model.ffi().nu as usize;
+    // SAFETY: `actuator_trnid` has 2 * nu entries in a valid compiled model.
+    let trnid = unsafe { std::slice::from_raw_parts(model.ffi().actuator_trnid, 2 * nu) };
+    (0..nu).map(|a| trnid[2 * a] as usize).collect()
+}
+
+/// Where joint `j`, driven by actuator `a`, lives.
+fn joint_index(model: &MjModel, name: &str, j: usize, a: usize) -> JointIndex {
+    let limited = model.jnt_limited()[j];
+    let slide = model.jnt_type()[j] == MjtJoint::mjJNT_SLIDE;
+    let [lo, hi] = model.actuator_ctrlrange()[a];
+    JointIndex {
+        name: name.to_string(),
+        id: j,
+        qpos: model.jnt_qposadr()[j] as usize,
+        dof: model.jnt_dofadr()[j] as usize,
+        actuator: a,
+        range: if limited || slide {
+            model.jnt_range()[j]
+        } else {
+            UNLIMITED_HINGE_RANGE
+        },
+        limited,
+        slide,
+        torque_limit: hi.min(-lo),
+    }
 }
 
 fn id(
@@ -174,18 +219,13 @@ fn id(
 }
 
 impl Layout {
-    /// Resolves every name imitgym needs; a missing one is a [`SimError::MissingName`].
+    /// Resolves every name imitgym needs on the DB humanoid's scene (its 30 SL joints, in
+    /// [`JOINT_NAMES`] order, each a hinge driven by the motor of its name; both hands and
+    /// shoulders; the boxes and the table); a missing one is a [`SimError::MissingName`].
     pub fn resolve(model: &MjModel) -> Result<Self, SimError> {
         use mujoco_rs::mujoco_c::_mjtObjBase::*;
         let jnt_type = model.jnt_type();
-        let qposadr = model.jnt_qposadr();
-        let dofadr = model.jnt_dofadr();
-        let ranges = model.jnt_range();
-        let ctrlrange = model.actuator_ctrlrange();
-        // SAFETY: `actuator_trnid` has 2 * nu entries in a valid compiled model.
-        let trnid = unsafe {
-            std::slice::from_raw_parts(model.ffi().actuator_trnid, 2 * model.ffi().nu as usize)
-        };
+        let trnid = actuator_joints(model);
         let mut joints = Vec::with_capacity(N_JOINTS);
         for name in JOINT_NAMES {
             let j = id(model, mjOBJ_JOINT, "joint", name)?;
@@ -197,24 +237,104 @@ impl Layout {
                 });
             }
             let a = id(model, mjOBJ_ACTUATOR, "actuator", name)?;
-            if trnid[2 * a] as usize != j {
+            if trnid[a] != j {
                 return Err(SimError::BadElement {
                     kind: "actuator",
                     name: name.into(),
                     reason: "does not drive the joint of the same name".into(),
                 });
             }
-            let [lo, hi] = ctrlrange[a];
-            joints.push(JointIndex {
-                name,
-                id: j,
-                qpos: qposadr[j] as usize,
-                dof: dofadr[j] as usize,
-                actuator: a,
-                range: ranges[j],
-                torque_limit: hi.min(-lo),
+            joints.push(joint_index(model, name, j, a));
+        }
+        let rest = crate::scene::REST_POSTURE.to_vec();
+        Self::with_joints(model, joints, rest, 2)
+    }
+
+    /// Resolves the layout of a scene whose robot is another imitator (as `imitgym-robot`
+    /// writes it from a URDF): its joints are every motor's joint, in actuator order (each a
+    /// hinge or a slide, at most [`MAX_JOINTS`]); its hands the sites `r_hand` and, for a
+    /// second hand, `l_hand`, with the shoulder sites `r_shoulder` (and `l_shoulder`); its rest
+    /// posture every joint at 0, clamped into its range. The DB humanoid resolves this way
+    /// too, to the same joints as [`Layout::resolve`] but with the rest posture at 0.
+    pub fn resolve_imitator(model: &MjModel) -> Result<Self, SimError> {
+        use mujoco_rs::mujoco_c::_mjtObjBase::*;
+        let jnt_type = model.jnt_type();
+        let nu = model.ffi().nu as usize;
+        if nu > MAX_JOINTS {
+            return Err(SimError::BadElement {
+                kind: "robot",
+                name: format!("{nu} actuators"),
+                reason: format!("imitgym takes imitators of at most {MAX_JOINTS} motors"),
             });
         }
+        let trnid = actuator_joints(model);
+        let mut joints = Vec::with_capacity(nu);
+        for (a, &j) in trnid.iter().enumerate() {
+            let name = model
+                .id_to_name(mjOBJ_ACTUATOR, a)
+                .or_else(|| model.id_to_name(mjOBJ_JOINT, j))
+                .unwrap_or_default()
+                .to_string();
+            if !matches!(jnt_type[j], MjtJoint::mjJNT_HINGE | MjtJoint::mjJNT_SLIDE) {
+                return Err(SimError::BadElement {
+                    kind: "actuator",
+                    name,
+                    reason: "drives a joint that is neither a hinge nor a slide".into(),
+                });
+            }
+            joints.push(joint_index(model, &name, j, a));
+        }
+        if joints.is_empty() {
+            return Err(SimError::BadElement {
+                kind: "robot",
+                name: "actuators".into(),
+                reason: "the imitator has no motor".into(),
+            });
+        }
+        let n_hands = if model.name_to_id(mjOBJ_SITE, Hand::Left.site()).is_some() {
+            2
+        } else {
+            1
+        };
+        let rest = joints
+            .iter()
+            .map(|j| {
+                if j.limited {
+                    0.0f64.clamp(j.range[0], j.range[1])
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        Self::with_joints(model, joints, rest, n_hands)
+    }
+
+    /// The hands the robot has: right, then left if it has two.
+    pub fn hands(&self) -> &'static [Hand] {
+        &Hand::BOTH[..self.hand_sites.len()]
+    }
+
+    /// Whether this is the DB humanoid's layout: its 30 SL joints in order and both hands.
+    pub fn is_db_humanoid(&self) -> bool {
+        self.hand_sites.len() == 2
+            && self.joints.len() == N_JOINTS
+            && self
+                .joints
+                .iter()
+                .zip(JOINT_NAMES)
+                .all(|(j, n)| j.name == n)
+    }
+
+    /// The layout around `joints`: the hands' sites and arms, the boxes and the table.
+    fn with_joints(
+        model: &MjModel,
+        joints: Vec<JointIndex>,
+        rest: Vec<f64>,
+        n_hands: usize,
+    ) -> Result<Self, SimError> {
+        use mujoco_rs::mujoco_c::_mjtObjBase::*;
+        let jnt_type = model.jnt_type();
+        let (qposadr, dofadr) = (model.jnt_qposadr(), model.jnt_dofadr());
         let mut boxes = Vec::with_capacity(N_BOXES);
         let geom_size = model.geom_size();
         for name in BOX_NAMES {
@@ -238,11 +358,15 @@ impl Layout {
             });
         }
         let site = |n| id(model, mjOBJ_SITE, "site", n);
-        let hand_sites = [site(Hand::Right.site())?, site(Hand::Left.site())?];
-        let shoulder_sites = [
-            site(Hand::Right.shoulder_site())?,
-            site(Hand::Left.shoulder_site())?,
-        ];
+        let hands = &Hand::BOTH[..n_hands];
+        let hand_sites: Vec<usize> = hands
+            .iter()
+            .map(|h| site(h.site()))
+            .collect::<Result<_, _>>()?;
+        let shoulder_sites: Vec<usize> = hands
+            .iter()
+            .map(|h| site(h.shoulder_site()))
+            .collect::<Result<_, _>>()?;
         let parents = model.body_parentid();
         let descends_from = |mut b: usize, root: usize| loop {
             if b == root {
@@ -253,21 +377,43 @@ impl Layout {
             }
             b = parents[b] as usize;
         };
+        let site_body = model.site_bodyid();
         let geom_body = model.geom_bodyid();
         let contype = model.geom_contype();
-        let mut hand_geoms: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
-        for hand in Hand::BOTH {
-            let root = id(model, mjOBJ_BODY, "body", hand.arm_root_body())?;
-            hand_geoms[hand.index()] = (0..model.ffi().ngeom as usize)
+        let mut hand_geoms = Vec::with_capacity(n_hands);
+        for (h, hand) in hands.iter().enumerate() {
+            // The arm: the largest subtree that holds this hand, lies under the shoulder
+            // site's body, and does not hold the other hand (on the DB humanoid the shoulder
+            // site is on the trunk and the arm starts at the shoulder's first body; on a
+            // generated robot the site is on the body of the chain's first joint).
+            let hand_body = site_body[hand_sites[h]] as usize;
+            let shoulder_body = site_body[shoulder_sites[h]] as usize;
+            let other = (n_hands == 2).then(|| site_body[hand_sites[1 - h]] as usize);
+            let mut root = hand_body;
+            loop {
+                let p = parents[root] as usize;
+                if p == 0
+                    || !descends_from(p, shoulder_body)
+                    || other.is_some_and(|o| descends_from(o, p))
+                {
+                    break;
+                }
+                root = p;
+            }
+            let geoms: Vec<usize> = (0..model.ffi().ngeom as usize)
                 .filter(|&g| contype[g] != 0 && descends_from(geom_body[g] as usize, root))
                 .collect();
-            if hand_geoms[hand.index()].is_empty() {
+            if geoms.is_empty() {
                 return Err(SimError::BadElement {
                     kind: "body",
-                    name: hand.arm_root_body().into(),
-                    reason: "the arm has no colliding geom".into(),
+                    name: model
+                        .id_to_name(mjOBJ_BODY, root)
+                        .unwrap_or_default()
+                        .to_string(),
+                    reason: format!("the {} arm has no colliding geom", hand.name()),
                 });
             }
+            hand_geoms.push(geoms);
         }
         let table_geom = id(model, mjOBJ_GEOM, "geom", "table_top")?;
         let table_site = site("table_top")?;
@@ -289,6 +435,7 @@ impl Layout {
         }
         Ok(Layout {
             joints,
+            rest,
             boxes,
             hand_sites,
             shoulder_sites,
@@ -300,7 +447,7 @@ impl Layout {
         })
     }
 
-    /// Index (0..30) of the joint with this SL name.
+    /// Index (in joint order) of the joint with this name.
     pub fn joint_index(&self, name: &str) -> Option<usize> {
         self.joints.iter().position(|j| j.name == name)
     }

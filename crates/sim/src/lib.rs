@@ -6,6 +6,7 @@ pub mod bench;
 mod clearance;
 mod error;
 mod imitator;
+mod inline_vec;
 mod kinematics;
 mod layout;
 mod mujoco_log;
@@ -28,10 +29,11 @@ pub use imitator::render_rest;
 pub use imitator::{
     HOLD_PERTURBATION, HOLD_SETTLE_S, HoldReport, ServoedJoint, compile_world_with, hold_rest,
 };
+pub use inline_vec::{HandContacts, HandValues, InlineVec, JointValues, MAX_JOINTS};
 pub use kinematics::{MjKinematics, TRUNK_JOINTS};
 pub use layout::{
     ARM_JOINTS, BOX_NAMES, BoxIndex, GeomRole, Hand, JOINT_NAMES, JointIndex, Layout, N_BOXES,
-    N_JOINTS,
+    N_JOINTS, UNLIMITED_HINGE_RANGE,
 };
 pub use mujoco_log::{defer_to_host, init};
 pub use reach::{

@@ -3,8 +3,9 @@
 
 use ndarray::{Array1, Array2, Array3, ArrayD, Axis, IxDyn};
 
+use crate::N_BOXES;
 use crate::SimError;
-use crate::layout::{N_BOXES, N_JOINTS};
+use crate::inline_vec::{HandContacts, HandValues, JointValues};
 
 /// Rate of the box tracking (Hz): the paper's stereo colour-blob tracker ran at 60 Hz.
 pub const BOX_RATE_HZ: f64 = 60.0;
@@ -19,11 +20,11 @@ pub struct Frame {
     /// Box centre positions (m), box order.
     pub boxes: [[f64; 3]; N_BOXES],
     /// Joint angles (rad), joint order.
-    pub joints: [f64; N_JOINTS],
-    /// Hand site positions (m), right then left.
-    pub hands: [[f64; 3]; 2],
+    pub joints: JointValues,
+    /// Hand site positions (m), right then left (the hands the robot has).
+    pub hands: HandValues,
     /// Whether hand h touches box b at this instant.
-    pub contacts: [[bool; N_BOXES]; 2],
+    pub contacts: HandContacts,
 }
 
 /// The recorded trajectories, with derivatives. Every array's first axis is time.
@@ -39,19 +40,19 @@ pub struct Recording {
     pub box_acc: Array3<f64>,
     /// Time stamps of the joint and hand samples (s), at [`JOINT_RATE_HZ`].
     pub joint_time: Array1<f64>,
-    /// Joint angles, shape (T, 30).
+    /// Joint angles, shape (T, joints): 30 on the DB humanoid.
     pub joint_pos: Array2<f64>,
-    /// Joint velocities, shape (T, 30).
+    /// Joint velocities, shape (T, joints).
     pub joint_vel: Array2<f64>,
-    /// Joint accelerations, shape (T, 30).
+    /// Joint accelerations, shape (T, joints).
     pub joint_acc: Array2<f64>,
-    /// Hand positions, shape (T, 2 hands, 3).
+    /// Hand positions, shape (T, hands, 3): 2 hands on the DB humanoid.
     pub hand_pos: Array3<f64>,
     /// Hand velocities, shape (T, 2, 3).
     pub hand_vel: Array3<f64>,
     /// Hand accelerations, shape (T, 2, 3).
     pub hand_acc: Array3<f64>,
-    /// Hand–box contact, shape (T, 2 hands, 3 boxes): true when the pair touched at any physics
+    /// Hand–box contact, shape (T, hands, 3 boxes): true when the pair touched at any physics
     /// step since the previous sample (so that no brief hit is lost between samples).
     pub contacts: Array3<bool>,
 }
@@ -104,6 +105,10 @@ impl Stream {
 pub struct Recorder {
     t0: Option<f64>,
     prev: Option<Frame>,
+    /// Joints and hands of the recorded robot, from the first frame.
+    widths: Option<(usize, usize)>,
+    /// Samples of the joint stream to make room for at the first frame.
+    joint_samples: usize,
     boxes: Stream,
     joints: Stream,
     contacts: Vec<bool>,
@@ -125,8 +130,9 @@ impl Recorder {
         r.boxes.times.reserve(nb);
         r.boxes.values.reserve(nb * 3 * N_BOXES);
         r.joints.times.reserve(nj);
-        r.joints.values.reserve(nj * (N_JOINTS + 6));
-        r.contacts.reserve(nj * 2 * N_BOXES);
+        // The joint values and contacts are reserved at the first frame, which says how many
+        // joints and hands the robot has.
+        r.joint_samples = nj;
         r
     }
 
@@ -144,6 +150,8 @@ impl Recorder {
         Ok(Recorder {
             t0: None,
             prev: None,
+            widths: None,
+            joint_samples: 0,
             boxes: Stream::new(box_rate),
             joints: Stream::new(joint_rate),
             contacts: Vec::new(),
@@ -152,34 +160,47 @@ impl Recorder {
     }
 
     /// Feeds one physics frame. Frames must come in increasing time; the first sets t = 0 of
-    /// every stream.
+    /// every stream and the number of joints and hands recorded (later frames of other sizes
+    /// are a bug of the caller: they are cut or padded to those).
     pub fn push(&mut self, frame: &Frame) {
         let t0 = *self.t0.get_or_insert(frame.t);
-        for h in 0..2 {
-            for b in 0..N_BOXES {
-                self.pending_contacts[h][b] |= frame.contacts[h][b];
+        let (nj, nh) = *self.widths.get_or_insert_with(|| {
+            let (nj, nh) = (frame.joints.len(), frame.hands.len());
+            self.joints
+                .values
+                .reserve(self.joint_samples * (nj + 3 * nh));
+            self.contacts.reserve(self.joint_samples * nh * N_BOXES);
+            (nj, nh)
+        });
+        for (pending, now) in self.pending_contacts.iter_mut().zip(frame.contacts.iter()) {
+            for (p, &c) in pending.iter_mut().zip(now) {
+                *p |= c;
             }
         }
         let cur_boxes = frame.boxes.as_flattened();
         let prev_boxes = self.prev.as_ref().map(|p| (p.t, p.boxes.as_flattened()));
         self.boxes.push(t0, prev_boxes, (frame.t, cur_boxes));
 
-        let mut cur = [0.0; N_JOINTS + 6];
-        cur[..N_JOINTS].copy_from_slice(&frame.joints);
-        cur[N_JOINTS..].copy_from_slice(frame.hands.as_flattened());
-        let prev_joint = self.prev.as_ref().map(|p| {
-            let mut v = [0.0; N_JOINTS + 6];
-            v[..N_JOINTS].copy_from_slice(&p.joints);
-            v[N_JOINTS..].copy_from_slice(p.hands.as_flattened());
-            (p.t, v)
-        });
+        // Joints then hands, the joint stream's sample.
+        let stacked = |f: &Frame| {
+            let mut all = [0.0; crate::MAX_JOINTS + 6];
+            let joints = &f.joints[..nj.min(f.joints.len())];
+            all[..joints.len()].copy_from_slice(joints);
+            let hands = &f.hands.as_flattened()[..(3 * nh).min(3 * f.hands.len())];
+            all[nj..nj + hands.len()].copy_from_slice(hands);
+            all
+        };
+        let width = nj + 3 * nh;
+        let cur = stacked(frame);
+        let prev_joint = self.prev.as_ref().map(|p| (p.t, stacked(p)));
         let n = self.joints.push(
             t0,
-            prev_joint.as_ref().map(|(t, v)| (*t, &v[..])),
-            (frame.t, &cur),
+            prev_joint.as_ref().map(|(t, v)| (*t, &v[..width])),
+            (frame.t, &cur[..width]),
         );
         for _ in 0..n {
-            self.contacts.extend(self.pending_contacts.as_flattened());
+            self.contacts
+                .extend(self.pending_contacts[..nh].as_flattened());
             self.pending_contacts = [[false; N_BOXES]; 2];
         }
         self.prev = Some(*frame);
@@ -199,15 +220,17 @@ impl Recorder {
     pub fn finish(self) -> Recording {
         let nb = self.boxes.times.len();
         let nj = self.joints.times.len();
+        // A recorder that saw no frame records the DB humanoid's widths, empty.
+        let (joints, hands) = self.widths.unwrap_or((crate::N_JOINTS, 2));
         let box_pos = Array3::from_shape_vec((nb, N_BOXES, 3), self.boxes.values)
             .expect("box samples are whole");
-        let joint_all = Array2::from_shape_vec((nj, N_JOINTS + 6), self.joints.values)
+        let joint_all = Array2::from_shape_vec((nj, joints + 3 * hands), self.joints.values)
             .expect("joint samples are whole");
-        let joint_pos = joint_all.slice(ndarray::s![.., ..N_JOINTS]).to_owned();
+        let joint_pos = joint_all.slice(ndarray::s![.., ..joints]).to_owned();
         let hand_pos = joint_all
-            .slice(ndarray::s![.., N_JOINTS..])
+            .slice(ndarray::s![.., joints..])
             .to_owned()
-            .into_shape_with_order((nj, 2, 3))
+            .into_shape_with_order((nj, hands, 3))
             .expect("hand samples are whole");
         let box_dt = 1.0 / self.boxes.rate;
         let joint_dt = 1.0 / self.joints.rate;
@@ -227,7 +250,7 @@ impl Recorder {
         let joint_acc = d2(&joint_vel, joint_dt);
         let hand_vel = d3(&hand_pos, joint_dt);
         let hand_acc = d3(&hand_vel, joint_dt);
-        let contacts = Array3::from_shape_vec((nj, 2, N_BOXES), self.contacts)
+        let contacts = Array3::from_shape_vec((nj, hands, N_BOXES), self.contacts)
             .expect("contact samples are whole");
         Recording {
             box_time: Array1::from(self.boxes.times),

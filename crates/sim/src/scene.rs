@@ -104,6 +104,17 @@ impl Scene {
         Self::from_model(model, None)
     }
 
+    /// A scene of another imitator compiled elsewhere ([`Layout::resolve_imitator`]).
+    pub(crate) fn from_imitator(model: MjModel) -> Result<Self, SimError> {
+        let layout = Layout::resolve_imitator(&model)?;
+        Ok(Scene {
+            model: Arc::new(model),
+            layout: Arc::new(layout),
+            source: None,
+            builtin: false,
+        })
+    }
+
     fn from_model(model: MjModel, source: Option<PathBuf>) -> Result<Self, SimError> {
         let layout = Layout::resolve(&model)?;
         Ok(Scene {

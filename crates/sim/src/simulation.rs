@@ -6,9 +6,10 @@ use mujoco_rs::prelude::*;
 
 use crate::SimError;
 use crate::error::{check_finite, check_vector};
-use crate::layout::{Hand, Layout, N_BOXES, N_JOINTS};
+use crate::inline_vec::{HandContacts, HandValues, JointValues};
+use crate::layout::{Hand, Layout, N_BOXES};
 use crate::recorder::{Frame, Recorder, Recording};
-use crate::scene::{REST_POSTURE, Scene};
+use crate::scene::Scene;
 use crate::state::SimState;
 use crate::tracker::{JointReference, TrajectoryTracker};
 
@@ -82,9 +83,9 @@ pub struct Simulation {
     steps: u64,
     warnings_seen: [i32; 4],
     recorder: Option<Recorder>,
-    tau: [f64; N_JOINTS],
-    q_ref: [f64; N_JOINTS],
-    qd_ref: [f64; N_JOINTS],
+    tau: Vec<f64>,
+    q_ref: Vec<f64>,
+    qd_ref: Vec<f64>,
 }
 
 impl Simulation {
@@ -93,6 +94,7 @@ impl Simulation {
         crate::init();
         let data = MjData::new(scene.model().clone());
         let nv = scene.layout().dims.1;
+        let n = scene.layout().joints.len();
         let mut sim = Simulation {
             scene: scene.clone(),
             data,
@@ -100,9 +102,9 @@ impl Simulation {
             steps: 0,
             warnings_seen: [0; 4],
             recorder: None,
-            tau: [0.0; N_JOINTS],
-            q_ref: [0.0; N_JOINTS],
-            qd_ref: [0.0; N_JOINTS],
+            tau: vec![0.0; n],
+            q_ref: vec![0.0; n],
+            qd_ref: vec![0.0; n],
         };
         sim.reset();
         sim
@@ -118,13 +120,14 @@ impl Simulation {
         self.scene.layout()
     }
 
-    /// Resets to the model's initial state with the robot in [`REST_POSTURE`], at rest.
+    /// Resets to the model's initial state with the robot in its rest posture ([`Layout::rest`]:
+    /// [`crate::REST_POSTURE`] on the DB humanoid), at rest.
     pub fn reset(&mut self) {
         self.data.reset();
         let layout = self.scene.layout_arc();
         {
             let qpos = self.data.qpos_mut();
-            for (j, q) in layout.joints.iter().zip(REST_POSTURE) {
+            for (j, &q) in layout.joints.iter().zip(&layout.rest) {
                 qpos[j.qpos] = q;
             }
         }
@@ -184,26 +187,40 @@ impl Simulation {
         Ok(())
     }
 
-    /// Joint angles (rad), joint order.
-    pub fn joint_positions(&self) -> [f64; N_JOINTS] {
+    /// Number of actuated joints (30 on the DB humanoid).
+    pub fn n_joints(&self) -> usize {
+        self.tau.len()
+    }
+
+    /// Joint angles (rad, or m for a slide), joint order.
+    pub fn joint_positions(&self) -> JointValues {
         let qpos = self.data.qpos();
-        std::array::from_fn(|i| qpos[self.scene.layout().joints[i].qpos])
+        let mut out = JointValues::with_len(self.n_joints());
+        for (o, j) in out.iter_mut().zip(&self.scene.layout().joints) {
+            *o = qpos[j.qpos];
+        }
+        out
     }
 
     /// Joint velocities (rad/s), joint order.
-    pub fn joint_velocities(&self) -> [f64; N_JOINTS] {
+    pub fn joint_velocities(&self) -> JointValues {
         let qvel = self.data.qvel();
-        std::array::from_fn(|i| qvel[self.scene.layout().joints[i].dof])
+        let mut out = JointValues::with_len(self.n_joints());
+        for (o, j) in out.iter_mut().zip(&self.scene.layout().joints) {
+            *o = qvel[j.dof];
+        }
+        out
     }
 
     /// Joint torques applied at the last physics step (N m).
-    pub fn joint_torques(&self) -> [f64; N_JOINTS] {
-        self.tau
+    pub fn joint_torques(&self) -> JointValues {
+        JointValues::from_slice(&self.tau)
     }
 
-    /// Puts the robot in configuration `q` (30 finite angles) at rest, without simulating.
+    /// Puts the robot in configuration `q` (one finite angle per joint) at rest, without
+    /// simulating.
     pub fn set_joint_positions(&mut self, q: &[f64]) -> Result<(), SimError> {
-        check_vector("joint positions", q, N_JOINTS)?;
+        check_vector("joint positions", q, self.n_joints())?;
         let layout = self.scene.layout_arc();
         for (j, &v) in layout.joints.iter().zip(q) {
             self.data.qpos_mut()[j.qpos] = v;
@@ -213,14 +230,86 @@ impl Simulation {
         Ok(())
     }
 
-    /// Position of a hand site (the end of the palm plate), m.
-    pub fn hand_position(&self, hand: Hand) -> [f64; 3] {
-        self.data.site_xpos()[self.scene.layout().hand_sites[hand.index()]]
+    /// Position of a hand site (the end of the palm plate on the DB humanoid), m. A hand the
+    /// robot does not have (the left of a one-armed imitator) is a [`SimError::OutOfRange`].
+    pub fn hand_position(&self, hand: Hand) -> Result<[f64; 3], SimError> {
+        let site = self.hand_site(&self.scene.layout().hand_sites, hand)?;
+        Ok(self.data.site_xpos()[site])
     }
 
-    /// Position of a shoulder site, m.
-    pub fn shoulder_position(&self, hand: Hand) -> [f64; 3] {
-        self.data.site_xpos()[self.scene.layout().shoulder_sites[hand.index()]]
+    /// Positions of every hand the robot has (right, then left).
+    pub fn hand_positions(&self) -> HandValues {
+        let xpos = self.data.site_xpos();
+        let sites = &self.scene.layout().hand_sites;
+        let mut out = HandValues::with_len(sites.len());
+        for (o, &s) in out.iter_mut().zip(sites) {
+            *o = xpos[s];
+        }
+        out
+    }
+
+    /// Position of a shoulder site, m (as [`Simulation::hand_position`]).
+    pub fn shoulder_position(&self, hand: Hand) -> Result<[f64; 3], SimError> {
+        let site = self.hand_site(&self.scene.layout().shoulder_sites, hand)?;
+        Ok(self.data.site_xpos()[site])
+    }
+
+    /// A ball the hand cannot leave, whatever the joints do: its centre (m) is the origin of
+    /// the highest moving body on the path from the world to the hand now, its radius (m)
+    /// the sum of the offsets below it along that path (body and site offsets, joint anchors,
+    /// slide ranges). For the observation space of imitators other than the DB humanoid.
+    pub fn hand_reach(&self, hand: Hand) -> Result<([f64; 3], f64), SimError> {
+        let site = self.hand_site(&self.scene.layout().hand_sites, hand)?;
+        let m = self.scene.model();
+        let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let (parents, body_pos) = (m.body_parentid(), m.body_pos());
+        let (jntnum, jntadr) = (m.body_jntnum(), m.body_jntadr());
+        let (jnt_pos, jnt_type, jnt_range) = (m.jnt_pos(), m.jnt_type(), m.jnt_range());
+        // The path from the hand's body up to the world, with each body's own reach: its
+        // joints' anchors and slide travel.
+        let mut path = Vec::new();
+        let mut b = m.site_bodyid()[site] as usize;
+        while b != 0 {
+            path.push(b);
+            b = parents[b] as usize;
+        }
+        if path.is_empty() {
+            // A hand on the world body never moves.
+            return Ok((self.data.site_xpos()[site], 0.0));
+        }
+        let top = path.iter().rposition(|&b| jntnum[b] > 0).unwrap_or(0);
+        let mut reach = norm(&m.site_pos()[site]);
+        for (i, &b) in path.iter().enumerate().take(top + 1) {
+            for j in jntadr[b].max(0) as usize..(jntadr[b].max(0) + jntnum[b]) as usize {
+                reach += norm(&jnt_pos[j]);
+                if jnt_type[j] == mujoco_rs::prelude::MjtJoint::mjJNT_SLIDE {
+                    reach += jnt_range[j][0].abs().max(jnt_range[j][1].abs());
+                }
+            }
+            if i < top {
+                reach += norm(&body_pos[b]);
+            }
+        }
+        Ok((self.data.xpos()[path[top]], reach))
+    }
+
+    fn hand_site(&self, sites: &[usize], hand: Hand) -> Result<usize, SimError> {
+        sites
+            .get(hand.index())
+            .copied()
+            .ok_or_else(|| SimError::OutOfRange {
+                what: "hand",
+                value: hand.name().into(),
+                allowed: format!(
+                    "a hand the robot has: {}",
+                    self.layout()
+                        .hands()
+                        .iter()
+                        .map(|h| h.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            })
     }
 
     /// Pose of box `index` (0..3).
@@ -276,7 +365,7 @@ impl Simulation {
             })
     }
 
-    /// Which hand touches which box now: `[hand][box]`.
+    /// Which hand touches which box now: `[hand][box]` (a hand the robot lacks touches none).
     pub fn hand_box_contacts(&self) -> [[bool; N_BOXES]; 2] {
         let roles = &self.scene.layout().geom_roles;
         let mut out = [[false; N_BOXES]; 2];
@@ -315,11 +404,11 @@ impl Simulation {
                 [q[a], q[a + 1], q[a + 2]]
             }),
             joints: self.joint_positions(),
-            hands: [
-                self.hand_position(Hand::Right),
-                self.hand_position(Hand::Left),
-            ],
-            contacts: self.hand_box_contacts(),
+            hands: self.hand_positions(),
+            contacts: {
+                let all = self.hand_box_contacts();
+                HandContacts::from_slice(&all[..self.scene.layout().hand_sites.len()])
+            },
         }
     }
 
@@ -329,17 +418,18 @@ impl Simulation {
     /// Divergence is not an error: it is reported in the [`StepOutcome`] (MuJoCo has then reset
     /// the state), and the step stops there.
     pub fn step(&mut self, command: Command<'_>) -> Result<StepOutcome, SimError> {
+        let n = self.n_joints();
         match command {
             Command::Track(r) => {
-                check_vector("reference q", r.q, N_JOINTS)?;
+                check_vector("reference q", r.q, n)?;
                 if let Some(qd) = r.qd {
-                    check_vector("reference qd", qd, N_JOINTS)?;
+                    check_vector("reference qd", qd, n)?;
                 }
                 if let Some(qdd) = r.qdd {
-                    check_vector("reference qdd", qdd, N_JOINTS)?;
+                    check_vector("reference qdd", qdd, n)?;
                 }
             }
-            Command::Torque(t) => check_vector("torque", t, N_JOINTS)?,
+            Command::Torque(t) => check_vector("torque", t, n)?,
         }
         let dt = self.scene.timestep();
         let layout = self.scene.layout_arc();
@@ -348,7 +438,7 @@ impl Simulation {
             match command {
                 Command::Track(r) => {
                     let s = k as f64 * dt;
-                    for i in 0..N_JOINTS {
+                    for i in 0..n {
                         let (qd, qdd) = (r.qd.map_or(0.0, |v| v[i]), r.qdd.map_or(0.0, |v| v[i]));
                         self.q_ref[i] = r.q[i] + qd * s + 0.5 * qdd * s * s;
                         self.qd_ref[i] = qd + qdd * s;
@@ -454,7 +544,7 @@ impl Simulation {
 pub struct Checkpoint {
     state: SimState,
     recorder: Option<Recorder>,
-    tau: [f64; N_JOINTS],
+    tau: Vec<f64>,
 }
 
 impl Simulation {
@@ -463,7 +553,7 @@ impl Simulation {
         Checkpoint {
             state: self.state(),
             recorder: self.recorder.clone(),
-            tau: self.tau,
+            tau: self.tau.clone(),
         }
     }
 
@@ -472,7 +562,7 @@ impl Simulation {
     pub fn restore(&mut self, checkpoint: &Checkpoint) -> Result<(), SimError> {
         self.set_state(&checkpoint.state)?;
         self.recorder = checkpoint.recorder.clone();
-        self.tau = checkpoint.tau;
+        self.tau.clone_from(&checkpoint.tau);
         self.warnings_seen = self.divergence_counts();
         Ok(())
     }

@@ -2,7 +2,7 @@
 
 use mujoco_rs::prelude::*;
 
-use crate::layout::{Layout, N_JOINTS};
+use crate::layout::Layout;
 
 /// Proportional gain of the servo, per unit inertia (1/s²). The mass matrix scales it, so every
 /// joint gets the same error dynamics ë + K_D ė + K_P e = 0 with ω_n = 30 rad/s: errors settle in
@@ -67,13 +67,13 @@ impl TrajectoryTracker {
 
     /// Computes the joint torques for `reference` at the state in `data`, which must have been
     /// through `mj_step1` (or `mj_forward`) so that `qM`, `qfrc_bias` and `qfrc_passive` are
-    /// current. The reference is trusted to have 30 finite entries (checked by the caller).
+    /// current. The reference is trusted to have one finite entry per joint (checked by the caller).
     pub(crate) fn torques(
         &mut self,
         data: &MjData<std::sync::Arc<MjModel>>,
         layout: &Layout,
         reference: &JointReference<'_>,
-        tau: &mut [f64; N_JOINTS],
+        tau: &mut [f64],
     ) {
         let servos = layout.joints.iter().map(|j| Servo {
             qpos: j.qpos,

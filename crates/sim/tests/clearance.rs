@@ -25,7 +25,7 @@ fn distances_at_a_posture_and_over_a_sweep() {
     }
     assert_eq!(c.to_box(0, 0.02).unwrap(), 0.02);
     // A box where the right hand is overlaps its palm; 30 cm below the hand it does not.
-    let hand = sim.hand_position(Hand::Right);
+    let hand = sim.hand_position(Hand::Right).unwrap();
     boxes[0].pos = hand;
     c.set(&REST_POSTURE, &boxes).unwrap();
     let touching = c.to_box(0, 0.05).unwrap();

@@ -7,7 +7,7 @@ fn builtin_scene_has_30_sl_joints_30_motors_and_3_free_boxes() {
     let scene = Scene::builtin().expect("the shipped scene compiles");
     let layout = scene.layout();
     assert_eq!(layout.joints.len(), N_JOINTS);
-    let names: Vec<_> = layout.joints.iter().map(|j| j.name).collect();
+    let names: Vec<_> = layout.joints.iter().map(|j| j.name.as_str()).collect();
     assert_eq!(names, JOINT_NAMES.to_vec());
     // 30 hinges + 3 free joints and nothing else; one actuator per joint.
     let (nq, nv, nu) = layout.dims;

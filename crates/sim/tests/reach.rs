@@ -19,7 +19,7 @@ fn right_hand_reaches_above_a_box_within_1_cm_of_the_commanded_pose() {
     let target_q = *knots.last().unwrap();
     let mut probe = Simulation::new(&scene);
     probe.set_joint_positions(&target_q).unwrap();
-    let commanded_hand = probe.hand_position(Hand::Right);
+    let commanded_hand = probe.hand_position(Hand::Right).unwrap();
     assert!(
         dist(commanded_hand, above) < 1e-3,
         "IK put the hand {} m from the point",
@@ -27,7 +27,7 @@ fn right_hand_reaches_above_a_box_within_1_cm_of_the_commanded_pose() {
     );
     let out = traj.follow(&mut sim, 0.5).unwrap();
     assert!(out.diverged.is_none());
-    let d = dist(sim.hand_position(Hand::Right), commanded_hand);
+    let d = dist(sim.hand_position(Hand::Right).unwrap(), commanded_hand);
     assert!(d < 0.01, "hand ends {d} m from the commanded pose");
 }
 
@@ -63,7 +63,7 @@ fn pushing_a_box_moves_it_without_passing_through_table_or_hand() {
             }))
             .unwrap();
         assert!(out.diverged.is_none());
-        let hand = sim.hand_position(Hand::Right);
+        let hand = sim.hand_position(Hand::Right).unwrap();
         for (i, p) in points[1..4].iter().enumerate() {
             closest[i] = closest[i].min(dist(hand, *p));
         }

@@ -14,9 +14,9 @@ fn derivatives_match_an_analytic_trajectory() {
         rec.push(&Frame {
             t,
             boxes: [[x, 0.0, 0.0]; N_BOXES],
-            joints: [x; N_JOINTS],
-            hands: [[0.0, x, 0.0]; 2],
-            contacts: [[n == 700; N_BOXES]; 2],
+            joints: [x; N_JOINTS].into(),
+            hands: [[0.0, x, 0.0]; 2].into(),
+            contacts: [[n == 700; N_BOXES]; 2].into(),
         });
     }
     let r = rec.finish();

@@ -137,8 +137,8 @@ impl PaperAgent {
                 ReachPlanner::with_method(scene, Hand::Left, true, config.ik)?,
             ]),
             rest_hands: [
-                sim.hand_position(Hand::Right),
-                sim.hand_position(Hand::Left),
+                sim.hand_position(Hand::Right)?,
+                sim.hand_position(Hand::Left)?,
             ],
             aims: [[0.0; 8]; 2],
             steering: None,
@@ -256,8 +256,11 @@ impl PaperAgent {
         // Amplitude and speed: the demonstrations' mean range and duration.
         let (range, duration) = gesture::mean_extent(&encoded);
         let points = models.reproduce(&range)?;
+        let start: [f64; imitgym_sim::N_JOINTS] = first.joint_pos[..]
+            .try_into()
+            .map_err(|_| "the paper's agent draws letters with the DB humanoid's 30 joints")?;
         let traj = gesture::drawing_trajectory(
-            &first.joint_pos,
+            &start,
             points.view(),
             duration,
             APPROACH_TIME,

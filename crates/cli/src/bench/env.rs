@@ -43,7 +43,9 @@ fn allocations_per_step() -> anyhow::Result<Value> {
             ActionMode::JointPosition => Action::JointPosition(vec![0.1; 30]),
             ActionMode::JointTorque => Action::JointTorque(vec![0.0; 30]),
             // Both hands over the table's near half, 10 cm above its top (z = 0.95 m).
-            ActionMode::HandTargets => Action::HandTargets([[0.3, -0.2, 1.05], [0.3, 0.2, 1.05]]),
+            ActionMode::HandTargets => {
+                Action::HandTargets([[0.3, -0.2, 1.05], [0.3, 0.2, 1.05]].into())
+            }
         };
         let steps = env.horizon() - 1;
         let (mut total, mut worst, mut allocating) = (0u64, 0u64, 0usize);

@@ -395,7 +395,7 @@ pub fn perform(
     variation: &GestureVariation,
     rng: &mut impl Rng,
 ) -> Result<GestureDemo, EnvError> {
-    let start_q = sim.joint_positions();
+    let start_q = crate::demonstrator::db_posture(sim)?;
     let scene = sim.scene().clone();
     let planned = plan(&scene, letter, variation, &start_q)?;
     let diverged = |part: &str| {

@@ -1,0 +1,113 @@
+//! Which robot reproduces the demonstrations: the DB humanoid (the paper's imitator) or a
+//! robot of the user's from a URDF (`imitgym-robot`). The demonstrator is always the DB
+//! humanoid; the imitator's scene is the same world (table, boxes, cameras) with its robot in
+//! the humanoid's place.
+
+use std::path::PathBuf;
+
+use imitgym_robot::{Imitator, ImitatorOptions};
+use imitgym_sim::{Scene, Simulation};
+
+use crate::EnvError;
+use crate::task::{StrategyKind, TaskSpec};
+
+/// Which robot reproduces the demonstrations.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum ImitatorSetting {
+    /// The DB humanoid, as in the paper.
+    #[default]
+    Db,
+    /// A robot from a URDF file, with its hands (one or two tip links), base pose and package
+    /// directories.
+    Urdf {
+        /// The URDF file.
+        path: PathBuf,
+        /// Hands, base pose, package directories.
+        options: ImitatorOptions,
+    },
+}
+
+/// The imitator an env reproduces with: its scene and, for the `hand_targets` mode, the
+/// joints each hand's IK moves.
+#[derive(Debug, Clone)]
+pub(crate) struct ImitatorBody {
+    /// `db`, or the URDF's robot name.
+    pub(crate) name: String,
+    /// The world with this robot (the built-in scene for the DB humanoid).
+    pub(crate) scene: Scene,
+    /// For a URDF robot, the joints of each hand's chain (robot joint names); `None` for the
+    /// DB humanoid, whose chains are its trunk and arms.
+    pub(crate) chains: Option<Vec<Vec<String>>>,
+}
+
+impl ImitatorBody {
+    /// The imitator of `setting`; `db_scene` is the DB humanoid's scene (the demonstrator's).
+    pub(crate) fn make(setting: &ImitatorSetting, db_scene: &Scene) -> Result<Self, EnvError> {
+        match setting {
+            ImitatorSetting::Db => Ok(ImitatorBody {
+                name: "db".into(),
+                scene: db_scene.clone(),
+                chains: None,
+            }),
+            ImitatorSetting::Urdf { path, options } => {
+                let robot = Imitator::from_file(path, options)?;
+                Ok(ImitatorBody {
+                    name: robot.model().name.clone(),
+                    scene: Scene::imitator(robot.mjcf())?,
+                    chains: Some(robot.hands().iter().map(|h| h.joints.clone()).collect()),
+                })
+            }
+        }
+    }
+
+    /// Whether this is the DB humanoid.
+    pub(crate) fn is_db(&self) -> bool {
+        self.chains.is_none()
+    }
+
+    /// Number of hands.
+    pub(crate) fn hands(&self) -> usize {
+        self.scene.layout().hand_sites.len()
+    }
+
+    /// Refuses a task this imitator cannot be scored on: the hand tasks (which hand, the
+    /// closer hand, and discovery, which may draw them) with one hand, and, for now, gestures with any robot other than the DB
+    /// humanoid (their level-4 score compares the DB humanoid's arm joints).
+    pub(crate) fn check_task(&self, spec: &TaskSpec) -> Result<(), EnvError> {
+        let refuse = |reason: &str| {
+            Err(EnvError::NotApplicable {
+                task: spec.id.clone(),
+                imitator: self.name.clone(),
+                reason: reason.into(),
+            })
+        };
+        match spec.strategy {
+            StrategyKind::S31 | StrategyKind::S32 if self.hands() < 2 => {
+                refuse("the invariant is which hand pushes, and this imitator has one hand")
+            }
+            StrategyKind::Discover if self.hands() < 2 => refuse(
+                "the invariant drawn may be which hand pushes (s31, s32), and this imitator \
+                 has one hand",
+            ),
+            StrategyKind::S4 if !self.is_db() => refuse(
+                "gestures are scored on the DB humanoid's arm joints; imitators from URDF \
+                 reproduce manipulation tasks only (the hand-path reproduction of letters is \
+                 not built yet)",
+            ),
+            _ => Ok(()),
+        }
+    }
+
+    /// The imitator's shoulders at rest, one per hand: the reference of close-far in its
+    /// reproduction.
+    pub(crate) fn shoulders(&self) -> Result<Vec<[f64; 3]>, EnvError> {
+        let sim = Simulation::new(&self.scene);
+        Ok(self
+            .scene
+            .layout()
+            .hands()
+            .iter()
+            .map(|&h| sim.shoulder_position(h))
+            .collect::<Result<_, _>>()?)
+    }
+}

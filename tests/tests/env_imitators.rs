@@ -1,0 +1,300 @@
+//! The env with imitators from URDF: the DB humanoid demonstrates, another robot reproduces in
+//! the same world. Its action and observation spaces follow its joints and hands, its
+//! reproduction is recorded and scored as the DB humanoid's is (levels 1–3 read the boxes and
+//! the hands), the `hand_targets` mode drives its hands' chains by the QP IK, and tasks it
+//! cannot be scored on are refused with an error that says why.
+
+use std::path::{Path, PathBuf};
+
+use imitgym_env::{
+    Action, ActionMode, CacheSetting, Env, EnvConfig, EnvError, ImitatorSetting, Observation,
+    ResetOptions, Step,
+};
+use imitgym_robot::{HandSpec, ImitatorOptions};
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures")
+}
+
+fn hand(link: &str, offset: [f64; 3]) -> HandSpec {
+    HandSpec {
+        link: link.into(),
+        offset,
+        joints: None,
+    }
+}
+
+fn arm7() -> ImitatorSetting {
+    ImitatorSetting::Urdf {
+        path: fixtures().join("robots/arm7.urdf"),
+        options: ImitatorOptions {
+            hands: vec![hand("tool", [0.0, 0.0, 0.08])],
+            ..Default::default()
+        },
+    }
+}
+
+fn torso2() -> ImitatorSetting {
+    ImitatorSetting::Urdf {
+        path: fixtures().join("robots/torso2.urdf"),
+        options: ImitatorOptions {
+            hands: vec![
+                hand("right_palm", [0.0, 0.0, -0.1]),
+                hand("left_palm", [0.0, 0.0, -0.1]),
+            ],
+            packages: vec![fixtures()],
+            ..Default::default()
+        },
+    }
+}
+
+fn env(task: &str, mode: ActionMode, imitator: ImitatorSetting) -> Result<Env, EnvError> {
+    let mut config = EnvConfig::new(task)
+        .with_cache(CacheSetting::Off)
+        .with_imitator(imitator);
+    config.action_mode = mode;
+    Env::new(&config)
+}
+
+fn in_space(env: &Env, o: &Observation) -> bool {
+    env.observation_space().flat().contains(&o.to_vec())
+}
+
+/// Holds the imitator's rest posture to the horizon; returns every observation and the last
+/// step.
+fn hold_rest(env: &mut Env) -> (Vec<Observation>, Step) {
+    let rest: Vec<f64> = env.scene().layout().rest.clone();
+    let action = Action::JointPosition(env.normalize_joint_position(&rest));
+    let mut observations = Vec::new();
+    loop {
+        let step = env.step(&action).unwrap();
+        observations.push(step.observation.clone());
+        if step.truncated || step.terminated {
+            return (observations, step);
+        }
+    }
+}
+
+#[test]
+fn a_one_armed_imitator_has_spaces_of_its_own_and_is_recorded_and_scored() {
+    let mut env = env("box-goal", ActionMode::JointPosition, arm7()).unwrap();
+    // Seven joints, one hand: the spaces say so.
+    assert_eq!(env.action_space().shape, vec![7]);
+    let space = env.observation_space();
+    assert_eq!(space.get("joint_pos").unwrap().shape, vec![7]);
+    assert_eq!(space.get("joint_vel").unwrap().shape, vec![7]);
+    assert_eq!(space.get("hand_pos").unwrap().shape, vec![1, 3]);
+    let names: Vec<String> = (1..=7).map(|k| format!("joint{k}")).collect();
+    assert_eq!(env.imitator().joint_names, names);
+    assert_eq!(env.imitator().name, "arm7");
+    assert_eq!(env.imitator().hands(), 1);
+
+    let (first, observed) = env.reset(Some(5), ResetOptions::default()).unwrap();
+    // The demonstrations are the DB humanoid's (30 joints); the imitator is told of itself.
+    match &observed.demonstrations[0] {
+        imitgym_env::ObservedDemonstration::Manipulation { recording, .. } => {
+            assert_eq!(recording.joint_pos.shape()[1], 30);
+            assert_eq!(recording.hand_pos.shape()[1], 2);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(observed.joint_ranges.len(), 7);
+    assert_eq!(observed.imitator.shoulders.len(), 1);
+    assert_eq!(observed.action_space.shape, vec![7]);
+    assert_eq!(first.joint_pos.len(), 7);
+    assert_eq!(first.hand_pos.len(), 1);
+    assert!(in_space(&env, &first));
+    // A wrong-length action names the imitator's length.
+    match env.step(&Action::JointPosition(vec![0.0; 30])) {
+        Err(EnvError::ActionLength {
+            expected: 7,
+            got: 30,
+            ..
+        }) => {}
+        other => panic!("{other:?}"),
+    }
+
+    let (observations, last) = hold_rest(&mut env);
+    assert_eq!(observations.len(), env.horizon());
+    assert!(observations.iter().all(|o| in_space(&env, o)));
+    // Held at rest, arm straight up: the joints stay put, and no box moves, so the box-goal
+    // reproduction fails and is scored as failed.
+    let rest = &env.scene().layout().rest;
+    let drift = observations
+        .iter()
+        .flat_map(|o| o.joint_pos.iter().zip(rest).map(|(q, r)| (q - r).abs()))
+        .fold(0.0, f64::max);
+    assert!(drift < 0.01, "the arm drifts {drift} rad from its rest");
+    let score = last.info.score.as_ref().unwrap();
+    assert!(
+        !score.success && score.error_percent > 50.0,
+        "doing nothing scores {score:?}"
+    );
+    let rep = last.info.reproduction.as_ref().unwrap();
+    assert_eq!(rep.recording.joint_pos.shape()[1], 7);
+    assert_eq!(rep.recording.hand_pos.shape()[1..], [1, 3]);
+    assert_eq!(rep.recording.contacts.shape()[1..], [1, 3]);
+    assert!(rep.events.is_empty(), "{:?}", rep.events);
+
+    // The same seed again: the same demonstrations and a bit-identical reproduction.
+    let (again, observed_again) = env.reset(Some(5), ResetOptions::default()).unwrap();
+    assert_eq!(again, first);
+    assert_eq!(observed_again, observed);
+    let (observations_again, _) = hold_rest(&mut env);
+    assert_eq!(observations_again, observations);
+}
+
+#[test]
+fn hand_targets_move_a_urdf_arm_hand_to_the_target() {
+    let mut env = env("box-goal", ActionMode::HandTargets, arm7()).unwrap();
+    assert_eq!(env.action_space().shape, vec![1, 3]);
+    env.reset(Some(5), ResetOptions::default()).unwrap();
+    // In front of the stand, above the table.
+    let target = [0.35, 0.0, 1.1];
+    let action = Action::HandTargets([target].into());
+    let mut hand = [0.0; 3];
+    for _ in 0..300 {
+        hand = env.step(&action).unwrap().observation.hand_pos[0];
+    }
+    let d = (0..3)
+        .map(|k| (hand[k] - target[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(d < 0.02, "the hand ends {d} m from its target, at {hand:?}");
+    // Two targets for one hand are the wrong length.
+    assert!(matches!(
+        env.step(&Action::HandTargets([target, target].into())),
+        Err(EnvError::ActionLength {
+            expected: 3,
+            got: 6,
+            ..
+        })
+    ));
+}
+
+#[test]
+fn a_two_armed_torso_has_both_hands_and_moves_each_to_its_target() {
+    let mut env = env("hand-choice", ActionMode::HandTargets, torso2()).unwrap();
+    assert_eq!(env.action_space().shape, vec![2, 3]);
+    assert_eq!(
+        env.observation_space().get("hand_pos").unwrap().shape,
+        vec![2, 3]
+    );
+    assert_eq!(env.imitator().hands(), 2);
+    let (first, _) = env.reset(Some(2), ResetOptions::default()).unwrap();
+    assert!(in_space(&env, &first));
+    // Its arms hang beside the table at rest (hands at z = 0.66 m, in front of the table's
+    // edge): targets in front of the edge, at the table's height.
+    let targets = [[0.1, -0.3, 1.0], [0.1, 0.3, 1.0]];
+    let action = Action::HandTargets(targets.into());
+    let mut last = first;
+    for _ in 0..300 {
+        last = env.step(&action).unwrap().observation;
+        assert!(in_space(&env, &last));
+    }
+    for (h, t) in targets.iter().enumerate() {
+        let p = last.hand_pos[h];
+        let d = (0..3).map(|k| (p[k] - t[k]).powi(2)).sum::<f64>().sqrt();
+        assert!(d < 0.03, "hand {h} ends {d} m from {t:?}, at {p:?}");
+    }
+}
+
+#[test]
+fn tasks_an_imitator_cannot_be_scored_on_are_refused_with_the_reason() {
+    for task in ["hand-choice", "hand-closest", "discover"] {
+        match env(task, ActionMode::JointPosition, arm7()) {
+            Err(e @ EnvError::NotApplicable { .. }) => {
+                let m = e.to_string();
+                assert!(
+                    m.contains(task) && m.contains("arm7") && m.contains("one hand"),
+                    "{m}"
+                );
+            }
+            other => panic!("{task}: {other:?}"),
+        }
+    }
+    match env("gesture-letters", ActionMode::JointPosition, torso2()) {
+        Err(e @ EnvError::NotApplicable { .. }) => {
+            assert!(e.to_string().contains("gestures"), "{e}")
+        }
+        other => panic!("{other:?}"),
+    }
+    // A URDF that does not exist is the robot crate's error, not a panic.
+    let missing = ImitatorSetting::Urdf {
+        path: fixtures().join("robots/nothing.urdf"),
+        options: ImitatorOptions {
+            hands: vec![HandSpec::at("tool")],
+            ..Default::default()
+        },
+    };
+    assert!(matches!(
+        env("box-goal", ActionMode::JointPosition, missing),
+        Err(EnvError::Robot(_))
+    ));
+}
+
+/// SplitMix64: reproducible configurations without a rand dependency.
+fn uniform(state: &mut u64) -> f64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// The hand box of an imitator's observation space comes from `Simulation::hand_reach`: no
+/// configuration within the joint ranges puts a hand outside its ball.
+#[test]
+fn no_configuration_puts_a_hand_outside_its_reach() {
+    for imitator in [arm7(), torso2()] {
+        let env = env("box-goal", ActionMode::JointPosition, imitator).unwrap();
+        let scene = env.scene().clone();
+        let mut sim = imitgym_sim::Simulation::new(&scene);
+        let hands = scene.layout().hands();
+        let balls: Vec<_> = hands.iter().map(|&h| sim.hand_reach(h).unwrap()).collect();
+        let mut state = 11;
+        let mut closest = f64::INFINITY;
+        for _ in 0..300 {
+            let q: Vec<f64> = scene
+                .layout()
+                .joints
+                .iter()
+                .map(|j| j.range[0] + (j.range[1] - j.range[0]) * uniform(&mut state))
+                .collect();
+            sim.set_joint_positions(&q).unwrap();
+            for (&h, (centre, reach)) in hands.iter().zip(&balls) {
+                let p = sim.hand_position(h).unwrap();
+                let d = (0..3)
+                    .map(|k| (p[k] - centre[k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                assert!(
+                    d <= *reach,
+                    "{} hand {h:?} at {d} m > {reach}",
+                    env.imitator().name
+                );
+                closest = closest.min(reach - d);
+            }
+        }
+        // A bound, not a guess: the robots come within 30 cm of it.
+        assert!(closest < 0.3, "{}: {closest}", env.imitator().name);
+    }
+}
+
+/// The DB humanoid resolved as any imitator has its SL joints, arms and hands.
+#[test]
+fn the_generic_layout_of_the_db_humanoid_is_its_own() {
+    let builtin = imitgym_sim::Scene::builtin().unwrap();
+    let generic = imitgym_sim::Scene::imitator(imitgym_sim::BUILTIN_MJCF[1].1).unwrap();
+    let (a, b) = (builtin.layout(), generic.layout());
+    assert!(a.is_db_humanoid() && b.is_db_humanoid());
+    assert_eq!(a.joints, b.joints);
+    assert_eq!(a.hand_geoms, b.hand_geoms);
+    assert_eq!(a.hand_sites, b.hand_sites);
+    let zeros: Vec<f64> = b
+        .joints
+        .iter()
+        .map(|j| 0.0f64.clamp(j.range[0], j.range[1]))
+        .collect();
+    assert_eq!(b.rest, zeros);
+}
