@@ -312,8 +312,8 @@ enum BenchKind {
     Ik,
     /// The reference agents scored by the benchmark harness (Table 1's JSON shape).
     Agents,
-    /// URDF → MJCF → compiled world for the project's robots; physics steps/s of each
-    /// imitator against the DB humanoid.
+    /// URDF → MJCF → compiled world for the project's robots; physics and env steps/s of
+    /// each imitator against the DB humanoid.
     Robot,
     /// Every benchmark above but `agents`, and the Python front's when `$IMITGYM_PYTHON`
     /// imports imitgym, with one summary of the performance goals, each met or not.

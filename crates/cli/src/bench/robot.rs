@@ -1,9 +1,11 @@
-//! `imitgym bench robot`: URDF → MJCF → compiled model for the project's robots, and each
-//! imitator's physics step rate under the tracker against the DB humanoid's own MJCF.
+//! `imitgym bench robot`: URDF → MJCF → compiled model for the project's robots, each
+//! imitator's physics step rate under the tracker against the DB humanoid's own MJCF, and the
+//! env's control step rate with each imitator reproducing against the DB humanoid's.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use imitgym_env::{Action, Env, EnvConfig, ImitatorSetting, ResetOptions};
 use imitgym_robot::{HandSpec, Imitator, ImitatorOptions};
 use imitgym_sim::{BUILTIN_MJCF, Scene, compile_world_with, hold_rest};
 use serde_json::{Value, json};
@@ -34,6 +36,25 @@ fn steps_per_s(mjcf: &str, timestep: f64) -> anyhow::Result<f64> {
     Ok((HOLD_S / timestep).ceil() / fastest)
 }
 
+/// Control steps per second of a box-goal episode reproduced by `imitator` holding its rest
+/// posture (`joint_position` actions, the fastest of [`ROUNDS`] episodes of seed 1; the
+/// demonstrations are computed once, or read from the demonstration cache, and reused).
+fn env_steps_per_s(imitator: ImitatorSetting) -> anyhow::Result<f64> {
+    let mut env = Env::new(&EnvConfig::new("box-goal").with_imitator(imitator))?;
+    let rest = env.scene().layout().rest.clone();
+    let action = Action::JointPosition(env.normalize_joint_position(&rest));
+    let mut fastest = f64::INFINITY;
+    for _ in 0..ROUNDS {
+        env.reset(Some(1), ResetOptions::default())?;
+        let t = Instant::now();
+        for _ in 0..env.horizon() {
+            env.step(&action)?;
+        }
+        fastest = fastest.min(t.elapsed().as_secs_f64());
+    }
+    Ok(env.horizon() as f64 / fastest)
+}
+
 /// Runs the benchmark on `mjcf/db_humanoid.urdf` and the test robots of `tests/fixtures`.
 pub fn run() -> anyhow::Result<Value> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
@@ -62,6 +83,7 @@ pub fn run() -> anyhow::Result<Value> {
     let timestep = Scene::builtin()?.timestep();
     let db_rate = steps_per_s(db_mjcf, timestep)?;
     let (db_compile, _) = best(|| Ok(compile_world_with(db_mjcf)?))?;
+    let db_env_rate = env_steps_per_s(ImitatorSetting::Db)?;
     let mut rows = Vec::new();
     for (name, urdf, hands, packages) in robots {
         anyhow::ensure!(
@@ -77,6 +99,10 @@ pub fn run() -> anyhow::Result<Value> {
         let (import_s, imitator) = best(|| Ok(Imitator::from_file(&urdf, &options)?))?;
         let (compile_s, _) = best(|| Ok(compile_world_with(imitator.mjcf())?))?;
         let rate = steps_per_s(imitator.mjcf(), timestep)?;
+        let env_rate = env_steps_per_s(ImitatorSetting::Urdf {
+            path: urdf.clone(),
+            options: options.clone(),
+        })?;
         rows.push(json!({
             "robot": name,
             "actuated_joints": imitator.actuated_joints().len(),
@@ -84,6 +110,8 @@ pub fn run() -> anyhow::Result<Value> {
             "compile_world_ms": compile_s * 1e3,
             "physics_steps_per_s": rate,
             "ratio_to_db_humanoid_mjcf": rate / db_rate,
+            "env_steps_per_s": env_rate,
+            "env_ratio_to_db_humanoid": env_rate / db_env_rate,
         }));
     }
     Ok(json!({
@@ -93,6 +121,7 @@ pub fn run() -> anyhow::Result<Value> {
         "db_humanoid_mjcf": {
             "compile_world_ms": db_compile * 1e3,
             "physics_steps_per_s": db_rate,
+            "env_steps_per_s": db_env_rate,
         },
         "robots": rows,
     }))
