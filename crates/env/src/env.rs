@@ -4,15 +4,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::Instant;
 
-use imitgym_ik::{
-    DampingTask, IkProblem, JointPositionLimit, PositionTask, PostureTask, QpIk, QpIkOptions,
-    SiteHalfSpace, VelocityLimit,
-};
-use imitgym_sim::{
-    Command, JointValues, MjKinematics, N_BOXES, REST_POSTURE, Recorder, Recording, Scene,
-    Simulation,
-};
-use nalgebra::Vector3;
+use imitgym_sim::{Command, JointValues, N_BOXES, Recorder, Recording, Scene, Simulation};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -20,6 +12,7 @@ use crate::EnvError;
 use crate::cache::{CacheSetting, CacheStats, DemonstrationCache, DemonstrationSource, Lookup};
 use crate::demonstrator::{Demonstrator, DemonstratorProfile, step_toward};
 use crate::events::{Event, segment};
+use crate::hand_ik::HandTargetIk;
 use crate::imitator::{ImitatorBody, ImitatorSetting};
 use crate::invariant::Invariant;
 use crate::layout::BoxLayout;
@@ -31,14 +24,9 @@ use crate::relocation::{
     DEMONSTRATION_ATTEMPTS, RESERVED_LAYOUT_ATTEMPTS, relocated_layout, reserved_layout,
 };
 use crate::score::{Score, score_manipulation};
-use crate::spaces::{
-    Action, ActionMode, BoxSpace, DictSpace, HAND_TARGET_HIGH, HAND_TARGET_LOW, Observation,
-};
+use crate::spaces::{Action, ActionMode, BoxSpace, DictSpace, Observation};
 use crate::task::{ReproductionLayout, TaskSpec};
 
-/// Joint speed limit (rad/s) of the `hand_targets` mode's IK tick: a brisk human arm, and slow
-/// enough for the tracker to follow within a control step.
-pub const HAND_TARGET_MAX_JOINT_VELOCITY: f64 = 2.0;
 /// Demonstration sets kept per env, by seed (resetting with a seed seen before skips the
 /// demonstrator).
 pub const DEMONSTRATION_CACHE: usize = 32;
@@ -148,11 +136,6 @@ pub struct Step {
     pub info: StepInfo,
 }
 
-struct HandIk {
-    kin: MjKinematics,
-    qp: QpIk,
-}
-
 /// The demonstrations of one seed, kept so that resetting with it again skips the
 /// demonstrator (in memory, and on disk through [`crate::cache`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -195,7 +178,7 @@ pub struct Env {
     demonstrator: Demonstrator,
     /// Where the last computed demonstrations' time went, over every set tried.
     profile: DemonstratorProfile,
-    hand_ik: Option<HandIk>,
+    hand_ik: Option<HandTargetIk>,
     seed_source: ChaCha8Rng,
     cache: HashMap<u64, Demonstrated>,
     disk: Option<DemonstrationCache>,
@@ -293,7 +276,10 @@ impl Env {
         let sim = Simulation::new(&imitator.scene);
         let demonstrator = Demonstrator::new(&scene)?;
         let hand_ik = if action_mode == ActionMode::HandTargets {
-            Some(Self::make_hand_ik(&imitator)?)
+            Some(HandTargetIk::new(
+                &imitator.scene,
+                imitator.chains.as_deref(),
+            )?)
         } else {
             None
         };
@@ -317,6 +303,7 @@ impl Env {
             name: imitator.name.clone(),
             joint_names: layout.joints.iter().map(|j| j.name.clone()).collect(),
             shoulders: imitator.shoulders()?,
+            hand_chains: imitator.chains.clone(),
         };
         Ok(Env {
             spec,
@@ -349,58 +336,6 @@ impl Env {
     #[cfg(feature = "testing")]
     pub fn inject_panic(&mut self, n: usize) {
         self.panic_in = Some(n.max(1));
-    }
-
-    /// The `hand_targets` mode's IK: on the DB humanoid its trunk and both arms (17 DOF); on
-    /// another imitator every joint of its hands' chains, each hand's site a position task.
-    fn make_hand_ik(imitator: &ImitatorBody) -> Result<HandIk, EnvError> {
-        let scene = &imitator.scene;
-        let (mut kin, rest) = match &imitator.chains {
-            None => {
-                let kin = MjKinematics::both_arms_and_trunk(scene)?;
-                let rest = kin.chain_q(&REST_POSTURE);
-                (kin, rest)
-            }
-            Some(chains) => {
-                let mut joints: Vec<&str> = Vec::new();
-                for j in chains.iter().flatten() {
-                    if !joints.contains(&j.as_str()) {
-                        joints.push(j);
-                    }
-                }
-                let sites = &["r_hand", "l_hand"][..imitator.hands()];
-                let kin = MjKinematics::new(scene, &joints, sites)?;
-                let rest = kin.chain_q(&scene.layout().rest);
-                (kin, rest)
-            }
-        };
-        let dof = rest.len();
-        let table = scene.layout().table_height;
-        let hands = imitator.hands();
-        // Each hand kept above the table top's plane: the DB humanoid's hands wait above it.
-        // A hand of another imitator that rests below the plane (an arm hanging beside the
-        // table) would have to jump above it in one tick, which no tick can: it gets no such
-        // limit (the table's contact still stops it).
-        let at_rest = Simulation::new(scene);
-        let mut half_spaces = Vec::with_capacity(hands);
-        for (h, &hand) in scene.layout().hands().iter().enumerate() {
-            let limit = SiteHalfSpace::above(h, table);
-            let p = at_rest.hand_position(hand)?;
-            if imitator.is_db() || limit.clearance(&Vector3::from(p)) >= 0.0 {
-                half_spaces.push(limit);
-            }
-        }
-        let problem = IkProblem {
-            positions: (0..hands).map(PositionTask::new).collect(),
-            posture: Some(PostureTask::new(rest)),
-            damping: Some(DampingTask::default()),
-            joint_limits: Some(JointPositionLimit::default()),
-            velocity_limits: Some(VelocityLimit::uniform(dof, HAND_TARGET_MAX_JOINT_VELOCITY)),
-            half_spaces,
-            ..IkProblem::default()
-        };
-        let qp = QpIk::new(&mut kin, problem, QpIkOptions::default())?;
-        Ok(HandIk { kin, qp })
     }
 
     /// The task.
@@ -784,23 +719,7 @@ impl Env {
                     expected: self.action_mode.name(),
                     got: ActionMode::HandTargets.name(),
                 })?;
-                let q_now = episode.q_target;
-                let chain_q = ik.kin.chain_q(&q_now);
-                ik.kin.set_base_configuration(&q_now)?;
-                let t: Vec<Vector3<f64>> = targets
-                    .iter()
-                    .map(|p| {
-                        Vector3::from(std::array::from_fn::<f64, 3, _>(|k| {
-                            p[k].clamp(HAND_TARGET_LOW[k], HAND_TARGET_HIGH[k])
-                        }))
-                    })
-                    .collect();
-                let tick = ik
-                    .qp
-                    .step(&mut ik.kin, &chain_q, &t, self.sim.control_dt())?;
-                let next: Vec<f64> = chain_q.iter().zip(&tick.dq).map(|(q, d)| q + d).collect();
-                let mut target = episode.q_target;
-                ik.kin.write_chain_q(&next, &mut target);
+                let target = ik.tick(&episode.q_target, targets, self.sim.control_dt())?;
                 let out = step_toward(&mut self.sim, &episode.q_target, &target)?;
                 episode.q_target = target;
                 out

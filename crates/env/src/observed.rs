@@ -192,6 +192,9 @@ pub struct ImitatorView {
     /// Its shoulders at rest (m), one per hand (right, then left): the reference of close-far
     /// in its reproduction. One entry for a one-armed imitator.
     pub shoulders: Vec<[f64; 3]>,
+    /// For an imitator from URDF, the joints each hand's IK moves (what
+    /// [`crate::HandTargetIk::new`] takes); `None` for the DB humanoid (its trunk and arms).
+    pub hand_chains: Option<Vec<Vec<String>>>,
 }
 
 impl ImitatorView {

@@ -407,6 +407,7 @@ pub fn observed_from<'py>(d: &Bound<'py, PyDict>) -> PyResult<Observed> {
         name: "db".into(),
         joint_names: JOINT_NAMES.iter().map(|n| n.to_string()).collect(),
         shoulders: shoulders.to_vec(),
+        hand_chains: None,
     };
     Ok(Observed {
         kind,

@@ -1,0 +1,131 @@
+//! The `hand_targets` action mode's IK: one QP IK tick per control step moves the hands'
+//! chains toward the commanded hand positions. Public so that an agent can plan with the very
+//! IK the env will execute its hand targets with (the paper's agent checks that a push is
+//! reachable this way with imitators other than the DB humanoid).
+
+use imitgym_ik::{
+    DampingTask, IkProblem, JointPositionLimit, PositionTask, PostureTask, QpIk, QpIkOptions,
+    SiteHalfSpace, VelocityLimit,
+};
+use imitgym_sim::{JointValues, MjKinematics, REST_POSTURE, Scene, Simulation};
+use nalgebra::Vector3;
+
+use crate::EnvError;
+use crate::spaces::{HAND_TARGET_HIGH, HAND_TARGET_LOW};
+
+/// Joint speed limit (rad/s) of the `hand_targets` mode's IK tick: a brisk human arm, and slow
+/// enough for the tracker to follow within a control step.
+pub const HAND_TARGET_MAX_JOINT_VELOCITY: f64 = 2.0;
+
+/// The hands' IK of a robot: its kinematics over the hands' chains and the QP of one tick.
+pub struct HandTargetIk {
+    kin: MjKinematics,
+    qp: QpIk,
+    hands: usize,
+}
+
+impl std::fmt::Debug for HandTargetIk {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HandTargetIk")
+            .field("joints", &self.kin.joint_names())
+            .finish()
+    }
+}
+
+impl HandTargetIk {
+    /// The IK of `scene`'s robot. `chains`: the joints each hand's IK moves (robot joint
+    /// names), for an imitator other than the DB humanoid; `None` for the DB humanoid, whose
+    /// chains are its trunk and both arms (17 DOF). The hands' sites are position tasks, the
+    /// posture task pulls toward the robot's rest ([`imitgym_sim::Layout::rest`]), and each
+    /// hand is kept above the table top's plane if it rests above it (the DB humanoid's
+    /// hands wait above it; an arm hanging beside the table could not jump above the plane in
+    /// one tick, so it gets no such limit, and the table's contact still stops it).
+    pub fn new(scene: &Scene, chains: Option<&[Vec<String>]>) -> Result<Self, EnvError> {
+        let hands = scene.layout().hands();
+        let (mut kin, rest) = match chains {
+            None => {
+                let kin = MjKinematics::both_arms_and_trunk(scene)?;
+                let rest = kin.chain_q(&REST_POSTURE);
+                (kin, rest)
+            }
+            Some(chains) => {
+                let mut joints: Vec<&str> = Vec::new();
+                for j in chains.iter().flatten() {
+                    if !joints.contains(&j.as_str()) {
+                        joints.push(j);
+                    }
+                }
+                let sites = &["r_hand", "l_hand"][..hands.len()];
+                let kin = MjKinematics::new(scene, &joints, sites)?;
+                let rest = kin.chain_q(&scene.layout().rest);
+                (kin, rest)
+            }
+        };
+        let dof = rest.len();
+        let table = scene.layout().table_height;
+        let at_rest = Simulation::new(scene);
+        let mut half_spaces = Vec::with_capacity(hands.len());
+        for (h, &hand) in hands.iter().enumerate() {
+            let limit = SiteHalfSpace::above(h, table);
+            let p = at_rest.hand_position(hand)?;
+            if chains.is_none() || limit.clearance(&Vector3::from(p)) >= 0.0 {
+                half_spaces.push(limit);
+            }
+        }
+        let problem = IkProblem {
+            positions: (0..hands.len()).map(PositionTask::new).collect(),
+            posture: Some(PostureTask::new(rest)),
+            damping: Some(DampingTask::default()),
+            joint_limits: Some(JointPositionLimit::default()),
+            velocity_limits: Some(VelocityLimit::uniform(dof, HAND_TARGET_MAX_JOINT_VELOCITY)),
+            half_spaces,
+            ..IkProblem::default()
+        };
+        let qp = QpIk::new(&mut kin, problem, QpIkOptions::default())?;
+        Ok(HandTargetIk {
+            kin,
+            qp,
+            hands: hands.len(),
+        })
+    }
+
+    /// The hands' positions (m) at the robot's joint targets `q` (one per joint), by the
+    /// IK's own forward kinematics.
+    pub fn hand_positions(&mut self, q: &[f64]) -> Result<Vec<[f64; 3]>, EnvError> {
+        use imitgym_ik::Kinematics;
+        let chain_q = self.kin.chain_q(q);
+        self.kin.set_base_configuration(q)?;
+        (0..self.hands)
+            .map(|h| {
+                let p = self.kin.frame(&chain_q, h)?.position;
+                Ok([p[0], p[1], p[2]])
+            })
+            .collect()
+    }
+
+    /// One tick of `dt` from the robot's joint targets `q` (one per joint) toward `targets`
+    /// (one per hand, each clipped into the hand-target box): the next joint targets, the
+    /// joints outside the chains unchanged.
+    pub fn tick(
+        &mut self,
+        q: &[f64],
+        targets: &[[f64; 3]],
+        dt: f64,
+    ) -> Result<JointValues, EnvError> {
+        let chain_q = self.kin.chain_q(q);
+        self.kin.set_base_configuration(q)?;
+        let t: Vec<Vector3<f64>> = targets
+            .iter()
+            .map(|p| {
+                Vector3::from(std::array::from_fn::<f64, 3, _>(|k| {
+                    p[k].clamp(HAND_TARGET_LOW[k], HAND_TARGET_HIGH[k])
+                }))
+            })
+            .collect();
+        let tick = self.qp.step(&mut self.kin, &chain_q, &t, dt)?;
+        let next: Vec<f64> = chain_q.iter().zip(&tick.dq).map(|(q, d)| q + d).collect();
+        let mut out = JointValues::from_slice(q);
+        self.kin.write_chain_q(&next, &mut out);
+        Ok(out)
+    }
+}
