@@ -45,3 +45,26 @@ pub fn whole_generation(bytes: &[u8]) -> Result<u64, String> {
     }
     Ok(generation)
 }
+
+/// The test fixtures directory (`tests/fixtures`: the test robots and their meshes).
+pub fn fixtures() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures")
+}
+
+/// A hand at `link` with `offset` (m, in the link's frame), moved by its whole chain.
+pub fn hand(link: &str, offset: [f64; 3]) -> imitgym_robot::HandSpec {
+    imitgym_robot::HandSpec {
+        link: link.into(),
+        offset,
+        joints: None,
+    }
+}
+
+/// SplitMix64 in [0, 1): reproducible configurations without a rand dependency.
+pub fn uniform(state: &mut u64) -> f64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+}

@@ -4,25 +4,12 @@
 //! the hands), the `hand_targets` mode drives its hands' chains by the QP IK, and tasks it
 //! cannot be scored on are refused with an error that says why.
 
-use std::path::{Path, PathBuf};
-
 use imitgym_env::{
     Action, ActionMode, CacheSetting, Env, EnvConfig, EnvError, ImitatorSetting, Observation,
     ResetOptions, Step,
 };
 use imitgym_robot::{HandSpec, ImitatorOptions};
-
-fn fixtures() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures")
-}
-
-fn hand(link: &str, offset: [f64; 3]) -> HandSpec {
-    HandSpec {
-        link: link.into(),
-        offset,
-        joints: None,
-    }
-}
+use imitgym_tests::{fixtures, hand, uniform};
 
 fn arm7() -> ImitatorSetting {
     ImitatorSetting::Urdf {
@@ -35,6 +22,11 @@ fn arm7() -> ImitatorSetting {
 }
 
 fn torso2() -> ImitatorSetting {
+    torso2_at([0.0; 3])
+}
+
+/// The torso with its root link at `xyz`.
+fn torso2_at(xyz: [f64; 3]) -> ImitatorSetting {
     ImitatorSetting::Urdf {
         path: fixtures().join("robots/torso2.urdf"),
         options: ImitatorOptions {
@@ -43,7 +35,7 @@ fn torso2() -> ImitatorSetting {
                 hand("left_palm", [0.0, 0.0, -0.1]),
             ],
             packages: vec![fixtures()],
-            ..Default::default()
+            base: imitgym_robot::Pose { xyz, rpy: [0.0; 3] },
         },
     }
 }
@@ -233,15 +225,6 @@ fn tasks_an_imitator_cannot_be_scored_on_are_refused_with_the_reason() {
     ));
 }
 
-/// SplitMix64: reproducible configurations without a rand dependency.
-fn uniform(state: &mut u64) -> f64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-}
-
 /// The hand box of an imitator's observation space comes from `Simulation::hand_reach`: no
 /// configuration within the joint ranges puts a hand outside its ball.
 #[test]
@@ -297,4 +280,86 @@ fn the_generic_layout_of_the_db_humanoid_is_its_own() {
         .map(|j| 0.0f64.clamp(j.range[0], j.range[1]))
         .collect();
     assert_eq!(b.rest, zeros);
+}
+
+/// The paper's agent's errors with `imitator` on `tasks` over `trials` seeds (printed).
+fn paper_agent_errors(
+    imitator: ImitatorSetting,
+    tasks: &[&str],
+    trials: usize,
+) -> Vec<(String, f64, f64)> {
+    let tasks: Vec<String> = tasks.iter().map(|t| t.to_string()).collect();
+    let options = imitgym_agents::BenchmarkOptions {
+        trials,
+        workers: 2,
+        progress: false,
+        imitator,
+        action_mode: ActionMode::HandTargets,
+        ..Default::default()
+    };
+    let agents = [imitgym_agents::reference_agent("paper").unwrap()];
+    let report = imitgym_agents::benchmark(&agents, &tasks, &options).unwrap();
+    tasks
+        .iter()
+        .map(|task| {
+            let s = report.summary(task, "paper").unwrap();
+            for e in &s.episodes {
+                eprintln!(
+                    "{task} seed {}: error {:.1} %, retrieved {}, {:?}, {:?}",
+                    e.seed,
+                    e.error_percent,
+                    e.retrieved,
+                    e.score.as_ref().map(|s| s.terms.clone()),
+                    e.failure
+                );
+            }
+            (
+                task.clone(),
+                s.reproduction_error_percent.unwrap_or(100.0),
+                s.retrieval_error_percent.unwrap_or(100.0),
+            )
+        })
+        .collect()
+}
+
+/// Trials per task of the paper's agent with each test robot here (the README's 20-seed
+/// figures come from `imitgym table1 --imitator`).
+const AGENT_TRIALS: usize = 3;
+
+/// The most a task's mean reproduction error may be over [`AGENT_TRIALS`] episodes: one
+/// failed episode of three (doing nothing scores 100 %, as does an imitator that cannot reach).
+const AGENT_MAX_ERROR: f64 = 100.0 / 3.0 + 1e-9;
+
+fn assert_reproduced(errors: &[(String, f64, f64)]) {
+    for (task, reproduction, retrieval) in errors {
+        assert!(
+            *reproduction <= AGENT_MAX_ERROR,
+            "{task}: reproduction error {reproduction} %"
+        );
+        assert_eq!(*retrieval, 0.0, "{task}: the invariant was not retrieved");
+    }
+}
+
+/// The paper's agent with the one-armed arm (hand paths in `hand_targets` mode): it discovers
+/// the invariant from the DB humanoid's demonstrations and reproduces it with its own body.
+#[test]
+fn the_paper_agent_reproduces_box_tasks_with_a_one_armed_imitator() {
+    let tasks = ["box-goal", "box-sequence", "box-direction"];
+    assert_reproduced(&paper_agent_errors(arm7(), &tasks, AGENT_TRIALS));
+}
+
+/// With the two-armed torso, every manipulation task. It stands 4 cm further forward than the
+/// DB humanoid's pelvis (its chest 1 cm from the table's edge): it cannot lean over the table
+/// as the humanoid does.
+#[test]
+fn the_paper_agent_reproduces_every_manipulation_task_with_a_two_armed_imitator() {
+    let tasks = [
+        "box-goal",
+        "box-sequence",
+        "box-direction",
+        "hand-choice",
+        "hand-closest",
+    ];
+    let errors = paper_agent_errors(torso2_at([0.04, 0.0, 0.0]), &tasks, AGENT_TRIALS);
+    assert_reproduced(&errors);
 }

@@ -7,21 +7,10 @@ use std::path::{Path, PathBuf};
 
 use imitgym_robot::{HandSpec, Imitator, ImitatorOptions, RobotError, Warning};
 use imitgym_sim::{Hand, Scene, Simulation, hold_rest};
+use imitgym_tests::{fixtures, hand, uniform};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn fixtures() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures")
-}
-
-fn hand(link: &str, offset: [f64; 3]) -> HandSpec {
-    HandSpec {
-        link: link.into(),
-        offset,
-        joints: None,
-    }
 }
 
 fn db_from_urdf() -> Imitator {
@@ -50,15 +39,6 @@ fn torso2() -> Imitator {
         ..Default::default()
     };
     Imitator::from_file(fixtures().join("robots/torso2.urdf"), &options).unwrap()
-}
-
-/// SplitMix64: reproducible configurations without a rand dependency.
-fn uniform(state: &mut u64) -> f64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
 }
 
 #[test]

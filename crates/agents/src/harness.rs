@@ -6,7 +6,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use imitgym_env::{Env, EnvConfig, ResetOptions, TaskSpec, sub_seed};
+use imitgym_env::{ActionMode, Env, EnvConfig, ImitatorSetting, ResetOptions, TaskSpec, sub_seed};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
@@ -34,6 +34,11 @@ pub struct BenchmarkOptions {
     pub reset: ResetOptions,
     /// Show a progress bar on stderr.
     pub progress: bool,
+    /// The robot that reproduces (the DB humanoid by default).
+    pub imitator: ImitatorSetting,
+    /// The envs' action mode (`joint_position` by default; the paper's agent drives imitators
+    /// other than the DB humanoid in `hand_targets`).
+    pub action_mode: ActionMode,
 }
 
 impl Default for BenchmarkOptions {
@@ -45,6 +50,8 @@ impl Default for BenchmarkOptions {
             workers: 0,
             reset: ResetOptions::default(),
             progress: true,
+            imitator: ImitatorSetting::Db,
+            action_mode: ActionMode::JointPosition,
         }
     }
 }
@@ -362,7 +369,12 @@ pub fn benchmark(
                     }
                     let (task, trial) = (unit / options.trials, unit % options.trials);
                     if let std::collections::hash_map::Entry::Vacant(v) = envs.entry(task) {
-                        match Env::new(&EnvConfig::new(&tasks[task])) {
+                        let config = EnvConfig {
+                            action_mode: options.action_mode,
+                            imitator: options.imitator.clone(),
+                            ..EnvConfig::new(&tasks[task])
+                        };
+                        match Env::new(&config) {
                             Ok(env) => {
                                 v.insert(env);
                             }

@@ -152,6 +152,7 @@ pub fn benchmark(
             workers,
             reset: reset_options(layout)?,
             progress,
+            ..BenchmarkOptions::default()
         };
         let report = py
             .detach(|| run(&specs, &tasks, &options))

@@ -27,7 +27,7 @@
 use imitgym_env::demonstrator::PUSH_TRAVEL;
 use imitgym_env::events::is_closer;
 use imitgym_env::{AgentError, Demonstrator, Direction, Invariant, Observation, Observed};
-use imitgym_sim::{BoxPose, Hand, N_BOXES, N_JOINTS};
+use imitgym_sim::{BoxPose, Hand, HandValues, N_BOXES, N_JOINTS};
 use rand::Rng;
 
 use super::strategy::Determination;
@@ -131,7 +131,7 @@ fn draw_order(weights: &[usize; N_BOXES], rng: &mut impl Rng) -> Vec<usize> {
     order
 }
 
-/// A chosen push and its joint targets.
+/// A chosen push and its targets.
 #[derive(Debug, Clone)]
 pub struct PlannedPush {
     /// Which box.
@@ -140,8 +140,51 @@ pub struct PlannedPush {
     pub direction: Direction,
     /// Which hand.
     pub hand: Hand,
-    /// The joint targets, one per control step.
-    pub targets: Vec<[f64; N_JOINTS]>,
+    /// The targets, one per control step.
+    pub targets: PushTargets,
+}
+
+/// What a planned push sends, one per control step.
+#[derive(Debug, Clone)]
+pub enum PushTargets {
+    /// Joint targets (the DB humanoid's joint-space plan), sent as `joint_position` actions.
+    Joints(Vec<[f64; N_JOINTS]>),
+    /// Hand targets (another imitator's hand path, [`super::hand_path`]), sent as
+    /// `hand_targets` actions.
+    Hands(Vec<HandValues>),
+}
+
+/// How the imitator's body makes a chosen push into targets: the DB humanoid's joint-space
+/// planner ([`Demonstrator::plan_clear_push`]), or another imitator's hand path
+/// ([`super::hand_path::HandPusher`]).
+pub trait PushPlanner {
+    /// `hand`'s push of box `b` in `d`, the boxes at `boxes` and the robot as `now` shows it;
+    /// `Ok(None)` when this body cannot make it.
+    fn plan(
+        &mut self,
+        boxes: &[BoxPose; N_BOXES],
+        b: usize,
+        d: Direction,
+        hand: Hand,
+        now: &Observation,
+        dt: f64,
+    ) -> Result<Option<PushTargets>, AgentError>;
+}
+
+impl PushPlanner for Demonstrator {
+    fn plan(
+        &mut self,
+        boxes: &[BoxPose; N_BOXES],
+        b: usize,
+        d: Direction,
+        hand: Hand,
+        _now: &Observation,
+        dt: f64,
+    ) -> Result<Option<PushTargets>, AgentError> {
+        Ok(self
+            .plan_clear_push(boxes, b, d, hand)?
+            .map(|plan| PushTargets::Joints(plan.targets(dt))))
+    }
 }
 
 /// For s21, the share of the demonstrations' mean displacement along the direction that the
@@ -226,7 +269,7 @@ impl PushQueue {
     /// the same box first.
     pub fn next(
         &mut self,
-        demonstrator: &mut Demonstrator,
+        planner: &mut dyn PushPlanner,
         observed: &Observed,
         now: &Observation,
     ) -> Result<Option<PlannedPush>, AgentError> {
@@ -255,13 +298,7 @@ impl PushQueue {
             let b = self.pending.remove(0);
             let later: &[usize] = if self.all_of_them { &self.pending } else { &[] };
             if let Some(p) = plan_push(
-                demonstrator,
-                invariant,
-                &boxes,
-                &centres,
-                b,
-                later,
-                observed,
+                planner, invariant, &boxes, &centres, b, later, observed, now,
             )? {
                 if !self.all_of_them {
                     self.pending.clear();
@@ -276,30 +313,37 @@ impl PushQueue {
 }
 
 /// The first clear, reachable push of box `b` that keeps `invariant` and after which each box
-/// of `later` still has a clear direction, or `None`.
+/// of `later` still has a clear direction, or `None`. The hands are the imitator's (one for a
+/// one-armed robot), closer judged from its shoulders.
+#[allow(clippy::too_many_arguments)] // the push's whole situation, passed down from `next`
 fn plan_push(
-    demonstrator: &mut Demonstrator,
+    planner: &mut dyn PushPlanner,
     invariant: Invariant,
     boxes: &[BoxPose; N_BOXES],
     centres: &[[f64; 3]; N_BOXES],
     b: usize,
     later: &[usize],
     observed: &Observed,
+    now: &Observation,
 ) -> Result<Option<PlannedPush>, AgentError> {
     let at = centres[b];
     let directions = match invariant {
         Invariant::Direction(d) => vec![d],
         _ => directions_by_room(centres, b),
     };
+    let shoulders = &observed.imitator.shoulders;
     let closer = Hand::BOTH
         .into_iter()
-        .find(|&h| is_closer(h, at, &observed.shoulders))
+        .find(|&h| is_closer(h, at, shoulders))
         .unwrap_or(Hand::Right);
-    let hands = match invariant {
+    let hands: Vec<Hand> = match invariant {
         Invariant::Hand(h) => vec![h],
         Invariant::ClosestHand => vec![closer],
         _ => vec![closer, closer.other()],
-    };
+    }
+    .into_iter()
+    .filter(|h| h.index() < shoulders.len())
+    .collect();
     let leaves_room = |d: Direction| {
         let u = d.unit();
         let mut after = *centres;
@@ -319,12 +363,12 @@ fn plan_push(
             continue;
         }
         for &h in &hands {
-            if let Some(plan) = demonstrator.plan_clear_push(boxes, b, d, h)? {
+            if let Some(targets) = planner.plan(boxes, b, d, h, now, observed.dt)? {
                 return Ok(Some(PlannedPush {
                     box_index: b,
                     direction: d,
                     hand: h,
-                    targets: plan.targets(observed.dt),
+                    targets,
                 }));
             }
         }

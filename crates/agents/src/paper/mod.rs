@@ -21,6 +21,7 @@ pub mod alignment;
 pub mod dataset;
 pub mod discretise;
 pub mod gesture;
+pub mod hand_path;
 pub mod manipulation;
 pub mod metric;
 pub mod protocol;
@@ -31,8 +32,9 @@ use std::collections::BTreeMap;
 
 use imitgym_env::gesture::{APPROACH_TIME, GESTURE_JOINT_INDICES, Letter, SETTLE_TIME};
 use imitgym_env::{
-    Action, Agent, AgentError, Demonstrator, Direction, Discovery, EpisodeKind, Invariant,
-    Observation, Observed, ObservedDemonstration, Recognition, Reproduction, StrategyKind,
+    Action, ActionMode, Agent, AgentError, Demonstrator, Direction, Discovery, EpisodeKind,
+    Invariant, Observation, Observed, ObservedDemonstration, Recognition, Reproduction,
+    StrategyKind,
 };
 use imitgym_sim::{Hand, IkMethod, ReachPlanner, Scene, Simulation};
 use ndarray::{Array2, Axis};
@@ -41,7 +43,8 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::reference::TargetStream;
 use gesture::{Encoded, GestureConfig, GestureModels, LetterModels, encode, letter_label};
-use manipulation::{PlannedPush, PushQueue};
+use hand_path::{HandPusher, HandStream};
+use manipulation::{PlannedPush, PushQueue, PushTargets};
 use steering::Steering;
 use strategy::Determination;
 
@@ -83,9 +86,32 @@ impl Default for PaperConfig {
     }
 }
 
-/// The paper's imitator (see the [module docs](self)).
-pub struct PaperAgent {
+/// The DB humanoid's planning of pushes: joint-space plans kept clear of the other boxes.
+struct DbBody {
     demonstrator: Demonstrator,
+    /// Its own reach planners (right, left), for turning a directed push's stroke.
+    planners: Box<[ReachPlanner; 2]>,
+    /// The hands' positions at rest (right, left).
+    rest_hands: [[f64; 3]; 2],
+}
+
+/// Another imitator's pushes: hand paths sent as hand targets ([`hand_path`]).
+struct HandBody {
+    pusher: HandPusher,
+    stream: HandStream,
+}
+
+/// The paper's imitator (see the [module docs](self)). With the DB humanoid (or a robot of
+/// its joints and hands, such as its URDF) it plans its pushes in joint space and acts in
+/// `joint_position` mode; with any other imitator it reproduces levels 1–3 as hand paths in
+/// `hand_targets` mode ([`hand_path`]), and gestures not at all.
+pub struct PaperAgent {
+    /// The DB humanoid's planners, when the scene's robot is the DB humanoid.
+    db: Option<DbBody>,
+    /// The scene's robot, for another imitator's hand paths.
+    scene: Scene,
+    /// Another imitator's hand paths (made at the first episode, from its hands' chains).
+    hands: Option<HandBody>,
     letters: LetterModels,
     config: PaperConfig,
     rng: ChaCha8Rng,
@@ -96,10 +122,6 @@ pub struct PaperAgent {
     recognised: Option<Recognition>,
     encoded: Vec<Encoded>,
     metric: BTreeMap<String, f64>,
-    /// Its own reach planners (right, left), for turning a directed push's stroke.
-    planners: Box<[ReachPlanner; 2]>,
-    /// The hands' positions at rest (right, left).
-    rest_hands: [[f64; 3]; 2],
     /// The aims its pushes are planned with, per hand and direction (rad).
     aims: [[f64; 8]; 2],
     /// The directed push in progress, watched ([`steering`]).
@@ -130,19 +152,28 @@ impl PaperAgent {
         if let Some(r) = &config.reproduction {
             r.validate()?;
         }
-        let sim = Simulation::new(scene);
+        let db = if scene.layout().is_db_humanoid() {
+            let sim = Simulation::new(scene);
+            Some(DbBody {
+                planners: Box::new([
+                    ReachPlanner::with_method(scene, Hand::Right, true, config.ik)?,
+                    ReachPlanner::with_method(scene, Hand::Left, true, config.ik)?,
+                ]),
+                rest_hands: [
+                    sim.hand_position(Hand::Right)?,
+                    sim.hand_position(Hand::Left)?,
+                ],
+                demonstrator: Demonstrator::with_ik(scene, config.ik)?,
+            })
+        } else {
+            None
+        };
         Ok(PaperAgent {
-            planners: Box::new([
-                ReachPlanner::with_method(scene, Hand::Right, true, config.ik)?,
-                ReachPlanner::with_method(scene, Hand::Left, true, config.ik)?,
-            ]),
-            rest_hands: [
-                sim.hand_position(Hand::Right)?,
-                sim.hand_position(Hand::Left)?,
-            ],
+            db,
+            scene: scene.clone(),
+            hands: None,
             aims: [[0.0; 8]; 2],
             steering: None,
-            demonstrator: Demonstrator::with_ik(scene, config.ik)?,
             letters,
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             config,
@@ -279,10 +310,10 @@ impl PaperAgent {
     /// Aims `hand`'s pushes in `d` by `aim` (the demonstrator's planner and the agent's own
     /// record of it).
     fn set_aim(&mut self, hand: Hand, d: Direction, aim: f64) {
-        if !aim.is_finite() {
+        let Some(db) = self.db.as_mut().filter(|_| aim.is_finite()) else {
             return;
-        }
-        self.demonstrator.set_aim(hand, d, aim);
+        };
+        db.demonstrator.set_aim(hand, d, aim);
         self.aims[hand.index()][d.index()] = aim.clamp(
             -imitgym_env::demonstrator::MAX_AIM,
             imitgym_env::demonstrator::MAX_AIM,
@@ -298,18 +329,62 @@ impl PaperAgent {
         invariant: Option<Invariant>,
         dt: f64,
     ) {
-        self.steering = matches!(invariant, Some(Invariant::Direction(_))).then(|| {
-            let b = now.box_pose[p.box_index];
-            Steering::new(
-                p.box_index,
-                [b[0], b[1], b[2]],
-                p.direction,
-                p.hand,
-                self.aims[p.hand.index()][p.direction.index()],
-                dt,
+        match p.targets {
+            PushTargets::Joints(targets) => {
+                self.steering = matches!(invariant, Some(Invariant::Direction(_))).then(|| {
+                    let b = now.box_pose[p.box_index];
+                    Steering::new(
+                        p.box_index,
+                        [b[0], b[1], b[2]],
+                        p.direction,
+                        p.hand,
+                        self.aims[p.hand.index()][p.direction.index()],
+                        dt,
+                    )
+                });
+                self.stream = TargetStream::new(targets);
+            }
+            PushTargets::Hands(targets) => {
+                if let Some(body) = self.hands.as_mut() {
+                    let held = body.stream.last_sent();
+                    body.stream = HandStream::new(targets, held);
+                }
+            }
+        }
+    }
+
+    /// Sets up another imitator's hand paths for an episode (made at the first), from the hands
+    /// as `first` shows them.
+    fn observe_hands(
+        &mut self,
+        observed: &Observed,
+        first: &Observation,
+    ) -> Result<(), AgentError> {
+        if observed.action_mode != ActionMode::HandTargets {
+            return Err(format!(
+                "the paper's agent drives imitator `{}` with hand_targets actions (its joint-space \
+                 planner is the DB humanoid's); this env is in {} mode",
+                observed.imitator.name,
+                observed.action_mode.name()
             )
-        });
-        self.stream = TargetStream::new(p.targets);
+            .into());
+        }
+        if self.hands.is_none() {
+            let chains = observed.imitator.hand_chains.as_ref().ok_or_else(|| {
+                format!(
+                    "imitator `{}`: the observed view gives no hands' chains",
+                    observed.imitator.name
+                )
+            })?;
+            self.hands = Some(HandBody {
+                pusher: HandPusher::new(&self.scene, chains)?,
+                stream: HandStream::default(),
+            });
+        }
+        if let Some(body) = self.hands.as_mut() {
+            body.stream = HandStream::new(Vec::new(), first.hand_pos);
+        }
+        Ok(())
     }
 }
 
@@ -325,12 +400,32 @@ impl Agent for PaperAgent {
         let determination = strategy::determine(observed);
         self.determination = Some(determination.clone());
         if observed.kind == EpisodeKind::Gesture {
+            if self.db.is_none() {
+                return Err(format!(
+                    "the paper's agent draws letters with the DB humanoid's arm joints, not \
+                     with imitator `{}`",
+                    observed.imitator.name
+                )
+                .into());
+            }
             return self.observe_gesture(observed, first);
         }
+        let Some(db) = self.db.as_mut() else {
+            self.observe_hands(observed, first)?;
+            let mut queue = PushQueue::new(&determination, observed, &mut self.rng);
+            if let Some(body) = self.hands.as_mut() {
+                body.pusher.start_from(first.hand_pos);
+                if let Some(p) = queue.next(&mut body.pusher, observed, first)? {
+                    self.start_push(p, first, determination.invariant, observed.dt);
+                }
+            }
+            self.queue = Some(queue);
+            return Ok(());
+        };
         // Plans depend on this episode only, not on the ones before; pushes aim against the
         // drift the demonstrations showed.
-        self.demonstrator.forget();
-        for p in self.planners.iter_mut() {
+        db.demonstrator.forget();
+        for p in db.planners.iter_mut() {
             p.reset();
         }
         self.aims = [[0.0; 8]; 2];
@@ -342,7 +437,11 @@ impl Agent for PaperAgent {
             }
         }
         let mut queue = PushQueue::new(&determination, observed, &mut self.rng);
-        if let Some(p) = queue.next(&mut self.demonstrator, observed, first)? {
+        let planned = match self.db.as_mut() {
+            Some(db) => queue.next(&mut db.demonstrator, observed, first)?,
+            None => None,
+        };
+        if let Some(p) = planned {
             self.start_push(p, first, determination.invariant, observed.dt);
         }
         self.queue = Some(queue);
@@ -352,30 +451,48 @@ impl Agent for PaperAgent {
     fn act(&mut self, observation: &Observation) -> Result<Action, AgentError> {
         let observed = self.observed.as_ref().ok_or("act called before observe")?;
         let dt = observed.dt;
+        if let Some(body) = self.hands.as_mut().filter(|_| self.db.is_none()) {
+            // Another imitator: at the end of a push, the next one from where its hand is.
+            if body.stream.finished()
+                && let Some(queue) = self.queue.as_mut()
+                && !queue.is_done()
+            {
+                body.pusher.start_from(body.stream.last_sent());
+                if let Some(p) = queue.next(&mut body.pusher, observed, observation)? {
+                    let invariant = self.determination.as_ref().and_then(|d| d.invariant);
+                    self.start_push(p, observation, invariant, dt);
+                }
+            }
+            let body = self.hands.as_mut().ok_or("no hand paths")?;
+            return Ok(Action::HandTargets(body.stream.next_target()));
+        }
         // Back at rest after a push: plan the next one (s12, or s21 when the path fell
         // short) from where the boxes are now.
         let mut next = None;
         if self.stream.finished()
             && let Some(queue) = self.queue.as_mut()
             && !queue.is_done()
+            && let Some(db) = self.db.as_mut()
         {
-            next = queue.next(&mut self.demonstrator, observed, observation)?;
+            next = queue.next(&mut db.demonstrator, observed, observation)?;
         }
         if let Some(p) = next {
             let invariant = self.determination.as_ref().and_then(|d| d.invariant);
             self.start_push(p, observation, invariant, dt);
         }
         // A directed push whose box heads off the direction is turned.
-        if let Some(st) = self.steering.as_mut() {
+        if let Some(st) = self.steering.as_mut()
+            && let Some(db) = self.db.as_mut()
+        {
             let p = observation.box_pose[st.box_index];
             if let Some(aim) = st.judge(self.stream.sent(), [p[0], p[1], p[2]]) {
                 let h = st.hand.index();
                 let (hand, direction) = (st.hand, st.direction);
                 let turned = st.turned(
-                    &mut self.planners[h],
+                    &mut db.planners[h],
                     &self.stream.last_sent(),
                     observation.hand_pos[h],
-                    self.rest_hands[h],
+                    db.rest_hands[h],
                     aim,
                     dt,
                 )?;
