@@ -9,7 +9,7 @@ use std::path::Path;
 use anyhow::Context;
 use imitgym_agents::{AgentContext, AnyAgent, reference_agent, run_episode};
 use imitgym_env::events::hand_name;
-use imitgym_env::{Env, EnvConfig, EventCounts, ResetOptions, StrategyKind};
+use imitgym_env::{Env, EnvConfig, EventCounts, ImitatorSetting, ResetOptions, StrategyKind};
 use imitgym_sim::render::{Camera, GifWriter, Renderer, save_png};
 use imitgym_sim::{BOX_NAMES, BoxPose, N_BOXES, Recording, Simulation};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -29,18 +29,34 @@ fn gif_stride(horizon: usize) -> u64 {
 }
 
 /// Runs the demonstration for `task` and `seed`, writing pictures into `out`.
-pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
+pub fn run(out: &Path, task: &str, seed: u64, imitator: &ImitatorSetting) -> anyhow::Result<()> {
     // Everything that can be checked before the demonstrations run (they take seconds) and
     // before the output directory exists: the renderer's back end, the task.
     imitgym_sim::render::check_backend()?;
     imitgym_env::TaskSpec::load(task)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let mut env = Env::new(&EnvConfig::new(task))?;
+    let urdf = matches!(imitator, ImitatorSetting::Urdf { .. });
+    let mut config = EnvConfig::new(task).with_imitator(imitator.clone());
+    if urdf {
+        // The paper's agent drives other imitators by hand targets.
+        config.action_mode = imitgym_env::ActionMode::HandTargets;
+    }
+    let mut env = Env::new(&config)?;
     println!(
         "imitgym demo: task `{task}` ({}), seed {seed}; the DB humanoid ({:.1} kg, 30 joints) at its table",
         env.spec().description,
-        env.scene().robot_mass()
+        env.demonstrator_scene().robot_mass()
     );
+    if urdf {
+        let me = env.imitator();
+        println!(
+            "  it demonstrates; `{}` ({} joints, {} hand{}) reproduces, in the same world",
+            me.name,
+            me.joint_names.len(),
+            me.hands(),
+            if me.hands() == 1 { "" } else { "s" }
+        );
+    }
     let spinner =
         ProgressBar::new_spinner().with_message("the demonstrator performs the task five times");
     spinner.enable_steady_tick(std::time::Duration::from_millis(120));
@@ -214,9 +230,18 @@ pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
             .map(|g| &g.recording)
     });
     if let Some(demo_recording) = demo_recording {
+        // The demonstration in the demonstrator's world, the reproduction in the imitator's.
+        let mut demo_sim = Simulation::new(env.demonstrator_scene());
+        let mut demo_renderer = Renderer::new(env.demonstrator_scene(), 640, 480)?;
         let mut sim = Simulation::new(env.scene());
         for (k, share) in SIDE_BY_SIDE.iter().enumerate() {
-            let left = pose_render(&mut sim, &mut renderer, &overview, demo_recording, *share)?;
+            let left = pose_render(
+                &mut demo_sim,
+                &mut demo_renderer,
+                &overview,
+                demo_recording,
+                *share,
+            )?;
             let right = pose_render(
                 &mut sim,
                 &mut renderer,
@@ -237,6 +262,12 @@ pub fn run(out: &Path, task: &str, seed: u64) -> anyhow::Result<()> {
         }
     }
 
+    if urdf {
+        println!(
+            "  (the reference imitators act on the DB humanoid's joints: not run with another imitator)"
+        );
+        return Ok(());
+    }
     println!("  beside it, the reference imitators on the same demonstrations (error, %):");
     for name in ["oracle", "replay", "modal-copy", "do-nothing"] {
         let spec = reference_agent(name)?;

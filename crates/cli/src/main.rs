@@ -62,6 +62,8 @@ enum Cmd {
         /// Seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        #[command(flatten)]
+        imitator: robot::ImitatorArgs,
     },
     /// Imitators from URDF.
     Robot {
@@ -130,6 +132,10 @@ enum Cmd {
         /// suffix on each), or both side by side.
         #[arg(long, value_enum, default_value_t = IkArg::Qp)]
         ik: IkArg,
+        /// With --imitator the default tasks are the manipulation tasks it can be scored on,
+        /// the default agent the paper's, and the envs act with hand targets.
+        #[command(flatten)]
+        imitator: robot::ImitatorArgs,
     },
     /// The paper's figures (Fig. 6-9) and Table 1 measured on this build: PNG figures, their
     /// data as JSON and an index.md showing them, in --out.
@@ -346,7 +352,14 @@ fn main() -> ExitCode {
             out,
             scene,
         } => render::run(&camera, width, height, &out, scene.as_deref()),
-        Cmd::Demo { out, task, seed } => demo::run(&out, &task, seed),
+        Cmd::Demo {
+            out,
+            task,
+            seed,
+            imitator,
+        } => imitator
+            .setting()
+            .and_then(|imitator| demo::run(&out, &task, seed, &imitator)),
         Cmd::Robot {
             command: RobotCmd::Check(args),
         } => robot::check(&args),
@@ -386,15 +399,19 @@ fn main() -> ExitCode {
             json,
             out,
             ik,
-        } => table1::run(&table1::Args {
-            tasks,
-            agents,
-            trials: trials as usize,
-            seed,
-            workers,
-            json,
-            out,
-            ik: ik.into(),
+            imitator,
+        } => imitator.setting().and_then(|imitator| {
+            table1::run(&table1::Args {
+                tasks,
+                agents,
+                trials: trials as usize,
+                seed,
+                workers,
+                json,
+                out,
+                ik: ik.into(),
+                imitator,
+            })
         }),
         Cmd::Report {
             out,
@@ -528,11 +545,21 @@ fn usage_error(e: clap::Error) -> ExitCode {
         | ErrorKind::DisplayVersion
         | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
         _ => {
+            // clap's message, on one line: its first paragraph (a missing argument is named
+            // on the lines after "not provided:"), without the usage and help that follow.
             let text = e.render().to_string();
             let line = text
                 .lines()
-                .find(|l| !l.trim().is_empty())
-                .unwrap_or("bad arguments");
+                .skip_while(|l| l.trim().is_empty())
+                .take_while(|l| !l.trim().is_empty())
+                .map(str::trim)
+                .collect::<Vec<_>>()
+                .join(" ");
+            let line = if line.is_empty() {
+                "bad arguments"
+            } else {
+                &line
+            };
             eprintln!("imitgym: {line}");
             ExitCode::from(2)
         }

@@ -73,6 +73,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         json: false,
         out: None,
         ik: imitgym_agents::TableIk::Qp,
+        imitator: imitgym_env::ImitatorSetting::Db,
     })?;
     eprintln!("  {:.1} s", t.elapsed().as_secs_f64());
     let command = std::env::args().collect::<Vec<_>>().join(" ");

@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use imitgym_agents::write_atomically;
+use imitgym_env::ImitatorSetting;
 use imitgym_robot::{HandSpec, Imitator, ImitatorOptions, JointKind, Pose};
 use imitgym_sim::render::{Camera, save_png};
 use imitgym_sim::{HOLD_SETTLE_S, hold_rest, render_rest};
@@ -13,6 +14,48 @@ const HOLD_S: f64 = 5.0;
 
 /// A hold error above this (rad or m) is flagged: the tests' bound.
 const HOLD_TOLERANCE: f64 = 0.01;
+
+/// `--imitator` and its options, for the commands that run episodes (`demo`, `table1`).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ImitatorArgs {
+    /// Reproduce with this URDF robot instead of the DB humanoid (which still demonstrates);
+    /// the paper's agent then acts with hand targets.
+    #[arg(long)]
+    pub imitator: Option<PathBuf>,
+    /// With --imitator: its hand links, `LINK[@x,y,z][,LINK[@x,y,z]]`, as for `robot check`.
+    #[arg(long, requires = "imitator", allow_hyphen_values = true)]
+    pub hands: Option<String>,
+    /// With --imitator: directories holding its `package://` packages (repeatable).
+    #[arg(long, requires = "imitator")]
+    pub package_path: Vec<PathBuf>,
+    /// With --imitator: its root link's pose, `x,y,z` or `x,y,z,roll,pitch,yaw`.
+    #[arg(long, requires = "imitator", allow_hyphen_values = true)]
+    pub base: Option<String>,
+}
+
+impl ImitatorArgs {
+    /// The env's imitator setting (the DB humanoid without --imitator). The URDF is read
+    /// here, so that a bad file or hand is reported before any episode runs.
+    pub fn setting(&self) -> anyhow::Result<ImitatorSetting> {
+        let Some(urdf) = &self.imitator else {
+            return Ok(ImitatorSetting::Db);
+        };
+        let hands = match &self.hands {
+            Some(text) => hands(text)?,
+            None => return Err(no_hands(urdf)),
+        };
+        let options = ImitatorOptions {
+            hands,
+            base: base(self.base.as_deref())?,
+            packages: self.package_path.clone(),
+        };
+        Imitator::from_file(urdf, &options).map_err(|e| crate::in_file(urdf, e))?;
+        Ok(ImitatorSetting::Urdf {
+            path: urdf.clone(),
+            options,
+        })
+    }
+}
 
 /// What `robot check` was asked.
 #[derive(Debug, clap::Args)]

@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use imitgym_agents::{BenchmarkOptions, Table1, TableIk, run_table1, table1_agents, with_ik};
+use imitgym_env::{ActionMode, Env, EnvConfig, ImitatorSetting};
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -25,16 +26,42 @@ pub struct Args {
     pub out: Option<std::path::PathBuf>,
     /// The IK of the paper's agents.
     pub ik: TableIk,
+    /// The robot that reproduces.
+    pub imitator: ImitatorSetting,
+}
+
+/// The manipulation tasks an imitator of `hands` hands can be scored on: every one with two,
+/// the box tasks with one (the hand tasks' invariant is which hand).
+fn tasks_for(hands: usize) -> Vec<String> {
+    let tasks: &[&str] = if hands >= 2 {
+        &[
+            "box-goal",
+            "box-sequence",
+            "box-direction",
+            "hand-choice",
+            "hand-closest",
+        ]
+    } else {
+        &["box-goal", "box-sequence", "box-direction"]
+    };
+    tasks.iter().map(|t| t.to_string()).collect()
 }
 
 /// Runs the benchmark and pools it into Table 1: the agents' names (in column order) and the
 /// table.
 pub fn measure(args: &Args) -> anyhow::Result<(Vec<String>, Table1)> {
-    let tasks = crate::bench::agents::tasks_or_builtin(&args.tasks);
-    let names = if args.agents.is_empty() {
-        table1_agents()
+    let urdf = matches!(args.imitator, ImitatorSetting::Urdf { .. });
+    let tasks = if urdf && args.tasks.is_empty() {
+        let env = Env::new(&EnvConfig::new("box-goal").with_imitator(args.imitator.clone()))?;
+        tasks_for(env.imitator().hands())
     } else {
-        args.agents.clone()
+        crate::bench::agents::tasks_or_builtin(&args.tasks)
+    };
+    let names = match (args.agents.is_empty(), urdf) {
+        (false, _) => args.agents.clone(),
+        // The reference agents act on the DB humanoid's joints.
+        (true, true) => vec!["paper".to_string()],
+        (true, false) => table1_agents(),
     };
     let (names, agents) = crate::bench::agents::agents_or(&with_ik(&names, args.ik), Vec::new)?;
     let table = run_table1(
@@ -45,6 +72,12 @@ pub fn measure(args: &Args) -> anyhow::Result<(Vec<String>, Table1)> {
             trials: args.trials,
             workers: args.workers,
             progress: !args.json,
+            imitator: args.imitator.clone(),
+            action_mode: if urdf {
+                ActionMode::HandTargets
+            } else {
+                ActionMode::JointPosition
+            },
             ..BenchmarkOptions::default()
         },
     )?;

@@ -652,3 +652,47 @@ fn soak_drives_every_adversary_without_a_panic_and_reports_memory() {
     assert!(v["rss_growth_percent"].is_number());
     assert!(v["steps_per_s"].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn demo_runs_with_an_imitator_from_urdf_and_renders_it() {
+    let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures");
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("demo_arm7");
+    let out = imitgym()
+        .args(["demo", "--task", "box-goal", "--seed", "2", "--imitator"])
+        .arg(fixtures.join("robots/arm7.urdf"))
+        .args(["--hands", "tool@0,0,0.08", "--out"])
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains("`arm7` (7 joints, 1 hand) reproduces"),
+        "{text}"
+    );
+    assert!(text.contains("its reproduction: error"), "{text}");
+    for name in ["scene.png", "side_by_side_1.png", "reproduction.gif"] {
+        let img = image::open(out_dir.join(name)).unwrap().to_rgb8();
+        // Pictures of a scene, not of nothing: more than a handful of distinct colours.
+        let mut colours: Vec<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+        colours.sort_unstable();
+        colours.dedup();
+        assert!(colours.len() > 50, "{name}: {} colours", colours.len());
+    }
+    // --hands without --imitator is a usage error.
+    let out = imitgym()
+        .args(["demo", "--hands", "tool"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("--imitator"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -27,32 +27,37 @@ fn best<T>(mut f: impl FnMut() -> anyhow::Result<T>) -> anyhow::Result<(f64, T)>
     Ok((fastest, last.expect("ROUNDS > 0")))
 }
 
-/// Physics steps per second of `mjcf` held at rest (the fastest of [`ROUNDS`] runs).
+/// Physics steps per second of `mjcf` held at rest, in one run.
 fn steps_per_s(mjcf: &str, timestep: f64) -> anyhow::Result<f64> {
-    let mut fastest = f64::INFINITY;
-    for _ in 0..ROUNDS {
-        fastest = fastest.min(hold_rest(mjcf, HOLD_S)?.stepping_s);
-    }
-    Ok((HOLD_S / timestep).ceil() / fastest)
+    Ok((HOLD_S / timestep).ceil() / hold_rest(mjcf, HOLD_S)?.stepping_s)
 }
 
-/// Control steps per second of a box-goal episode reproduced by `imitator` holding its rest
-/// posture (`joint_position` actions, the fastest of [`ROUNDS`] episodes of seed 1; the
-/// demonstrations are computed once, or read from the demonstration cache, and reused).
-fn env_steps_per_s(imitator: ImitatorSetting) -> anyhow::Result<f64> {
-    let mut env = Env::new(&EnvConfig::new("box-goal").with_imitator(imitator))?;
+/// A box-goal env reproduced by `imitator` holding its rest posture (`joint_position`
+/// actions), with its action.
+fn resting_env(imitator: ImitatorSetting) -> anyhow::Result<(Env, Action)> {
+    let env = Env::new(&EnvConfig::new("box-goal").with_imitator(imitator))?;
     let rest = env.scene().layout().rest.clone();
     let action = Action::JointPosition(env.normalize_joint_position(&rest));
-    let mut fastest = f64::INFINITY;
-    for _ in 0..ROUNDS {
-        env.reset(Some(1), ResetOptions::default())?;
-        let t = Instant::now();
-        for _ in 0..env.horizon() {
-            env.step(&action)?;
-        }
-        fastest = fastest.min(t.elapsed().as_secs_f64());
+    Ok((env, action))
+}
+
+/// Control steps per second of one episode of seed 1 (the demonstrations are computed once,
+/// or read from the demonstration cache, and reused).
+fn env_steps_per_s(env: &mut Env, action: &Action) -> anyhow::Result<f64> {
+    env.reset(Some(1), ResetOptions::default())?;
+    let t = Instant::now();
+    for _ in 0..env.horizon() {
+        env.step(action)?;
     }
-    Ok(env.horizon() as f64 / fastest)
+    Ok(env.horizon() as f64 / t.elapsed().as_secs_f64())
+}
+
+/// One imitator under measurement: its MJCF, its env, and the fastest rates seen.
+struct Subject {
+    mjcf: String,
+    env: (Env, Action),
+    physics: f64,
+    control: f64,
 }
 
 /// Runs the benchmark on `mjcf/db_humanoid.urdf` and the test robots of `tests/fixtures`.
@@ -81,9 +86,14 @@ pub fn run() -> anyhow::Result<Value> {
     ];
     let db_mjcf = BUILTIN_MJCF[1].1;
     let timestep = Scene::builtin()?.timestep();
-    let db_rate = steps_per_s(db_mjcf, timestep)?;
     let (db_compile, _) = best(|| Ok(compile_world_with(db_mjcf)?))?;
-    let db_env_rate = env_steps_per_s(ImitatorSetting::Db)?;
+    // The DB humanoid's own MJCF first, then each robot's.
+    let mut subjects = vec![Subject {
+        mjcf: db_mjcf.to_string(),
+        env: resting_env(ImitatorSetting::Db)?,
+        physics: 0.0,
+        control: 0.0,
+    }];
     let mut rows = Vec::new();
     for (name, urdf, hands, packages) in robots {
         anyhow::ensure!(
@@ -98,21 +108,37 @@ pub fn run() -> anyhow::Result<Value> {
         };
         let (import_s, imitator) = best(|| Ok(Imitator::from_file(&urdf, &options)?))?;
         let (compile_s, _) = best(|| Ok(compile_world_with(imitator.mjcf())?))?;
-        let rate = steps_per_s(imitator.mjcf(), timestep)?;
-        let env_rate = env_steps_per_s(ImitatorSetting::Urdf {
-            path: urdf.clone(),
-            options: options.clone(),
-        })?;
         rows.push(json!({
             "robot": name,
             "actuated_joints": imitator.actuated_joints().len(),
             "urdf_to_mjcf_ms": import_s * 1e3,
             "compile_world_ms": compile_s * 1e3,
-            "physics_steps_per_s": rate,
-            "ratio_to_db_humanoid_mjcf": rate / db_rate,
-            "env_steps_per_s": env_rate,
-            "env_ratio_to_db_humanoid": env_rate / db_env_rate,
         }));
+        subjects.push(Subject {
+            mjcf: imitator.mjcf().to_string(),
+            env: resting_env(ImitatorSetting::Urdf {
+                path: urdf.clone(),
+                options,
+            })?,
+            physics: 0.0,
+            control: 0.0,
+        });
+    }
+    // Rounds over every subject in turn, the fastest of each kept: the machine's speed swings
+    // between phases of seconds, and a ratio is only fair within one.
+    for _ in 0..ROUNDS {
+        for s in &mut subjects {
+            s.physics = s.physics.max(steps_per_s(&s.mjcf, timestep)?);
+            let (env, action) = &mut s.env;
+            s.control = s.control.max(env_steps_per_s(env, action)?);
+        }
+    }
+    let (db_rate, db_env_rate) = (subjects[0].physics, subjects[0].control);
+    for (row, s) in rows.iter_mut().zip(&subjects[1..]) {
+        row["physics_steps_per_s"] = json!(s.physics);
+        row["ratio_to_db_humanoid_mjcf"] = json!(s.physics / db_rate);
+        row["env_steps_per_s"] = json!(s.control);
+        row["env_ratio_to_db_humanoid"] = json!(s.control / db_env_rate);
     }
     Ok(json!({
         "benchmark": "robot",
