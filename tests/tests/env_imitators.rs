@@ -363,3 +363,46 @@ fn the_paper_agent_reproduces_every_manipulation_task_with_a_two_armed_imitator(
     let errors = paper_agent_errors(torso2_at([0.04, 0.0, 0.0]), &tasks, AGENT_TRIALS);
     assert_reproduced(&errors);
 }
+
+/// `--base auto`: the nearest base pose from which a hand reaches every place a box can be
+/// put at, checked by the env's IK; a base that is fine is kept, one too far back is moved
+/// forward, and a robot that cannot be placed within the search is an error that says how
+/// close it came.
+#[test]
+fn the_base_pose_is_chosen_so_that_a_hand_reaches_every_box_place() {
+    use imitgym_env::base_pose::{BASE_SEARCH_RANGE, choose_base, reach_points};
+    let path = fixtures().join("robots/arm7.urdf");
+    let at = |xyz: [f64; 3]| ImitatorOptions {
+        hands: vec![hand("tool", [0.0, 0.0, 0.08])],
+        base: imitgym_robot::Pose { xyz, rpy: [0.0; 3] },
+        ..Default::default()
+    };
+    let kept = choose_base(&path, &at([0.0; 3])).unwrap();
+    assert_eq!(kept.tried, 1);
+    assert_eq!(kept.base.xyz, [0.0; 3]);
+    assert_eq!(kept.reached.len(), reach_points().len());
+    // 35 cm behind the pelvis the far corners are out of reach: moved forward, no further
+    // than it must.
+    let moved = choose_base(&path, &at([-0.35, 0.0, 0.0])).unwrap();
+    assert!(moved.tried > 1);
+    assert_eq!(moved.reached.len(), reach_points().len());
+    assert!(
+        moved.base.xyz[0] > -0.35 && moved.base.xyz[0] <= 0.05 + 1e-9,
+        "{:?}",
+        moved.base
+    );
+    assert!(
+        moved
+            .reached
+            .iter()
+            .all(|(_, h)| *h == imitgym_sim::Hand::Right)
+    );
+    // A metre under the floor, beyond the search's reach.
+    match choose_base(&path, &at([0.0, 0.0, -1.0 - BASE_SEARCH_RANGE])) {
+        Err(e @ EnvError::NotApplicable { .. }) => {
+            let m = e.to_string();
+            assert!(m.contains("arm7") && m.contains("reaches 0 of"), "{m}");
+        }
+        other => panic!("{other:?}"),
+    }
+}

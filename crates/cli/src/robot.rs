@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use imitgym_agents::write_atomically;
 use imitgym_env::ImitatorSetting;
+use imitgym_env::base_pose::{BaseChoice, choose_base};
 use imitgym_robot::{HandSpec, Imitator, ImitatorOptions, JointKind, Pose};
 use imitgym_sim::render::{Camera, save_png};
 use imitgym_sim::{HOLD_SETTLE_S, hold_rest, render_rest};
@@ -28,7 +29,8 @@ pub struct ImitatorArgs {
     /// With --imitator: directories holding its `package://` packages (repeatable).
     #[arg(long, requires = "imitator")]
     pub package_path: Vec<PathBuf>,
-    /// With --imitator: its root link's pose, `x,y,z` or `x,y,z,roll,pitch,yaw`.
+    /// With --imitator: its root link's pose, `x,y,z` or `x,y,z,roll,pitch,yaw`, or `auto`:
+    /// the nearest to the origin from which a hand reaches every place a box can be put at.
     #[arg(long, requires = "imitator", allow_hyphen_values = true)]
     pub base: Option<String>,
 }
@@ -44,11 +46,8 @@ impl ImitatorArgs {
             Some(text) => hands(text)?,
             None => return Err(no_hands(urdf)),
         };
-        let options = ImitatorOptions {
-            hands,
-            base: base(self.base.as_deref())?,
-            packages: self.package_path.clone(),
-        };
+        let (options, _) =
+            options_with_base(urdf, hands, &self.package_path, self.base.as_deref())?;
         Imitator::from_file(urdf, &options).map_err(|e| crate::in_file(urdf, e))?;
         Ok(ImitatorSetting::Urdf {
             path: urdf.clone(),
@@ -71,7 +70,8 @@ pub struct Args {
     #[arg(long)]
     pub package_path: Vec<PathBuf>,
     /// The root link's pose in the world: `x,y,z` or `x,y,z,roll,pitch,yaw` (default the
-    /// origin, where the DB humanoid's pelvis is).
+    /// origin, where the DB humanoid's pelvis is), or `auto`: the nearest to the origin from
+    /// which a hand reaches every place a box can be put at (checked by the env's IK).
     #[arg(long, allow_hyphen_values = true)]
     pub base: Option<String>,
     /// Write the generated MJCF robot here.
@@ -144,6 +144,34 @@ fn hands(text: &str) -> anyhow::Result<Vec<HandSpec>> {
     specs.iter().map(|s| hand(s)).collect()
 }
 
+/// The imitator options of `urdf` with `hands`, `packages` and the `--base` text: a pose, or
+/// `auto` (chosen by [`choose_base`], whose choice is printed on stderr).
+fn options_with_base(
+    urdf: &Path,
+    hands: Vec<HandSpec>,
+    packages: &[PathBuf],
+    base_text: Option<&str>,
+) -> anyhow::Result<(ImitatorOptions, Option<BaseChoice>)> {
+    let mut options = ImitatorOptions {
+        hands,
+        base: Pose::default(),
+        packages: packages.to_vec(),
+    };
+    if base_text.map(str::trim) != Some("auto") {
+        options.base = base(base_text)?;
+        return Ok((options, None));
+    }
+    let choice = choose_base(urdf, &options).map_err(|e| crate::in_file(urdf, e))?;
+    eprintln!(
+        "--base auto: {:?} (every one of the {} places a box can be put at reached; {} poses tried)",
+        choice.base.xyz,
+        choice.reached.len(),
+        choice.tried
+    );
+    options.base = choice.base;
+    Ok((options, Some(choice)))
+}
+
 fn no_hands(urdf: &Path) -> anyhow::Error {
     anyhow::anyhow!(
         "{}: say which links are the hands: --hands LINK[@x,y,z][,LINK[@x,y,z]]",
@@ -157,11 +185,8 @@ pub fn check(args: &Args) -> anyhow::Result<()> {
         Some(text) => hands(text)?,
         None => return Err(no_hands(&args.urdf)),
     };
-    let options = ImitatorOptions {
-        hands,
-        base: base(args.base.as_deref())?,
-        packages: args.package_path.clone(),
-    };
+    let (options, choice) =
+        options_with_base(&args.urdf, hands, &args.package_path, args.base.as_deref())?;
     let imitator =
         Imitator::from_file(&args.urdf, &options).map_err(|e| crate::in_file(&args.urdf, e))?;
     let model = imitator.model();
@@ -209,6 +234,16 @@ pub fn check(args: &Args) -> anyhow::Result<()> {
     }
     for w in imitator.warnings() {
         println!("warning: {w}");
+    }
+    if let Some(c) = &choice {
+        println!(
+            "base (--base auto): {:?}, the nearest of {} poses tried from which a hand reaches \
+             every place a box can be put at (checked by the env's IK):",
+            c.base.xyz, c.tried
+        );
+        for (p, h) in &c.reached {
+            println!("  ({:.3}, {:.3}): the {} hand", p[0], p[1], h.name());
+        }
     }
     let hold = hold_rest(imitator.mjcf(), HOLD_S)?;
     let (worst, at) =

@@ -696,3 +696,25 @@ fn demo_runs_with_an_imitator_from_urdf_and_renders_it() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn robot_check_chooses_the_base_pose_with_base_auto() {
+    let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures");
+    let out = imitgym()
+        .args(["robot", "check"])
+        .arg(fixtures.join("robots/arm7.urdf"))
+        .args(["--hands", "tool@0,0,0.08", "--base", "auto"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains("base (--base auto): [0.0, 0.0, 0.0]"),
+        "{text}"
+    );
+    assert_eq!(text.matches(": the right hand").count(), 13, "{text}");
+}

@@ -382,6 +382,29 @@ impl Simulation {
         out
     }
 
+    /// How many contacts the table has now with anything but the boxes: with the robot's
+    /// moving links (static bodies never collide), so that a robot mounted into the table is
+    /// seen.
+    pub fn table_contacts(&self) -> usize {
+        let layout = self.scene.layout();
+        let table = layout.table_geom;
+        self.data
+            .contact()
+            .iter()
+            .filter(|c| {
+                let (g1, g2) = (c.geom1 as usize, c.geom2 as usize);
+                let other = if g1 == table {
+                    g2
+                } else if g2 == table {
+                    g1
+                } else {
+                    return false;
+                };
+                layout.geom_roles[other].r#box.is_none()
+            })
+            .count()
+    }
+
     /// Starts recording the paper's observations from now on (see [`Recorder`]).
     pub fn start_recording(&mut self, recorder: Recorder) {
         let mut recorder = recorder;

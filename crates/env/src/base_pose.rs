@@ -1,0 +1,160 @@
+//! Where to mount an imitator from URDF: the base pose closest to the one asked for from which
+//! at least one hand reaches every place a reproduction layout can put a box, checked with the
+//! env's own hand IK ([`HandTargetIk`]), and from which no link of the robot at rest touches
+//! the table.
+
+use std::path::Path;
+
+use imitgym_robot::{Imitator, ImitatorOptions, Pose};
+use imitgym_sim::{Hand, Scene, Simulation};
+
+use crate::EnvError;
+use crate::hand_ik::HandTargetIk;
+use crate::layout::{RELOCATION_MAX_Y, RELOCATION_X, slot_centres};
+
+/// How far (m) the search moves the base from the pose asked for, along x (toward the table)
+/// and z (up), in each direction: 40 cm covers a robot on a stand of the wrong height or a
+/// metre-long arm mounted at the humanoid's pelvis.
+pub const BASE_SEARCH_RANGE: f64 = 0.4;
+
+/// The search's step (m): 5 cm, a quarter of a box slot's spacing.
+pub const BASE_SEARCH_STEP: f64 = 0.05;
+
+/// How close (m) a hand must come to a place, run by the IK from rest for
+/// [`REACH_TICKS`], to reach it: the paper agent's tolerance on a push's path (2 cm).
+pub const REACH_TOLERANCE: f64 = 0.02;
+
+/// IK ticks (of 10 ms) a hand is given to reach a place from rest: 4 s, at the IK's 2 rad/s
+/// enough for any reachable place.
+pub const REACH_TICKS: usize = 400;
+
+/// The places a box can be put at by a reproduction layout (x, y; m): the demonstrations'
+/// slots (the same, jittered and shuffled layouts) and the corners, edge midpoints and centre
+/// of the region relocated layouts are drawn in.
+pub fn reach_points() -> Vec<[f64; 2]> {
+    let [x0, x1] = RELOCATION_X;
+    let y = RELOCATION_MAX_Y;
+    let mut points: Vec<[f64; 2]> = Vec::new();
+    // The far corners first: where a robot falls short first.
+    for x in [x1, 0.5 * (x0 + x1), x0] {
+        for yy in [y, -y, 0.0] {
+            points.push([x, yy]);
+        }
+    }
+    points.extend(slot_centres());
+    points
+}
+
+/// What [`choose_base`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BaseChoice {
+    /// The base pose chosen.
+    pub base: Pose,
+    /// Each place of [`reach_points`] and the first hand that reaches it there.
+    pub reached: Vec<([f64; 2], Hand)>,
+    /// How many base poses were tried.
+    pub tried: usize,
+}
+
+/// The base pose nearest `options.base` (shifted along x and z by up to
+/// [`BASE_SEARCH_RANGE`] in steps of [`BASE_SEARCH_STEP`], the nearest first) from which at
+/// least one hand reaches every place of [`reach_points`] at the boxes' height and no link of
+/// the robot at rest touches the table. Its orientation is kept. No such pose is an
+/// [`EnvError::NotApplicable`] saying how many places the best one reached.
+pub fn choose_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseChoice, EnvError> {
+    let steps = (BASE_SEARCH_RANGE / BASE_SEARCH_STEP).round() as i32;
+    let mut shifts: Vec<(i32, i32)> = (-steps..=steps)
+        .flat_map(|i| (-steps..=steps).map(move |k| (i, k)))
+        .collect();
+    shifts.sort_by_key(|&(i, k)| (i * i + k * k, -k, -i));
+    let points = reach_points();
+    let mut best: Option<(usize, Pose)> = None;
+    let mut name = String::new();
+    for (tried, (i, k)) in shifts.into_iter().enumerate() {
+        let mut base = options.base;
+        base.xyz[0] += f64::from(i) * BASE_SEARCH_STEP;
+        base.xyz[2] += f64::from(k) * BASE_SEARCH_STEP;
+        let robot = Imitator::from_file(
+            urdf,
+            &ImitatorOptions {
+                base,
+                ..options.clone()
+            },
+        )?;
+        name.clone_from(&robot.model().name);
+        let scene = Scene::imitator(robot.mjcf())?;
+        if Simulation::new(&scene).table_contacts() > 0 {
+            continue;
+        }
+        let chains: Vec<Vec<String>> = robot.hands().iter().map(|h| h.joints.clone()).collect();
+        let reached = reached_points(&scene, &chains, &points)?;
+        if reached.len() == points.len() {
+            return Ok(BaseChoice {
+                base,
+                reached,
+                tried: tried + 1,
+            });
+        }
+        if best.as_ref().is_none_or(|(n, _)| reached.len() > *n) {
+            best = Some((reached.len(), base));
+        }
+    }
+    let (n, at) = best.unwrap_or((0, options.base));
+    Err(EnvError::NotApplicable {
+        task: "any manipulation".into(),
+        imitator: name,
+        reason: format!(
+            "no base pose within {BASE_SEARCH_RANGE} m of {:?} lets a hand reach every place \
+             a box can be put at (the best, {:?}, reaches {n} of {})",
+            options.base.xyz,
+            at.xyz,
+            points.len()
+        ),
+    })
+}
+
+/// The places of `points` that a hand of `scene`'s robot reaches, each with the first hand
+/// that does, in order, stopping at the first place no hand reaches.
+fn reached_points(
+    scene: &Scene,
+    chains: &[Vec<String>],
+    points: &[[f64; 2]],
+) -> Result<Vec<([f64; 2], Hand)>, EnvError> {
+    let layout = scene.layout();
+    let z = layout.table_height + layout.boxes[0].half_size;
+    let sim = Simulation::new(scene);
+    let rest_hands: Vec<[f64; 3]> = layout
+        .hands()
+        .iter()
+        .map(|&h| sim.hand_position(h))
+        .collect::<Result<_, _>>()?;
+    let dt = sim.control_dt();
+    let mut out = Vec::with_capacity(points.len());
+    for &p in points {
+        let target = [p[0], p[1], z];
+        let mut reached = None;
+        for (h, &hand) in layout.hands().iter().enumerate() {
+            let mut ik = HandTargetIk::new(scene, Some(chains))?;
+            let mut targets = rest_hands.clone();
+            targets[h] = target;
+            let mut q = imitgym_sim::JointValues::from_slice(&layout.rest);
+            for _ in 0..REACH_TICKS {
+                q = ik.tick(&q, &targets, dt)?;
+            }
+            let at = ik.hand_positions(&q)?[h];
+            let miss = (0..3)
+                .map(|i| (at[i] - target[i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            if miss <= REACH_TOLERANCE {
+                reached = Some(hand);
+                break;
+            }
+        }
+        match reached {
+            Some(hand) => out.push((p, hand)),
+            None => break,
+        }
+    }
+    Ok(out)
+}
