@@ -205,12 +205,6 @@ fn tasks_an_imitator_cannot_be_scored_on_are_refused_with_the_reason() {
             other => panic!("{task}: {other:?}"),
         }
     }
-    match env("gesture-letters", ActionMode::JointPosition, torso2()) {
-        Err(e @ EnvError::NotApplicable { .. }) => {
-            assert!(e.to_string().contains("gestures"), "{e}")
-        }
-        other => panic!("{other:?}"),
-    }
     // A URDF that does not exist is the robot crate's error, not a panic.
     let missing = ImitatorSetting::Urdf {
         path: fixtures().join("robots/nothing.urdf"),
@@ -341,14 +335,20 @@ fn assert_reproduced(errors: &[(String, f64, f64)]) {
 }
 
 /// The paper's agent with the one-armed arm (hand paths in `hand_targets` mode): it discovers
-/// the invariant from the DB humanoid's demonstrations and reproduces it with its own body.
+/// the invariant from the DB humanoid's demonstrations and reproduces it with its own body,
+/// the letters as the demonstrator's hand path.
 #[test]
 fn the_paper_agent_reproduces_box_tasks_with_a_one_armed_imitator() {
-    let tasks = ["box-goal", "box-sequence", "box-direction"];
+    let tasks = [
+        "box-goal",
+        "box-sequence",
+        "box-direction",
+        "gesture-letters",
+    ];
     assert_reproduced(&paper_agent_errors(arm7(), &tasks, AGENT_TRIALS));
 }
 
-/// With the two-armed torso, every manipulation task. It stands 4 cm further forward than the
+/// With the two-armed torso, every manipulation task, and the letters. It stands 4 cm further forward than the
 /// DB humanoid's pelvis (its chest 1 cm from the table's edge): it cannot lean over the table
 /// as the humanoid does.
 #[test]
@@ -359,6 +359,7 @@ fn the_paper_agent_reproduces_every_manipulation_task_with_a_two_armed_imitator(
         "box-direction",
         "hand-choice",
         "hand-closest",
+        "gesture-letters",
     ];
     let errors = paper_agent_errors(torso2_at([0.04, 0.0, 0.0]), &tasks, AGENT_TRIALS);
     assert_reproduced(&errors);
@@ -404,5 +405,77 @@ fn the_base_pose_is_chosen_so_that_a_hand_reaches_every_box_place() {
             assert!(m.contains("arm7") && m.contains("reaches 0 of"), "{m}");
         }
         other => panic!("{other:?}"),
+    }
+}
+
+/// Another imitator's letter is scored on its hand's path: one that does not draw scores 100 %.
+#[test]
+fn a_letter_not_drawn_by_another_imitator_scores_as_failed() {
+    let mut env = env("gesture-letters", ActionMode::JointPosition, arm7()).unwrap();
+    env.reset(Some(4), ResetOptions::default()).unwrap();
+    let (_, last) = hold_rest(&mut env);
+    let score = last.info.score.unwrap();
+    assert_eq!(score.error_percent, 100.0, "{score:?}");
+    assert!(score.terms.iter().any(|(k, v)| *k == "shape" && *v == 1.0));
+}
+
+/// The hand-path score tells the letters apart: another imitator drawing the demonstrator's
+/// hand path of the episode's letter scores low, drawing any other letter's scores higher.
+#[test]
+fn another_imitators_letter_is_told_from_the_other_letters() {
+    use imitgym_agents::paper::hand_path::{HandPusher, demonstrator_hand_path};
+    use imitgym_env::gesture::{GestureVariation, Letter, plan_gesture};
+    let mut env = env("gesture-letters", ActionMode::HandTargets, arm7()).unwrap();
+    let (first, observed) = env.reset(Some(4), ResetOptions::default()).unwrap();
+    let imitgym_env::Invariant::Letter(shown) = env.ground_truth().unwrap().invariant else {
+        panic!("not a letter")
+    };
+    let chains = observed.imitator.hand_chains.clone().unwrap();
+    let mut pusher = HandPusher::new(env.scene(), &chains).unwrap();
+    let db = imitgym_sim::Scene::builtin().unwrap();
+    let dt = env.dt();
+    let mut errors = Vec::new();
+    for letter in Letter::ALL {
+        let traj = plan_gesture(
+            &db,
+            letter,
+            &GestureVariation::NOMINAL,
+            &imitgym_sim::REST_POSTURE,
+        )
+        .unwrap();
+        let path = demonstrator_hand_path(&traj, 0.0, traj.duration(), dt).unwrap();
+        let (targets, _) = pusher
+            .follow(
+                &first.joint_pos,
+                &first.hand_pos,
+                imitgym_sim::Hand::Right,
+                &path,
+                1.0,
+                dt,
+            )
+            .unwrap()
+            .unwrap();
+        env.reset(Some(4), ResetOptions::default()).unwrap();
+        let mut k = 0;
+        let score = loop {
+            let t = targets[k.min(targets.len() - 1)];
+            k += 1;
+            let step = env.step(&Action::HandTargets(t)).unwrap();
+            if step.truncated || step.terminated {
+                break step.info.score.unwrap();
+            }
+        };
+        errors.push((letter, score.error_percent));
+    }
+    eprintln!("shown {shown:?}: {errors:?}");
+    let own = errors.iter().find(|(l, _)| *l == shown).unwrap().1;
+    assert!(own < 10.0, "{errors:?}");
+    for (l, e) in &errors {
+        if *l != shown {
+            assert!(
+                *e > own + 10.0,
+                "letter {l:?} scores {e} against {own}: {errors:?}"
+            );
+        }
     }
 }

@@ -197,8 +197,15 @@ fn paper_agent(name: &str, config: PaperConfig) -> AgentSpec {
     AgentSpec::new(name, move |cx| {
         let letters = letters
             .get_or_init(|| {
+                // The training session's performer is the demonstrator, the DB humanoid, whatever
+                // robot reproduces.
+                let performer = if cx.scene.layout().is_db_humanoid() {
+                    cx.scene.clone()
+                } else {
+                    imitgym_sim::Scene::builtin().unwrap_or_else(|_| cx.scene.clone())
+                };
                 LetterModels::trained_for(
-                    cx.scene,
+                    &performer,
                     config.gesture,
                     config.reproduction.unwrap_or(config.gesture),
                     LETTER_TRAINING_SEED,

@@ -132,8 +132,9 @@ enum Cmd {
         /// suffix on each), or both side by side.
         #[arg(long, value_enum, default_value_t = IkArg::Qp)]
         ik: IkArg,
-        /// With --imitator the default tasks are the manipulation tasks it can be scored on,
-        /// the default agent the paper's, and the envs act with hand targets.
+        /// With --imitator the default tasks are those it can be scored on (every one with two
+        /// hands; the box tasks and the letters with one), the default agent the paper's, and
+        /// the envs act with hand targets.
         #[command(flatten)]
         imitator: robot::ImitatorArgs,
     },

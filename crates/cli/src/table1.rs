@@ -30,21 +30,21 @@ pub struct Args {
     pub imitator: ImitatorSetting,
 }
 
-/// The manipulation tasks an imitator of `hands` hands can be scored on: every one with two,
-/// the box tasks with one (the hand tasks' invariant is which hand).
+/// The tasks an imitator of `hands` hands can be scored on: every built-in one with two; the
+/// box tasks and the letters with one (the hand tasks' invariant is which hand, and `discover`
+/// may draw them).
 fn tasks_for(hands: usize) -> Vec<String> {
-    let tasks: &[&str] = if hands >= 2 {
-        &[
-            "box-goal",
-            "box-sequence",
-            "box-direction",
-            "hand-choice",
-            "hand-closest",
-        ]
-    } else {
-        &["box-goal", "box-sequence", "box-direction"]
-    };
-    tasks.iter().map(|t| t.to_string()).collect()
+    if hands >= 2 {
+        return crate::bench::agents::tasks_or_builtin(&[]);
+    }
+    [
+        "box-goal",
+        "box-sequence",
+        "box-direction",
+        "gesture-letters",
+    ]
+    .map(String::from)
+    .to_vec()
 }
 
 /// Runs the benchmark and pools it into Table 1: the agents' names (in column order) and the

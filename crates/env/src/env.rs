@@ -768,6 +768,21 @@ impl Env {
             return (Score::diverged(), None);
         };
         let score = match episode.truth.invariant {
+            Invariant::Letter(_) if !self.imitator.is_db() => {
+                // Level 4 with another body: the shape of its first hand's path against the
+                // demonstrator's right hand's, each coordinate's amplitude and the speed free,
+                // over the whole motion (the same `gesture::gesture_terms` on T x 3 paths).
+                let paths: Vec<_> = episode
+                    .truth
+                    .demonstrations
+                    .iter()
+                    .filter_map(|d| d.gesture.as_ref())
+                    .map(|g| g.recording.hand_pos.index_axis(ndarray::Axis(1), 0))
+                    .collect();
+                let imitation = rep.recording.hand_pos.index_axis(ndarray::Axis(1), 0);
+                let t = crate::gesture::gesture_terms(&paths, imitation);
+                Score::from_terms(vec![("shape", t.shape), ("extra_motion", t.extra_motion)])
+            }
             Invariant::Letter(_) => {
                 // Level 4: the shape of the four recorded joints against the demonstrations',
                 // amplitude and speed free, over the whole motion (see `gesture::gesture_terms`).

@@ -71,8 +71,8 @@ impl ImitatorBody {
     }
 
     /// Refuses a task this imitator cannot be scored on: the hand tasks (which hand, the
-    /// closer hand, and discovery, which may draw them) with one hand, and, for now, gestures with any robot other than the DB
-    /// humanoid (their level-4 score compares the DB humanoid's arm joints).
+    /// closer hand, and discovery, which may draw them) with one hand. (Gestures are scored on
+    /// another imitator's hand path.)
     pub(crate) fn check_task(&self, spec: &TaskSpec) -> Result<(), EnvError> {
         let refuse = |reason: &str| {
             Err(EnvError::NotApplicable {
@@ -88,11 +88,6 @@ impl ImitatorBody {
             StrategyKind::Discover if self.hands() < 2 => refuse(
                 "the invariant drawn may be which hand pushes (s31, s32), and this imitator \
                  has one hand",
-            ),
-            StrategyKind::S4 if !self.is_db() => refuse(
-                "gestures are scored on the DB humanoid's arm joints; imitators from URDF \
-                 reproduce manipulation tasks only (the hand-path reproduction of letters is \
-                 not built yet)",
             ),
             _ => Ok(()),
         }

@@ -149,10 +149,7 @@ impl MjKinematics {
 }
 
 fn hand_site(hand: Hand) -> &'static str {
-    match hand {
-        Hand::Right => "r_hand",
-        Hand::Left => "l_hand",
-    }
+    hand.site()
 }
 
 impl Kinematics for MjKinematics {

@@ -77,7 +77,8 @@ impl Hand {
         ARM_JOINTS.map(|j| format!("{}_{j}", self.prefix()))
     }
 
-    fn site(self) -> &'static str {
+    /// The name of this hand's site: `r_hand` or `l_hand`.
+    pub fn site(self) -> &'static str {
         match self {
             Hand::Right => "r_hand",
             Hand::Left => "l_hand",

@@ -114,26 +114,123 @@ impl HandPusher {
             at = to;
         }
         // The env's IK along the path, from the robot's posture now.
-        let mut q_now = imitgym_sim::JointValues::from_slice(q);
-        let mut check = checks.iter().peekable();
-        for (step, targets) in path.iter().enumerate() {
-            q_now = self.ik.tick(&q_now, targets, dt)?;
-            if let Some(&&(at_step, point)) = check.peek()
-                && at_step == step
-            {
-                let reached = self.ik.hand_positions(&q_now)?[h];
-                let miss = (0..3)
-                    .map(|i| (reached[i] - point[i]).powi(2))
-                    .sum::<f64>()
-                    .sqrt();
-                if miss > HAND_PATH_TOLERANCE {
-                    return Ok(None);
-                }
-                check.next();
-            }
-        }
-        Ok(Some(path))
+        let reached = self.run_ik(q, &path, h, dt)?;
+        let kept = checks
+            .iter()
+            .all(|&(step, point)| distance(reached[step], point) <= HAND_PATH_TOLERANCE);
+        Ok(kept.then_some(path))
     }
+
+    /// The hand targets of `hand` drawing `path` (one point per control step of `dt`) after a
+    /// minimum-jerk approach of at least `approach_s` from the hand targets `from`, with the
+    /// robot at joint targets `q`; the other hands keep theirs. With the targets, how far
+    /// (m) the IK run along them keeps the hand from the path on average. `Ok(None)` for a
+    /// hand the robot does not have or an empty path.
+    pub fn follow(
+        &mut self,
+        q: &[f64],
+        from: &HandValues,
+        hand: Hand,
+        path: &[[f64; 3]],
+        approach_s: f64,
+        dt: f64,
+    ) -> Result<Option<(Vec<HandValues>, f64)>, AgentError> {
+        let h = hand.index();
+        let (Some(&first), true) = (path.first(), h < self.hands && from.len() == self.hands)
+        else {
+            return Ok(None);
+        };
+        let at = from[h];
+        let duration = approach_s.max(distance(at, first) / HAND_PATH_SPEED);
+        let steps = (duration / dt).ceil().max(1.0) as usize;
+        let with = |p: [f64; 3]| {
+            let mut t = *from;
+            t[h] = p;
+            t
+        };
+        let mut out: Vec<HandValues> = (1..=steps)
+            .map(|s| {
+                let w = minimum_jerk(s as f64 / steps as f64);
+                with(std::array::from_fn(|i| at[i] + w * (first[i] - at[i])))
+            })
+            .collect();
+        let hold = (RUN_UP_HOLD_S / dt).round() as usize;
+        out.extend(std::iter::repeat_n(with(first), hold));
+        let drawn = out.len();
+        out.extend(path.iter().map(|&p| with(p)));
+        let reached = self.run_ik(q, &out, h, dt)?;
+        let mean = path
+            .iter()
+            .zip(&reached[drawn..])
+            .map(|(&p, &r)| distance(p, r))
+            .sum::<f64>()
+            / path.len() as f64;
+        Ok(Some((out, mean)))
+    }
+
+    /// Hand `h`'s position after each tick of the IK along `path` from joint targets `q`.
+    fn run_ik(
+        &mut self,
+        q: &[f64],
+        path: &[HandValues],
+        h: usize,
+        dt: f64,
+    ) -> Result<Vec<[f64; 3]>, AgentError> {
+        let mut q_now = imitgym_sim::JointValues::from_slice(q);
+        let mut out = Vec::with_capacity(path.len());
+        for targets in path {
+            q_now = self.ik.tick(&q_now, targets, dt)?;
+            out.push(self.ik.hand_positions(&q_now)?[h]);
+        }
+        Ok(out)
+    }
+}
+
+fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
+}
+
+/// Bounds of the scale a letter is drawn at by another imitator (the ratio of its hand's reach
+/// to the demonstrator's, [`imitgym_sim::Simulation::hand_reach`]): from half to one and a half
+/// times the demonstrator's size, so that a long arm does not sweep the room and a short one
+/// still draws a letter it can be scored on.
+pub const LETTER_SCALE: [f64; 2] = [0.5, 1.5];
+
+/// How much smaller the letter is drawn, each time, when the imitator cannot follow it at the
+/// size before (up to [`LETTER_SHRINKS`] times).
+pub const LETTER_SHRINK: f64 = 0.8;
+/// How many times the letter may be drawn smaller.
+pub const LETTER_SHRINKS: usize = 3;
+
+/// The demonstrator's (the DB humanoid's) right hand drawing the letter of `trajectory` (its
+/// joints, as the paper's agent reproduces a recognised letter for the humanoid), sampled every
+/// `dt` from `from` to `to` (s), by the humanoid's own forward kinematics.
+pub fn demonstrator_hand_path(
+    trajectory: &imitgym_sim::JointTrajectory,
+    from: f64,
+    to: f64,
+    dt: f64,
+) -> Result<Vec<[f64; 3]>, AgentError> {
+    let db = Scene::builtin()?;
+    let mut humanoid = imitgym_sim::Simulation::new(&db);
+    let steps = ((to - from) / dt).ceil().max(0.0) as usize;
+    (0..=steps)
+        .map(|k| {
+            let (q, _, _) = trajectory.sample(from + k as f64 * dt);
+            humanoid.set_joint_positions(&q)?;
+            Ok(humanoid.hand_position(Hand::Right)?)
+        })
+        .collect()
+}
+
+/// The letter `path` of the demonstrator's hand for an imitator: scaled about its centre by
+/// `scale`, where the demonstrator drew it (the imitators stand where it stands).
+pub fn scaled_letter(path: &[[f64; 3]], scale: f64) -> Vec<[f64; 3]> {
+    let n = path.len().max(1) as f64;
+    let centre: [f64; 3] = std::array::from_fn(|i| path.iter().map(|p| p[i]).sum::<f64>() / n);
+    path.iter()
+        .map(|p| std::array::from_fn(|i| centre[i] + scale * (p[i] - centre[i])))
+        .collect()
 }
 
 impl PushPlanner for HandPusher {

@@ -287,9 +287,14 @@ impl PaperAgent {
         // Amplitude and speed: the demonstrations' mean range and duration.
         let (range, duration) = gesture::mean_extent(&encoded);
         let points = models.reproduce(&range)?;
-        let start: [f64; imitgym_sim::N_JOINTS] = first.joint_pos[..]
-            .try_into()
-            .map_err(|_| "the paper's agent draws letters with the DB humanoid's 30 joints")?;
+        // The DB humanoid draws from where it is; the letter another imitator draws is the
+        // humanoid's hand path, from its rest.
+        let start: [f64; imitgym_sim::N_JOINTS] = match &self.db {
+            Some(_) => first.joint_pos[..]
+                .try_into()
+                .map_err(|_| "the DB humanoid has 30 joints")?,
+            None => imitgym_sim::REST_POSTURE,
+        };
         let traj = gesture::drawing_trajectory(
             &start,
             points.view(),
@@ -297,11 +302,65 @@ impl PaperAgent {
             APPROACH_TIME,
             SETTLE_TIME,
         )?;
+        self.encoded = encoded;
+        if self.db.is_none() {
+            return self.draw_with_hand(observed, first, &traj, duration);
+        }
         let dt = observed.dt;
         let steps = (traj.duration() / dt).ceil() as usize;
         self.stream =
             TargetStream::new((1..=steps).map(|k| traj.sample(k as f64 * dt).0).collect());
-        self.encoded = encoded;
+        Ok(())
+    }
+
+    /// Level 4 with another imitator: the letter the DB humanoid would draw (`trajectory`, the
+    /// letter's `duration` after its approach and settling), as its right hand's path, scaled
+    /// by the ratio of the imitator's reach to the humanoid's (within
+    /// [`hand_path::LETTER_SCALE`]) where the humanoid draws it, and drawn by the imitator's
+    /// first hand in `hand_targets` mode; smaller ([`hand_path::LETTER_SHRINK`]) while its IK
+    /// cannot follow it within [`hand_path::HAND_PATH_TOLERANCE`] on average (the correspondence
+    /// problem of the paper's reference [1], solved in the hand's space).
+    fn draw_with_hand(
+        &mut self,
+        observed: &Observed,
+        first: &Observation,
+        trajectory: &imitgym_sim::JointTrajectory,
+        duration: f64,
+    ) -> Result<(), AgentError> {
+        self.observe_hands(observed, first)?;
+        let dt = observed.dt;
+        let from = APPROACH_TIME + SETTLE_TIME;
+        let letter =
+            hand_path::demonstrator_hand_path(trajectory, from, from + duration + SETTLE_TIME, dt)?;
+        let reach = |scene: &Scene| -> Result<f64, AgentError> {
+            Ok(Simulation::new(scene).hand_reach(Hand::Right)?.1)
+        };
+        let [lo, hi] = hand_path::LETTER_SCALE;
+        let mut scale = (reach(&self.scene)? / reach(&Scene::builtin()?)?).clamp(lo, hi);
+        let body = self.hands.as_mut().ok_or("no hand paths")?;
+        let mut chosen = None;
+        for _ in 0..=hand_path::LETTER_SHRINKS {
+            let path = hand_path::scaled_letter(&letter, scale);
+            let Some((targets, miss)) = body.pusher.follow(
+                &first.joint_pos,
+                &first.hand_pos,
+                Hand::Right,
+                &path,
+                APPROACH_TIME,
+                dt,
+            )?
+            else {
+                break;
+            };
+            // The smallest is drawn if none can be followed.
+            let followed = miss <= hand_path::HAND_PATH_TOLERANCE;
+            chosen = Some(targets);
+            if followed {
+                break;
+            }
+            scale *= hand_path::LETTER_SHRINK;
+        }
+        body.stream = HandStream::new(chosen.unwrap_or_default(), first.hand_pos);
         Ok(())
     }
 }
@@ -400,14 +459,6 @@ impl Agent for PaperAgent {
         let determination = strategy::determine(observed);
         self.determination = Some(determination.clone());
         if observed.kind == EpisodeKind::Gesture {
-            if self.db.is_none() {
-                return Err(format!(
-                    "the paper's agent draws letters with the DB humanoid's arm joints, not \
-                     with imitator `{}`",
-                    observed.imitator.name
-                )
-                .into());
-            }
             return self.observe_gesture(observed, first);
         }
         let Some(db) = self.db.as_mut() else {
@@ -527,6 +578,9 @@ impl Agent for PaperAgent {
                 );
                 metric::metric_map(j, None, &weights)
             }
+            // J4 compares joint paths, which another imitator does not share with the DB
+            // humanoid.
+            EpisodeKind::Gesture if self.db.is_none() => metric::metric_map(None, None, &weights),
             EpisodeKind::Gesture => {
                 let rec = &reproduction.recording;
                 let joints: Array2<f64> = rec.joint_pos.select(Axis(1), &GESTURE_JOINT_INDICES);
