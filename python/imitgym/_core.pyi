@@ -1,6 +1,6 @@
 """Type stubs of the extension module ``imitgym._core`` (checked by ``mypy.stubtest``)."""
 
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -39,7 +39,15 @@ _Space = Tuple[Tuple[int, ...], npt.NDArray[np.float64], npt.NDArray[np.float64]
 @final
 class Env:
     def __new__(
-        cls, task: str, action_mode: str = "joint_position", cache: Optional[str] = None
+        cls,
+        task: str,
+        action_mode: str = "joint_position",
+        cache: Optional[str] = None,
+        imitator: Optional[str] = None,
+        hands: Optional[Sequence[str]] = None,
+        hand_offsets: Optional[Sequence[Sequence[float]]] = None,
+        package_paths: Optional[Sequence[str]] = None,
+        base: Optional[Sequence[float]] = None,
     ) -> Env: ...
     def task(self) -> Dict[str, Any]: ...
     @property

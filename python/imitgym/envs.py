@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any, Dict, Optional, Tuple
+import os
+from typing import Any, Dict, Optional, Sequence, Tuple
 
 import gymnasium
 import numpy as np
@@ -56,8 +57,9 @@ class ImitgymEnv(gymnasium.Env):
     At ``reset`` the scripted demonstrator performs the task five times (or they come from the
     demonstration cache); ``info["demonstrations"]`` holds the five as the paper's robot
     perceived them (boxes at 60 Hz; joints and hands at 100 Hz, with derivatives; the events as
-    a structured array of :data:`imitgym.EVENT_DTYPE`), and the rest of ``info`` the robot's own
-    body (``shoulders``, ``joint_ranges``, ``joint_names``), ``dt``, ``horizon`` and ``kind``:
+    a structured array of :data:`imitgym.EVENT_DTYPE`), and the rest of ``info`` the bodies
+    (the demonstrator's ``shoulders``; the imitator's ``joint_ranges``, ``joint_names``,
+    ``imitator`` name and ``imitator_shoulders``), ``dt``, ``horizon`` and ``kind``:
     nothing of the ground truth (task, seed, invariant). The agent then acts in a new layout
     and is scored at the horizon: the last step's reward is ``1 - error/100`` and its info has
     the ``score`` and the ``reproduction`` (its recording and events).
@@ -67,6 +69,12 @@ class ImitgymEnv(gymnasium.Env):
     reproduction layout, the task's by default), ``render_mode`` (``None`` or ``"rgb_array"``),
     ``width``, ``height`` and ``camera`` of the rendered frames, ``cache`` (the demonstration
     cache directory, ``"off"``, or ``None`` for ``IMITGYM_CACHE`` or the platform's).
+
+    Another robot than the DB humanoid reproduces (the humanoid still demonstrates) with
+    ``imitator`` (a URDF file), ``hands`` (its one or two hand links), ``hand_offsets`` (an
+    ``[x, y, z]`` per hand, m, in the link's frame), ``package_paths`` (the directories of its
+    ``package://`` meshes) and ``base`` (its root's ``[x, y, z]`` or ``[x, y, z, roll, pitch,
+    yaw]``): the spaces follow its joints and hands (see ``crates/env/README.md``).
     """
 
     metadata: Dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 100}
@@ -81,6 +89,11 @@ class ImitgymEnv(gymnasium.Env):
         height: int = 360,
         camera: str = "overview",
         cache: Optional[str] = None,
+        imitator: Optional[str] = None,
+        hands: Optional[Sequence[str]] = None,
+        hand_offsets: Optional[Sequence[Sequence[float]]] = None,
+        package_paths: Optional[Sequence[str]] = None,
+        base: Optional[Sequence[float]] = None,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise OptionError(
@@ -98,8 +111,23 @@ class ImitgymEnv(gymnasium.Env):
             height=_positive_int("height", height),
             camera=camera,
             cache=cache,
+            imitator=imitator,
+            hands=None if hands is None else [hands] if isinstance(hands, str) else list(hands),
+            hand_offsets=None if hand_offsets is None else [list(o) for o in hand_offsets],
+            package_paths=None if package_paths is None else list(package_paths),
+            base=None if base is None else list(base),
         )
-        self._core: Optional[_core.Env] = _core.Env(task, action_mode, cache)
+        a = self._args
+        self._core: Optional[_core.Env] = _core.Env(
+            task,
+            action_mode,
+            cache,
+            None if imitator is None else os.fspath(imitator),
+            a["hands"],
+            a["hand_offsets"],
+            a["package_paths"],
+            a["base"],
+        )
         self.render_mode = render_mode
         self.task = self._core.task()
         self.metadata = dict(type(self).metadata, render_fps=int(round(1.0 / self._core.dt)))

@@ -8,6 +8,7 @@ import pickle
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import gymnasium
 import numpy as np
@@ -18,7 +19,7 @@ import imitgym
 
 IDS = sorted(imitgym.TASKS)
 OBSERVED_KEYS = {"kind", "demonstrations", "shoulders", "joint_ranges", "joint_names", "dt",
-                 "horizon", "action_mode"}
+                 "horizon", "action_mode", "imitator", "imitator_shoulders"}
 
 
 def same(a, b) -> bool:
@@ -242,3 +243,36 @@ def test_importing_imitgym_leaves_the_mujoco_package_as_it_was(tmp_path):
         log = (cwd / "MUJOCO_LOG.TXT").read_text()
         results.append((out.stdout.strip(), "WARNING" in out.stderr + out.stdout, "QPOS" in log))
     assert results[0] == results[1] == ("1 True", True, True), results
+
+
+ARM7 = Path(__file__).resolve().parents[2] / "tests" / "fixtures" / "robots" / "arm7.urdf"
+
+
+def test_an_imitator_from_urdf_has_spaces_of_its_own_and_passes_the_checker():
+    kwargs = dict(imitator=str(ARM7), hands=["tool"], hand_offsets=[[0, 0, 0.08]], cache="off")
+    env = imitgym.ImitgymEnv("box-goal", action_mode="hand_targets", **kwargs)
+    assert env.action_space.shape == (1, 3)
+    assert env.observation_space["joint_pos"].shape == (7,)
+    assert env.observation_space["hand_pos"].shape == (1, 3)
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, info = env.reset(seed=5)
+    assert info["imitator"] == "arm7"
+    assert info["joint_names"] == [f"joint{k}" for k in range(1, 8)]
+    assert info["imitator_shoulders"].shape == (1, 3)
+    assert info["demonstrations"][0]["joint_pos"].shape[1] == 30  # the DB humanoid's
+    target = np.array([[0.35, 0.0, 1.1]])
+    for _ in range(300):
+        obs, *_ = env.step(target)
+    assert np.linalg.norm(obs["hand_pos"][0] - target[0]) < 0.02
+    # By id too, and pickled with its imitator.
+    made = gymnasium.make("imitgym/BoxGoal-v0", **kwargs)
+    assert made.observation_space["joint_pos"].shape == (7,)
+    again = pickle.loads(pickle.dumps(env))
+    assert again.observation_space["joint_pos"].shape == (7,)
+    # Bad options: a hand the robot lacks, an imitator's option without the imitator.
+    with pytest.raises(imitgym.RobotError, match="gripper"):
+        imitgym.ImitgymEnv("box-goal", imitator=str(ARM7), hands=["gripper"])
+    with pytest.raises(imitgym.OptionError, match="imitator"):
+        imitgym.ImitgymEnv("box-goal", hands=["tool"])
+    with pytest.raises(imitgym.OptionError, match="one hand"):
+        imitgym.ImitgymEnv("hand-choice", **kwargs)

@@ -18,3 +18,11 @@ def test_the_readme_agent_is_scored(capsys):
     s = report["tasks"]["box-goal"]["agents"]["modal-box"]
     assert s["scored_episodes"] == 2 and s["retrieval_error_percent"] == 0.0
     assert "modal-box" in capsys.readouterr().out
+
+
+def test_the_readme_imitator_block_runs(capsys, monkeypatch):
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
+    block = next(b for b in blocks if "imitator=" in b)
+    monkeypatch.chdir(README.parent)
+    exec(compile(block, "README.md", "exec"), {})
+    assert "(7,) arm7 ['joint1', 'joint2']" in capsys.readouterr().out

@@ -166,7 +166,14 @@ pub fn observed<'py>(py: Python<'py>, o: &Observed) -> PyResult<Bound<'py, PyDic
         "joint_ranges",
         Array2::from(o.joint_ranges.clone()).into_pyarray(py),
     )?;
-    d.set_item("joint_names", JOINT_NAMES.to_vec())?;
+    // The imitator's own body: its joints (the DB humanoid's SL names by default), its hands'
+    // shoulders; `shoulders` above are the demonstrator's.
+    d.set_item("joint_names", o.imitator.joint_names.clone())?;
+    d.set_item("imitator", o.imitator.name.as_str())?;
+    d.set_item(
+        "imitator_shoulders",
+        Array2::from(o.imitator.shoulders.clone()).into_pyarray(py),
+    )?;
     d.set_item("dt", o.dt)?;
     d.set_item("horizon", o.horizon)?;
     d.set_item("action_mode", o.action_mode.name())?;

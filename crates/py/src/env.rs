@@ -1,12 +1,15 @@
 //! `imitgym._core.Env`: one `imitgym_env::Env`, the GIL released while it works.
 
 use imitgym_env::{
-    Action, ActionMode, CacheSetting, Env, EnvConfig, ReproductionLayout, ResetOptions, TaskSpec,
+    Action, ActionMode, CacheSetting, Env, EnvConfig, ImitatorSetting, ReproductionLayout,
+    ResetOptions, TaskSpec,
 };
+use imitgym_robot::{HandSpec, ImitatorOptions, Pose};
 use imitgym_sim::render::Camera;
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
+use std::path::PathBuf;
 
 use crate::convert;
 use crate::errors::{env_err, guard, raise};
@@ -19,6 +22,67 @@ pub fn cache_setting(cache: Option<&str>) -> CacheSetting {
         Some("off") => CacheSetting::Off,
         Some(dir) => CacheSetting::Dir(dir.into()),
     }
+}
+
+/// The imitator of Python's keywords: none for the DB humanoid; else the URDF file `imitator`,
+/// its hand links `hands` (one or two), their `hand_offsets` (m, in each link's frame; zero by
+/// default), the directories of its `package://` packages, and its `base` pose (`x, y, z` or
+/// `x, y, z, roll, pitch, yaw`; the origin by default).
+pub fn imitator_setting(
+    imitator: Option<PathBuf>,
+    hands: Option<Vec<String>>,
+    hand_offsets: Option<Vec<[f64; 3]>>,
+    package_paths: Option<Vec<PathBuf>>,
+    base: Option<Vec<f64>>,
+) -> PyResult<ImitatorSetting> {
+    let bad = |name: &str, why: &str| raise("OptionError", format!("bad option `{name}`: {why}"));
+    let Some(path) = imitator else {
+        if hands.is_some() || hand_offsets.is_some() || package_paths.is_some() || base.is_some() {
+            return Err(bad(
+                "hands",
+                "hands, hand_offsets, package_paths and base are options of an imitator: \
+                 give imitator= (a URDF file) too",
+            ));
+        }
+        return Ok(ImitatorSetting::Db);
+    };
+    let links = hands.unwrap_or_default();
+    if links.is_empty() || links.len() > 2 {
+        return Err(bad("hands", "one or two hand links of the URDF"));
+    }
+    let offsets = hand_offsets.unwrap_or_else(|| vec![[0.0; 3]; links.len()]);
+    if offsets.len() != links.len() {
+        return Err(bad("hand_offsets", "one [x, y, z] per hand"));
+    }
+    let hands = links
+        .into_iter()
+        .zip(offsets)
+        .map(|(link, offset)| HandSpec {
+            link,
+            offset,
+            joints: None,
+        })
+        .collect();
+    let base = match base.as_deref() {
+        None => Pose::default(),
+        Some(&[x, y, z]) => Pose {
+            xyz: [x, y, z],
+            rpy: [0.0; 3],
+        },
+        Some(&[x, y, z, r, p, w]) => Pose {
+            xyz: [x, y, z],
+            rpy: [r, p, w],
+        },
+        Some(_) => return Err(bad("base", "[x, y, z] or [x, y, z, roll, pitch, yaw]")),
+    };
+    Ok(ImitatorSetting::Urdf {
+        path,
+        options: ImitatorOptions {
+            hands,
+            base,
+            packages: package_paths.unwrap_or_default(),
+        },
+    })
 }
 
 /// The options of one reset, from Python's (`layout`: a reproduction layout's name).
@@ -78,13 +142,35 @@ pub fn action(
 
 #[pymethods]
 impl PyEnv {
-    /// An env of `task` (a built-in id or a task TOML file).
+    /// An env of `task` (a built-in id or a task TOML file), reproduced by the DB humanoid or,
+    /// with `imitator`, by that URDF robot (see [`imitator_setting`]).
     #[new]
-    #[pyo3(signature = (task, action_mode = "joint_position", cache = None))]
-    fn new(py: Python<'_>, task: &str, action_mode: &str, cache: Option<&str>) -> PyResult<Self> {
+    #[pyo3(signature = (
+        task,
+        action_mode = "joint_position",
+        cache = None,
+        imitator = None,
+        hands = None,
+        hand_offsets = None,
+        package_paths = None,
+        base = None,
+    ))]
+    #[allow(clippy::too_many_arguments)] // Python's keyword arguments
+    fn new(
+        py: Python<'_>,
+        task: &str,
+        action_mode: &str,
+        cache: Option<&str>,
+        imitator: Option<PathBuf>,
+        hands: Option<Vec<String>>,
+        hand_offsets: Option<Vec<[f64; 3]>>,
+        package_paths: Option<Vec<PathBuf>>,
+        base: Option<Vec<f64>>,
+    ) -> PyResult<Self> {
         guard("Env()", || {
             let mut config = EnvConfig::new(task).with_cache(cache_setting(cache));
             config.action_mode = ActionMode::parse(action_mode).map_err(env_err)?;
+            config.imitator = imitator_setting(imitator, hands, hand_offsets, package_paths, base)?;
             let env = py.detach(|| Env::new(&config)).map_err(env_err)?;
             Ok(PyEnv { env })
         })

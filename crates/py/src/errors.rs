@@ -43,6 +43,8 @@ fn env_class(e: &EnvError) -> &'static str {
         EnvError::Cache { .. } | EnvError::Write { .. } | EnvError::Read { .. } => "FileError",
         EnvError::WorkerPanicked { .. } | EnvError::SubEnvPanicked { .. } => "InternalError",
         EnvError::Sim(imitgym_sim::SimError::Render { .. }) => "RenderError",
+        EnvError::Robot(_) => "RobotError",
+        EnvError::NotApplicable { .. } => "OptionError",
         _ => "SimulationError",
     }
 }
