@@ -319,7 +319,7 @@ impl PaperAgent {
     /// [`hand_path::LETTER_SCALE`]) where the humanoid draws it, and drawn by the imitator's
     /// first hand in `hand_targets` mode; smaller ([`hand_path::LETTER_SHRINK`]) while its IK
     /// cannot follow it within [`hand_path::HAND_PATH_TOLERANCE`] on average (the correspondence
-    /// problem of the paper's reference [1], solved in the hand's space).
+    /// problem of the paper's reference 1, solved in the hand's space).
     fn draw_with_hand(
         &mut self,
         observed: &Observed,
