@@ -164,9 +164,8 @@ pub fn hold_rest(robot: &str, seconds: f64) -> Result<HoldReport, SimError> {
 
 /// The actuated joints of `model`, in actuator order.
 fn servoed_joints(model: &MjModel) -> (Vec<Servo>, Vec<ServoedJoint>) {
-    let nu = model.ffi().nu as usize;
-    // SAFETY: `actuator_trnid` has 2 * nu entries in a valid compiled model.
-    let trnid = unsafe { std::slice::from_raw_parts(model.ffi().actuator_trnid, 2 * nu) };
+    let trnid = crate::layout::actuator_joints(model);
+    let nu = trnid.len();
     let (qposadr, dofadr) = (model.jnt_qposadr(), model.jnt_dofadr());
     let (limited, ranges, ctrlrange) = (
         model.jnt_limited(),
@@ -175,8 +174,7 @@ fn servoed_joints(model: &MjModel) -> (Vec<Servo>, Vec<ServoedJoint>) {
     );
     let mut servos = Vec::with_capacity(nu);
     let mut joints = Vec::with_capacity(nu);
-    for a in 0..nu {
-        let j = trnid[2 * a] as usize;
+    for (a, &j) in trnid.iter().enumerate() {
         let name = model
             .id_to_name(MjtObjBase::mjOBJ_JOINT, j)
             .unwrap_or_default()
@@ -201,7 +199,7 @@ fn servoed_joints(model: &MjModel) -> (Vec<Servo>, Vec<ServoedJoint>) {
 fn rest_posture(joints: &[ServoedJoint]) -> Vec<f64> {
     joints
         .iter()
-        .map(|j| j.range.map_or(0.0, |[lo, hi]| 0.0f64.clamp(lo, hi)))
+        .map(|j| crate::layout::zero_rest(j.range))
         .collect()
 }
 

@@ -84,7 +84,7 @@ impl MjKinematics {
     pub fn arm(scene: &Scene, hand: Hand) -> Result<Self, SimError> {
         let names = hand.arm_joints();
         let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-        Self::new(scene, &refs, &[hand_site(hand)])
+        Self::new(scene, &refs, &[hand.site()])
     }
 
     /// One arm and the trunk (10 DOF: B_TR, B_TAA, B_TFE, then the arm) with its hand site.
@@ -95,7 +95,7 @@ impl MjKinematics {
             .copied()
             .chain(names.iter().map(String::as_str))
             .collect();
-        Self::new(scene, &refs, &[hand_site(hand)])
+        Self::new(scene, &refs, &[hand.site()])
     }
 
     /// The trunk and both arms (17 DOF) with both hand sites (right = site 0, left = site 1).
@@ -107,11 +107,7 @@ impl MjKinematics {
             .chain(r.iter().map(String::as_str))
             .chain(l.iter().map(String::as_str))
             .collect();
-        Self::new(
-            scene,
-            &refs,
-            &[hand_site(Hand::Right), hand_site(Hand::Left)],
-        )
+        Self::new(scene, &refs, &[Hand::Right.site(), Hand::Left.site()])
     }
 
     /// Sets the joints outside the chain (one angle per robot joint, in joint order; chain
@@ -146,10 +142,6 @@ impl MjKinematics {
             q30[i] = v;
         }
     }
-}
-
-fn hand_site(hand: Hand) -> &'static str {
-    hand.site()
 }
 
 impl Kinematics for MjKinematics {

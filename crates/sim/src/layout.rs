@@ -176,11 +176,17 @@ pub struct Layout {
 }
 
 /// The joint each actuator drives, in actuator order.
-fn actuator_joints(model: &MjModel) -> Vec<usize> {
+pub(crate) fn actuator_joints(model: &MjModel) -> Vec<usize> {
     let nu = model.ffi().nu as usize;
     // SAFETY: `actuator_trnid` has 2 * nu entries in a valid compiled model.
     let trnid = unsafe { std::slice::from_raw_parts(model.ffi().actuator_trnid, 2 * nu) };
     (0..nu).map(|a| trnid[2 * a] as usize).collect()
+}
+
+/// The rest angle of a joint of another imitator than the DB humanoid: 0, clamped into its
+/// range if it has one.
+pub(crate) fn zero_rest(range: Option<[f64; 2]>) -> f64 {
+    range.map_or(0.0, |[lo, hi]| 0.0f64.clamp(lo, hi))
 }
 
 /// Where joint `j`, driven by actuator `a`, lives.
@@ -299,13 +305,7 @@ impl Layout {
         };
         let rest = joints
             .iter()
-            .map(|j| {
-                if j.limited {
-                    0.0f64.clamp(j.range[0], j.range[1])
-                } else {
-                    0.0
-                }
-            })
+            .map(|j| zero_rest(j.limited.then_some(j.range)))
             .collect();
         Self::with_joints(model, joints, rest, n_hands)
     }
