@@ -173,8 +173,8 @@ pub struct Env {
     demo_sim: Simulation,
     /// The reproduction's simulation, of the imitator's scene.
     sim: Simulation,
-    imitator: ImitatorBody,
-    imitator_view: ImitatorView,
+    /// The imitator, as an agent is told of it.
+    imitator: ImitatorView,
     demonstrator: Demonstrator,
     /// Where the last computed demonstrations' time went, over every set tried.
     profile: DemonstratorProfile,
@@ -299,11 +299,16 @@ impl Env {
                 .collect::<Result<_, EnvError>>()?
         };
         let observation_space = Observation::space(&joint_ranges, &hand_bounds, spec.horizon_s);
-        let imitator_view = ImitatorView {
-            name: imitator.name.clone(),
+        let shoulders = layout
+            .hands()
+            .iter()
+            .map(|&h| sim.shoulder_position(h))
+            .collect::<Result<_, _>>()?;
+        let imitator = ImitatorView {
             joint_names: layout.joints.iter().map(|j| j.name.clone()).collect(),
-            shoulders: imitator.shoulders()?,
-            hand_chains: imitator.chains.clone(),
+            shoulders,
+            name: imitator.name,
+            hand_chains: imitator.chains,
         };
         Ok(Env {
             spec,
@@ -311,7 +316,6 @@ impl Env {
             demo_sim,
             sim,
             imitator,
-            imitator_view,
             demonstrator,
             profile: DemonstratorProfile::default(),
             hand_ik,
@@ -356,7 +360,7 @@ impl Env {
 
     /// The imitator, as an agent is told of it.
     pub fn imitator(&self) -> &ImitatorView {
-        &self.imitator_view
+        &self.imitator
     }
 
     /// The action mode.
@@ -613,7 +617,7 @@ impl Env {
             demonstrations: observed_demos,
             shoulders: self.demonstrator.shoulders(),
             joint_ranges: self.joint_ranges.clone(),
-            imitator: self.imitator_view.clone(),
+            imitator: self.imitator.clone(),
             dt: self.sim.control_dt(),
             horizon: self.horizon,
             action_mode: self.action_mode,
@@ -756,7 +760,7 @@ impl Env {
             return (Score::diverged(), None);
         };
         let reproduction = recording.map(|recording| Reproduction {
-            events: segment(&recording, &self.imitator_view.shoulders),
+            events: segment(&recording, &self.imitator.shoulders),
             recording,
         });
         if diverged {

@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 
 use imitgym_robot::{Imitator, ImitatorOptions};
-use imitgym_sim::{Scene, Simulation};
+use imitgym_sim::Scene;
 
 use crate::EnvError;
 use crate::task::{StrategyKind, TaskSpec};
@@ -70,39 +70,28 @@ impl ImitatorBody {
         self.scene.layout().hand_sites.len()
     }
 
-    /// Refuses a task this imitator cannot be scored on: the hand tasks (which hand, the
-    /// closer hand, and discovery, which may draw them) with one hand. (Gestures are scored on
-    /// another imitator's hand path.)
+    /// Refuses a task this imitator cannot be scored on ([`task_applicable`]).
     pub(crate) fn check_task(&self, spec: &TaskSpec) -> Result<(), EnvError> {
-        let refuse = |reason: &str| {
-            Err(EnvError::NotApplicable {
-                task: spec.id.clone(),
-                imitator: self.name.clone(),
-                reason: reason.into(),
-            })
-        };
-        match spec.strategy {
-            StrategyKind::S31 | StrategyKind::S32 if self.hands() < 2 => {
-                refuse("the invariant is which hand pushes, and this imitator has one hand")
-            }
-            StrategyKind::Discover if self.hands() < 2 => refuse(
-                "the invariant drawn may be which hand pushes (s31, s32), and this imitator \
-                 has one hand",
-            ),
-            _ => Ok(()),
-        }
+        task_applicable(spec.strategy, self.hands()).map_err(|reason| EnvError::NotApplicable {
+            task: spec.id.clone(),
+            imitator: self.name.clone(),
+            reason: reason.into(),
+        })
     }
+}
 
-    /// The imitator's shoulders at rest, one per hand: the reference of close-far in its
-    /// reproduction.
-    pub(crate) fn shoulders(&self) -> Result<Vec<[f64; 3]>, EnvError> {
-        let sim = Simulation::new(&self.scene);
-        Ok(self
-            .scene
-            .layout()
-            .hands()
-            .iter()
-            .map(|&h| sim.shoulder_position(h))
-            .collect::<Result<_, _>>()?)
+/// Whether a task of `strategy` can be scored with an imitator of `hands` hands, and if not,
+/// why: the hand tasks (which hand, the closer hand, and discovery, which may draw them) need
+/// two. (Gestures are scored on another imitator's hand path.)
+pub fn task_applicable(strategy: StrategyKind, hands: usize) -> Result<(), &'static str> {
+    match strategy {
+        StrategyKind::S31 | StrategyKind::S32 if hands < 2 => {
+            Err("the invariant is which hand pushes, and this imitator has one hand")
+        }
+        StrategyKind::Discover if hands < 2 => Err(
+            "the invariant drawn may be which hand pushes (s31, s32), and this imitator has one \
+             hand",
+        ),
+        _ => Ok(()),
     }
 }

@@ -198,9 +198,10 @@ pub struct ImitatorView {
 }
 
 impl ImitatorView {
-    /// Whether the imitator is the DB humanoid.
+    /// Whether the imitator is the DB humanoid (which has no hands' chains of its own: its
+    /// trunk and arms).
     pub fn is_db(&self) -> bool {
-        self.name == "db"
+        self.hand_chains.is_none()
     }
 
     /// Number of hands.
