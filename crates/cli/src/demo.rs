@@ -37,10 +37,7 @@ pub fn run(out: &Path, task: &str, seed: u64, imitator: &ImitatorSetting) -> any
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let urdf = matches!(imitator, ImitatorSetting::Urdf { .. });
     let mut config = EnvConfig::new(task).with_imitator(imitator.clone());
-    if urdf {
-        // The paper's agent drives other imitators by hand targets.
-        config.action_mode = imitgym_env::ActionMode::HandTargets;
-    }
+    config.action_mode = imitgym_agents::paper::PaperAgent::action_mode_for(imitator);
     let mut env = Env::new(&config)?;
     println!(
         "imitgym demo: task `{task}` ({}), seed {seed}; the DB humanoid ({:.1} kg, 30 joints) at its table",

@@ -3,8 +3,9 @@
 
 use std::path::Path;
 
+use imitgym_agents::paper::PaperAgent;
 use imitgym_agents::{BenchmarkOptions, Table1, TableIk, run_table1, table1_agents, with_ik};
-use imitgym_env::{ActionMode, Env, EnvConfig, ImitatorSetting};
+use imitgym_env::{ImitatorSetting, TaskSpec, task_applicable};
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -30,33 +31,28 @@ pub struct Args {
     pub imitator: ImitatorSetting,
 }
 
-/// The tasks an imitator of `hands` hands can be scored on: every built-in one with two; the
-/// box tasks and the letters with one (the hand tasks' invariant is which hand, and `discover`
-/// may draw them).
-fn tasks_for(hands: usize) -> Vec<String> {
-    if hands >= 2 {
-        return crate::bench::agents::tasks_or_builtin(&[]);
+/// The built-in tasks an imitator of `hands` hands can be scored on
+/// ([`imitgym_env::task_applicable`]).
+fn tasks_for(hands: usize) -> anyhow::Result<Vec<String>> {
+    let mut tasks = Vec::new();
+    for id in TaskSpec::builtin_ids() {
+        if task_applicable(TaskSpec::load(id)?.strategy, hands).is_ok() {
+            tasks.push(id.to_string());
+        }
     }
-    [
-        "box-goal",
-        "box-sequence",
-        "box-direction",
-        "gesture-letters",
-    ]
-    .map(String::from)
-    .to_vec()
+    Ok(tasks)
 }
 
 /// Runs the benchmark and pools it into Table 1: the agents' names (in column order) and the
 /// table.
 pub fn measure(args: &Args) -> anyhow::Result<(Vec<String>, Table1)> {
-    let urdf = matches!(args.imitator, ImitatorSetting::Urdf { .. });
-    let tasks = if urdf && args.tasks.is_empty() {
-        let env = Env::new(&EnvConfig::new("box-goal").with_imitator(args.imitator.clone()))?;
-        tasks_for(env.imitator().hands())
-    } else {
-        crate::bench::agents::tasks_or_builtin(&args.tasks)
+    let tasks = match &args.imitator {
+        ImitatorSetting::Urdf { options, .. } if args.tasks.is_empty() => {
+            tasks_for(options.hands.len())?
+        }
+        _ => crate::bench::agents::tasks_or_builtin(&args.tasks),
     };
+    let urdf = matches!(args.imitator, ImitatorSetting::Urdf { .. });
     let names = match (args.agents.is_empty(), urdf) {
         (false, _) => args.agents.clone(),
         // The reference agents act on the DB humanoid's joints.
@@ -73,11 +69,7 @@ pub fn measure(args: &Args) -> anyhow::Result<(Vec<String>, Table1)> {
             workers: args.workers,
             progress: !args.json,
             imitator: args.imitator.clone(),
-            action_mode: if urdf {
-                ActionMode::HandTargets
-            } else {
-                ActionMode::JointPosition
-            },
+            action_mode: PaperAgent::action_mode_for(&args.imitator),
             ..BenchmarkOptions::default()
         },
     )?;

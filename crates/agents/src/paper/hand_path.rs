@@ -94,20 +94,7 @@ impl HandPusher {
         let mut checks = Vec::new();
         let mut at = start;
         for (k, &(to, nominal, hold)) in points.iter().enumerate() {
-            let length = (0..3).map(|i| (to[i] - at[i]).powi(2)).sum::<f64>().sqrt();
-            let duration = nominal.max(length / HAND_PATH_SPEED);
-            let steps = (duration / dt).ceil().max(1.0) as usize;
-            for s in 1..=steps {
-                let w = minimum_jerk(s as f64 / steps as f64);
-                let mut targets = *from;
-                targets[h] = std::array::from_fn(|i| at[i] + w * (to[i] - at[i]));
-                path.push(targets);
-            }
-            let mut held = *from;
-            held[h] = to;
-            for _ in 0..(hold / dt).round() as usize {
-                path.push(held);
-            }
+            push_leg(&mut path, from, h, (at, to), (nominal, hold), dt);
             if k == run_up || k == run_up + 1 {
                 checks.push((path.len() - 1, to));
             }
@@ -140,24 +127,17 @@ impl HandPusher {
         else {
             return Ok(None);
         };
-        let at = from[h];
-        let duration = approach_s.max(distance(at, first) / HAND_PATH_SPEED);
-        let steps = (duration / dt).ceil().max(1.0) as usize;
-        let with = |p: [f64; 3]| {
-            let mut t = *from;
-            t[h] = p;
-            t
-        };
-        let mut out: Vec<HandValues> = (1..=steps)
-            .map(|s| {
-                let w = minimum_jerk(s as f64 / steps as f64);
-                with(std::array::from_fn(|i| at[i] + w * (first[i] - at[i])))
-            })
-            .collect();
-        let hold = (RUN_UP_HOLD_S / dt).round() as usize;
-        out.extend(std::iter::repeat_n(with(first), hold));
+        let mut out = Vec::new();
+        push_leg(
+            &mut out,
+            from,
+            h,
+            (from[h], first),
+            (approach_s, RUN_UP_HOLD_S),
+            dt,
+        );
         let drawn = out.len();
-        out.extend(path.iter().map(|&p| with(p)));
+        out.extend(path.iter().map(|&p| with_hand(from, h, p)));
         let reached = self.run_ik(q, &out, h, dt)?;
         let mean = path
             .iter()
@@ -184,6 +164,36 @@ impl HandPusher {
         }
         Ok(out)
     }
+}
+
+/// Appends to `path` hand `h`'s leg `(at, to)` in control steps of `dt`: a straight line with a
+/// minimum-jerk profile lasting the leg's `nominal` time or its length at [`HAND_PATH_SPEED`],
+/// whichever is longer, then `to` held for `hold` s; the other hands keep their targets of
+/// `from`.
+fn push_leg(
+    path: &mut Vec<HandValues>,
+    from: &HandValues,
+    h: usize,
+    (at, to): ([f64; 3], [f64; 3]),
+    (nominal, hold): (f64, f64),
+    dt: f64,
+) {
+    let duration = nominal.max(distance(at, to) / HAND_PATH_SPEED);
+    let steps = (duration / dt).ceil().max(1.0) as usize;
+    for s in 1..=steps {
+        let w = minimum_jerk(s as f64 / steps as f64);
+        let p = std::array::from_fn(|i| at[i] + w * (to[i] - at[i]));
+        path.push(with_hand(from, h, p));
+    }
+    let held = with_hand(from, h, to);
+    path.extend(std::iter::repeat_n(held, (hold / dt).round() as usize));
+}
+
+/// The hand targets `from` with hand `h`'s replaced by `p`.
+fn with_hand(from: &HandValues, h: usize, p: [f64; 3]) -> HandValues {
+    let mut t = *from;
+    t[h] = p;
+    t
 }
 
 fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {

@@ -33,8 +33,8 @@ use std::collections::BTreeMap;
 use imitgym_env::gesture::{APPROACH_TIME, GESTURE_JOINT_INDICES, Letter, SETTLE_TIME};
 use imitgym_env::{
     Action, ActionMode, Agent, AgentError, Demonstrator, Direction, Discovery, EpisodeKind,
-    Invariant, Observation, Observed, ObservedDemonstration, Recognition, Reproduction,
-    StrategyKind,
+    ImitatorSetting, Invariant, Observation, Observed, ObservedDemonstration, Recognition,
+    Reproduction, StrategyKind,
 };
 use imitgym_sim::{Hand, IkMethod, ReachPlanner, Scene, Simulation};
 use ndarray::{Array2, Axis};
@@ -103,8 +103,8 @@ struct HandBody {
 
 /// The paper's imitator (see the [module docs](self)). With the DB humanoid (or a robot of
 /// its joints and hands, such as its URDF) it plans its pushes in joint space and acts in
-/// `joint_position` mode; with any other imitator it reproduces levels 1–3 as hand paths in
-/// `hand_targets` mode ([`hand_path`]), and gestures not at all.
+/// `joint_position` mode; with any other imitator it reproduces levels 1–3, and the letters
+/// as the demonstrator's hand path, with hand paths in `hand_targets` mode ([`hand_path`]).
 pub struct PaperAgent {
     /// The DB humanoid's planners, when the scene's robot is the DB humanoid.
     db: Option<DbBody>,
@@ -185,6 +185,15 @@ impl PaperAgent {
             encoded: Vec::new(),
             metric: BTreeMap::new(),
         })
+    }
+
+    /// The action mode the agent acts in with `imitator`: `joint_position` with the DB humanoid
+    /// (its joint-space plans), `hand_targets` with any other (its hand paths).
+    pub fn action_mode_for(imitator: &ImitatorSetting) -> ActionMode {
+        match imitator {
+            ImitatorSetting::Db => ActionMode::JointPosition,
+            ImitatorSetting::Urdf { .. } => ActionMode::HandTargets,
+        }
     }
 
     /// What the observation process found in the current episode.
@@ -502,7 +511,7 @@ impl Agent for PaperAgent {
     fn act(&mut self, observation: &Observation) -> Result<Action, AgentError> {
         let observed = self.observed.as_ref().ok_or("act called before observe")?;
         let dt = observed.dt;
-        if let Some(body) = self.hands.as_mut().filter(|_| self.db.is_none()) {
+        if let Some(body) = self.hands.as_mut() {
             // Another imitator: at the end of a push, the next one from where its hand is.
             if body.stream.finished()
                 && let Some(queue) = self.queue.as_mut()
