@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use imitgym_robot::{Imitator, ImitatorOptions, Pose};
+use imitgym_robot::{Imitator, ImitatorOptions, Pose, RobotModel};
 use imitgym_sim::{Hand, Scene, Simulation};
 
 use crate::EnvError;
@@ -69,19 +69,14 @@ pub fn choose_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseChoice,
     shifts.sort_by_key(|&(i, k)| (i * i + k * k, -k, -i));
     let points = reach_points();
     let mut best: Option<(usize, Pose)> = None;
-    let mut name = String::new();
+    // The URDF read once; each pose only writes its MJCF anew.
+    let model = RobotModel::from_file(urdf, &options.packages)?;
+    let name = model.name.clone();
     for (tried, (i, k)) in shifts.into_iter().enumerate() {
         let mut base = options.base;
         base.xyz[0] += f64::from(i) * BASE_SEARCH_STEP;
         base.xyz[2] += f64::from(k) * BASE_SEARCH_STEP;
-        let robot = Imitator::from_file(
-            urdf,
-            &ImitatorOptions {
-                base,
-                ..options.clone()
-            },
-        )?;
-        name.clone_from(&robot.model().name);
+        let robot = Imitator::new(model.clone(), &options.hands, base)?;
         let scene = Scene::imitator(robot.mjcf())?;
         if Simulation::new(&scene).table_contacts() > 0 {
             continue;
