@@ -40,7 +40,9 @@ pub use reach::{
     IK_MAX_JOINT_VELOCITY, IkMethod, JointTrajectory, KNOT_MAX_ITERATIONS, KNOT_TOLERANCE,
     KNOTS_PER_SEGMENT, ReachError, ReachPlanner, minimum_jerk,
 };
-pub use recorder::{BOX_RATE_HZ, Frame, JOINT_RATE_HZ, Recorder, Recording, derivative};
+pub use recorder::{
+    BOX_RATE_HZ, Frame, JOINT_RATE_HZ, Recorder, Recording, derivative, derivatives,
+};
 pub use scene::{BUILTIN_MJCF, REST_POSTURE, Scene};
 pub use simulation::{
     BoxPose, Checkpoint, Command, Divergence, FRAME_SKIP, Simulation, StepOutcome,

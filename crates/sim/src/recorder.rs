@@ -1,7 +1,7 @@
 //! The paper's observations D = {X̄, X̄_O, Θ̄} (Section 3.2): box trajectories at 60 Hz, joint
 //! angles and hand trajectories at 100 Hz, each with velocity and acceleration.
 
-use ndarray::{Array1, Array2, Array3, ArrayD, Axis, IxDyn};
+use ndarray::{Array, Array1, Array2, Array3, ArrayD, Axis, Dimension, IxDyn};
 
 use crate::N_BOXES;
 use crate::SimError;
@@ -234,22 +234,9 @@ impl Recorder {
             .expect("hand samples are whole");
         let box_dt = 1.0 / self.boxes.rate;
         let joint_dt = 1.0 / self.joints.rate;
-        let d3 = |a: &Array3<f64>, dt| {
-            derivative(&a.clone().into_dyn(), dt)
-                .into_dimensionality()
-                .expect("same rank")
-        };
-        let d2 = |a: &Array2<f64>, dt| {
-            derivative(&a.clone().into_dyn(), dt)
-                .into_dimensionality()
-                .expect("same rank")
-        };
-        let box_vel = d3(&box_pos, box_dt);
-        let box_acc = d3(&box_vel, box_dt);
-        let joint_vel = d2(&joint_pos, joint_dt);
-        let joint_acc = d2(&joint_vel, joint_dt);
-        let hand_vel = d3(&hand_pos, joint_dt);
-        let hand_acc = d3(&hand_vel, joint_dt);
+        let (box_vel, box_acc) = derivatives(&box_pos, box_dt);
+        let (joint_vel, joint_acc) = derivatives(&joint_pos, joint_dt);
+        let (hand_vel, hand_acc) = derivatives(&hand_pos, joint_dt);
         let contacts = Array3::from_shape_vec((nj, hands, N_BOXES), self.contacts)
             .expect("contact samples are whole");
         Recording {
@@ -275,15 +262,47 @@ impl Default for Recorder {
     }
 }
 
+/// The first and second [`derivative`] of samples along axis 0 (velocities and accelerations
+/// of positions sampled every `dt`), each of the input's shape: what a [`Recording`] holds
+/// beside its positions, bit for bit.
+pub fn derivatives<D: Dimension>(x: &Array<f64, D>, dt: f64) -> (Array<f64, D>, Array<f64, D>) {
+    let n = x.len_of(Axis(0));
+    let standard = x.as_standard_layout();
+    let v = derivative_rows(standard.as_slice().expect("standard layout"), n, dt);
+    let a = derivative_rows(&v, n, dt);
+    (
+        Array::from_shape_vec(x.raw_dim(), v).expect("same shape"),
+        Array::from_shape_vec(x.raw_dim(), a).expect("same shape"),
+    )
+}
+
 /// d/dt along axis 0 of uniformly sampled data: central differences inside, second-order
 /// one-sided differences at both ends (numpy's `gradient(..., edge_order=2)`); zeros when there
 /// are fewer than three samples.
 pub fn derivative(x: &ArrayD<f64>, dt: f64) -> ArrayD<f64> {
     let n = x.len_of(Axis(0));
-    let mut out = ArrayD::zeros(IxDyn(x.shape()));
-    if n < 3 {
-        return out;
+    match x.as_slice() {
+        Some(flat) => ArrayD::from_shape_vec(IxDyn(x.shape()), derivative_rows(flat, n, dt))
+            .expect("the derivative has the shape of its input"),
+        None => {
+            let flat: Vec<f64> = x.iter().copied().collect();
+            ArrayD::from_shape_vec(IxDyn(x.shape()), derivative_rows(&flat, n, dt))
+                .expect("the derivative has the shape of its input")
+        }
     }
+}
+
+/// [`derivative`] of `n` samples stored row after row in `x` (each sample `x.len() / n`
+/// values, in standard order). The one implementation: the recorder and the demonstration
+/// cache (which stores positions only and derives the rest on reading) must give the same bits.
+pub(crate) fn derivative_rows(x: &[f64], n: usize, dt: f64) -> Vec<f64> {
+    if n < 3 {
+        return vec![0.0; x.len()];
+    }
+    let m = x.len() / n;
+    let row = |i: usize| &x[i * m..(i + 1) * m];
+    // Pushed in order rather than written into zeros: no pass of memset over fresh pages.
+    let mut out = Vec::with_capacity(x.len());
     for i in 0..n {
         let (a, b, c, wa, wb, wc) = if i == 0 {
             (0, 1, 2, -3.0, 4.0, -1.0)
@@ -292,19 +311,13 @@ pub fn derivative(x: &ArrayD<f64>, dt: f64) -> ArrayD<f64> {
         } else {
             (i - 1, i, i + 1, -1.0, 0.0, 1.0)
         };
-        let mut row = out.index_axis_mut(Axis(0), i);
-        let (xa, xb, xc) = (
-            x.index_axis(Axis(0), a),
-            x.index_axis(Axis(0), b),
-            x.index_axis(Axis(0), c),
+        let (xa, xb, xc) = (row(a), row(b), row(c));
+        out.extend(
+            xa.iter()
+                .zip(xb)
+                .zip(xc)
+                .map(|((&pa, &pb), &pc)| (wa * pa + wb * pb + wc * pc) / (2.0 * dt)),
         );
-        ndarray::Zip::from(&mut row)
-            .and(&xa)
-            .and(&xb)
-            .and(&xc)
-            .for_each(|r, &pa, &pb, &pc| {
-                *r = (wa * pa + wb * pb + wc * pc) / (2.0 * dt);
-            });
     }
     out
 }

@@ -4,8 +4,8 @@
 //! them fails to compile here until the codec (and [`CACHE_FORMAT`](super::CACHE_FORMAT))
 //! follows.
 
-use imitgym_sim::{Hand, N_BOXES, Recording};
-use ndarray::{Array1, Array2, Array3};
+use imitgym_sim::{BOX_RATE_HZ, Hand, JOINT_RATE_HZ, N_BOXES, Recording, derivatives};
+use ndarray::{Array, Array1, Array2, Array3, Dimension, IxDyn};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 
@@ -23,6 +23,14 @@ use crate::observed::{DemonstrationTruth, GestureTruth, ObservedDemonstration};
 pub(crate) struct DecodeError(pub(crate) String);
 
 type Result<T> = std::result::Result<T, DecodeError>;
+
+/// Positions with their velocities and accelerations.
+type Motion<D> = (Array<f64, D>, Array<f64, D>, Array<f64, D>);
+
+/// Whether two arrays hold the same bits (NaNs included).
+fn same_bits<D: Dimension>(a: &Array<f64, D>, b: &Array<f64, D>) -> bool {
+    a.shape() == b.shape() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
 
 /// Appends values to a buffer.
 #[derive(Debug, Default)]
@@ -59,8 +67,26 @@ impl Enc {
     fn a2(&mut self, a: &Array2<f64>) {
         self.f64s(a.shape(), a.iter());
     }
-    fn a3(&mut self, a: &Array3<f64>) {
-        self.f64s(a.shape(), a.iter());
+    /// Positions, then their velocities and accelerations: as the dt they derive from
+    /// (tag 1) when [`derivatives`] of the positions gives them bit for bit, as they are
+    /// (tag 0) otherwise.
+    fn motion<D: Dimension>(
+        &mut self,
+        pos: &Array<f64, D>,
+        vel: &Array<f64, D>,
+        acc: &Array<f64, D>,
+        dt: f64,
+    ) {
+        self.f64s(pos.shape(), pos.iter());
+        let (v, a) = derivatives(pos, dt);
+        if same_bits(&v, vel) && same_bits(&a, acc) {
+            self.u8(1);
+            self.f64(dt);
+        } else {
+            self.u8(0);
+            self.f64s(vel.shape(), vel.iter());
+            self.f64s(acc.shape(), acc.iter());
+        }
     }
     fn b3(&mut self, a: &Array3<bool>) {
         self.len(3);
@@ -149,18 +175,42 @@ impl<'a> Dec<'a> {
             .collect())
     }
     fn a1(&mut self) -> Result<Array1<f64>> {
-        let s = self.shape(1)?;
-        Ok(Array1::from_vec(self.values(&s)?))
+        self.array()
     }
     fn a2(&mut self) -> Result<Array2<f64>> {
-        let s = self.shape(2)?;
-        let v = self.values(&s)?;
-        Array2::from_shape_vec((s[0], s[1]), v).map_err(|e| DecodeError(e.to_string()))
+        self.array()
     }
-    fn a3(&mut self) -> Result<Array3<f64>> {
-        let s = self.shape(3)?;
+    /// What [`Enc::motion`] wrote: positions, velocities, accelerations.
+    fn motion<D: Dimension>(&mut self) -> Result<Motion<D>> {
+        let pos = self.array::<D>()?;
+        match self.u8()? {
+            1 => {
+                let dt = self.f64()?;
+                if !(dt.is_finite() && dt > 0.0) {
+                    return Err(DecodeError(format!("time step {dt}")));
+                }
+                let (vel, acc) = derivatives(&pos, dt);
+                Ok((pos, vel, acc))
+            }
+            0 => {
+                let vel = self.array::<D>()?;
+                let acc = self.array::<D>()?;
+                if vel.shape() != pos.shape() || acc.shape() != pos.shape() {
+                    return Err(DecodeError("derivatives of another shape".into()));
+                }
+                Ok((pos, vel, acc))
+            }
+            t => Err(DecodeError(format!("derivative tag {t}"))),
+        }
+    }
+    fn array<D: Dimension>(&mut self) -> Result<Array<f64, D>> {
+        let rank = D::NDIM.ok_or_else(|| DecodeError("an array of no fixed rank".into()))?;
+        let s = self.shape(rank)?;
         let v = self.values(&s)?;
-        Array3::from_shape_vec((s[0], s[1], s[2]), v).map_err(|e| DecodeError(e.to_string()))
+        Array::from_shape_vec(IxDyn(&s), v)
+            .map_err(|e| DecodeError(e.to_string()))?
+            .into_dimensionality::<D>()
+            .map_err(|e| DecodeError(e.to_string()))
     }
     fn b3(&mut self) -> Result<Array3<bool>> {
         let s = self.shape(3)?;
@@ -265,31 +315,30 @@ fn put_recording(e: &mut Enc, r: &Recording) {
         contacts,
     } = r;
     e.a1(box_time);
-    e.a3(box_pos);
-    e.a3(box_vel);
-    e.a3(box_acc);
+    e.motion(box_pos, box_vel, box_acc, 1.0 / BOX_RATE_HZ);
     e.a1(joint_time);
-    e.a2(joint_pos);
-    e.a2(joint_vel);
-    e.a2(joint_acc);
-    e.a3(hand_pos);
-    e.a3(hand_vel);
-    e.a3(hand_acc);
+    e.motion(joint_pos, joint_vel, joint_acc, 1.0 / JOINT_RATE_HZ);
+    e.motion(hand_pos, hand_vel, hand_acc, 1.0 / JOINT_RATE_HZ);
     e.b3(contacts);
 }
 fn get_recording(d: &mut Dec<'_>) -> Result<Recording> {
+    let box_time = d.a1()?;
+    let (box_pos, box_vel, box_acc) = d.motion()?;
+    let joint_time = d.a1()?;
+    let (joint_pos, joint_vel, joint_acc) = d.motion()?;
+    let (hand_pos, hand_vel, hand_acc) = d.motion()?;
     Ok(Recording {
-        box_time: d.a1()?,
-        box_pos: d.a3()?,
-        box_vel: d.a3()?,
-        box_acc: d.a3()?,
-        joint_time: d.a1()?,
-        joint_pos: d.a2()?,
-        joint_vel: d.a2()?,
-        joint_acc: d.a2()?,
-        hand_pos: d.a3()?,
-        hand_vel: d.a3()?,
-        hand_acc: d.a3()?,
+        box_time,
+        box_pos,
+        box_vel,
+        box_acc,
+        joint_time,
+        joint_pos,
+        joint_vel,
+        joint_acc,
+        hand_pos,
+        hand_vel,
+        hand_acc,
         contacts: d.b3()?,
     })
 }
@@ -524,4 +573,122 @@ pub(crate) fn decode(bytes: &[u8]) -> Result<Demonstrated> {
         rng,
         relocated: (layout, kept),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A recording of `t` joint samples whose derivatives are the recorder's.
+    fn recording(t: usize) -> Recording {
+        let nb = t * 6 / 10;
+        let wave = |i: usize, k: usize| ((i * 7 + k * 13) as f64 * 0.011).sin();
+        let box_pos = Array3::from_shape_fn((nb, N_BOXES, 3), |(i, b, c)| wave(i, b * 3 + c));
+        let joint_pos = Array2::from_shape_fn((t, 30), |(i, j)| wave(i, j));
+        let hand_pos = Array3::from_shape_fn((t, 2, 3), |(i, h, c)| wave(i, 40 + h * 3 + c));
+        let (box_vel, box_acc) = derivatives(&box_pos, 1.0 / BOX_RATE_HZ);
+        let (joint_vel, joint_acc) = derivatives(&joint_pos, 1.0 / JOINT_RATE_HZ);
+        let (hand_vel, hand_acc) = derivatives(&hand_pos, 1.0 / JOINT_RATE_HZ);
+        Recording {
+            box_time: Array1::from_shape_fn(nb, |i| i as f64 / BOX_RATE_HZ),
+            box_pos,
+            box_vel,
+            box_acc,
+            joint_time: Array1::from_shape_fn(t, |i| i as f64 / JOINT_RATE_HZ),
+            joint_pos,
+            joint_vel,
+            joint_acc,
+            hand_pos,
+            hand_vel,
+            hand_acc,
+            contacts: Array3::from_shape_fn((t, 2, N_BOXES), |(i, h, b)| (i + h + b) % 5 == 0),
+        }
+    }
+
+    fn round_trip(r: &Recording) -> (Recording, usize) {
+        let mut e = Enc::default();
+        put_recording(&mut e, r);
+        let mut d = Dec::new(&e.0);
+        let back = get_recording(&mut d).expect("decodes");
+        d.finish().expect("whole");
+        (back, e.0.len())
+    }
+
+    fn bits<D: Dimension>(a: &Array<f64, D>) -> Vec<u64> {
+        a.iter().map(|v| v.to_bits()).collect()
+    }
+
+    fn assert_same(a: &Recording, b: &Recording) {
+        for (x, y) in [
+            (&a.box_pos, &b.box_pos),
+            (&a.box_vel, &b.box_vel),
+            (&a.box_acc, &b.box_acc),
+            (&a.hand_pos, &b.hand_pos),
+            (&a.hand_vel, &b.hand_vel),
+            (&a.hand_acc, &b.hand_acc),
+        ] {
+            assert_eq!(x.shape(), y.shape());
+            assert_eq!(bits(x), bits(y));
+        }
+        for (x, y) in [
+            (&a.joint_pos, &b.joint_pos),
+            (&a.joint_vel, &b.joint_vel),
+            (&a.joint_acc, &b.joint_acc),
+        ] {
+            assert_eq!(x.shape(), y.shape());
+            assert_eq!(bits(x), bits(y));
+        }
+        assert_eq!(bits(&a.box_time), bits(&b.box_time));
+        assert_eq!(bits(&a.joint_time), bits(&b.joint_time));
+        assert_eq!(a.contacts, b.contacts);
+    }
+
+    #[test]
+    fn derived_velocities_and_accelerations_are_stored_as_their_time_step() {
+        let r = recording(500);
+        let (back, len) = round_trip(&r);
+        assert_same(&r, &back);
+        let positions = 8 * (r.box_pos.len() + r.joint_pos.len() + r.hand_pos.len());
+        let times = 8 * (r.box_time.len() + r.joint_time.len());
+        // Positions, times and contacts, the shapes and three (tag, dt) pairs: nothing more.
+        assert!(
+            len < positions + times + r.contacts.len() + 200,
+            "{len} bytes for {positions} bytes of positions"
+        );
+    }
+
+    #[test]
+    fn derivatives_that_are_not_the_positions_are_stored_as_they_are() {
+        let mut r = recording(300);
+        let (_, derived_len) = round_trip(&r);
+        r.joint_vel[[17, 4]] += 1e-12;
+        r.hand_acc[[0, 1, 2]] = f64::NAN;
+        let (back, len) = round_trip(&r);
+        assert_same(&r, &back);
+        let extra = 8 * 2 * (r.joint_pos.len() + r.hand_pos.len());
+        assert!(len >= derived_len + extra, "{len} against {derived_len}");
+    }
+
+    #[test]
+    fn a_bad_time_step_or_tag_does_not_decode() {
+        let r = recording(50);
+        let mut e = Enc::default();
+        put_recording(&mut e, &r);
+        // The box motion's tag follows the box times and positions, each an array with a
+        // rank and a shape before its values.
+        let tag_at = 8 * (1 + 1 + r.box_time.len()) + 8 * (1 + 3 + r.box_pos.len());
+        assert_eq!(e.0[tag_at], 1);
+        for (byte, value) in [(tag_at, 7u8), (tag_at + 8, 0xff)] {
+            let mut bytes = e.0.clone();
+            bytes[byte] = value;
+            let err = get_recording(&mut Dec::new(&bytes))
+                .map(|_| ())
+                .unwrap_err();
+            assert!(
+                err.0.contains("tag") || err.0.contains("time step"),
+                "{}",
+                err.0
+            );
+        }
+    }
 }

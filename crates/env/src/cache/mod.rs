@@ -41,8 +41,11 @@ use crate::error::EnvError;
 use crate::task::TaskSpec;
 
 /// The version of the entry format (the private `codec` module: little-endian, length-prefixed,
-/// every float as its bits); entries of another format are stale.
-pub const CACHE_FORMAT: u32 = 1;
+/// every float as its bits); entries of another format are stale. Format 2 stores a
+/// recording's positions and the time step its velocities and accelerations derive from (they
+/// are the recorder's finite differences, recomputed on reading by the same function, bit for
+/// bit); derivatives that are not exactly that are stored as they are.
+pub const CACHE_FORMAT: u32 = 2;
 
 /// The demonstrator's identity: a digest, made by `build.rs`, of the sources of this crate,
 /// `imitgym-sim` and `imitgym-ik`, the MJCF, the task specs, `Cargo.lock` and
@@ -50,10 +53,9 @@ pub const CACHE_FORMAT: u32 = 1;
 pub const DEMONSTRATOR_DIGEST: &str = env!("IMITGYM_DEMONSTRATOR_DIGEST");
 
 /// The default bound on the cache's size: 4 GiB (`IMITGYM_CACHE_MAX_MB` sets another). An
-/// episode's demonstrations take 1.7 MB (a gesture) to 5.6 MB (five recordings of boxes at
-/// 60 Hz and of 30 joints, 2 hands and 6 contact pairs at 100 Hz, with derivatives; measured
-/// with `imitgym cache build --trials 3` and `imitgym cache info`: 21 entries, 95.7 MB), so a
-/// 50-seed Table 1 (350 episodes) takes about 1.6 GB and the bound holds two of them.
+/// episode's demonstrations take 0.63 MB (a gesture) to 1.95 MB (five recordings of boxes at
+/// 60 Hz and of 30 joints, 2 hands and 6 contact pairs at 100 Hz; box-sequence seed 0 and
+/// gesture-letters seed 0, format 2), so a 50-seed Table 1 (350 episodes) takes about 0.6 GB.
 pub const DEFAULT_CACHE_MAX_BYTES: u64 = 4 << 30;
 
 /// The first bytes of every entry.
@@ -215,14 +217,20 @@ impl DemonstrationCache {
         self.dir.join(format!("{}.{EXTENSION}", hex(key)))
     }
 
-    /// Reads and verifies the entry of `key`.
-    pub(crate) fn load(&self, key: &[u8; 32]) -> Lookup {
-        let bytes = match std::fs::read(self.path(key)) {
-            Ok(b) => b,
+    /// Reads and verifies the entry of `key`, reading the file into `buf` (cleared first; an
+    /// env keeps one between resets, so that a read does not fault in fresh pages).
+    pub(crate) fn load(&self, key: &[u8; 32], buf: &mut Vec<u8>) -> Lookup {
+        buf.clear();
+        let read = std::fs::File::open(self.path(key)).and_then(|mut f| {
+            use std::io::Read;
+            f.read_to_end(buf)
+        });
+        match read {
+            Ok(_) => {}
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Lookup::Miss,
             Err(e) => return Lookup::Invalid(format!("unreadable: {e}")),
-        };
-        match verify(&bytes, key) {
+        }
+        match verify(buf, key) {
             Ok(payload) => match codec::decode(payload) {
                 Ok(d) => Lookup::Hit(Box::new(d)),
                 Err(e) => Lookup::Invalid(format!("does not decode: {}", e.0)),
