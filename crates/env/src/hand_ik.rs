@@ -4,8 +4,8 @@
 //! reachable this way with imitators other than the DB humanoid).
 
 use imitgym_ik::{
-    DampingTask, IkProblem, JointPositionLimit, PositionTask, PostureTask, QpIk, QpIkOptions,
-    SiteHalfSpace, VelocityLimit,
+    DampingTask, IkProblem, IkStep, JointPositionLimit, PositionTask, PostureTask, QpIk,
+    QpIkOptions, SiteHalfSpace, VelocityLimit,
 };
 use imitgym_sim::{JointValues, MjKinematics, REST_POSTURE, Scene, Simulation};
 use nalgebra::Vector3;
@@ -22,6 +22,12 @@ pub struct HandTargetIk {
     kin: MjKinematics,
     qp: QpIk,
     hands: usize,
+    /// A tick's chain angles, targets and step, kept so that a tick allocates nothing.
+    chain_q: Vec<f64>,
+    targets: Vec<Vector3<f64>>,
+    dq: Vec<f64>,
+    /// What the last tick's QP did (its `dq` empty: the step is in `dq`).
+    last: Option<IkStep>,
 }
 
 impl std::fmt::Debug for HandTargetIk {
@@ -86,6 +92,10 @@ impl HandTargetIk {
             kin,
             qp,
             hands: hands.len(),
+            chain_q: vec![0.0; dof],
+            targets: Vec::with_capacity(hands.len()),
+            dq: vec![0.0; dof],
+            last: None,
         })
     }
 
@@ -103,6 +113,13 @@ impl HandTargetIk {
             .collect()
     }
 
+    /// What the QP of the last [`HandTargetIk::tick`] did: its status, whether Clarabel
+    /// solved it ([`IkStep::interior_point`]) or the active-set fast path did; its `dq` is
+    /// empty. `None` before the first tick and after a tick that failed.
+    pub fn last_step(&self) -> Option<&IkStep> {
+        self.last.as_ref()
+    }
+
     /// One tick of `dt` from the robot's joint targets `q` (one per joint) toward `targets`
     /// (one per hand, each clipped into the hand-target box): the next joint targets, the
     /// joints outside the chains unchanged.
@@ -112,20 +129,30 @@ impl HandTargetIk {
         targets: &[[f64; 3]],
         dt: f64,
     ) -> Result<JointValues, EnvError> {
-        let chain_q = self.kin.chain_q(q);
         self.kin.set_base_configuration(q)?;
-        let t: Vec<Vector3<f64>> = targets
-            .iter()
-            .map(|p| {
-                Vector3::from(std::array::from_fn::<f64, 3, _>(|k| {
-                    p[k].clamp(HAND_TARGET_LOW[k], HAND_TARGET_HIGH[k])
-                }))
-            })
-            .collect();
-        let tick = self.qp.step(&mut self.kin, &chain_q, &t, dt)?;
-        let next: Vec<f64> = chain_q.iter().zip(&tick.dq).map(|(q, d)| q + d).collect();
+        for (c, &i) in self.chain_q.iter_mut().zip(self.kin.joint_indices()) {
+            *c = q[i];
+        }
+        self.targets.clear();
+        self.targets.extend(targets.iter().map(|p| {
+            Vector3::from(std::array::from_fn::<f64, 3, _>(|k| {
+                p[k].clamp(HAND_TARGET_LOW[k], HAND_TARGET_HIGH[k])
+            }))
+        }));
+        self.last = None;
+        let step = self.qp.step_into(
+            &mut self.kin,
+            &self.chain_q,
+            &self.targets,
+            dt,
+            &mut self.dq,
+        )?;
+        self.last = Some(step);
+        for (c, d) in self.chain_q.iter_mut().zip(&self.dq) {
+            *c += d;
+        }
         let mut out = JointValues::from_slice(q);
-        self.kin.write_chain_q(&next, &mut out);
+        self.kin.write_chain_q(&self.chain_q, &mut out);
         Ok(out)
     }
 }

@@ -21,6 +21,17 @@ pub struct SiteFrame {
 }
 
 impl SiteFrame {
+    /// A frame of zeros (identity rotation) with Jacobians of `dof` columns: storage for
+    /// [`Kinematics::frames_into`].
+    pub fn zeros(dof: usize) -> Self {
+        Self {
+            position: Vector3::zeros(),
+            rotation: Matrix3::identity(),
+            jac_pos: Matrix3xX::zeros(dof),
+            jac_rot: Matrix3xX::zeros(dof),
+        }
+    }
+
     /// Checks that both Jacobians have `dof` columns and that every entry is finite.
     pub(crate) fn validate(&self, dof: usize) -> Result<(), IkError> {
         check_len("site frame jac_pos columns", dof, self.jac_pos.ncols())?;
@@ -53,6 +64,28 @@ pub trait Kinematics {
     /// [`IkError::DimensionMismatch`] if `q.len() != dof()`, [`IkError::NonFinite`] for a NaN
     /// in `q`, [`IkError::UnknownSite`] for a site the model does not have.
     fn frame(&mut self, q: &[f64], site: usize) -> Result<SiteFrame, IkError>;
+
+    /// The frames of several sites at one configuration, written into `out` (one per site, in
+    /// order; `out.len() == sites.len()`). The IK asks for every site of a tick this way. The
+    /// default calls [`Kinematics::frame`] per site; an implementation whose forward
+    /// kinematics covers the whole robot at once (MuJoCo's) overrides it to run them once for
+    /// all the sites and to write into `out`'s storage instead of allocating.
+    ///
+    /// # Errors
+    /// As [`Kinematics::frame`], and [`IkError::DimensionMismatch`] when `out` and `sites`
+    /// differ in length.
+    fn frames_into(
+        &mut self,
+        q: &[f64],
+        sites: &[usize],
+        out: &mut [SiteFrame],
+    ) -> Result<(), IkError> {
+        check_len("frames", sites.len(), out.len())?;
+        for (frame, &site) in out.iter_mut().zip(sites) {
+            *frame = self.frame(q, site)?;
+        }
+        Ok(())
+    }
 
     /// Index of the site called `name`, if the implementation knows names.
     fn site_index(&self, name: &str) -> Option<usize> {

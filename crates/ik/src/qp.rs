@@ -29,7 +29,7 @@ use nalgebra::{DMatrix, DVector, Rotation3, Vector3};
 use crate::error::{IkError, check_len, check_param};
 use crate::kinematics::Kinematics;
 use crate::limits::Shape;
-use crate::polish::{FAST_PATH_MAX_ROUNDS, active_set_solve, polish};
+use crate::polish::{ActiveSetWork, FAST_PATH_MAX_ROUNDS, active_set_solve, polish};
 use crate::problem::IkProblem;
 use crate::solve::{DEFAULT_DT, DifferentialIk, IkSolution, IkStep, StepStatus, solve_to};
 use crate::state::{Frames, State};
@@ -114,6 +114,8 @@ pub struct QpIk {
     /// One non-negative cone over all rows (none without rows).
     cones: Vec<SupportedConeT<f64>>,
     solver: Option<DefaultSolver<f64>>,
+    /// The active-set solves' scratch (fast path and polishing).
+    work: ActiveSetWork,
 }
 
 impl std::fmt::Debug for QpIk {
@@ -264,6 +266,7 @@ impl QpIk {
                 Vec::new()
             },
             solver: None,
+            work: ActiveSetWork::new(dof, m),
         })
     }
 
@@ -320,6 +323,29 @@ impl QpIk {
         targets: &[Vector3<f64>],
         dt: f64,
     ) -> Result<IkStep, IkError> {
+        let mut dq = vec![0.0; self.dof];
+        let step = self.step_into(kin, q, targets, dt, &mut dq)?;
+        Ok(IkStep { dq, ..step })
+    }
+
+    /// [`QpIk::step`] into `dq` (one entry per joint), allocating nothing once the solver is
+    /// built when the tick takes the fast path (the env's `hand_targets` mode, one tick per
+    /// control step); the returned step's own `dq` is empty. A tick Clarabel solves allocates
+    /// inside Clarabel.
+    ///
+    /// # Errors
+    /// [`IkError`] for malformed input (see [`DifferentialIk::step`]), and for a `dq` of
+    /// another length.
+    pub fn step_into<K: Kinematics + ?Sized>(
+        &mut self,
+        kin: &mut K,
+        q: &[f64],
+        targets: &[Vector3<f64>],
+        dt: f64,
+        dq: &mut [f64],
+    ) -> Result<IkStep, IkError> {
+        check_len("dq", self.dof, dq.len())?;
+        dq.fill(0.0);
         let residual = self
             .problem
             .prepare(kin, self.dof, q, targets, dt, &mut self.frames)?;
@@ -382,19 +408,19 @@ impl QpIk {
             return Ok(self.failed(StepStatus::SolverFailed, residual, None));
         }
         if self.options.fast_path
-            && let Some(x) = active_set_solve(
+            && active_set_solve(
+                &mut self.work,
                 &self.hessian,
                 &self.linear,
                 &self.g,
                 &self.h,
-                Vec::new(),
                 FAST_PATH_MAX_ROUNDS,
             )
         {
-            let mut dq = x.as_slice().to_vec();
-            let clipped = self.enforce_bounds(&mut dq);
+            dq.copy_from_slice(self.work.x());
+            let clipped = self.enforce_bounds(dq);
             return Ok(IkStep {
-                dq,
+                dq: Vec::new(),
                 status: StepStatus::Solved,
                 residual,
                 qp_iterations: 0,
@@ -431,7 +457,8 @@ impl QpIk {
             _ => return Ok(self.failed(StepStatus::SolverFailed, residual, Some(iterations))),
         }
         let solution = &solver.solution;
-        let polished = polish(
+        let is_polished = polish(
+            &mut self.work,
             &self.hessian,
             &self.linear,
             &self.g,
@@ -439,17 +466,19 @@ impl QpIk {
             &solution.s,
             &solution.z,
         );
-        let is_polished = polished.is_some();
-        let mut dq = match polished {
-            Some(x) => x.as_slice().to_vec(),
-            None => solution.x.clone(),
-        };
+        if is_polished {
+            dq.copy_from_slice(self.work.x());
+        } else {
+            check_len("Clarabel's solution", self.dof, solution.x.len())?;
+            dq.copy_from_slice(&solution.x);
+        }
         if dq.iter().any(|v| !v.is_finite()) {
+            dq.fill(0.0);
             return Ok(self.failed(StepStatus::SolverFailed, residual, Some(iterations)));
         }
-        let clipped = self.enforce_bounds(&mut dq);
+        let clipped = self.enforce_bounds(dq);
         Ok(IkStep {
-            dq,
+            dq: Vec::new(),
             status: StepStatus::Solved,
             residual,
             qp_iterations: iterations,
@@ -511,10 +540,10 @@ impl QpIk {
     }
 
     /// A zero step with the given status, after Clarabel's `iterations` (`None`: found
-    /// before Clarabel ran).
+    /// before Clarabel ran); its `dq` is empty, the caller's buffer holds the zeros.
     fn failed(&self, status: StepStatus, residual: f64, iterations: Option<u32>) -> IkStep {
         IkStep {
-            dq: vec![0.0; self.dof],
+            dq: Vec::new(),
             status,
             residual,
             qp_iterations: iterations.unwrap_or(0),

@@ -34,11 +34,25 @@ impl Frames {
         kin: &mut K,
         q: &[f64],
     ) -> Result<(), IkError> {
-        self.frames.clear();
-        for &site in &self.sites {
-            let frame = kin.frame(q, site)?;
-            frame.validate(q.len())?;
-            self.frames.push(frame);
+        // The storage is kept from tick to tick (and rebuilt for another chain's length).
+        if self.frames.len() != self.sites.len()
+            || self.frames.iter().any(|f| f.jac_pos.ncols() != q.len())
+        {
+            self.frames = self
+                .sites
+                .iter()
+                .map(|_| SiteFrame::zeros(q.len()))
+                .collect();
+        }
+        let computed = kin.frames_into(q, &self.sites, &mut self.frames);
+        if let Err(e) = computed.and_then(|()| {
+            self.frames
+                .iter()
+                .try_for_each(|frame| frame.validate(q.len()))
+        }) {
+            // No frame of this tick is trusted after a failure.
+            self.frames.clear();
+            return Err(e);
         }
         Ok(())
     }

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use imitgym_ik::{IkError, Kinematics, SiteFrame};
 use mujoco_rs::prelude::*;
-use nalgebra::{Matrix3, Matrix3xX, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 use crate::error::check_vector;
 use crate::layout::{Hand, JointIndex};
@@ -142,6 +142,77 @@ impl MjKinematics {
             q30[i] = v;
         }
     }
+
+    /// The model's id of the trait's site index `site`.
+    fn site_id(&self, site: usize) -> Result<usize, IkError> {
+        self.sites
+            .get(site)
+            .map(|&(_, id)| id)
+            .ok_or(IkError::UnknownSite {
+                site,
+                n_sites: self.sites.len(),
+            })
+    }
+
+    /// Writes the chain's `q` into the scratch data and runs the forward kinematics that
+    /// `mj_jacSite` reads.
+    fn forward(&mut self, q: &[f64]) -> Result<(), IkError> {
+        if q.len() != self.joints.len() {
+            return Err(IkError::DimensionMismatch {
+                what: "q",
+                expected: self.joints.len(),
+                found: q.len(),
+            });
+        }
+        if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+            return Err(IkError::NonFinite {
+                what: "q",
+                index: i,
+                value: q[i],
+            });
+        }
+        let qpos = self.data.qpos_mut();
+        for (j, &v) in self.joints.iter().zip(q) {
+            qpos[j.qpos] = v;
+        }
+        let m = &self.model;
+        // SAFETY: `data` was made from `m`. mj_kinematics and mj_comPos fill exactly what
+        // mj_jacSite reads (xpos, xmat, subtree_com, cdof).
+        unsafe {
+            let d = self.data.ffi_mut();
+            mujoco_rs::mujoco_c::mj_kinematics(m.ffi(), d);
+            mujoco_rs::mujoco_c::mj_comPos(m.ffi(), d);
+        }
+        Ok(())
+    }
+
+    /// The frame of the model's site `site_id` after [`Self::forward`], into `frame` (whose
+    /// Jacobians have a column per chain joint).
+    fn fill_frame(&mut self, site_id: usize, frame: &mut SiteFrame) {
+        let m = &self.model;
+        // SAFETY: `data` was made from `m`; the Jacobian buffers hold 3 * nv entries each; the
+        // site id was resolved from this model; the kinematics it reads are current.
+        unsafe {
+            mujoco_rs::mujoco_c::mj_jacSite(
+                m.ffi(),
+                self.data.ffi_mut(),
+                self.jacp.as_mut_ptr(),
+                self.jacr.as_mut_ptr(),
+                site_id as i32,
+            );
+        }
+        let nv = m.ffi().nv as usize;
+        let p = self.data.site_xpos()[site_id];
+        let r = self.data.site_xmat()[site_id];
+        for (c, j) in self.joints.iter().enumerate() {
+            for row in 0..3 {
+                frame.jac_pos[(row, c)] = self.jacp[row * nv + j.dof];
+                frame.jac_rot[(row, c)] = self.jacr[row * nv + j.dof];
+            }
+        }
+        frame.position = Vector3::new(p[0], p[1], p[2]);
+        frame.rotation = Matrix3::from_row_slice(&r);
+    }
 }
 
 impl Kinematics for MjKinematics {
@@ -158,66 +229,41 @@ impl Kinematics for MjKinematics {
     }
 
     fn frame(&mut self, q: &[f64], site: usize) -> Result<SiteFrame, IkError> {
-        if q.len() != self.joints.len() {
+        let site_id = self.site_id(site)?;
+        self.forward(q)?;
+        let mut frame = SiteFrame::zeros(self.joints.len());
+        self.fill_frame(site_id, &mut frame);
+        Ok(frame)
+    }
+
+    /// Forward kinematics once for all the sites (a tick of the two-hand IK asked for them
+    /// hand by hand, running `mj_kinematics` and `mj_comPos` of the whole model each time).
+    fn frames_into(
+        &mut self,
+        q: &[f64],
+        sites: &[usize],
+        out: &mut [SiteFrame],
+    ) -> Result<(), IkError> {
+        if sites.len() != out.len() {
             return Err(IkError::DimensionMismatch {
-                what: "q",
-                expected: self.joints.len(),
-                found: q.len(),
+                what: "frames",
+                expected: sites.len(),
+                found: out.len(),
             });
         }
-        if let Some(i) = q.iter().position(|v| !v.is_finite()) {
-            return Err(IkError::NonFinite {
-                what: "q",
-                index: i,
-                value: q[i],
-            });
+        for &site in sites {
+            self.site_id(site)?;
         }
-        let Some(&(_, site_id)) = self.sites.get(site) else {
-            return Err(IkError::UnknownSite {
-                site,
-                n_sites: self.sites.len(),
-            });
-        };
-        {
-            let qpos = self.data.qpos_mut();
-            for (j, &v) in self.joints.iter().zip(q) {
-                qpos[j.qpos] = v;
-            }
-        }
-        let m = &self.model;
-        // SAFETY: `data` was made from `m`; the Jacobian buffers hold 3 * nv entries each; the
-        // site id was resolved from this model. mj_kinematics and mj_comPos fill exactly what
-        // mj_jacSite reads (xpos, xmat, subtree_com, cdof).
-        unsafe {
-            let d = self.data.ffi_mut();
-            mujoco_rs::mujoco_c::mj_kinematics(m.ffi(), d);
-            mujoco_rs::mujoco_c::mj_comPos(m.ffi(), d);
-            mujoco_rs::mujoco_c::mj_jacSite(
-                m.ffi(),
-                d,
-                self.jacp.as_mut_ptr(),
-                self.jacr.as_mut_ptr(),
-                site_id as i32,
-            );
-        }
-        let nv = m.ffi().nv as usize;
-        let p = self.data.site_xpos()[site_id];
-        let r = self.data.site_xmat()[site_id];
+        self.forward(q)?;
         let dof = self.joints.len();
-        let mut jac_pos = Matrix3xX::zeros(dof);
-        let mut jac_rot = Matrix3xX::zeros(dof);
-        for (c, j) in self.joints.iter().enumerate() {
-            for row in 0..3 {
-                jac_pos[(row, c)] = self.jacp[row * nv + j.dof];
-                jac_rot[(row, c)] = self.jacr[row * nv + j.dof];
+        for (frame, &site) in out.iter_mut().zip(sites) {
+            if frame.jac_pos.ncols() != dof || frame.jac_rot.ncols() != dof {
+                *frame = SiteFrame::zeros(dof);
             }
+            let site_id = self.site_id(site)?;
+            self.fill_frame(site_id, frame);
         }
-        Ok(SiteFrame {
-            position: Vector3::new(p[0], p[1], p[2]),
-            rotation: Matrix3::from_row_slice(&r),
-            jac_pos,
-            jac_rot,
-        })
+        Ok(())
     }
 
     fn site_index(&self, name: &str) -> Option<usize> {

@@ -108,8 +108,10 @@ impl Limit for SiteHalfSpace {
             return;
         };
         let n = self.normal.normalize();
-        let row = -(n.transpose() * &frame.jac_pos);
-        g.row_mut(0).copy_from(&row);
+        // −nᵀ J into the row, by the product's own kernel (no temporary row).
+        let mut row = g.rows_mut(0, 1);
+        row.gemm(1.0, &n.transpose(), &frame.jac_pos, 0.0);
+        row.neg_mut();
         h[0] = self.gain * self.clearance(&frame.position);
     }
 }

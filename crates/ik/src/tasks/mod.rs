@@ -80,14 +80,36 @@ impl TaskTerms {
             self.jacobian.row_mut(r).scale_mut(w);
             self.error[r] *= w;
         }
-        h.gemm_tr(1.0, &self.jacobian, &self.jacobian, 1.0);
-        c.gemv_tr(gain, &self.jacobian, &self.error, 1.0);
+        if self.is_square_diagonal() {
+            // A diagonal Jacobian (the posture and damping tasks): JᵀJ and Jᵀe have one term
+            // an entry. What `gemm_tr`/`gemv_tr` add besides it are products with a zero,
+            // which leave every entry's bits as they are (the objective starts at +0, so no
+            // entry is −0 for an added ±0 to flip), so this is their result with n² fewer
+            // multiplications each.
+            for i in 0..self.jacobian.nrows() {
+                let d = self.jacobian[(i, i)];
+                h[(i, i)] += d * d;
+                c[i] += gain * (d * self.error[i]);
+            }
+        } else {
+            h.gemm_tr(1.0, &self.jacobian, &self.jacobian, 1.0);
+            c.gemv_tr(gain, &self.jacobian, &self.error, 1.0);
+        }
         let mu = lm_damping * gain * gain * self.error.norm_squared();
         if mu > 0.0 {
             for i in 0..h.nrows() {
                 h[(i, i)] += mu;
             }
         }
+    }
+}
+
+impl TaskTerms {
+    /// Whether the Jacobian is square with zeros off its diagonal.
+    fn is_square_diagonal(&self) -> bool {
+        let j = &self.jacobian;
+        j.nrows() == j.ncols()
+            && (0..j.ncols()).all(|c| (0..j.nrows()).all(|r| r == c || j[(r, c)] == 0.0))
     }
 }
 
