@@ -680,7 +680,33 @@ impl Env {
     }
 
     /// Advances one control step (10 ms).
+    ///
+    /// # Errors
+    /// [`EnvError::NotRunning`] before a reset or after the episode ended; for the action,
+    /// [`EnvError::ActionMode`], [`EnvError::ActionLength`], [`EnvError::ActionNotFinite`]
+    /// (the one check of an action's values: [`Action::from_flat`] leaves them to it).
     pub fn step(&mut self, action: &Action) -> Result<Step, EnvError> {
+        if self.episode.as_ref().is_some_and(|e| !e.done) {
+            self.check_action(action)?;
+        }
+        self.step_checked(action)
+    }
+
+    /// Whether `action` is one this env can take: its action mode, the robot's length, every
+    /// value finite.
+    pub fn check_action(&self, action: &Action) -> Result<(), EnvError> {
+        if action.mode() != self.action_mode {
+            return Err(EnvError::ActionMode {
+                expected: self.action_mode.name(),
+                got: action.mode().name(),
+            });
+        }
+        action.check(self.sim.n_joints(), self.imitator.hands())
+    }
+
+    /// [`Env::step`] of an action [`Env::check_action`] accepted (the vector env checks a
+    /// whole batch before any sub-env steps).
+    pub(crate) fn step_checked(&mut self, action: &Action) -> Result<Step, EnvError> {
         let Some(episode) = self.episode.as_mut() else {
             return Err(EnvError::NotRunning {
                 when: "before reset",
@@ -691,13 +717,6 @@ impl Env {
                 when: "after the episode ended",
             });
         }
-        if action.mode() != self.action_mode {
-            return Err(EnvError::ActionMode {
-                expected: self.action_mode.name(),
-                got: action.mode().name(),
-            });
-        }
-        action.check(self.sim.n_joints(), self.imitator.hands())?;
         #[cfg(feature = "testing")]
         if let Some(n) = self.panic_in.as_mut() {
             *n -= 1;

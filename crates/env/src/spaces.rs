@@ -190,7 +190,8 @@ impl Action {
     }
 
     /// An action of `mode` from a flat vector (as the Python layer sends) for a robot with
-    /// `joints` joints and `hands` hands, checked: the right length and every value finite.
+    /// `joints` joints and `hands` hands, of the right length. Its values are checked once,
+    /// by [`Env::step`](crate::Env::step) (every value finite), not here as well.
     pub fn from_flat(
         mode: ActionMode,
         values: &[f64],
@@ -207,7 +208,6 @@ impl Action {
                 Action::HandTargets(h)
             }
         };
-        action.check(joints, hands)?;
         Ok(action)
     }
 

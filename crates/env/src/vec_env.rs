@@ -140,7 +140,8 @@ impl Shard {
     /// is made again from the config, to be reset like any env whose episode ended.
     fn step_one(&mut self, k: usize, action: &Action) -> Result<Step, EnvError> {
         let env = &mut self.envs[k];
-        let stepped = catch_unwind(AssertUnwindSafe(|| env.step(action)));
+        // The batch was checked before any sub-env stepped (`VecEnv::step_owned`).
+        let stepped = catch_unwind(AssertUnwindSafe(|| env.step_checked(action)));
         match stepped {
             Ok(step) => {
                 let step = step?;
@@ -288,6 +289,9 @@ pub struct VecEnv {
     local: Shard,
     workers: Vec<Worker>,
     n: usize,
+    /// The sub-envs whose next action is ignored (their episode ended in the last step and
+    /// they reset in the next, [`AutoReset::NextStep`]): their actions are not checked.
+    ignored: Vec<bool>,
 }
 
 impl std::fmt::Debug for VecEnv {
@@ -356,7 +360,12 @@ impl VecEnv {
                 handle: Some(handle),
             });
         }
-        Ok(VecEnv { local, workers, n })
+        Ok(VecEnv {
+            local,
+            workers,
+            n,
+            ignored: vec![false; n],
+        })
     }
 
     /// Number of sub-envs.
@@ -423,6 +432,7 @@ impl VecEnv {
         options: ResetOptions,
     ) -> Result<Vec<(Observation, Observed)>, EnvError> {
         let mut all: Vec<(usize, (Observation, Observed))> = Vec::with_capacity(self.n);
+        self.ignored.fill(false);
         for d in self.run(|| Job::Reset(base, options))? {
             if let Done::Reset(v) = d {
                 all.extend(v);
@@ -433,7 +443,8 @@ impl VecEnv {
     }
 
     /// Steps every sub-env with its action, in parallel. A sub-env whose episode ends is reset
-    /// at once with its next seed.
+    /// at once with its next seed. The actions are checked first ([`Env::check_action`]): one
+    /// that is not accepted is an error, and no sub-env has stepped.
     pub fn step(&mut self, actions: &[Action]) -> Result<Vec<VecStep>, EnvError> {
         self.step_owned(actions.to_vec())
     }
@@ -446,14 +457,30 @@ impl VecEnv {
                 got: actions.len(),
             });
         }
+        // Every action is checked here, once, before any sub-env steps: a bad action in the
+        // batch is an error and no sub-env moves (the sub-envs share one config, so the local
+        // shard's first env checks for all).
+        if let Some(env) = self.local.envs.first() {
+            for (a, &ignored) in actions.iter().zip(&self.ignored) {
+                if !ignored {
+                    env.check_action(a)?;
+                }
+            }
+        }
         let actions = Arc::new(actions);
         let mut all: Vec<(usize, VecStep)> = Vec::with_capacity(self.n);
+        // Until the step is through, every action counts as applied (checked next time).
+        self.ignored.fill(false);
         for d in self.run(|| Job::Step(Arc::clone(&actions)))? {
             if let Done::Step(v) = d {
                 all.extend(v);
             }
         }
         all.sort_by_key(|(i, _)| *i);
+        let next_step = self.local.autoreset == AutoReset::NextStep;
+        for (ignored, (_, s)) in self.ignored.iter_mut().zip(&all) {
+            *ignored = next_step && s.reset.is_none() && (s.step.terminated || s.step.truncated);
+        }
         Ok(all.into_iter().map(|(_, r)| r).collect())
     }
 }

@@ -120,13 +120,23 @@ fn bad_input_is_a_typed_error() {
             ..
         })
     ));
+    // A flat action is checked once, by the step.
+    let infinite = Action::from_flat(
+        ActionMode::HandTargets,
+        &[0.0, 0.0, f64::INFINITY, 0.0, 0.0, 0.0],
+        30,
+        2,
+    )
+    .unwrap();
+    let mut hands = Env::new(&{
+        let mut c = EnvConfig::new("box-goal");
+        c.action_mode = ActionMode::HandTargets;
+        c
+    })
+    .unwrap();
+    hands.reset(Some(1), ResetOptions::default()).unwrap();
     assert!(matches!(
-        Action::from_flat(
-            ActionMode::HandTargets,
-            &[0.0, 0.0, f64::INFINITY, 0.0, 0.0, 0.0],
-            30,
-            2
-        ),
+        hands.step(&infinite),
         Err(EnvError::ActionNotFinite { index: 2, .. })
     ));
     // Run out the episode, then one step too many.
@@ -282,6 +292,30 @@ fn vec_env_of_4_equals_4_sequential_envs() {
                 "env {i} step {k}"
             );
         }
+    }
+    // A batch with one bad action is refused whole: no sub-env steps (the next good batch
+    // still matches the sequential envs, which did not step either).
+    let mut bad: Vec<Action> = (0..4)
+        .map(|_| Action::JointPosition(vec![0.1; 30]))
+        .collect();
+    bad[2] = Action::JointPosition({
+        let mut a = vec![0.1; 30];
+        a[5] = f64::NAN;
+        a
+    });
+    assert!(matches!(
+        venv.step(&bad),
+        Err(EnvError::ActionNotFinite { index: 5, .. })
+    ));
+    let good: Vec<Action> = (0..4)
+        .map(|_| Action::JointPosition(vec![0.1; 30]))
+        .collect();
+    let batched = venv.step(&good).unwrap();
+    for (i, env) in seq.iter_mut().enumerate() {
+        assert_eq!(
+            env.step(&good[i]).unwrap().observation,
+            batched[i].step.observation
+        );
     }
     assert!(venv.step(&[Action::JointPosition(vec![0.0; 30])]).is_err());
     assert!(VecEnv::new(&cfg, 0).is_err());
