@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{HmmError, Result};
-use crate::forward_backward::{backward_step, forward_into, scaled_weights};
+use crate::forward_backward::{add4_rows, backward_step, forward_into, scaled_weights};
 use crate::init::Init;
 use crate::log_product::LogProduct;
 use crate::model::DiscreteHmm;
@@ -289,8 +289,37 @@ impl Workspace {
     }
 
     /// The E-step: expected counts of all sequences under `model`; returns the total
-    /// log-likelihood.
+    /// log-likelihood. In the AVX2 form where the CPU has it ([`crate::kernels`]; the same
+    /// bits).
     fn expectation<S: AsRef<[usize]>>(
+        &mut self,
+        model: &DiscreteHmm,
+        sequences: &[S],
+    ) -> Result<f64> {
+        #[cfg(target_arch = "x86_64")]
+        if crate::kernels::avx2() {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.expectation_avx2(model, sequences) };
+        }
+        self.expectation_inline(model, sequences)
+    }
+
+    /// [`Workspace::expectation`] compiled for AVX2 (without FMA).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn expectation_avx2<S: AsRef<[usize]>>(
+        &mut self,
+        model: &DiscreteHmm,
+        sequences: &[S],
+    ) -> Result<f64> {
+        self.expectation_inline(model, sequences)
+    }
+
+    #[inline(always)]
+    fn expectation_inline<S: AsRef<[usize]>>(
         &mut self,
         model: &DiscreteHmm,
         sequences: &[S],
@@ -311,6 +340,7 @@ impl Workspace {
 
     /// Forward pass, then a backward pass that adds γ and ξ to the counts as it goes (β̂ is
     /// never stored).
+    #[inline(always)]
     fn accumulate(&mut self, model: &DiscreteHmm, seq: &[usize]) -> f64 {
         let n = self.n;
         let t_len = seq.len();
@@ -392,6 +422,7 @@ impl Workspace {
 /// `xi[i][j] += Σ_{t = T−1 … 1} α̂_{t−1}(i) w_t(j)`, four time steps per pass over a row of
 /// `xi` and in that order of t, so the result is the same as one step at a time.
 #[allow(clippy::needless_range_loop)] // indexing slices cut to `n` is what vectorises
+#[inline(always)]
 fn accumulate_xi(xi: &mut [f64], alpha: &[f64], w: &[f64], n: usize, t_len: usize) {
     for i in 0..n {
         let row = &mut xi[i * n..][..n];
@@ -400,10 +431,8 @@ fn accumulate_xi(xi: &mut [f64], alpha: &[f64], w: &[f64], n: usize, t_len: usiz
         let mut t = t_len - 1;
         while t >= 4 {
             let (a0, a1, a2, a3) = (a(t), a(t - 1), a(t - 2), a(t - 3));
-            let (w0, w1, w2, w3) = (w_row(t), w_row(t - 1), w_row(t - 2), w_row(t - 3));
-            for j in 0..n {
-                row[j] = row[j] + a0 * w0[j] + a1 * w1[j] + a2 * w2[j] + a3 * w3[j];
-            }
+            let rows = [w_row(t), w_row(t - 1), w_row(t - 2), w_row(t - 3)];
+            add4_rows(row, [a0, a1, a2, a3], rows);
             t -= 4;
         }
         while t >= 1 {

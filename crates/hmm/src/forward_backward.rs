@@ -161,6 +161,7 @@ pub(crate) fn forward_rolling(
 /// The forward recursion storing α̂ (T × N, row-major) and c_t; returns ln P(O | λ) or `-inf`
 /// (then the rows after the first impossible step are unspecified).
 /// `seq` must be non-empty and in range.
+#[inline(always)]
 pub(crate) fn forward_into(
     m: &DiscreteHmm,
     seq: &[usize],
@@ -186,7 +187,7 @@ pub(crate) fn forward_into(
 }
 
 /// α̂_1 = π ∘ b(o_1) / c_1 into `alpha`; returns c_1 (0 if o_1 is impossible).
-#[inline]
+#[inline(always)]
 pub(crate) fn start(m: &DiscreteHmm, o: usize, alpha: &mut [f64]) -> f64 {
     let n = m.n_states();
     let b = &m.emission_by_symbol[o * n..(o + 1) * n];
@@ -199,7 +200,7 @@ pub(crate) fn start(m: &DiscreteHmm, o: usize, alpha: &mut [f64]) -> f64 {
 }
 
 /// α̂_t = (α̂_{t−1} A) ∘ b(o_t) / c_t into `cur`; returns c_t (0 if o_t is impossible).
-#[inline]
+#[inline(always)]
 pub(crate) fn step(m: &DiscreteHmm, o: usize, prev: &[f64], cur: &mut [f64]) -> f64 {
     let n = m.n_states();
     combine_rows(prev, m.transition(), cur);
@@ -212,7 +213,7 @@ pub(crate) fn step(m: &DiscreteHmm, o: usize, prev: &[f64], cur: &mut [f64]) -> 
     normalise(cur, c)
 }
 
-#[inline]
+#[inline(always)]
 fn normalise(v: &mut [f64], c: f64) -> f64 {
     if c > 0.0 {
         let inv = 1.0 / c;
@@ -222,7 +223,7 @@ fn normalise(v: &mut [f64], c: f64) -> f64 {
 }
 
 /// w_j = b_j(o_t) β̂_t(j) / c_t.
-#[inline]
+#[inline(always)]
 pub(crate) fn scaled_weights(m: &DiscreteHmm, o: usize, c: f64, beta: &[f64], w: &mut [f64]) {
     let n = m.n_states();
     let b = &m.emission_by_symbol[o * n..(o + 1) * n];
@@ -233,7 +234,7 @@ pub(crate) fn scaled_weights(m: &DiscreteHmm, o: usize, c: f64, beta: &[f64], w:
 }
 
 /// β̂_{t−1}(i) = Σ_j a_ij w_j into `beta_prev`, as a sum of the rows of Aᵀ scaled by w_j.
-#[inline]
+#[inline(always)]
 pub(crate) fn backward_step(m: &DiscreteHmm, w: &[f64], beta_prev: &mut [f64]) {
     let n = m.n_states();
     combine_rows(w, &m.transition_t, &mut beta_prev[..n]);
@@ -244,7 +245,7 @@ pub(crate) fn backward_step(m: &DiscreteHmm, w: &[f64], beta_prev: &mut [f64]) {
 /// Four rows per pass over `out`, which quarters the loads and stores of `out`; each entry is
 /// still summed row by row in order, `(((out + x₀r₀) + x₁r₁) + …)`, so the result is the same
 /// as one row at a time.
-#[inline]
+#[inline(always)]
 #[allow(clippy::needless_range_loop)] // indexing slices cut to `n` is what vectorises
 pub(crate) fn combine_rows(x: &[f64], rows: &[f64], out: &mut [f64]) {
     let n = out.len();
@@ -256,9 +257,7 @@ pub(crate) fn combine_rows(x: &[f64], rows: &[f64], out: &mut [f64]) {
         let r1 = &rows[(r + 1) * n..][..n];
         let r2 = &rows[(r + 2) * n..][..n];
         let r3 = &rows[(r + 3) * n..][..n];
-        for j in 0..n {
-            out[j] = out[j] + x0 * r0[j] + x1 * r1[j] + x2 * r2[j] + x3 * r3[j];
-        }
+        add4_rows(out, [x0, x1, x2, x3], [r0, r1, r2, r3]);
     }
     for r in full..x.len() {
         let xr = x[r];
@@ -266,6 +265,49 @@ pub(crate) fn combine_rows(x: &[f64], rows: &[f64], out: &mut [f64]) {
         for j in 0..n {
             out[j] += xr * row[j];
         }
+    }
+}
+
+/// `out[j] = (((out[j] + x₀r₀[j]) + x₁r₁[j]) + x₂r₂[j]) + x₃r₃[j]` for every j, four entries
+/// at a time: each group of four is straight-line code the compiler turns into one vector
+/// operation a term without having to prove that `out` and the rows do not overlap (it did
+/// not, and ran the loop one entry at a time), then the entries left over.
+#[inline(always)]
+pub(crate) fn add4_rows(out: &mut [f64], x: [f64; 4], rows: [&[f64]; 4]) {
+    let n = out.len();
+    let [x0, x1, x2, x3] = x;
+    let [r0, r1, r2, r3] = rows.map(|r| &r[..n]);
+    let mut o4 = out.chunks_exact_mut(4);
+    let (mut c0, mut c1, mut c2, mut c3) = (
+        r0.chunks_exact(4),
+        r1.chunks_exact(4),
+        r2.chunks_exact(4),
+        r3.chunks_exact(4),
+    );
+    for ((((o, a), b), c), d) in o4
+        .by_ref()
+        .zip(c0.by_ref())
+        .zip(c1.by_ref())
+        .zip(c2.by_ref())
+        .zip(c3.by_ref())
+    {
+        // Every load before the store, so that the four entries are independent even if
+        // `out` overlapped a row.
+        let load = |s: &[f64]| -> [f64; 4] { [s[0], s[1], s[2], s[3]] };
+        let (ov, av, bv, cv, dv) = (load(o), load(a), load(b), load(c), load(d));
+        let sum: [f64; 4] =
+            std::array::from_fn(|l| ov[l] + x0 * av[l] + x1 * bv[l] + x2 * cv[l] + x3 * dv[l]);
+        o.copy_from_slice(&sum);
+    }
+    let rest = o4.into_remainder();
+    for ((((o, &a), &b), &c), &d) in rest
+        .iter_mut()
+        .zip(c0.remainder())
+        .zip(c1.remainder())
+        .zip(c2.remainder())
+        .zip(c3.remainder())
+    {
+        *o = *o + x0 * a + x1 * b + x2 * c + x3 * d;
     }
 }
 

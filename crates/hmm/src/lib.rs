@@ -4,6 +4,7 @@ mod baum_welch;
 mod error;
 mod forward_backward;
 mod init;
+mod kernels;
 mod log_product;
 mod model;
 mod sample;
@@ -18,6 +19,7 @@ pub use baum_welch::{
 pub use error::{HmmError, Parameter, Result};
 pub use forward_backward::ForwardBackward;
 pub use init::Init;
+pub use kernels::use_portable_kernels;
 pub use model::{DiscreteHmm, HmmParams, ROW_SUM_TOLERANCE};
 pub use sample::Generated;
 pub use score::{PAPER_THRESHOLD, PaperScale};

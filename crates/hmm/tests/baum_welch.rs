@@ -263,3 +263,53 @@ fn sequence_impossible_under_the_start_is_an_error() {
     let result = BaumWelch::default().fit_from(&start, &[vec![0, 1], vec![1, 1]]);
     assert_eq!(result, Err(HmmError::ZeroLikelihood { sequence: 1 }));
 }
+
+/// The AVX2 form of the recursions (where the CPU has it) and the portable form give the same
+/// bits: every parameter of models trained both ways, at the paper's size and at a size where
+/// every inner loop runs whole groups of four and a remainder (21 states), with pseudo-counts.
+#[test]
+fn portable_and_avx2_kernels_give_the_same_bits() {
+    #[cfg(target_arch = "x86_64")]
+    eprintln!(
+        "AVX2 {}",
+        if std::arch::is_x86_feature_detected!("avx2") {
+            "present: both forms compared"
+        } else {
+            "absent: the portable form ran twice"
+        }
+    );
+    for (n, m, seqs) in [
+        (7, 5, random_sequences(5, 4, 7, 5)),
+        (21, 16, random_sequences(6, 3, 400, 16)),
+    ] {
+        let fit = |portable| {
+            imitgym_hmm::use_portable_kernels(portable);
+            let out = BaumWelch {
+                max_iterations: 15,
+                tolerance: None,
+                ..BaumWelch::new(Topology::Ergodic)
+            }
+            .fit(n, m, &seqs, Init::Random { seed: 9 })
+            .unwrap();
+            imitgym_hmm::use_portable_kernels(false);
+            out
+        };
+        let ((a, ra), (b, rb)) = (fit(true), fit(false));
+        let bits = |m: &imitgym_hmm::DiscreteHmm| -> Vec<u64> {
+            m.initial()
+                .iter()
+                .chain(m.transition())
+                .chain(m.emission())
+                .map(|v| v.to_bits())
+                .collect()
+        };
+        assert_eq!(bits(&a), bits(&b), "{n} states");
+        let ll = |r: &imitgym_hmm::FitReport| -> Vec<u64> {
+            r.log_likelihood_history
+                .iter()
+                .map(|v| v.to_bits())
+                .collect()
+        };
+        assert_eq!(ll(&ra), ll(&rb));
+    }
+}
