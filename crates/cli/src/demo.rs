@@ -10,7 +10,7 @@ use anyhow::Context;
 use imitgym_agents::{AgentContext, AnyAgent, reference_agent, run_episode};
 use imitgym_env::events::hand_name;
 use imitgym_env::{Env, EnvConfig, EventCounts, ImitatorSetting, ResetOptions, StrategyKind};
-use imitgym_sim::render::{Camera, GifWriter, Renderer, save_png};
+use imitgym_sim::render::{Camera, GifWriter, RenderProfile, Renderer, save_png};
 use imitgym_sim::{BOX_NAMES, BoxPose, N_BOXES, Recording, Simulation};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -29,7 +29,13 @@ fn gif_stride(horizon: usize) -> u64 {
 }
 
 /// Runs the demonstration for `task` and `seed`, writing pictures into `out`.
-pub fn run(out: &Path, task: &str, seed: u64, imitator: &ImitatorSetting) -> anyhow::Result<()> {
+pub fn run(
+    out: &Path,
+    task: &str,
+    seed: u64,
+    imitator: &ImitatorSetting,
+    gif_profile: RenderProfile,
+) -> anyhow::Result<()> {
     // Everything that can be checked before the demonstrations run (they take seconds) and
     // before the output directory exists: the renderer's back end, the task.
     imitgym_sim::render::check_backend()?;
@@ -134,7 +140,7 @@ pub fn run(out: &Path, task: &str, seed: u64, imitator: &ImitatorSetting) -> any
         .map_err(|e| anyhow::anyhow!("the paper's agent: {e}"))?;
     let gif_path = out.join("reproduction.gif");
     let mut gif = GifWriter::create(&gif_path, 320, 240, GIF_FPS)?;
-    let mut small = Renderer::new(env.scene(), 320, 240)?;
+    let mut small = Renderer::new(env.scene(), 320, 240)?.with_profile(gif_profile);
     let bar = ProgressBar::new(env.horizon() as u64).with_style(
         ProgressStyle::with_template(
             "  the paper's agent reproduces {bar:30} {pos}/{len} control steps",

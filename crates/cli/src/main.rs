@@ -49,6 +49,10 @@ enum Cmd {
         /// MJCF scene to load instead of the built-in one.
         #[arg(long)]
         scene: Option<PathBuf>,
+        /// How much of the lighting to draw: the full scene, or the rollout profile (no
+        /// shadows, no reflections: several times the frame rate).
+        #[arg(long, value_enum, default_value_t = render::Profile::Full)]
+        profile: render::Profile,
     },
     /// The main demonstration: five demonstrations of a hidden strategy, their events, and the
     /// reproduction scored for reference imitators (pictures in --out).
@@ -64,6 +68,10 @@ enum Cmd {
         seed: u64,
         #[command(flatten)]
         imitator: robot::ImitatorArgs,
+        /// Lighting of the reproduction's GIF: the rollout profile (no shadows, no
+        /// reflections) or the full scene (the still is always the full scene).
+        #[arg(long, value_enum, default_value_t = render::Profile::Rollout)]
+        gif_profile: render::Profile,
     },
     /// Imitators from URDF.
     Robot {
@@ -352,15 +360,24 @@ fn main() -> ExitCode {
             height,
             out,
             scene,
-        } => render::run(&camera, width, height, &out, scene.as_deref()),
+            profile,
+        } => render::run(
+            &camera,
+            width,
+            height,
+            &out,
+            scene.as_deref(),
+            profile.into(),
+        ),
         Cmd::Demo {
             out,
             task,
             seed,
             imitator,
+            gif_profile,
         } => imitator
             .setting()
-            .and_then(|imitator| demo::run(&out, &task, seed, &imitator)),
+            .and_then(|imitator| demo::run(&out, &task, seed, &imitator, gif_profile.into())),
         Cmd::Robot {
             command: RobotCmd::Check(args),
         } => robot::check(&args),

@@ -59,8 +59,26 @@ pub fn step_throughput(
 #[cfg(feature = "render")]
 /// OSMesa frames per second at `width` × `height` from camera `overview`, over `frames` frames.
 pub fn render_fps(scene: &Scene, width: u32, height: u32, frames: usize) -> Result<f64, SimError> {
+    render_fps_with(
+        scene,
+        width,
+        height,
+        frames,
+        crate::render::RenderProfile::Full,
+    )
+}
+
+#[cfg(feature = "render")]
+/// [`render_fps`] with a render profile.
+pub fn render_fps_with(
+    scene: &Scene,
+    width: u32,
+    height: u32,
+    frames: usize,
+    profile: crate::render::RenderProfile,
+) -> Result<f64, SimError> {
     let sim = Simulation::new(scene);
-    let mut r = crate::render::Renderer::new(scene, width, height)?;
+    let mut r = crate::render::Renderer::new(scene, width, height)?.with_profile(profile);
     let cam = crate::render::Camera::Named("overview".into());
     r.render(&sim, &cam)?; // warm-up: shader compilation, texture upload
     let t = Instant::now();
@@ -68,4 +86,76 @@ pub fn render_fps(scene: &Scene, width: u32, height: u32, frames: usize) -> Resu
         r.render(&sim, &cam)?;
     }
     Ok(frames as f64 / t.elapsed().as_secs_f64())
+}
+
+#[cfg(feature = "render")]
+/// What writing one rollout's frames as a GIF costs, in one encoding.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GifCost {
+    /// Frames written.
+    pub frames: usize,
+    /// Seconds of encoding (the writer's `push` and `finish`) per frame, rendering excluded.
+    pub encode_s_per_frame: f64,
+    /// The file's size.
+    pub bytes: u64,
+}
+
+#[cfg(feature = "render")]
+/// `frames` frames of a rollout at `width` × `height` from `overview` (the right arm swinging
+/// over the table, a frame every 4 control steps, as `imitgym demo` films), rendered once and
+/// then written as a GIF in each of `encodings` into `dir`: the encoding time per frame and
+/// the file size of each.
+pub fn gif_costs(
+    scene: &Scene,
+    width: u32,
+    height: u32,
+    frames: usize,
+    encodings: &[crate::render::GifEncoding],
+    dir: &std::path::Path,
+) -> Result<Vec<GifCost>, SimError> {
+    use crate::render::{Camera, GifWriter, RenderProfile, Renderer};
+    let mut sim = Simulation::new(scene);
+    let mut renderer = Renderer::new(scene, width, height)?.with_profile(RenderProfile::Rollout);
+    let camera = Camera::Named("overview".into());
+    let layout = scene.layout();
+    let joint = |name: &str| layout.joint_index(name);
+    let (sfe, saa, eb) = (joint("R_SFE"), joint("R_SAA"), joint("R_EB"));
+    let mut shot = Vec::with_capacity(frames);
+    let mut q = REST_POSTURE;
+    for k in 0..frames * 4 {
+        let t = k as f64 * sim.control_dt();
+        for (j, amplitude, rate) in [(sfe, 0.6, 1.1), (saa, 0.3, 0.7), (eb, 0.5, 1.7)] {
+            if let Some(j) = j {
+                q[j] = REST_POSTURE[j] + amplitude * (rate * t).sin();
+            }
+        }
+        sim.step(Command::hold(&q))?;
+        if k % 4 == 3 {
+            shot.push(renderer.render(&sim, &camera)?);
+        }
+    }
+    let mut out = Vec::with_capacity(encodings.len());
+    for (i, &encoding) in encodings.iter().enumerate() {
+        let path = dir.join(format!("bench-{i}.gif"));
+        let t = Instant::now();
+        let mut gif = GifWriter::with_encoding(&path, width, height, 25.0, encoding)?;
+        for f in &shot {
+            gif.push(f)?;
+        }
+        gif.finish()?;
+        let seconds = t.elapsed().as_secs_f64();
+        let bytes = std::fs::metadata(&path)
+            .map_err(|e| SimError::Write {
+                path: path.clone(),
+                reason: e.to_string(),
+            })?
+            .len();
+        let _ = std::fs::remove_file(&path);
+        out.push(GifCost {
+            frames: shot.len(),
+            encode_s_per_frame: seconds / shot.len().max(1) as f64,
+            bytes,
+        });
+    }
+    Ok(out)
 }

@@ -263,3 +263,86 @@ fn render_rgb_rejects_an_empty_or_oversized_frame() -> Result<(), SimError> {
     ));
     Ok(())
 }
+
+/// Mean absolute difference per channel between two frames of the same size.
+fn mean_abs_difference(a: &RgbImage, b: &RgbImage) -> f64 {
+    let total: u64 = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(&x, &y)| u64::from(x.abs_diff(y)))
+        .sum();
+    total as f64 / a.as_raw().len() as f64
+}
+
+/// Frames of a moving rollout written in both encodings decode (composited as a viewer shows
+/// them) to the frames pushed, up to the palette's quantisation; the differenced GIF is the
+/// smaller. The rollout profile renders the same scene without shadows and reflections.
+#[test]
+fn gif_encodings_decode_to_the_frames_and_the_rollout_profile_drops_shadows() -> Result<(), SimError>
+{
+    use image::AnimationDecoder;
+    use imitgym_sim::render::{GifEncoding, RenderProfile};
+    use imitgym_sim::{Command, REST_POSTURE};
+    let scene = Scene::builtin()?;
+    let mut sim = Simulation::new(&scene);
+    let mut renderer = Renderer::new(&scene, 160, 120)?;
+    let camera = Camera::Named("overview".into());
+    let elbow = scene.layout().joint_index("R_EB").unwrap();
+    let mut frames = Vec::new();
+    let mut q = REST_POSTURE;
+    for k in 0..120 {
+        q[elbow] = REST_POSTURE[elbow] + 0.8 * (k as f64 * 0.05).sin();
+        sim.step(Command::hold(&q))?;
+        if k % 6 == 5 {
+            frames.push(renderer.render(&sim, &camera)?);
+        }
+    }
+    // The arm moved: the frames differ.
+    assert!(mean_abs_difference(&frames[0], &frames[10]) > 0.05);
+    let dir = tempfile::tempdir().unwrap();
+    let mut sizes = Vec::new();
+    for encoding in [GifEncoding::PerFrame, GifEncoding::Differenced] {
+        let path = dir.path().join(format!("{encoding:?}.gif"));
+        let mut gif = GifWriter::with_encoding(&path, 160, 120, 25.0, encoding)?;
+        for f in &frames {
+            gif.push(f)?;
+        }
+        gif.finish()?;
+        sizes.push(std::fs::metadata(&path).unwrap().len());
+        let file = std::io::BufReader::new(std::fs::File::open(&path).unwrap());
+        let decoded = image::codecs::gif::GifDecoder::new(file)
+            .unwrap()
+            .into_frames()
+            .collect_frames()
+            .unwrap();
+        assert_eq!(decoded.len(), frames.len(), "{encoding:?}");
+        for (k, (d, f)) in decoded.iter().zip(&frames).enumerate() {
+            let rgb = image::DynamicImage::ImageRgba8(d.buffer().clone()).to_rgb8();
+            let e = mean_abs_difference(&rgb, f);
+            assert!(
+                e < 4.0,
+                "{encoding:?} frame {k}: mean error {e:.2} per channel"
+            );
+        }
+    }
+    assert!(sizes[1] * 2 < sizes[0], "sizes {sizes:?}");
+
+    let sim = Simulation::new(&scene);
+    let full = renderer.render(&sim, &camera)?;
+    renderer.set_profile(RenderProfile::Rollout);
+    assert_eq!(renderer.profile(), RenderProfile::Rollout);
+    let flat = renderer.render(&sim, &camera)?;
+    renderer.set_profile(RenderProfile::Full);
+    let again = renderer.render(&sim, &camera)?;
+    // Switching back gives the full picture again; the rollout one differs (the shadows under
+    // the boxes and the robot, the floor's reflection), yet shows the same table.
+    assert_eq!(full, again);
+    assert!(mean_abs_difference(&full, &flat) > 0.5);
+    assert!(count(&flat, brown) * 10 > count(&full, brown) * 8);
+    assert!(matches!(
+        RenderProfile::from_name("fast"),
+        Err(SimError::OutOfRange { .. })
+    ));
+    Ok(())
+}

@@ -12,7 +12,7 @@ use image::RgbImage;
 use mujoco_rs::prelude::*;
 use ndarray::Array2;
 
-pub use gif_writer::GifWriter;
+pub use gif_writer::{GifEncoding, GifWriter};
 pub use per_thread::render_rgb;
 
 use crate::{Scene, SimError, Simulation};
@@ -76,6 +76,35 @@ pub enum Camera {
     },
 }
 
+/// How much of MuJoCo's lighting a frame gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RenderProfile {
+    /// The scene as modelled: shadows, the floor's reflection, the skybox (the stills and
+    /// the figures).
+    #[default]
+    Full,
+    /// Rollouts: shadows and reflections off, everything else as modelled. No shadow-map
+    /// pass and no mirrored second pass of the scene per frame, so frames render faster (the
+    /// figure is `imitgym bench step`'s `render.rollout_profile_fps`); the robot, the table
+    /// and the boxes look the same, flatter.
+    Rollout,
+}
+
+impl RenderProfile {
+    /// The profile called `name` (`full`, `rollout`).
+    pub fn from_name(name: &str) -> Result<Self, SimError> {
+        match name {
+            "full" => Ok(RenderProfile::Full),
+            "rollout" => Ok(RenderProfile::Rollout),
+            other => Err(SimError::OutOfRange {
+                what: "render profile",
+                value: other.to_string(),
+                allowed: "`full` or `rollout`".into(),
+            }),
+        }
+    }
+}
+
 /// An off-screen renderer. It owns an OpenGL context, which is current on the thread that
 /// created it: a `Renderer` is not `Send`, so make one per thread (or use [`render_rgb`], which
 /// keeps one per thread).
@@ -101,6 +130,7 @@ pub struct Renderer {
     model_extent: f64,
     znear: f64,
     zfar: f64,
+    profile: RenderProfile,
 }
 
 impl Renderer {
@@ -152,7 +182,28 @@ impl Renderer {
             model_extent: extent,
             znear: f64::from(map.znear) * extent,
             zfar: f64::from(map.zfar) * extent,
+            profile: RenderProfile::Full,
         })
+    }
+
+    /// This renderer drawing with `profile`.
+    pub fn with_profile(mut self, profile: RenderProfile) -> Self {
+        self.set_profile(profile);
+        self
+    }
+
+    /// Draws the next frames with `profile`.
+    pub fn set_profile(&mut self, profile: RenderProfile) {
+        let on = u8::from(profile == RenderProfile::Full);
+        let flags = self.mjv.flags_mut();
+        flags[MjtRndFlag::mjRND_SHADOW as usize] = on;
+        flags[MjtRndFlag::mjRND_REFLECTION as usize] = on;
+        self.profile = profile;
+    }
+
+    /// The profile frames are drawn with.
+    pub fn profile(&self) -> RenderProfile {
+        self.profile
     }
 
     /// Frame size (width, height).
