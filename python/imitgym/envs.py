@@ -15,6 +15,9 @@ from .errors import ActionError, OptionError, ResetNeeded
 LAYOUTS = ("relocated", "shuffled", "jittered", "same")
 #: The scene's cameras ``render`` can use.
 CAMERAS = ("overview", "top", "r_eye", "l_eye")
+#: How much of the lighting ``render`` draws: ``"full"`` (the scene as modelled) or
+#: ``"rollout"`` (no shadows, no reflections: several times the frame rate, for videos).
+RENDER_PROFILES = ("full", "rollout")
 #: Seeds are unsigned 64-bit integers (the Rust core's ``u64``).
 MAX_SEED = 2**64 - 1
 
@@ -67,7 +70,8 @@ class ImitgymEnv(gymnasium.Env):
     Arguments: ``task`` (a built-in id such as ``"box-goal"`` or a task TOML file),
     ``action_mode`` (``joint_position``, ``joint_torque`` or ``hand_targets``), ``layout`` (the
     reproduction layout, the task's by default), ``render_mode`` (``None`` or ``"rgb_array"``),
-    ``width``, ``height`` and ``camera`` of the rendered frames, ``cache`` (the demonstration
+    ``width``, ``height``, ``camera`` and ``render_profile`` (``"full"`` or ``"rollout"``: no
+    shadows and no reflections, for videos) of the rendered frames, ``cache`` (the demonstration
     cache directory, ``"off"``, or ``None`` for ``IMITGYM_CACHE`` or the platform's).
 
     Another robot than the DB humanoid reproduces (the humanoid still demonstrates) with
@@ -88,6 +92,7 @@ class ImitgymEnv(gymnasium.Env):
         width: int = 480,
         height: int = 360,
         camera: str = "overview",
+        render_profile: str = "full",
         cache: Optional[str] = None,
         imitator: Optional[str] = None,
         hands: Optional[Sequence[str]] = None,
@@ -102,6 +107,11 @@ class ImitgymEnv(gymnasium.Env):
         check_layout(layout)
         if camera not in CAMERAS:
             raise OptionError(f"bad option `camera` = {camera!r}: one of {', '.join(CAMERAS)}")
+        if render_profile not in RENDER_PROFILES:
+            raise OptionError(
+                f"bad option `render_profile` = {render_profile!r}: "
+                f"one of {', '.join(RENDER_PROFILES)}"
+            )
         self._args: Dict[str, Any] = dict(
             task=task,
             action_mode=action_mode,
@@ -110,6 +120,7 @@ class ImitgymEnv(gymnasium.Env):
             width=_positive_int("width", width),
             height=_positive_int("height", height),
             camera=camera,
+            render_profile=render_profile,
             cache=cache,
             imitator=imitator,
             hands=None if hands is None else [hands] if isinstance(hands, str) else list(hands),
@@ -203,7 +214,7 @@ class ImitgymEnv(gymnasium.Env):
             )
             return None
         a = self._args
-        return self._env().render(a["camera"], a["width"], a["height"])
+        return self._env().render(a["camera"], a["width"], a["height"], a["render_profile"])
 
     def close(self) -> None:
         """Frees the Rust env. Idempotent."""

@@ -140,6 +140,15 @@ def test_rendered_frames_are_images_of_the_scene():
         env.step(raise_arms)
     assert np.abs(env.render().astype(int) - frame.astype(int)).mean() > 0.5
     assert imitgym.ImitgymEnv("box-goal").render() is None
+    # The rollout profile: the same scene and size without shadows and reflections.
+    flat = imitgym.ImitgymEnv("box-goal", render_mode="rgb_array", width=160, height=120,
+                              render_profile="rollout")
+    flat.reset(seed=3)
+    rollout = flat.render()
+    assert rollout.shape == frame.shape and rollout.std() > 10
+    assert np.abs(rollout.astype(int) - frame.astype(int)).mean() > 0.5
+    with pytest.raises(imitgym.OptionError, match="render_profile"):
+        imitgym.ImitgymEnv("box-goal", render_profile="fast")
 
 
 def _reset_in_child(payload: bytes, queue) -> None:

@@ -425,8 +425,26 @@ impl Env {
         width: u32,
         height: u32,
     ) -> Result<image::RgbImage, EnvError> {
-        Ok(imitgym_sim::render::render_rgb(
-            &self.sim, camera, width, height,
+        self.render_with(
+            camera,
+            width,
+            height,
+            imitgym_sim::render::RenderProfile::Full,
+        )
+    }
+
+    /// [`Env::render`] with a render profile (the rollout profile: shadows and reflections
+    /// off, several times the frame rate).
+    #[cfg(feature = "render")]
+    pub fn render_with(
+        &self,
+        camera: &imitgym_sim::render::Camera,
+        width: u32,
+        height: u32,
+        profile: imitgym_sim::render::RenderProfile,
+    ) -> Result<image::RgbImage, EnvError> {
+        Ok(imitgym_sim::render::render_rgb_with(
+            &self.sim, camera, width, height, profile,
         )?)
     }
 

@@ -258,19 +258,24 @@ impl PyEnv {
         })
     }
 
-    /// The current state rendered from the named `camera` (OSMesa): `(height, width, 3)` uint8.
+    /// The current state rendered from the named `camera` (OSMesa) with `profile` (`full` or
+    /// `rollout`): `(height, width, 3)` uint8.
+    #[pyo3(signature = (camera, width, height, profile = "full"))]
     fn render<'py>(
         &self,
         py: Python<'py>,
         camera: &str,
         width: u32,
         height: u32,
+        profile: &str,
     ) -> PyResult<Bound<'py, numpy::PyArray3<u8>>> {
         guard("Env.render", || {
             let camera = Camera::Named(camera.to_string());
+            let profile = imitgym_sim::render::RenderProfile::from_name(profile)
+                .map_err(|e| raise("OptionError", e.to_string()))?;
             let env = &self.env;
             let image = py
-                .detach(|| env.render(&camera, width, height))
+                .detach(|| env.render_with(&camera, width, height, profile))
                 .map_err(env_err)?;
             let (w, h) = image.dimensions();
             let a = ndarray::Array3::from_shape_vec((h as usize, w as usize, 3), image.into_raw())

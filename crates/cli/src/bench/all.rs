@@ -157,9 +157,9 @@ fn goals(all: &Value) -> Vec<Goal> {
     for mode in ["joint_position", "joint_torque", "hand_targets"] {
         goals.push(Goal {
             issue: "#13.4",
-            goal: "no allocation in an env step in steady state (the most in one step)",
-            figure: format!("/env/allocations_per_step/{mode}/per_step_max"),
-            measured: env["allocations_per_step"][mode]["per_step_max"].as_f64(),
+            goal: "no allocation in an env step in steady state (the most in one step after the first)",
+            figure: format!("/env/allocations_per_step/{mode}/per_step_max_after_first"),
+            measured: env["allocations_per_step"][mode]["per_step_max_after_first"].as_f64(),
             bound: 0.0,
             at_most: true,
             reason: None,
@@ -305,9 +305,9 @@ mod tests {
                                      "worst_disk_cache_reset_s": 0.004},
                 },
                 "allocations_per_step": {
-                    "joint_position": {"per_step_max": 0},
-                    "joint_torque": {"per_step_max": 0},
-                    "hand_targets": {"per_step_max": 15},
+                    "joint_position": {"per_step_max": 0, "per_step_max_after_first": 0},
+                    "joint_torque": {"per_step_max": 0, "per_step_max_after_first": 0},
+                    "hand_targets": {"per_step_max": 15, "per_step_max_after_first": 1},
                 },
             },
             "ik": {

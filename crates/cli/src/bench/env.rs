@@ -49,13 +49,17 @@ fn allocations_per_step() -> anyhow::Result<Value> {
         };
         let steps = env.horizon() - 1;
         let (mut total, mut worst, mut allocating) = (0u64, 0u64, 0usize);
-        for _ in 0..steps {
+        let mut after_first = 0u64;
+        for k in 0..steps {
             let before = crate::allocations::on_this_thread();
             env.step(&action)?;
             let n = crate::allocations::on_this_thread() - before;
             total += n;
             worst = worst.max(n);
             allocating += usize::from(n > 0);
+            if k > 0 {
+                after_first = after_first.max(n);
+            }
         }
         out.insert(
             name.into(),
@@ -65,6 +69,9 @@ fn allocations_per_step() -> anyhow::Result<Value> {
                 "allocations": total,
                 "per_step_mean": total as f64 / steps as f64,
                 "per_step_max": worst,
+                // Steady state: every step but the first (where the hand-target IK sizes its
+                // buffers).
+                "per_step_max_after_first": after_first,
             }),
         );
     }

@@ -13,7 +13,7 @@ use mujoco_rs::prelude::*;
 use ndarray::Array2;
 
 pub use gif_writer::{GifEncoding, GifWriter};
-pub use per_thread::render_rgb;
+pub use per_thread::{render_rgb, render_rgb_with};
 
 use crate::{Scene, SimError, Simulation};
 

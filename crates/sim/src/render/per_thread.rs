@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use image::RgbImage;
 
-use super::{Camera, Renderer};
+use super::{Camera, RenderProfile, Renderer};
 use crate::{SimError, Simulation};
 
 thread_local! {
@@ -32,6 +32,20 @@ pub fn render_rgb(
     width: u32,
     height: u32,
 ) -> Result<RgbImage, SimError> {
+    render_rgb_with(sim, camera, width, height, RenderProfile::Full)
+}
+
+/// [`render_rgb`] with a render profile.
+///
+/// # Errors
+/// As [`render_rgb`].
+pub fn render_rgb_with(
+    sim: &Simulation,
+    camera: &Camera,
+    width: u32,
+    height: u32,
+    profile: RenderProfile,
+) -> Result<RgbImage, SimError> {
     RENDERER.with(|slot| {
         let mut slot = slot.borrow_mut();
         let fits = |r: &Renderer| {
@@ -45,6 +59,7 @@ pub fn render_rgb(
                 slot.insert(Renderer::new(sim.scene(), width, height)?)
             }
         };
+        renderer.set_profile(profile);
         renderer.render(sim, camera)
     })
 }
