@@ -710,8 +710,11 @@ impl Env {
         self.step_checked(action)
     }
 
-    /// Whether `action` is one this env can take: its action mode, the robot's length, every
-    /// value finite.
+    /// Checks that `action` is one this env can take: its action mode, the robot's length,
+    /// every value finite (what [`Env::step`] checks, and `VecEnv` for a whole batch).
+    ///
+    /// # Errors
+    /// [`EnvError::ActionMode`], [`EnvError::ActionLength`], [`EnvError::ActionNotFinite`].
     pub fn check_action(&self, action: &Action) -> Result<(), EnvError> {
         if action.mode() != self.action_mode {
             return Err(EnvError::ActionMode {
