@@ -35,8 +35,8 @@ pub const FAST_PATH_MAX_ROUNDS: usize = 16;
 pub(crate) struct ActiveSetWork {
     n: usize,
     m: usize,
-    /// `H`'s storage for its Cholesky factor (`None` while a factor holds it, or after a
-    /// factorisation failed, which dropped it).
+    /// `H`'s storage for its Cholesky factor (`None` only while a factor holds it: a failed
+    /// factorisation hands it back too).
     h_storage: Option<DMatrix<f64>>,
     /// The Schur complement's storage, `k × k` at `k` active rows.
     schur: Vec<f64>,
@@ -44,7 +44,7 @@ pub(crate) struct ActiveSetWork {
     /// The solution.
     x: DVector<f64>,
     residual: DVector<f64>,
-    /// `H⁻¹ G_Aᵀ` (`n × k`) and the multipliers (`k`) of a round.
+    /// `H⁻¹ G_Aᵀ` (`n × k`) of a round.
     hinv_gt: Vec<f64>,
     /// `g_iᵀ` and `H⁻¹ g_iᵀ` of every row `i` solved so far in this solve (`n × m`, column
     /// `i`), and which: a row active in several rounds is solved once (each column is solved
@@ -60,6 +60,7 @@ pub(crate) struct ActiveSetWork {
     t: DVector<f64>,
     /// Whether each row is in `active`.
     is_active: Vec<bool>,
+    /// The multipliers (`k`) of a round.
     lambda: Vec<f64>,
     w: DVector<f64>,
     active: Vec<usize>,

@@ -251,9 +251,6 @@ impl Kinematics for MjKinematics {
                 found: out.len(),
             });
         }
-        for &site in sites {
-            self.site_id(site)?;
-        }
         self.forward(q)?;
         let dof = self.joints.len();
         for (frame, &site) in out.iter_mut().zip(sites) {

@@ -281,15 +281,10 @@ pub fn derivatives<D: Dimension>(x: &Array<f64, D>, dt: f64) -> (Array<f64, D>, 
 /// are fewer than three samples.
 pub fn derivative(x: &ArrayD<f64>, dt: f64) -> ArrayD<f64> {
     let n = x.len_of(Axis(0));
-    match x.as_slice() {
-        Some(flat) => ArrayD::from_shape_vec(IxDyn(x.shape()), derivative_rows(flat, n, dt))
-            .expect("the derivative has the shape of its input"),
-        None => {
-            let flat: Vec<f64> = x.iter().copied().collect();
-            ArrayD::from_shape_vec(IxDyn(x.shape()), derivative_rows(&flat, n, dt))
-                .expect("the derivative has the shape of its input")
-        }
-    }
+    let standard = x.as_standard_layout();
+    let flat = standard.as_slice().expect("standard layout");
+    ArrayD::from_shape_vec(IxDyn(x.shape()), derivative_rows(flat, n, dt))
+        .expect("the derivative has the shape of its input")
 }
 
 /// [`derivative`] of `n` samples stored row after row in `x` (each sample `x.len() / n`
