@@ -8,6 +8,7 @@ use crate::forward_backward::{add4_rows, backward_step, forward_into, scaled_wei
 use crate::init::Init;
 use crate::log_product::LogProduct;
 use crate::model::DiscreteHmm;
+use crate::parallel_e_step::ParallelEStep;
 use crate::topology::Topology;
 
 /// Default limit on re-estimations.
@@ -166,37 +167,54 @@ impl BaumWelch {
 
         let n = start.n_states();
         let mut work = Workspace::new(n, start.n_symbols(), max_len);
+        let sequences: Vec<&[usize]> = sequences.iter().map(|s| s.as_ref()).collect();
+        let parallel = crate::parallel_e_step::worthwhile(sequences.iter().map(|s| s.len()), n);
         let initial_mask = self.topology.initial_mask(n);
         let transition_mask = self.topology.transition_mask(n);
 
-        let mut model = start.clone();
-        let mut history = Vec::new();
-        let mut objective = Vec::new();
-        let mut converged = false;
-        loop {
-            let ll = work.expectation(&model, sequences)?;
-            history.push(ll);
-            objective.push(ll + self.log_prior(&model, &initial_mask, &transition_mask));
-            let k = history.len() - 1;
-            if let Some(tol) = self.tolerance
-                && k > 0
-                && (objective[k] - objective[k - 1]) / (total_symbols as f64) < tol
-            {
-                converged = true;
-                break;
+        let mut fit = || -> Result<(DiscreteHmm, FitReport)> {
+            let mut model = start.clone();
+            let mut history = Vec::new();
+            let mut objective = Vec::new();
+            let mut converged = false;
+            loop {
+                let ll = if parallel {
+                    work.expectation_parallel(&model, &sequences)?
+                } else {
+                    work.expectation(&model, &sequences)?
+                };
+                history.push(ll);
+                objective.push(ll + self.log_prior(&model, &initial_mask, &transition_mask));
+                let k = history.len() - 1;
+                if let Some(tol) = self.tolerance
+                    && k > 0
+                    && (objective[k] - objective[k - 1]) / (total_symbols as f64) < tol
+                {
+                    converged = true;
+                    break;
+                }
+                if k == self.max_iterations {
+                    break;
+                }
+                model = work.maximisation(&model, self, &initial_mask, &transition_mask);
             }
-            if k == self.max_iterations {
-                break;
-            }
-            model = work.maximisation(&model, self, &initial_mask, &transition_mask);
-        }
-        let report = FitReport {
-            iterations: history.len() - 1,
-            log_likelihood_history: history,
-            objective_history: objective,
-            converged,
+            let report = FitReport {
+                iterations: history.len() - 1,
+                log_likelihood_history: history,
+                objective_history: objective,
+                converged,
+            };
+            Ok((model, report))
         };
-        Ok((model, report))
+        if parallel {
+            // The whole fit on one of rayon's threads, so that each E-step hands work to the
+            // others from inside the pool (they are still awake from the last one) instead of
+            // waking a worker from outside and sleeping until it is done, twice an E-step:
+            // from outside, the wake-ups ate most of the gain on this 2-vCPU machine.
+            rayon::scope(|_| fit())
+        } else {
+            fit()
+        }
     }
 
     /// Σ c · ln θ over the entries that get a pseudo-count c > 0.
@@ -270,6 +288,8 @@ struct Workspace {
     xi: Vec<f64>,
     /// Σ_{t: o_t = k} γ_t(i), row-major `n_symbols × n_states`.
     emission_by_symbol: Vec<f64>,
+    /// The buffers of [`Workspace::expectation_parallel`].
+    parallel: ParallelEStep,
 }
 
 impl Workspace {
@@ -285,7 +305,22 @@ impl Workspace {
             initial: vec![0.0; n],
             xi: vec![0.0; n * n],
             emission_by_symbol: vec![0.0; m * n],
+            parallel: ParallelEStep::default(),
         }
+    }
+
+    /// [`Workspace::expectation`] on rayon's threads, with the same bits
+    /// ([`crate::parallel_e_step`]).
+    fn expectation_parallel(&mut self, model: &DiscreteHmm, sequences: &[&[usize]]) -> Result<f64> {
+        self.parallel
+            .run(
+                model,
+                sequences,
+                &mut self.initial,
+                &mut self.xi,
+                &mut self.emission_by_symbol,
+            )
+            .map_err(|sequence| HmmError::ZeroLikelihood { sequence })
     }
 
     /// The E-step: expected counts of all sequences under `model`; returns the total
@@ -371,7 +406,7 @@ impl Workspace {
             backward_step(model, w_t, &mut self.beta_prev);
             std::mem::swap(&mut self.beta, &mut self.beta_prev);
         }
-        accumulate_xi(&mut self.xi, &self.alpha, &self.w, n, t_len);
+        accumulate_xi(&mut self.xi, &self.alpha, &self.w, n, t_len, 0..n);
         ll
     }
 
@@ -419,13 +454,21 @@ impl Workspace {
     }
 }
 
-/// `xi[i][j] += Σ_{t = T−1 … 1} α̂_{t−1}(i) w_t(j)`, four time steps per pass over a row of
-/// `xi` and in that order of t, so the result is the same as one step at a time.
+/// `xi[i][j] += Σ_{t = T−1 … 1} α̂_{t−1}(i) w_t(j)` for the states i of `rows` (`xi` holds
+/// those rows only), four time steps per pass over a row of `xi` and in that order of t, so
+/// the result is the same as one step at a time.
 #[allow(clippy::needless_range_loop)] // indexing slices cut to `n` is what vectorises
 #[inline(always)]
-fn accumulate_xi(xi: &mut [f64], alpha: &[f64], w: &[f64], n: usize, t_len: usize) {
-    for i in 0..n {
-        let row = &mut xi[i * n..][..n];
+pub(crate) fn accumulate_xi(
+    xi: &mut [f64],
+    alpha: &[f64],
+    w: &[f64],
+    n: usize,
+    t_len: usize,
+    rows: std::ops::Range<usize>,
+) {
+    for i in rows.clone() {
+        let row = &mut xi[(i - rows.start) * n..][..n];
         let a = |t: usize| alpha[(t - 1) * n + i];
         let w_row = |t: usize| &w[t * n..][..n];
         let mut t = t_len - 1;

@@ -313,3 +313,92 @@ fn portable_and_avx2_kernels_give_the_same_bits() {
         assert_eq!(ll(&ra), ll(&rb));
     }
 }
+
+#[test]
+fn the_parallel_e_step_gives_the_sequential_bits() {
+    // On a pool of 3 threads (so that the parallel form runs even on a one-core machine, and
+    // the states split into uneven blocks), every fit above PARALLEL_E_STEP_WORK equals the
+    // sequential one bit for bit: parameters, log-likelihoods, and the impossible sequence's
+    // index.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(3)
+        .build()
+        .unwrap();
+    let mut uneven = random_sequences(12, 5, 500, 9);
+    for (k, s) in uneven.iter_mut().enumerate() {
+        s.truncate(100 + 80 * k);
+    }
+    let cases = [
+        (20, 16, random_sequences(3, 4, 1000, 16), Topology::Ergodic),
+        (21, 16, random_sequences(6, 3, 400, 16), Topology::Ergodic),
+        (9, 9, uneven, BAKIS),
+    ];
+    for (n, m, seqs, topology) in cases {
+        let work: usize = seqs.iter().map(|s| s.len() * n * n).sum();
+        assert!(
+            work >= imitgym_hmm::PARALLEL_E_STEP_WORK,
+            "{n} states: {work}"
+        );
+        let trainer = BaumWelch {
+            max_iterations: 12,
+            tolerance: None,
+            ..BaumWelch::new(topology)
+        };
+        let init = if topology == Topology::Ergodic {
+            Init::Random { seed: 4 }
+        } else {
+            Init::Uniform
+        };
+        let fit = |sequential| {
+            imitgym_hmm::use_sequential_e_step(sequential);
+            let out = pool.install(|| trainer.fit(n, m, &seqs, init).unwrap());
+            imitgym_hmm::use_sequential_e_step(false);
+            out
+        };
+        let ((a, ra), (b, rb)) = (fit(true), fit(false));
+        let bits = |m: &DiscreteHmm| -> Vec<u64> {
+            m.initial()
+                .iter()
+                .chain(m.transition())
+                .chain(m.emission())
+                .map(|v| v.to_bits())
+                .collect()
+        };
+        assert_eq!(bits(&a), bits(&b), "{n} states");
+        let ll = |r: &imitgym_hmm::FitReport| -> Vec<u64> {
+            r.log_likelihood_history
+                .iter()
+                .map(|v| v.to_bits())
+                .collect()
+        };
+        assert_eq!(ll(&ra), ll(&rb), "{n} states");
+        assert_eq!(ra.iterations, 12);
+    }
+
+    // A symbol that no state emits makes the one sequence that shows it impossible; both
+    // forms name that sequence.
+    let n = 12;
+    let mut seqs = random_sequences(8, 4, 200, 3);
+    seqs[2][150] = 3;
+    let start = DiscreteHmm::new(
+        vec![1.0 / n as f64; n],
+        vec![vec![1.0 / n as f64; n]; n],
+        vec![vec![0.5, 0.25, 0.25, 0.0]; n],
+    )
+    .unwrap();
+    for (k, s) in seqs.iter().enumerate() {
+        assert_eq!(s.contains(&3), k == 2);
+    }
+    for sequential in [true, false] {
+        imitgym_hmm::use_sequential_e_step(sequential);
+        let err = pool
+            .install(|| BaumWelch::new(Topology::Ergodic).fit_from(&start, &seqs))
+            .unwrap_err();
+        imitgym_hmm::use_sequential_e_step(false);
+        assert_eq!(
+            err,
+            HmmError::ZeroLikelihood { sequence: 2 },
+            "{sequential}"
+        );
+    }
+}

@@ -146,10 +146,24 @@ fn measure_ours(case: &Case) -> Result<Value> {
             let t = trainer(*iterations);
             let (median, min) = time(samples, inner, || t.fit_from(start, sequences));
             let (_, report) = t.fit_from(start, sequences)?;
+            // The same fit with every E-step on this thread, in the same run: what the
+            // parallel E-step gives here (the same bits either way).
+            let work: usize = sequences.iter().map(|s| s.len()).sum::<usize>()
+                * start.n_states()
+                * start.n_states();
+            let sequential = (work >= imitgym_hmm::PARALLEL_E_STEP_WORK).then(|| {
+                imitgym_hmm::use_sequential_e_step(true);
+                let (median, _) = time(samples, inner, || t.fit_from(start, sequences));
+                imitgym_hmm::use_sequential_e_step(false);
+                median
+            });
             json!({
                 "median_s": median, "min_s": min, "samples": samples, "inner": inner,
                 "iterations": report.iterations,
                 "final_log_likelihood": report.final_log_likelihood(),
+                "parallel_e_step": sequential.is_some(),
+                "sequential_e_step_median_s": sequential,
+                "parallel_over_sequential": sequential.map(|s| s / median),
             })
         }
         Work::ViterbiAndScore { model, sequence } => {
