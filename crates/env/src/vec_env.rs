@@ -11,7 +11,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use crate::spaces::{Action, Observation};
 use crate::{Env, EnvConfig, EnvError, Observed, ResetOptions, Step, StepInfo, panic_message};
@@ -255,13 +255,17 @@ struct Worker {
 fn worker_loop(worker: usize, mut shard: Shard, mailbox: Arc<Mailbox>) {
     let mut seen = 0;
     loop {
-        // Wait for the next job: spin, then sleep in short naps.
+        // Wait for the next job: spin, then sleep until the caller unparks this thread (it
+        // does after posting; a post between the check and `park` leaves the token, so
+        // `park` returns at once). An idle worker that woke every millisecond to look cost
+        // its neighbours: a VecEnv of N = 2 beside one or two idle ones ran 1.80-1.82x the
+        // single env instead of 1.88x alone (medians of 7 paired windows, 2 cores).
         let start = Instant::now();
         while mailbox.posted.load(Ordering::Acquire) == seen {
             if start.elapsed().as_secs_f64() < WORKER_SPIN_S {
                 std::hint::spin_loop();
             } else {
-                std::thread::park_timeout(Duration::from_millis(1));
+                std::thread::park();
             }
         }
         seen = mailbox.posted.load(Ordering::Acquire);
