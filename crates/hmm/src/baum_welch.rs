@@ -9,6 +9,7 @@ use crate::init::Init;
 use crate::log_product::LogProduct;
 use crate::model::DiscreteHmm;
 use crate::parallel_e_step::ParallelEStep;
+use crate::small_states::{SMALL, SmallEStep};
 use crate::topology::Topology;
 
 /// Default limit on re-estimations.
@@ -174,6 +175,8 @@ impl BaumWelch {
 
         let mut fit = || -> Result<(DiscreteHmm, FitReport)> {
             let mut model = start.clone();
+            // The next model's storage, swapped with the current one's at each re-estimation.
+            let mut next = start.clone();
             let mut history = Vec::new();
             let mut objective = Vec::new();
             let mut converged = false;
@@ -196,7 +199,8 @@ impl BaumWelch {
                 if k == self.max_iterations {
                     break;
                 }
-                model = work.maximisation(&model, self, &initial_mask, &transition_mask);
+                work.maximisation(&model, &mut next, self, &initial_mask, &transition_mask);
+                std::mem::swap(&mut model, &mut next);
             }
             let report = FitReport {
                 iterations: history.len() - 1,
@@ -290,6 +294,8 @@ struct Workspace {
     emission_by_symbol: Vec<f64>,
     /// The buffers of [`Workspace::expectation_parallel`].
     parallel: ParallelEStep,
+    /// The buffers of [`Workspace::expectation_small`].
+    small: SmallEStep,
 }
 
 impl Workspace {
@@ -306,6 +312,7 @@ impl Workspace {
             xi: vec![0.0; n * n],
             emission_by_symbol: vec![0.0; m * n],
             parallel: ParallelEStep::default(),
+            small: SmallEStep::default(),
         }
     }
 
@@ -355,6 +362,45 @@ impl Workspace {
 
     #[inline(always)]
     fn expectation_inline<S: AsRef<[usize]>>(
+        &mut self,
+        model: &DiscreteHmm,
+        sequences: &[S],
+    ) -> Result<f64> {
+        if self.n <= SMALL {
+            self.expectation_small(model, sequences)
+        } else {
+            self.expectation_general(model, sequences)
+        }
+    }
+
+    /// The E-step on rows padded to [`SMALL`] states, with the general form's bits
+    /// ([`crate::small_states`]).
+    #[inline(always)]
+    fn expectation_small<S: AsRef<[usize]>>(
+        &mut self,
+        model: &DiscreteHmm,
+        sequences: &[S],
+    ) -> Result<f64> {
+        self.small.start(model, self.scaling.len());
+        let mut total = 0.0;
+        for (k, s) in sequences.iter().enumerate() {
+            let ll = self.small.accumulate(s.as_ref());
+            if ll == f64::NEG_INFINITY {
+                return Err(HmmError::ZeroLikelihood { sequence: k });
+            }
+            total += ll;
+        }
+        self.small.finish(
+            self.n,
+            &mut self.initial,
+            &mut self.xi,
+            &mut self.emission_by_symbol,
+        );
+        Ok(total)
+    }
+
+    #[inline(always)]
+    fn expectation_general<S: AsRef<[usize]>>(
         &mut self,
         model: &DiscreteHmm,
         sequences: &[S],
@@ -410,47 +456,44 @@ impl Workspace {
         ll
     }
 
-    /// The M-step: normalised expected counts plus pseudo-counts. A row whose counts are all
-    /// zero (a state never visited, no pseudo-count) keeps its previous values.
+    /// The M-step: normalised expected counts plus pseudo-counts, from `model`'s counts into
+    /// `next` (of the same size). A row whose counts are all zero (a state never visited, no
+    /// pseudo-count) keeps its previous values.
     fn maximisation(
         &self,
         model: &DiscreteHmm,
+        next: &mut DiscreteHmm,
         settings: &BaumWelch,
         initial_mask: &[bool],
         transition_mask: &[bool],
-    ) -> DiscreteHmm {
+    ) {
         let (n, m) = (self.n, self.m);
         let pt = settings.transition_pseudo_count;
         let pe = settings.emission_pseudo_count;
         let with_pseudo = |count: f64, allowed: bool| if allowed { count + pt } else { 0.0 };
-
-        let mut initial: Vec<f64> = self
-            .initial
-            .iter()
-            .zip(initial_mask)
-            .map(|(&c, &ok)| with_pseudo(c, ok))
-            .collect();
-        normalise_row(&mut initial, model.initial());
-
-        let mut transition = vec![0.0; n * n];
-        for i in 0..n {
-            let row = &mut transition[i * n..(i + 1) * n];
-            for (j, a) in row.iter_mut().enumerate() {
-                let ij = i * n + j;
-                *a = with_pseudo(model.transition()[ij] * self.xi[ij], transition_mask[ij]);
+        next.rewrite(|initial, transition, emission| {
+            for ((p, &c), &ok) in initial.iter_mut().zip(&self.initial).zip(initial_mask) {
+                *p = with_pseudo(c, ok);
             }
-            normalise_row(row, &model.transition()[i * n..(i + 1) * n]);
-        }
+            normalise_row(initial, model.initial());
 
-        let mut emission = vec![0.0; n * m];
-        for i in 0..n {
-            let row = &mut emission[i * m..(i + 1) * m];
-            for (k, e) in row.iter_mut().enumerate() {
-                *e = self.emission_by_symbol[k * n + i] + pe;
+            for i in 0..n {
+                let row = &mut transition[i * n..(i + 1) * n];
+                for (j, a) in row.iter_mut().enumerate() {
+                    let ij = i * n + j;
+                    *a = with_pseudo(model.transition()[ij] * self.xi[ij], transition_mask[ij]);
+                }
+                normalise_row(row, &model.transition()[i * n..(i + 1) * n]);
             }
-            normalise_row(row, &model.emission()[i * m..(i + 1) * m]);
-        }
-        DiscreteHmm::assemble(n, m, initial, transition, emission)
+
+            for i in 0..n {
+                let row = &mut emission[i * m..(i + 1) * m];
+                for (k, e) in row.iter_mut().enumerate() {
+                    *e = self.emission_by_symbol[k * n + i] + pe;
+                }
+                normalise_row(row, &model.emission()[i * m..(i + 1) * m]);
+            }
+        });
     }
 }
 
@@ -494,5 +537,72 @@ fn normalise_row(row: &mut [f64], previous: &[f64]) {
         row.iter_mut().for_each(|x| *x /= sum);
     } else {
         row.copy_from_slice(previous);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The padded form for at most `SMALL` states and the general form give the same bits:
+    /// counts and log-likelihood, on random models of 1 to 8 states (some of them sparse, as
+    /// a left-right model is), sequences of 1 to 40 symbols, and an impossible sequence.
+    #[test]
+    fn the_small_form_gives_the_general_forms_bits() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        for case in 0..400 {
+            let n = 1 + case % SMALL;
+            let m = 1 + rng.random_range(0..6);
+            let mut row = |len: usize, sparse: bool| -> Vec<f64> {
+                let mut v: Vec<f64> = (0..len)
+                    .map(|_| {
+                        if sparse && rng.random_bool(0.4) {
+                            0.0
+                        } else {
+                            rng.random_range(0.01..1.0)
+                        }
+                    })
+                    .collect();
+                if v.iter().all(|&x| x == 0.0) {
+                    v[0] = 1.0;
+                }
+                let sum: f64 = v.iter().sum();
+                v.iter_mut().for_each(|x| *x /= sum);
+                v
+            };
+            let sparse = case % 3 == 0;
+            let initial = row(n, sparse);
+            let transition: Vec<Vec<f64>> = (0..n).map(|_| row(n, sparse)).collect();
+            let emission: Vec<Vec<f64>> = (0..n).map(|_| row(m, sparse)).collect();
+            let model = DiscreteHmm::new(initial, transition, emission).unwrap();
+            let sequences: Vec<Vec<usize>> = (0..1 + rng.random_range(0..4))
+                .map(|_| {
+                    let len = 1 + rng.random_range(0..40);
+                    (0..len).map(|_| rng.random_range(0..m)).collect()
+                })
+                .collect();
+            let max_len = sequences.iter().map(Vec::len).max().unwrap();
+            let run = |small: bool| {
+                let mut work = Workspace::new(n, m, max_len);
+                let out = if small {
+                    work.expectation_small(&model, &sequences)
+                } else {
+                    work.expectation_general(&model, &sequences)
+                };
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                (
+                    out.map(f64::to_bits),
+                    bits(&work.initial),
+                    bits(&work.xi),
+                    bits(&work.emission_by_symbol),
+                )
+            };
+            let (small, general) = (run(true), run(false));
+            assert_eq!(small.0, general.0, "case {case}: {n} states");
+            if general.0.is_ok() {
+                assert_eq!(small, general, "case {case}: {n} states, {m} symbols");
+            }
+        }
     }
 }

@@ -10,6 +10,7 @@ mod model;
 mod parallel_e_step;
 mod sample;
 pub mod score;
+mod small_states;
 mod topology;
 mod viterbi;
 

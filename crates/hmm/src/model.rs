@@ -188,6 +188,24 @@ impl DiscreteHmm {
         }
     }
 
+    /// Overwrites π, A and B in place through `write` (given them flat, as
+    /// [`DiscreteHmm::assemble`] takes them) and rebuilds what derives from them, keeping the
+    /// storage: Baum-Welch's M-step, without validation (the caller guarantees stochastic
+    /// rows).
+    pub(crate) fn rewrite(&mut self, write: impl FnOnce(&mut [f64], &mut [f64], &mut [f64])) {
+        write(&mut self.initial, &mut self.transition, &mut self.emission);
+        let (n, m) = (self.n_states, self.n_symbols);
+        for i in 0..n {
+            for k in 0..m {
+                self.emission_by_symbol[k * n + i] = self.emission[i * m + k];
+            }
+            for j in 0..n {
+                self.transition_t[j * n + i] = self.transition[i * n + j];
+            }
+        }
+        self.logs = OnceLock::new();
+    }
+
     /// ln π, ln Aᵀ, ln Bᵀ (computed once, on first use).
     pub(crate) fn logs(&self) -> &LogParams {
         self.logs.get_or_init(|| {
