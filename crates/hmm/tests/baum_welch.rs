@@ -16,6 +16,24 @@ fn random_sequences(seed: u64, n: usize, len: usize, m: usize) -> Vec<Vec<usize>
 
 const BAKIS: Topology = Topology::LeftRight { max_jump: 2 };
 
+/// The bits of π, A and B.
+fn model_bits(m: &DiscreteHmm) -> Vec<u64> {
+    m.initial()
+        .iter()
+        .chain(m.transition())
+        .chain(m.emission())
+        .map(|v| v.to_bits())
+        .collect()
+}
+
+/// The bits of a fit's log-likelihoods.
+fn history_bits(r: &imitgym_hmm::FitReport) -> Vec<u64> {
+    r.log_likelihood_history
+        .iter()
+        .map(|v| v.to_bits())
+        .collect()
+}
+
 #[test]
 fn defaults_converge_on_the_papers_size() {
     // What DEFAULT_TOLERANCE and DEFAULT_MAX_ITERATIONS promise: on four random sequences of
@@ -295,22 +313,8 @@ fn portable_and_avx2_kernels_give_the_same_bits() {
             out
         };
         let ((a, ra), (b, rb)) = (fit(true), fit(false));
-        let bits = |m: &imitgym_hmm::DiscreteHmm| -> Vec<u64> {
-            m.initial()
-                .iter()
-                .chain(m.transition())
-                .chain(m.emission())
-                .map(|v| v.to_bits())
-                .collect()
-        };
-        assert_eq!(bits(&a), bits(&b), "{n} states");
-        let ll = |r: &imitgym_hmm::FitReport| -> Vec<u64> {
-            r.log_likelihood_history
-                .iter()
-                .map(|v| v.to_bits())
-                .collect()
-        };
-        assert_eq!(ll(&ra), ll(&rb));
+        assert_eq!(model_bits(&a), model_bits(&b), "{n} states");
+        assert_eq!(history_bits(&ra), history_bits(&rb));
     }
 }
 
@@ -356,22 +360,8 @@ fn the_parallel_e_step_gives_the_sequential_bits() {
             out
         };
         let ((a, ra), (b, rb)) = (fit(true), fit(false));
-        let bits = |m: &DiscreteHmm| -> Vec<u64> {
-            m.initial()
-                .iter()
-                .chain(m.transition())
-                .chain(m.emission())
-                .map(|v| v.to_bits())
-                .collect()
-        };
-        assert_eq!(bits(&a), bits(&b), "{n} states");
-        let ll = |r: &imitgym_hmm::FitReport| -> Vec<u64> {
-            r.log_likelihood_history
-                .iter()
-                .map(|v| v.to_bits())
-                .collect()
-        };
-        assert_eq!(ll(&ra), ll(&rb), "{n} states");
+        assert_eq!(model_bits(&a), model_bits(&b), "{n} states");
+        assert_eq!(history_bits(&ra), history_bits(&rb), "{n} states");
         assert_eq!(ra.iterations, 12);
     }
 
