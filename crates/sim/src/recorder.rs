@@ -295,31 +295,91 @@ pub(crate) fn derivative_rows(x: &[f64], n: usize, dt: f64) -> Vec<f64> {
         return vec![0.0; x.len()];
     }
     let m = x.len() / n;
+    let h = 2.0 * dt;
     let row = |i: usize| &x[i * m..(i + 1) * m];
-    // Pushed in order rather than written into zeros: no pass of memset over fresh pages.
-    let mut out = Vec::with_capacity(x.len());
-    for i in 0..n {
-        let (a, b, c, wa, wb, wc) = if i == 0 {
-            (0, 1, 2, -3.0, 4.0, -1.0)
-        } else if i == n - 1 {
-            (n - 3, n - 2, n - 1, 1.0, -4.0, 3.0)
-        } else {
-            (i - 1, i, i + 1, -1.0, 0.0, 1.0)
-        };
-        let (xa, xb, xc) = (row(a), row(b), row(c));
+    // (wa·a + wb·b + wc·c) / 2dt entry by entry, pushed in order rather than written into
+    // zeros (no pass of memset over fresh pages); the samples inside as one run over rows
+    // 0..n-2, 1..n-1 and 2..n, which vectorises better than row by row.
+    let three = |out: &mut Vec<f64>, a: &[f64], b: &[f64], c: &[f64], w: [f64; 3]| {
         out.extend(
-            xa.iter()
-                .zip(xb)
-                .zip(xc)
-                .map(|((&pa, &pb), &pc)| (wa * pa + wb * pb + wc * pc) / (2.0 * dt)),
+            a.iter()
+                .zip(b)
+                .zip(c)
+                .map(|((&pa, &pb), &pc)| (w[0] * pa + w[1] * pb + w[2] * pc) / h),
         );
-    }
+    };
+    let mut out = Vec::with_capacity(x.len());
+    three(&mut out, row(0), row(1), row(2), [-3.0, 4.0, -1.0]);
+    three(
+        &mut out,
+        &x[..(n - 2) * m],
+        &x[m..(n - 1) * m],
+        &x[2 * m..],
+        [-1.0, 0.0, 1.0],
+    );
+    three(
+        &mut out,
+        row(n - 3),
+        row(n - 2),
+        row(n - 1),
+        [1.0, -4.0, 3.0],
+    );
     out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// `derivative_rows` gives the bits of the plain formula, entry by entry and row by row
+    /// (its form before the samples inside ran as one pass), on random data of many shapes
+    /// with zeros of both signs, infinities and NaN among the values.
+    #[test]
+    fn derivative_rows_gives_the_plain_formulas_bits() {
+        fn plain(x: &[f64], n: usize, dt: f64) -> Vec<f64> {
+            if n < 3 {
+                return vec![0.0; x.len()];
+            }
+            let m = x.len() / n;
+            let mut out = Vec::with_capacity(x.len());
+            for i in 0..n {
+                let (a, b, c, wa, wb, wc) = if i == 0 {
+                    (0, 1, 2, -3.0, 4.0, -1.0)
+                } else if i == n - 1 {
+                    (n - 3, n - 2, n - 1, 1.0, -4.0, 3.0)
+                } else {
+                    (i - 1, i, i + 1, -1.0, 0.0, 1.0)
+                };
+                for j in 0..m {
+                    let (pa, pb, pc) = (x[a * m + j], x[b * m + j], x[c * m + j]);
+                    out.push((wa * pa + wb * pb + wc * pc) / (2.0 * dt));
+                }
+            }
+            out
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let special = [0.0, -0.0, f64::INFINITY, f64::NEG_INFINITY, 1e-310, -1e300];
+        for case in 0..300 {
+            let (n, m) = (1 + case % 9, 1 + (case / 9) % 31);
+            let x: Vec<f64> = (0..n * m)
+                .map(|_| {
+                    if rng.random_bool(0.05) {
+                        special[rng.random_range(0..special.len())]
+                    } else {
+                        rng.random_range(-3.0..3.0)
+                    }
+                })
+                .collect();
+            let dt = [0.01, 1.0 / 60.0, 0.3][case % 3];
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(
+                bits(&derivative_rows(&x, n, dt)),
+                bits(&plain(&x, n, dt)),
+                "{n} samples of {m}"
+            );
+        }
+    }
 
     #[test]
     fn derivative_of_a_quadratic_is_exact() {
