@@ -16,8 +16,9 @@
 //!    entry is therefore the same chain of additions as on one thread, whatever the number
 //!    of threads or blocks.
 //!
-//! The threads are rayon's. Below [`PARALLEL_E_STEP_WORK`] a problem runs sequentially (the
-//! paper's models, 7 states and sequences of 7, take about a microsecond an E-step).
+//! The threads are rayon's. Below [`PARALLEL_E_STEP_WORK`], and for models of at most 8
+//! states, a problem runs sequentially (the paper's models, 7 states and sequences of 7, take
+//! a few microseconds an E-step).
 //! `tests/baum_welch.rs` checks that both forms give the same bits.
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -28,10 +29,13 @@ use crate::forward_backward::{backward_step, forward_into, scaled_weights};
 use crate::model::DiscreteHmm;
 
 /// Least work of an E-step, Σ_k T_k · N² (sequence lengths T_k, N states), for which it runs
-/// in parallel; smaller ones, or a single sequence, run on the calling thread.
+/// in parallel; smaller ones, a single sequence, or a model of at most 8 states (whose padded
+/// form on one thread is faster: 2.1–2.3× this parallel form at 5–8 states and 117 000–512 000
+/// of work) run on the calling thread.
 ///
 /// Reason: the hand-over to rayon's threads and back costs some tens of microseconds on this
-/// 2-vCPU machine. Measured there (20 re-estimations, best of five, 2026-12-22): 0.95× at
+/// 2-vCPU machine. Measured there against the general form on one thread (20 re-estimations,
+/// best of five, 2026-12-22): 0.95× at
 /// 20 000 (4 sequences of 100, 7 states), 1.01× at 40 000–50 000, 1.42× at 100 000 (4 of 250,
 /// 10 states), 1.5× at 200 000–400 000, 1.7× at 6.4 · 10⁶ (8 of 500, 40 states), but 1.1× at
 /// 1.6 · 10⁶ with 20 states and 4 of 1000, whose stored passes (1.9 MB) no longer fit in a
@@ -54,7 +58,9 @@ pub(crate) fn worthwhile(lengths: impl Iterator<Item = usize>, n: usize) -> bool
         return false;
     }
     let (count, symbols) = lengths.fold((0, 0), |(c, s), t| (c + 1, s + t));
-    count >= 2 && symbols.saturating_mul(n * n) >= PARALLEL_E_STEP_WORK
+    n > crate::small_states::SMALL
+        && count >= 2
+        && symbols.saturating_mul(n * n) >= PARALLEL_E_STEP_WORK
 }
 
 /// Phase 1's buffers of one sequence.
