@@ -78,11 +78,12 @@ fn allocations_per_step() -> anyhow::Result<Value> {
     Ok(Value::Object(out))
 }
 
-/// Per task: the reset time with demonstrations, over `seeds`, against the physics floor,
-/// the time the kept pushes' control steps take at the rate the demonstrator's own pushes
-/// were simulated at in the same resets (`DemonstratorProfile`, summed over every set of
-/// demonstrations a reset tried), and where the rest went (planning, simulating pushes that
-/// were thrown away, checking reproduction layouts); then
+/// Per task: the reset time with demonstrations, over `seeds`, against the physics floor:
+/// the kept pushes' control steps (`DemonstratorProfile`, summed over every set of
+/// demonstrations a reset tried) stepped as bare `mj_step`s on one thread, timed in the same
+/// run right after the task's resets ([`control_step_s`]); where the rest went (planning,
+/// simulating pushes that were thrown away, checking reproduction layouts) and the
+/// demonstrator's work summed over its threads against the same floor; then
 /// the same resets served from the on-disk cache (a fresh env reading what the first wrote
 /// into a temporary directory), and the size of an entry.
 fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
@@ -91,8 +92,8 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
     let cache = CacheSetting::Dir(dir.clone());
     for task in imitgym_env::TaskSpec::builtin_ids() {
         let mut env = Env::new(&EnvConfig::new(task).with_cache(cache.clone()))?;
-        let (mut total, mut floor, mut planning, mut kept, mut wasted) = (0.0, 0.0, 0.0, 0, 0);
-        let (mut simulating, mut layout_checks, mut sets) = (0.0, 0.0, 0);
+        let (mut total, mut planning, mut kept, mut wasted) = (0.0, 0.0, 0, 0);
+        let (mut simulating, mut layout_checks, mut sets, mut kept_simulating) = (0.0, 0.0, 0, 0.0);
         let mut worst: f64 = 0.0;
         for seed in seeds.clone() {
             let t = Instant::now();
@@ -103,7 +104,8 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
             let p = env.demonstrator_profile();
             let steps = p.control_steps_kept + p.control_steps_wasted;
             if steps > 0 {
-                floor += p.simulating.as_secs_f64() * p.control_steps_kept as f64 / steps as f64;
+                kept_simulating +=
+                    p.simulating.as_secs_f64() * p.control_steps_kept as f64 / steps as f64;
             }
             planning += p.planning.as_secs_f64() + p.checking.as_secs_f64();
             simulating += p.simulating.as_secs_f64();
@@ -113,6 +115,8 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
             wasted += p.control_steps_wasted;
         }
         let n = seeds.clone().count() as f64;
+        let step_s = control_step_s(env.demonstrator_scene())?;
+        let floor = kept as f64 * step_s;
         let mut reader = Env::new(&EnvConfig::new(task).with_cache(cache.clone()))?;
         let (mut disk_total, mut disk_worst): (f64, f64) = (0.0, 0.0);
         for seed in seeds.clone() {
@@ -137,7 +141,18 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
                 "mean_reset_s": total / n,
                 "worst_reset_s": worst,
                 "mean_physics_floor_s": floor / n,
+                "floor_control_step_s": step_s,
+                // The demonstrator's own time simulating the kept pushes (summed over its
+                // threads, which slow each other down): the floor before 2026-12-22.
+                "mean_kept_simulating_s": kept_simulating / n,
                 "reset_over_floor": if floor > 0.0 { total / floor } else { f64::NAN },
+                // The demonstrator's work summed over its threads (the first demonstrations
+                // of a set run at once): what is not physics, whatever the cores.
+                "work_over_floor": if floor > 0.0 {
+                    (planning + simulating + layout_checks) / floor
+                } else {
+                    f64::NAN
+                },
                 "mean_planning_s": planning / n,
                 "mean_simulating_s": simulating / n,
                 "mean_layout_checks_s": layout_checks / n,
@@ -153,6 +168,25 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
     }
     let _ = std::fs::remove_dir_all(&dir);
     Ok(Value::Object(out))
+}
+
+/// Seconds per control step of bare physics of `scene` on this thread ([`FRAME_SKIP`]
+/// `mj_step`s, the controls holding the rest posture, the boxes resting on the table): the
+/// best of [`ROUNDS`] runs of [`STEPS`] control steps.
+fn control_step_s(scene: &imitgym_sim::Scene) -> anyhow::Result<f64> {
+    let mut sim = Simulation::new(scene);
+    for _ in 0..10 {
+        sim.step(Command::hold(&REST_POSTURE))?;
+    }
+    let start = sim.state();
+    let mut best = f64::INFINITY;
+    for _ in 0..ROUNDS {
+        sim.set_state(&start)?;
+        let t = Instant::now();
+        sim.raw_mj_steps(STEPS * FRAME_SKIP);
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    Ok(best / STEPS as f64)
 }
 
 /// Runs the environment benchmark.
