@@ -83,7 +83,8 @@ fn allocations_per_step() -> anyhow::Result<Value> {
 /// demonstrations a reset tried) stepped as bare `mj_step`s on one thread, timed in the same
 /// run right after the task's resets ([`control_step_s`]); where the rest went (planning,
 /// simulating pushes that were thrown away, checking reproduction layouts) and the
-/// demonstrator's work summed over its threads against the same floor; then
+/// demonstrator's work (planning, simulating and layout checks; summed over threads, were it
+/// to use several) against the same floor; then
 /// the same resets served from the on-disk cache (a fresh env reading what the first wrote
 /// into a temporary directory), and the size of an entry.
 fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
@@ -142,12 +143,12 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
                 "worst_reset_s": worst,
                 "mean_physics_floor_s": floor / n,
                 "floor_control_step_s": step_s,
-                // The demonstrator's own time simulating the kept pushes (summed over its
-                // threads, which slow each other down): the floor before 2026-12-22.
+                // The demonstrator's own time simulating the kept pushes (tracking, contact
+                // checks and recording included): the floor before 2026-12-22.
                 "mean_kept_simulating_s": kept_simulating / n,
                 "reset_over_floor": if floor > 0.0 { total / floor } else { f64::NAN },
-                // The demonstrator's work summed over its threads (the first demonstrations
-                // of a set run at once): what is not physics, whatever the cores.
+                // The demonstrator's work (summed over threads, were it to use several):
+                // what is not physics, whatever the cores.
                 "work_over_floor": if floor > 0.0 {
                     (planning + simulating + layout_checks) / floor
                 } else {
