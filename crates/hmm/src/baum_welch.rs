@@ -169,7 +169,8 @@ impl BaumWelch {
         let n = start.n_states();
         let mut work = Workspace::new(n, start.n_symbols(), max_len);
         let sequences: Vec<&[usize]> = sequences.iter().map(|s| s.as_ref()).collect();
-        let parallel = crate::parallel_e_step::worthwhile(sequences.iter().map(|s| s.len()), n);
+        let parallel =
+            crate::parallel_e_step::parallel_e_step_applies(sequences.iter().map(|s| s.len()), n);
         let initial_mask = self.topology.initial_mask(n);
         let transition_mask = self.topology.transition_mask(n);
 

@@ -23,7 +23,7 @@ pub use forward_backward::ForwardBackward;
 pub use init::Init;
 pub use kernels::use_portable_kernels;
 pub use model::{DiscreteHmm, HmmParams, ROW_SUM_TOLERANCE};
-pub use parallel_e_step::{PARALLEL_E_STEP_WORK, use_sequential_e_step};
+pub use parallel_e_step::{PARALLEL_E_STEP_WORK, parallel_e_step_applies, use_sequential_e_step};
 pub use sample::Generated;
 pub use score::{PAPER_THRESHOLD, PaperScale};
 pub use topology::Topology;

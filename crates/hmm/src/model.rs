@@ -164,36 +164,22 @@ impl DiscreteHmm {
         transition: Vec<f64>,
         emission: Vec<f64>,
     ) -> Self {
-        let mut emission_by_symbol = vec![0.0; n_symbols * n_states];
-        for i in 0..n_states {
-            for k in 0..n_symbols {
-                emission_by_symbol[k * n_states + i] = emission[i * n_symbols + k];
-            }
-        }
-        let mut transition_t = vec![0.0; n_states * n_states];
-        for i in 0..n_states {
-            for j in 0..n_states {
-                transition_t[j * n_states + i] = transition[i * n_states + j];
-            }
-        }
-        Self {
+        let mut hmm = Self {
             n_states,
             n_symbols,
             logs: OnceLock::new(),
             initial,
             transition,
             emission,
-            emission_by_symbol,
-            transition_t,
-        }
+            emission_by_symbol: vec![0.0; n_symbols * n_states],
+            transition_t: vec![0.0; n_states * n_states],
+        };
+        hmm.derive();
+        hmm
     }
 
-    /// Overwrites π, A and B in place through `write` (given them flat, as
-    /// [`DiscreteHmm::assemble`] takes them) and rebuilds what derives from them, keeping the
-    /// storage: Baum-Welch's M-step, without validation (the caller guarantees stochastic
-    /// rows).
-    pub(crate) fn rewrite(&mut self, write: impl FnOnce(&mut [f64], &mut [f64], &mut [f64])) {
-        write(&mut self.initial, &mut self.transition, &mut self.emission);
+    /// Rebuilds what derives from π, A and B: Bᵀ, Aᵀ, and the logs (on next use).
+    fn derive(&mut self) {
         let (n, m) = (self.n_states, self.n_symbols);
         for i in 0..n {
             for k in 0..m {
@@ -204,6 +190,15 @@ impl DiscreteHmm {
             }
         }
         self.logs = OnceLock::new();
+    }
+
+    /// Overwrites π, A and B in place through `write` (given them flat, as
+    /// [`DiscreteHmm::assemble`] takes them) and rebuilds what derives from them, keeping the
+    /// storage: Baum-Welch's M-step, without validation (the caller guarantees stochastic
+    /// rows).
+    pub(crate) fn rewrite(&mut self, write: impl FnOnce(&mut [f64], &mut [f64], &mut [f64])) {
+        write(&mut self.initial, &mut self.transition, &mut self.emission);
+        self.derive();
     }
 
     /// ln π, ln Aᵀ, ln Bᵀ (computed once, on first use).

@@ -52,8 +52,10 @@ pub fn use_sequential_e_step(sequential: bool) {
     SEQUENTIAL_ONLY.store(sequential, Ordering::Relaxed);
 }
 
-/// Whether an E-step over `lengths` with `n` states runs in parallel.
-pub(crate) fn worthwhile(lengths: impl Iterator<Item = usize>, n: usize) -> bool {
+/// Whether Baum-Welch's E-steps over sequences of `lengths` with `n` states run in parallel
+/// (enough work, [`PARALLEL_E_STEP_WORK`]; more than 8 states; two sequences or more; two
+/// threads or more; not turned off by [`use_sequential_e_step`]).
+pub fn parallel_e_step_applies(lengths: impl Iterator<Item = usize>, n: usize) -> bool {
     if SEQUENTIAL_ONLY.load(Ordering::Relaxed) || rayon::current_num_threads() < 2 {
         return false;
     }

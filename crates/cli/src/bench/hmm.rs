@@ -148,10 +148,11 @@ fn measure_ours(case: &Case) -> Result<Value> {
             let (_, report) = t.fit_from(start, sequences)?;
             // The same fit with every E-step on this thread, in the same run: what the
             // parallel E-step gives here (the same bits either way).
-            let work: usize = sequences.iter().map(|s| s.len()).sum::<usize>()
-                * start.n_states()
-                * start.n_states();
-            let sequential = (work >= imitgym_hmm::PARALLEL_E_STEP_WORK).then(|| {
+            let parallel = imitgym_hmm::parallel_e_step_applies(
+                sequences.iter().map(|s| s.len()),
+                start.n_states(),
+            );
+            let sequential = parallel.then(|| {
                 imitgym_hmm::use_sequential_e_step(true);
                 let (median, _) = time(samples, inner, || t.fit_from(start, sequences));
                 imitgym_hmm::use_sequential_e_step(false);
