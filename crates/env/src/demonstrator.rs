@@ -414,15 +414,24 @@ pub struct DemonstratorProfile {
     /// Simulated pushes rejected at the end: the box did not go the planned way, or the
     /// planned hand was not the one that touched it most.
     pub rejected_at_end: usize,
-    /// Pushes kept (in demonstrations that were completed).
+    /// Pushes kept (in demonstrations that were completed, of sets that were delivered).
     pub kept: usize,
-    /// Pushes that went as planned in a demonstration that could not be completed afterwards.
+    /// Pushes that went as planned in a demonstration that could not be completed afterwards,
+    /// or in a set of demonstrations the env threw away ([`DemonstratorProfile::discarded`]).
     pub abandoned: usize,
     /// Control steps simulated in pushes that were kept: the physics floor of the
     /// demonstrations.
     pub control_steps_kept: usize,
     /// Control steps simulated in pushes that were thrown away.
     pub control_steps_wasted: usize,
+    /// Time MuJoCo's physics took over the control steps of the pushes that were kept
+    /// ([`Simulation::physics_time`]: `mj_step1` and `mj_step2` alone, timed as the pushes ran):
+    /// the physics floor of the demonstrations, which `imitgym bench env` compares a reset with.
+    #[serde(serialize_with = "seconds")]
+    pub physics_kept: Duration,
+    /// Time MuJoCo's physics took over the pushes that were thrown away.
+    #[serde(serialize_with = "seconds")]
+    pub physics_wasted: Duration,
     /// Time spent planning (IK).
     #[serde(serialize_with = "seconds")]
     pub planning: Duration,
@@ -457,6 +466,8 @@ impl DemonstratorProfile {
             abandoned,
             control_steps_kept,
             control_steps_wasted,
+            physics_kept,
+            physics_wasted,
             planning,
             checking,
             simulating,
@@ -475,9 +486,22 @@ impl DemonstratorProfile {
         self.abandoned += abandoned;
         self.control_steps_kept += control_steps_kept;
         self.control_steps_wasted += control_steps_wasted;
+        self.physics_kept += *physics_kept;
+        self.physics_wasted += *physics_wasted;
         self.planning += *planning;
         self.checking += *checking;
         self.simulating += *simulating;
+    }
+
+    /// These counts for a set of demonstrations that was thrown away (the env's, when no way
+    /// was found around its reserved layout, or no relocated layout around the set): its kept
+    /// pushes, their control steps and their physics are abandoned, wasted.
+    pub fn discarded(&self) -> DemonstratorProfile {
+        let mut p = self.clone();
+        p.abandoned += std::mem::take(&mut p.kept);
+        p.control_steps_wasted += std::mem::take(&mut p.control_steps_kept);
+        p.physics_wasted += std::mem::take(&mut p.physics_kept);
+        p
     }
 
     /// What became of the candidates, in one line (for error messages).
@@ -1042,6 +1066,7 @@ impl Demonstrator {
         let mut pushes = Vec::new();
         let mut targets = Vec::new();
         let mut kept_steps = 0;
+        let mut kept_physics = Duration::ZERO;
         for k in 0..n_pushes {
             let poses: [BoxPose; N_BOXES] = {
                 let mut p = [BoxPose {
@@ -1109,6 +1134,7 @@ impl Demonstrator {
                     continue;
                 }
                 let simulating = Instant::now();
+                let physics_before = sim.physics_time();
                 self.profile.simulated += 1;
                 let saved = sim.checkpoint();
                 let mut touched = [[0usize; N_BOXES]; 2];
@@ -1161,6 +1187,7 @@ impl Demonstrator {
                     }
                 }
                 self.profile.simulating += simulating.elapsed();
+                let physics = sim.physics_time() - physics_before;
                 // Like a person who fumbles, try again another way if the push went wrong: the
                 // box went astray, another box moved, or the planned hand was not the one that
                 // touched the box most (the segmentation gives a hit to that hand). A brush of
@@ -1171,6 +1198,7 @@ impl Demonstrator {
                 if other_box_moved {
                     self.profile.aborted_other_box += 1;
                     self.profile.control_steps_wasted += control_steps;
+                    self.profile.physics_wasted += physics;
                     sim.restore(&saved)?;
                     continue;
                 }
@@ -1178,12 +1206,15 @@ impl Demonstrator {
                 if mine == 0 || other >= mine || !Self::push_went_as_planned(sim, &boxes, b, d)? {
                     self.profile.rejected_at_end += 1;
                     self.profile.control_steps_wasted += control_steps;
+                    self.profile.physics_wasted += physics;
                     sim.restore(&saved)?;
                     continue;
                 }
                 self.profile.kept += 1;
                 self.profile.control_steps_kept += control_steps;
+                self.profile.physics_kept += physics;
                 kept_steps += control_steps;
+                kept_physics += physics;
                 q = REST_POSTURE;
                 targets.extend(sent);
                 pushes.push(hypothetical);
@@ -1196,6 +1227,8 @@ impl Demonstrator {
                 self.profile.abandoned += pushes.len();
                 self.profile.control_steps_kept -= kept_steps;
                 self.profile.control_steps_wasted += kept_steps;
+                self.profile.physics_kept -= kept_physics;
+                self.profile.physics_wasted += kept_physics;
                 return Ok(None);
             }
         }

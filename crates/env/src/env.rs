@@ -536,15 +536,27 @@ impl Env {
                     &mut rng,
                 ),
             };
-            if !matches!(invariant, Invariant::Letter(_)) {
-                profile.demonstration_sets += 1;
-                profile.add(self.demonstrator.profile());
-            }
+            // This set's counts, added when it is known whether the set is kept.
+            let set_profile = match invariant {
+                Invariant::Letter(_) => None,
+                _ => {
+                    profile.demonstration_sets += 1;
+                    Some(self.demonstrator.profile().clone())
+                }
+            };
+            let discard = |profile: &mut DemonstratorProfile| {
+                if let Some(p) = &set_profile {
+                    profile.add(&p.discarded());
+                }
+            };
             let demos = match demos {
                 Ok(d) => d,
                 // Demonstrations that found no way around this reserved layout: a new
                 // reserved layout, and new demonstrations around it.
-                Err(EnvError::Demonstrator { .. }) if reserved.is_some() => continue,
+                Err(EnvError::Demonstrator { .. }) if reserved.is_some() => {
+                    discard(&mut profile);
+                    continue;
+                }
                 Err(e) => return Err(e.in_episode(&self.spec.id, seed)),
             };
             // The relocated layout belongs to the demonstrations: demonstrations around
@@ -562,8 +574,16 @@ impl Env {
             profile.layout_checks += checking.elapsed();
             let (layout, kept) = relocated.map_err(|e| e.in_episode(&self.spec.id, seed))?;
             match layout {
-                Some(layout) => break (observed, truth, (layout, kept)),
-                None if attempt < DEMONSTRATION_ATTEMPTS => continue,
+                Some(layout) => {
+                    if let Some(p) = &set_profile {
+                        profile.add(p);
+                    }
+                    break (observed, truth, (layout, kept));
+                }
+                None if attempt < DEMONSTRATION_ATTEMPTS => {
+                    discard(&mut profile);
+                    continue;
+                }
                 None => {
                     return Err(EnvError::demonstrator(format!(
                         "no relocated reproduction layout clear of the demonstrations' \

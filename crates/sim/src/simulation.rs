@@ -1,6 +1,7 @@
 //! The running simulation: MuJoCo data, the tracking controller, read-outs and recording.
 
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use mujoco_rs::prelude::*;
 
@@ -86,6 +87,7 @@ pub struct Simulation {
     tau: Vec<f64>,
     q_ref: Vec<f64>,
     qd_ref: Vec<f64>,
+    physics_time: Duration,
 }
 
 impl Simulation {
@@ -105,6 +107,7 @@ impl Simulation {
             tau: vec![0.0; n],
             q_ref: vec![0.0; n],
             qd_ref: vec![0.0; n],
+            physics_time: Duration::ZERO,
         };
         sim.reset();
         sim
@@ -145,6 +148,16 @@ impl Simulation {
     /// Physics steps since reset.
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// Time spent inside MuJoCo's physics (`mj_step1` and `mj_step2`) by [`Simulation::step`]
+    /// since this simulation was made: the physics alone, without the controller, the checks
+    /// or the recording around it. A running total, not part of the state: neither
+    /// [`Simulation::reset`] nor [`Simulation::restore`] turns it back. The demonstrator reads
+    /// it around each push to report the physics floor of its demonstrations
+    /// (`DemonstratorProfile::physics_kept`).
+    pub fn physics_time(&self) -> Duration {
+        self.physics_time
     }
 
     /// Control period (s): [`FRAME_SKIP`] physics steps.
@@ -457,7 +470,9 @@ impl Simulation {
         let dt = self.scene.timestep();
         let layout = self.scene.layout_arc();
         for k in 0..FRAME_SKIP {
+            let started = Instant::now();
             self.data.step1();
+            self.physics_time += started.elapsed();
             match command {
                 Command::Track(r) => {
                     let s = k as f64 * dt;
@@ -484,7 +499,9 @@ impl Simulation {
             for (j, &t) in layout.joints.iter().zip(&self.tau) {
                 ctrl[j.actuator] = t;
             }
+            let started = Instant::now();
             self.data.step2();
+            self.physics_time += started.elapsed();
             self.steps += 1;
             if let Some(d) = self.check_divergence() {
                 return Ok(StepOutcome { diverged: Some(d) });

@@ -189,3 +189,26 @@ fn physics_divergence_is_reported_not_fatal() {
             .is_none()
     );
 }
+
+#[test]
+fn physics_time_counts_the_physics_steps_only() {
+    let scene = Scene::builtin().unwrap();
+    let mut sim = Simulation::new(&scene);
+    assert_eq!(sim.physics_time(), std::time::Duration::ZERO);
+    let saved = sim.checkpoint();
+    let t = std::time::Instant::now();
+    for _ in 0..50 {
+        sim.step(Command::hold(&REST_POSTURE)).unwrap();
+    }
+    let wall = t.elapsed();
+    let physics = sim.physics_time();
+    assert!(
+        physics > std::time::Duration::ZERO && physics < wall,
+        "{physics:?} of {wall:?}"
+    );
+    // A rejected command simulates nothing; going back in the state does not turn it back.
+    assert!(sim.step(Command::hold(&[f64::NAN; N_JOINTS])).is_err());
+    sim.restore(&saved).unwrap();
+    sim.reset();
+    assert_eq!(sim.physics_time(), physics);
+}

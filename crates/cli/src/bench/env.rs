@@ -79,9 +79,12 @@ fn allocations_per_step() -> anyhow::Result<Value> {
 }
 
 /// Per task: the reset time with demonstrations, over `seeds`, against the physics floor:
-/// the kept pushes' control steps (`DemonstratorProfile`, summed over every set of
-/// demonstrations a reset tried) stepped as bare `mj_step`s on one thread, timed in the same
-/// run right after the task's resets ([`control_step_s`]); where the rest went (planning,
+/// the time MuJoCo's physics (`mj_step1`, `mj_step2`) took over the kept pushes' control
+/// steps, timed as they ran (`DemonstratorProfile::physics_kept`: the pushes of the set of
+/// demonstrations the reset delivered; a set thrown away is waste). Beside it, the same number of control steps as bare
+/// `mj_step`s of the robot at rest, timed right after the task's resets ([`control_step_s`]):
+/// a lower bound, cheaper than the pushes' own steps (no hand on a box, fewer contacts to
+/// solve), which was the floor before (BENCHMARKS.md). Then where the rest went (planning,
 /// simulating pushes that were thrown away, checking reproduction layouts) and the
 /// demonstrator's work (planning, simulating and layout checks; summed over threads, were it
 /// to use several) against the same floor; then
@@ -94,6 +97,7 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
     for task in imitgym_env::TaskSpec::builtin_ids() {
         let mut env = Env::new(&EnvConfig::new(task).with_cache(cache.clone()))?;
         let (mut total, mut planning, mut kept, mut wasted) = (0.0, 0.0, 0, 0);
+        let (mut physics_kept, mut physics_wasted) = (0.0, 0.0);
         let (mut simulating, mut layout_checks, mut sets, mut kept_simulating) = (0.0, 0.0, 0, 0.0);
         let mut worst: f64 = 0.0;
         for seed in seeds.clone() {
@@ -114,10 +118,13 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
             sets += p.demonstration_sets;
             kept += p.control_steps_kept;
             wasted += p.control_steps_wasted;
+            physics_kept += p.physics_kept.as_secs_f64();
+            physics_wasted += p.physics_wasted.as_secs_f64();
         }
         let n = seeds.clone().count() as f64;
         let step_s = control_step_s(env.demonstrator_scene())?;
-        let floor = kept as f64 * step_s;
+        let at_rest = kept as f64 * step_s;
+        let floor = physics_kept;
         let mut reader = Env::new(&EnvConfig::new(task).with_cache(cache.clone()))?;
         let (mut disk_total, mut disk_worst): (f64, f64) = (0.0, 0.0);
         for seed in seeds.clone() {
@@ -142,7 +149,11 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
                 "mean_reset_s": total / n,
                 "worst_reset_s": worst,
                 "mean_physics_floor_s": floor / n,
-                "floor_control_step_s": step_s,
+                "mean_physics_wasted_s": physics_wasted / n,
+                // The kept steps as bare mj_steps of the robot at rest (a lower bound).
+                "mean_physics_at_rest_s": at_rest / n,
+                "at_rest_control_step_s": step_s,
+                "floor_over_at_rest": if at_rest > 0.0 { floor / at_rest } else { f64::NAN },
                 // The demonstrator's own time simulating the kept pushes (tracking, contact
                 // checks and recording included): the floor before 2026-12-22.
                 "mean_kept_simulating_s": kept_simulating / n,

@@ -1,0 +1,45 @@
+//! The demonstrator's profile of a reset: its physics floor (`physics_kept`, what `imitgym
+//! bench env` compares a reset with) counts the pushes of the set of demonstrations delivered,
+//! and a set thrown away is waste.
+
+use imitgym_env::{CacheSetting, DemonstratorProfile, Env, EnvConfig, ResetOptions};
+use std::time::Duration;
+
+#[test]
+fn the_physics_floor_counts_the_delivered_pushes_only() {
+    // box-direction seed 2002: the first set of demonstrations finds no way around its
+    // reserved reproduction layout and is thrown away; the second is delivered.
+    let mut env = Env::new(&EnvConfig::new("box-direction").with_cache(CacheSetting::Off)).unwrap();
+    env.reset(Some(2002), ResetOptions::default()).unwrap();
+    let p = env.demonstrator_profile().clone();
+    let truth = env.ground_truth().unwrap();
+    let delivered: usize = truth.demonstrations.iter().map(|d| d.pushes.len()).sum();
+    assert_eq!(p.demonstration_sets, 2, "{p:?}");
+    assert_eq!(p.kept, delivered, "{p:?}");
+    assert!(p.abandoned > 0, "the thrown-away set's pushes: {p:?}");
+    assert!(
+        p.control_steps_wasted > 0 && p.physics_wasted > Duration::ZERO,
+        "{p:?}"
+    );
+    // The physics is a part of the simulating, which is a part of the reset.
+    assert!(p.physics_kept > Duration::ZERO, "{p:?}");
+    assert!(p.physics_kept + p.physics_wasted < p.simulating, "{p:?}");
+}
+
+#[test]
+fn a_discarded_profile_keeps_nothing() {
+    let p = DemonstratorProfile {
+        kept: 15,
+        abandoned: 2,
+        control_steps_kept: 5565,
+        control_steps_wasted: 100,
+        physics_kept: Duration::from_millis(900),
+        physics_wasted: Duration::from_millis(20),
+        ..DemonstratorProfile::default()
+    };
+    let d = p.discarded();
+    assert_eq!((d.kept, d.abandoned), (0, 17));
+    assert_eq!((d.control_steps_kept, d.control_steps_wasted), (0, 5665));
+    assert_eq!(d.physics_kept, Duration::ZERO);
+    assert_eq!(d.physics_wasted, Duration::from_millis(920));
+}
