@@ -8,10 +8,13 @@ use imitgym_sim::{
 use rand::Rng;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
+use rayon::prelude::*;
 use std::collections::{BTreeSet, HashMap};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use crate::EnvError;
+use crate::aim::{PushDrift, starting_aim};
 use crate::direction::Direction;
 use crate::events::{Event, is_closer, segment};
 use crate::invariant::Invariant;
@@ -265,8 +268,13 @@ pub struct Demonstrator {
     clearance: Clearance,
     control_dt: f64,
     lookahead_budget: usize,
-    /// Aim correction (rad) of each hand's pushes in each direction ([`MAX_AIM`]).
+    /// Aim correction (rad) of each hand's pushes in each direction ([`MAX_AIM`]), learnt
+    /// from its pushes or set ([`Demonstrator::set_aim`]).
     aim: [[f64; 8]; 2],
+    /// Whether pushes are aimed against [`crate::aim::DRIFT`]'s predicted drift before the
+    /// correction: while [`Demonstrator::demonstrate`] runs (the demonstrator's own knowledge
+    /// of its body), never for an agent's use.
+    aimed_from_start: bool,
     /// Look-ahead plans already judged, by (box, direction, hand, box positions).
     lookahead_memo: HashMap<(usize, usize, usize, [u64; 3 * N_BOXES]), bool>,
     /// Plans made since the last [`Demonstrator::forget`] ([`PLAN_MEMO`]; `None`: unreachable).
@@ -278,6 +286,18 @@ pub struct Demonstrator {
     /// Height of a box's centre resting on the table (m).
     box_z: f64,
     profile: DemonstratorProfile,
+    /// The scene and IK method, for the helpers.
+    scene: Scene,
+    ik: IkMethod,
+    /// Demonstrators (each with its simulation) that perform the first `n − 1` demonstrations
+    /// of a set at once, made when first needed ([`Demonstrator::demonstrate`]).
+    helpers: Vec<Helper>,
+}
+
+/// A demonstrator of the first demonstrations of a set, with its own simulation.
+struct Helper {
+    demonstrator: Demonstrator,
+    sim: Simulation,
 }
 
 impl std::fmt::Debug for Demonstrator {
@@ -375,7 +395,9 @@ pub type Executed = (Vec<Push>, Vec<[f64; N_JOINTS]>);
 /// time spent planning (IK) and simulating. Reset by [`Demonstrator::demonstrate`] and
 /// [`Demonstrator::execute_pushes`] accumulates into it; read with [`Demonstrator::profile`].
 /// [`crate::Env::demonstrator_profile`] sums it over the sets of demonstrations a reset tried;
-/// `imitgym demonstrate` prints it and `imitgym bench env` reports it per task.
+/// `imitgym demonstrate` prints it and `imitgym bench env` reports it per task. Its times are
+/// summed over the threads that performed the demonstrations (the first ones of a set are
+/// performed at once), so they add up to more than the wall time.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct DemonstratorProfile {
     /// Reserved reproduction layouts drawn before the demonstrations succeeded
@@ -441,6 +463,10 @@ pub struct DemonstratorProfile {
     /// Time spent simulating and checking.
     #[serde(serialize_with = "seconds")]
     pub simulating: Duration,
+    /// Every simulated push that moved its box, with the aim it was turned by and the box's
+    /// deviation: what [`crate::aim::fit_drift`] fits [`crate::aim::DRIFT`] to.
+    #[serde(skip)]
+    pub drifts: Vec<PushDrift>,
 }
 
 impl DemonstratorProfile {
@@ -471,6 +497,7 @@ impl DemonstratorProfile {
             planning,
             checking,
             simulating,
+            drifts,
         } = other;
         self.layouts += layouts;
         self.candidates += candidates;
@@ -491,6 +518,7 @@ impl DemonstratorProfile {
         self.planning += *planning;
         self.checking += *checking;
         self.simulating += *simulating;
+        self.drifts.extend_from_slice(drifts);
     }
 
     /// These counts for a set of demonstrations that was thrown away (the env's, when no way
@@ -632,6 +660,7 @@ impl Demonstrator {
             control_dt: sim.control_dt(),
             lookahead_budget: 0,
             aim: [[0.0; 8]; 2],
+            aimed_from_start: false,
             lookahead_memo: HashMap::new(),
             plan_memo: HashMap::new(),
             shoulders: [
@@ -643,7 +672,21 @@ impl Demonstrator {
                 sim.hand_position(Hand::Left)?,
             ],
             profile: DemonstratorProfile::default(),
+            scene: scene.clone(),
+            ik,
+            helpers: Vec::new(),
         })
+    }
+
+    /// The helpers for the first `count` demonstrations of a set, made if missing.
+    fn helpers(&mut self, count: usize) -> Result<&mut [Helper], EnvError> {
+        while self.helpers.len() < count {
+            self.helpers.push(Helper {
+                demonstrator: Demonstrator::with_ik(&self.scene, self.ik)?,
+                sim: Simulation::new(&self.scene),
+            });
+        }
+        Ok(&mut self.helpers[..count])
     }
 
     /// Forgets what earlier pushes taught it (its aim corrections, [`MAX_AIM`]; its planners'
@@ -792,11 +835,13 @@ impl Demonstrator {
     /// corrections it learnt): what a reproduction layout must allow of each box.
     pub fn can_push(&mut self, boxes: &[[f64; 3]; N_BOXES], b: usize) -> Result<bool, EnvError> {
         let aim = std::mem::take(&mut self.aim);
+        let aimed = std::mem::replace(&mut self.aimed_from_start, false);
         for p in &mut self.planners {
             p.reset();
         }
         let can = self.can_push_unaimed(boxes, b);
         self.aim = aim;
+        self.aimed_from_start = aimed;
         can
     }
 
@@ -902,9 +947,28 @@ impl Demonstrator {
             return Ok(());
         }
         let drift = d.deviation(dx, dy);
+        self.profile.drifts.push(PushDrift {
+            hand,
+            direction: d,
+            at: [before[b][0], before[b][1]],
+            aim: self.aim_for(hand, d, before[b]),
+            deviation: drift,
+        });
         let aim = &mut self.aim[hand.index()][d.index()];
         *aim = (*aim - AIM_GAIN * drift).clamp(-MAX_AIM, MAX_AIM);
         Ok(())
+    }
+
+    /// The angle (rad, counter-clockwise) `hand`'s stroke pushing a box at `at` in `d` is
+    /// turned by: the learnt or set correction, after the starting aim against the predicted
+    /// drift when demonstrating ([`crate::aim::starting_aim`]), within ±[`MAX_AIM`].
+    fn aim_for(&self, hand: Hand, d: Direction, at: [f64; 3]) -> f64 {
+        let start = if self.aimed_from_start {
+            starting_aim(hand, d, [at[0], at[1]])
+        } else {
+            0.0
+        };
+        (start + self.aim[hand.index()][d.index()]).clamp(-MAX_AIM, MAX_AIM)
     }
 
     /// Whether a box other than `b` has moved more than [`UNTOUCHED_TOLERANCE`] from `before`.
@@ -970,7 +1034,7 @@ impl Demonstrator {
         d: Direction,
         hand: Hand,
     ) -> Result<Option<JointTrajectory>, EnvError> {
-        let aim = self.aim[hand.index()][d.index()];
+        let aim = self.aim_for(hand, d, box_pos);
         let u = d.unit();
         let (sin, cos) = aim.sin_cos();
         let aimed = [u[0] * cos - u[1] * sin, u[0] * sin + u[1] * cos];
@@ -1263,11 +1327,21 @@ impl Demonstrator {
 
     /// The five (or `n`) demonstrations of a manipulation invariant, each in a fresh layout.
     /// Nuisance factors ([`Nuisance::of`]) are drawn at random, every push preferring a
-    /// candidate that gives a nuisance which has so far taken a single value a second one (a
-    /// random one among equals), and the final push of the last demonstration must complete
-    /// the set. When no verified
-    /// push in a layout can, a new layout is drawn (up to [`MAX_LAYOUT_ATTEMPTS`]); there is no
-    /// fallback, so in every episode every nuisance takes at least two values.
+    /// candidate that gives a nuisance which has so far taken a single value (in its own
+    /// demonstration, and in the last demonstration in all the others) a second one (a random
+    /// one among equals), and the final push of the last demonstration must complete the set.
+    /// When no verified push in a layout can, a new layout is drawn (up to
+    /// [`MAX_LAYOUT_ATTEMPTS`]); there is no fallback, so in every episode every nuisance takes
+    /// at least two values.
+    ///
+    /// Each demonstration starts afresh (its aim corrections learnt over its own pushes, its
+    /// layouts drawn from its own seed, the seeds drawn from `rng` up front), so the first
+    /// `n − 1` are performed at once, on rayon's threads, each by a helper demonstrator with
+    /// its own simulation, and the last one, which completes the set, after them on `sim`.
+    /// The demonstrations depend on `rng` alone, not on the number of threads nor on which
+    /// thread did what. When one of the first `n − 1` finds no way, the others stop at their
+    /// next layout and the error is the first (in order) of those that failed; the profile's
+    /// counts then depend on how far the others got.
     ///
     /// With `reserved` (the reproduction layout drawn before, [`BoxLayout::reserved`]), every
     /// push keeps its hand's stroke [`crate::layout::RELOCATION_CLEARANCE`] and its arms
@@ -1284,100 +1358,153 @@ impl Demonstrator {
     ) -> Result<Vec<Demonstration>, EnvError> {
         self.forget();
         let z = self.box_z;
-        self.reserved = reserved.map(|l| {
+        let reserved = reserved.map(|l| {
             l.positions.map(|p| BoxPose {
                 pos: [p[0], p[1], z],
                 quat: [1.0, 0.0, 0.0, 0.0],
             })
         });
-        let demos = self.demonstrate_around_reserved(sim, invariant, n, jitter, rng);
-        self.reserved = None;
-        // The plans are of no use to the next reset's demonstrations: free them.
-        self.plan_memo = HashMap::new();
-        demos
-    }
-
-    fn demonstrate_around_reserved(
-        &mut self,
-        sim: &mut Simulation,
-        invariant: &Invariant,
-        n: usize,
-        jitter: f64,
-        rng: &mut impl Rng,
-    ) -> Result<Vec<Demonstration>, EnvError> {
-        let mut demos: Vec<Demonstration> = Vec::with_capacity(n);
-        let shoulders = self.shoulders;
-        let inv = *invariant;
-        let n_pushes = pushes_per_demonstration(&inv);
-        for i in 0..n {
-            let last = i + 1 == n;
-            let mut attempt = 0;
-            loop {
-                attempt += 1;
-                self.profile.layouts += 1;
-                let layout = BoxLayout::shuffled(rng, layout_jitter(jitter, attempt));
-                let mut order_rng = rand_chacha::ChaCha8Rng::from_rng(rng);
-                let before: Vec<&[Push]> = demos.iter().map(|d| d.pushes.as_slice()).collect();
-                let choose = |k: usize, boxes: &[[f64; 3]; N_BOXES], done: &[Push]| {
-                    let mut all = candidate_pushes(&inv, k, boxes, &shoulders, done);
-                    // A box about as far from both shoulders could be perceived the other
-                    // side of close-far: not pushed.
-                    all.retain(|&(b, _, _)| close_far_is_clear(boxes[b], &shoulders));
-                    all.shuffle(&mut order_rng);
-                    // How many nuisances would still take one value with this candidate.
-                    let unvaried = |&(b, d, h): &Candidate| {
-                        let mut these = done.to_vec();
-                        these.push(Push {
-                            box_index: b,
-                            direction: d,
-                            hand: h,
-                            closer: is_closer(h, boxes[b], &shoulders),
-                        });
-                        let sets = before.iter().copied().chain([these.as_slice()]);
-                        Nuisance::unvaried(&inv, sets)
-                            .into_iter()
-                            .filter(|n| *n != Nuisance::Order || k + 1 == n_pushes)
-                            .count()
-                    };
-                    let mut scored: Vec<(usize, Candidate)> =
-                        all.into_iter().map(|c| (unvaried(&c), c)).collect();
-                    if last && k + 1 == n_pushes {
-                        scored.retain(|(u, _)| *u == 0);
-                    }
-                    // Stable: among candidates that vary as much, the shuffled order stays.
-                    scored.sort_by_key(|(u, _)| *u);
-                    scored.into_iter().map(|(_, c)| c).collect()
-                };
-                match self.perform(sim, &layout, n_pushes, choose)? {
-                    Some(d) => {
-                        demos.push(d);
-                        break;
-                    }
-                    None if attempt < MAX_LAYOUT_ATTEMPTS => continue,
-                    None => {
-                        return Err(EnvError::demonstrator(format!(
-                            "demonstration {} of `{inv}`: no clear, reachable, verified way in \
-                             {MAX_LAYOUT_ATTEMPTS} layouts{} ({})",
-                            i + 1,
-                            if last {
-                                " that also varies every nuisance"
-                            } else {
-                                ""
-                            },
-                            self.profile.rejections()
-                        )));
-                    }
+        let seeds: Vec<u64> = (0..n).map(|_| rng.random()).collect();
+        let Some((&last_seed, first_seeds)) = seeds.split_last() else {
+            return Ok(Vec::new());
+        };
+        let failed = AtomicBool::new(false);
+        let helpers = self.helpers(first_seeds.len())?;
+        let firsts: Vec<Result<Option<Demonstration>, EnvError>> = helpers
+            .par_iter_mut()
+            .zip(first_seeds)
+            .enumerate()
+            .map(|(i, (h, &seed))| {
+                h.demonstrator.forget();
+                h.demonstrator.reserved = reserved;
+                h.demonstrator.aimed_from_start = true;
+                let d = h.demonstrator.demonstrate_one(
+                    &mut h.sim,
+                    invariant,
+                    (i, n),
+                    &[],
+                    jitter,
+                    seed,
+                    Some(&failed),
+                );
+                h.demonstrator.reserved = None;
+                h.demonstrator.aimed_from_start = false;
+                h.demonstrator.plan_memo = HashMap::new();
+                if d.is_err() {
+                    failed.store(true, Ordering::Relaxed);
                 }
+                d
+            })
+            .collect();
+        for h in &self.helpers[..first_seeds.len()] {
+            self.profile.add(&h.demonstrator.profile);
+        }
+        let mut demos = Vec::with_capacity(n);
+        for d in firsts {
+            // `None`: stopped because another failed, whose error is among these.
+            if let Some(d) = d? {
+                demos.push(d);
             }
         }
-        let unvaried = Nuisance::unvaried(&inv, demos.iter().map(|d| d.pushes.as_slice()));
+        if demos.len() < first_seeds.len() {
+            return Err(EnvError::demonstrator(
+                "a demonstration stopped without another failing".to_string(),
+            ));
+        }
+        self.reserved = reserved;
+        self.aimed_from_start = true;
+        let before: Vec<&[Push]> = demos.iter().map(|d| d.pushes.as_slice()).collect();
+        let last =
+            self.demonstrate_one(sim, invariant, (n - 1, n), &before, jitter, last_seed, None);
+        self.reserved = None;
+        self.aimed_from_start = false;
+        // The plans are of no use to the next reset's demonstrations: free them.
+        self.plan_memo = HashMap::new();
+        demos.push(last?.ok_or_else(|| {
+            EnvError::demonstrator("the last demonstration of a set stopped".to_string())
+        })?);
+        let unvaried = Nuisance::unvaried(invariant, demos.iter().map(|d| d.pushes.as_slice()));
         if !unvaried.is_empty() {
             // The last push of the last demonstration must complete the set, so this cannot
             // happen; it is checked rather than assumed.
             return Err(EnvError::demonstrator(format!(
-                "`{inv}`: the nuisances {unvaried:?} took a single value"
+                "`{invariant}`: the nuisances {unvaried:?} took a single value"
             )));
         }
         Ok(demos)
+    }
+
+    /// Demonstration `i` of `n` (`which`), in layouts drawn from `seed`, each push preferring
+    /// candidates that vary the nuisances still unvaried over `before` and its own pushes;
+    /// the last one (`i + 1 == n`) must leave none unvaried. `Ok(None)` when `stop` was set
+    /// before it found a way.
+    #[allow(clippy::too_many_arguments)]
+    fn demonstrate_one(
+        &mut self,
+        sim: &mut Simulation,
+        invariant: &Invariant,
+        (i, n): (usize, usize),
+        before: &[&[Push]],
+        jitter: f64,
+        seed: u64,
+        stop: Option<&AtomicBool>,
+    ) -> Result<Option<Demonstration>, EnvError> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let shoulders = self.shoulders;
+        let inv = *invariant;
+        let n_pushes = pushes_per_demonstration(&inv);
+        let last = i + 1 == n;
+        for attempt in 1..=MAX_LAYOUT_ATTEMPTS {
+            if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+                return Ok(None);
+            }
+            self.profile.layouts += 1;
+            let layout = BoxLayout::shuffled(&mut rng, layout_jitter(jitter, attempt));
+            let mut order_rng = rand_chacha::ChaCha8Rng::from_rng(&mut rng);
+            let choose = |k: usize, boxes: &[[f64; 3]; N_BOXES], done: &[Push]| {
+                let mut all = candidate_pushes(&inv, k, boxes, &shoulders, done);
+                // A box about as far from both shoulders could be perceived the other
+                // side of close-far: not pushed.
+                all.retain(|&(b, _, _)| close_far_is_clear(boxes[b], &shoulders));
+                all.shuffle(&mut order_rng);
+                // How many nuisances would still take one value with this candidate.
+                let unvaried = |&(b, d, h): &Candidate| {
+                    let mut these = done.to_vec();
+                    these.push(Push {
+                        box_index: b,
+                        direction: d,
+                        hand: h,
+                        closer: is_closer(h, boxes[b], &shoulders),
+                    });
+                    let sets = before.iter().copied().chain([these.as_slice()]);
+                    Nuisance::unvaried(&inv, sets)
+                        .into_iter()
+                        .filter(|n| *n != Nuisance::Order || k + 1 == n_pushes)
+                        .count()
+                };
+                let mut scored: Vec<(usize, Candidate)> =
+                    all.into_iter().map(|c| (unvaried(&c), c)).collect();
+                if last && k + 1 == n_pushes {
+                    scored.retain(|(u, _)| *u == 0);
+                }
+                // Stable: among candidates that vary as much, the shuffled order stays.
+                scored.sort_by_key(|(u, _)| *u);
+                scored.into_iter().map(|(_, c)| c).collect()
+            };
+            if let Some(d) = self.perform(sim, &layout, n_pushes, choose)? {
+                return Ok(Some(d));
+            }
+        }
+        Err(EnvError::demonstrator(format!(
+            "demonstration {} of `{inv}`: no clear, reachable, verified way in \
+             {MAX_LAYOUT_ATTEMPTS} layouts{} ({})",
+            i + 1,
+            if last {
+                " that also varies every nuisance"
+            } else {
+                ""
+            },
+            self.profile.rejections()
+        )))
     }
 }

@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 
 pub mod agent;
+pub mod aim;
 pub mod base_pose;
 pub mod cache;
 pub mod demonstrator;

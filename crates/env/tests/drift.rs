@@ -1,0 +1,109 @@
+//! The demonstrator's starting aims (`imitgym_env::aim`): they take the drift out of its
+//! pushes, and `DRIFT` is what the pushes measure.
+
+use imitgym_env::aim::{DRIFT, PushDrift, fit_drift, predicted_drift};
+use imitgym_env::direction::Direction;
+use imitgym_env::{CacheSetting, Env, EnvConfig, ResetOptions};
+use imitgym_sim::Hand;
+
+/// The pushes the demonstrator simulated over the resets of `task` at `seeds`.
+fn pushes(task: &str, seeds: impl IntoIterator<Item = u64>) -> Vec<PushDrift> {
+    let mut env = Env::new(&EnvConfig::new(task).with_cache(CacheSetting::Off)).unwrap();
+    let mut all = Vec::new();
+    for seed in seeds {
+        env.reset(Some(seed), ResetOptions::default()).unwrap();
+        all.extend_from_slice(&env.demonstrator_profile().drifts);
+    }
+    all
+}
+
+fn rms(v: impl Iterator<Item = f64>) -> f64 {
+    let (sum, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
+    (sum / n.max(1) as f64).sqrt()
+}
+
+#[test]
+fn starting_aims_take_the_drift_out_of_the_pushes() {
+    let mut all = pushes("hand-choice", [1]);
+    all.extend(pushes("box-sequence", [1]));
+    assert!(all.len() >= 30, "{} pushes", all.len());
+    // Unaimed, the boxes would have gone off by their drift; aimed, by their deviation.
+    let unaimed = rms(all.iter().map(PushDrift::drift));
+    let aimed = rms(all.iter().map(|p| p.deviation));
+    assert!(
+        aimed < 0.6 * unaimed,
+        "deviation {aimed:.3} rad rms against a drift of {unaimed:.3}"
+    );
+    // The aims were DRIFT's (within MAX_AIM) and the corrections learnt on top.
+    let predicted = rms(all
+        .iter()
+        .map(|p| p.drift() - predicted_drift(p.hand, p.direction, p.at)));
+    assert!(predicted < unaimed, "{predicted:.3} against {unaimed:.3}");
+}
+
+/// Measures `DRIFT`: demonstrations of every manipulation task, their pushes fitted per hand
+/// and direction, the table printed as Rust. About 4 minutes in release:
+/// `cargo test --release -p imitgym-env --test drift -- --ignored --nocapture`.
+#[test]
+#[ignore = "a measurement (minutes): prints the DRIFT table"]
+fn measure_the_drift_table() {
+    let tasks = [
+        "box-goal",
+        "box-sequence",
+        "box-direction",
+        "hand-choice",
+        "hand-closest",
+        "discover",
+    ];
+    let seeds: Vec<u64> = (3000..3013).chain(3100..3113).collect();
+    let all: Vec<PushDrift> = std::thread::scope(|s| {
+        let jobs: Vec<_> = tasks
+            .iter()
+            .map(|t| {
+                let seeds = seeds.clone();
+                s.spawn(move || pushes(t, seeds))
+            })
+            .collect();
+        jobs.into_iter().flat_map(|j| j.join().unwrap()).collect()
+    });
+    let fit = fit_drift(&all);
+    println!("// {} pushes", all.len());
+    println!("pub const DRIFT: [[[f64; 3]; 8]; 2] = [");
+    for hand in Hand::BOTH {
+        println!("    [");
+        for d in Direction::ALL {
+            let n = all
+                .iter()
+                .filter(|p| p.hand == hand && p.direction == d)
+                .count();
+            match fit[hand.index()][d.index()] {
+                Some(([a, b, c], residual)) => println!(
+                    "        [{a:.3}, {b:.3}, {c:.3}], // {hand:?} {d}: {n} pushes, residual {residual:.3} rad"
+                ),
+                None => {
+                    println!("        [0.0, 0.0, 0.0], // {hand:?} {d}: {n} pushes, not fitted")
+                }
+            }
+        }
+        println!("    ],");
+    }
+    println!("];");
+    // The table in the code is the one measured (up to the noise of the pushes): where both
+    // predict, they predict within 0.05 rad rms over the pushes measured.
+    for hand in Hand::BOTH {
+        for d in Direction::ALL {
+            let Some(([a, b, c], _)) = fit[hand.index()][d.index()] else {
+                continue;
+            };
+            let these = all.iter().filter(|p| p.hand == hand && p.direction == d);
+            let diff = rms(
+                these.map(|p| predicted_drift(hand, d, p.at) - (a + b * p.at[0] + c * p.at[1]))
+            );
+            assert!(
+                diff < 0.05,
+                "{hand:?} {d}: DRIFT {:?} differs from the fit by {diff:.3} rad",
+                DRIFT[hand.index()][d.index()]
+            );
+        }
+    }
+}
