@@ -715,7 +715,9 @@ impl Demonstrator {
 
     /// Aims `hand`'s pushes in `d` by `aim` rad (counter-clockwise; within ±[`MAX_AIM`]): the
     /// stroke is turned by it, against a drift of the box to the other side. The demonstrator
-    /// learns its aims from its own pushes; an imitator can set them from what it saw.
+    /// learns its corrections from its own pushes, after the starting aims of
+    /// [`crate::aim::DRIFT`] (which only [`Demonstrator::demonstrate`] uses); an imitator can
+    /// set them from what it saw, and they are then the whole aim.
     pub fn set_aim(&mut self, hand: Hand, d: Direction, aim: f64) {
         if aim.is_finite() {
             self.aim[hand.index()][d.index()] = aim.clamp(-MAX_AIM, MAX_AIM);
@@ -1066,6 +1068,24 @@ impl Demonstrator {
         }
         self.plan_memo.insert(key, plan.clone());
         Ok(plan)
+    }
+
+    /// [`Demonstrator::plan_push_and_return`] as [`Demonstrator::demonstrate`] plans a push
+    /// before it has learnt anything: aimed against the drift [`crate::aim::DRIFT`] predicts,
+    /// without corrections (whatever this demonstrator has learnt or been told). What the
+    /// env's reserved reproduction layout is drawn around (`relocation::reserved_layout`).
+    pub fn plan_demonstrated_push(
+        &mut self,
+        box_pos: [f64; 3],
+        d: Direction,
+        hand: Hand,
+    ) -> Result<Option<PushPlan>, EnvError> {
+        let aim = std::mem::take(&mut self.aim);
+        let aimed = std::mem::replace(&mut self.aimed_from_start, true);
+        let plan = self.plan_push_and_return(&REST_POSTURE, box_pos, d, hand);
+        self.aim = aim;
+        self.aimed_from_start = aimed;
+        plan
     }
 
     /// [`Demonstrator::plan_push`], then the last few millimetres back to the exact rest

@@ -120,9 +120,8 @@ pub(crate) fn reserved_layout(
     if let Invariant::Direction(d) = *invariant {
         for (i, s) in slots.iter().enumerate() {
             for hand in Hand::BOTH {
-                if let Some(plan) =
-                    demonstrator.plan_push_and_return(&REST_POSTURE, [s[0], s[1], z], d, hand)?
-                {
+                // Aimed as the demonstrations will aim it.
+                if let Some(plan) = demonstrator.plan_demonstrated_push([s[0], s[1], z], d, hand)? {
                     let postures = plan.targets(dt);
                     let sweep = clearance.sweep(
                         postures

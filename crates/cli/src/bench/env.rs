@@ -78,13 +78,13 @@ fn allocations_per_step() -> anyhow::Result<Value> {
     Ok(Value::Object(out))
 }
 
-/// Per task: the reset time with demonstrations, over `seeds`, against the physics floor:
-/// the time MuJoCo's physics (`mj_step1`, `mj_step2`) took over the kept pushes' control
-/// steps, timed as they ran (`DemonstratorProfile::physics_kept`: the pushes of the set of
-/// demonstrations the reset delivered; a set thrown away is waste). Beside it, the same number of control steps as bare
-/// `mj_step`s of the robot at rest, timed right after the task's resets ([`control_step_s`]):
-/// a lower bound, cheaper than the pushes' own steps (no hand on a box, fewer contacts to
-/// solve), which was the floor before (BENCHMARKS.md). Then where the rest went (planning,
+/// Per task: the reset time with demonstrations, over `seeds`, against the physics floor of
+/// the pushes the reset kept (those of the set of demonstrations it delivered; a set thrown
+/// away is waste), the smaller of two measures of it: the time MuJoCo's physics (`mj_step1`,
+/// `mj_step2`) took over those control steps as they ran (`DemonstratorProfile::physics_kept`,
+/// summed over the threads, each slowed when two share the machine), and the same number of
+/// control steps as bare `mj_step`s of the robot at rest on one thread, timed right after the
+/// task's resets ([`control_step_s`]; no hand on a box, fewer contacts to solve). Then where the rest went (planning,
 /// simulating pushes that were thrown away, checking reproduction layouts) and the
 /// demonstrator's work (planning, simulating and layout checks; summed over threads, were it
 /// to use several) against the same floor; then
@@ -124,7 +124,11 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
         let n = seeds.clone().count() as f64;
         let step_s = control_step_s(env.demonstrator_scene())?;
         let at_rest = kept as f64 * step_s;
-        let floor = physics_kept;
+        let floor = if at_rest > 0.0 {
+            physics_kept.min(at_rest)
+        } else {
+            physics_kept
+        };
         let mut reader = Env::new(&EnvConfig::new(task).with_cache(cache.clone()))?;
         let (mut disk_total, mut disk_worst): (f64, f64) = (0.0, 0.0);
         for seed in seeds.clone() {
@@ -148,12 +152,14 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
                 "seeds": [seeds.start, seeds.end],
                 "mean_reset_s": total / n,
                 "worst_reset_s": worst,
+                // The smaller of the two below.
                 "mean_physics_floor_s": floor / n,
-                "mean_physics_wasted_s": physics_wasted / n,
-                // The kept steps as bare mj_steps of the robot at rest (a lower bound).
+                // MuJoCo's time over the kept pushes, as they ran (summed over threads).
+                "mean_physics_of_pushes_s": physics_kept / n,
+                // The kept control steps as bare mj_steps of the robot at rest, one thread.
                 "mean_physics_at_rest_s": at_rest / n,
                 "at_rest_control_step_s": step_s,
-                "floor_over_at_rest": if at_rest > 0.0 { floor / at_rest } else { f64::NAN },
+                "mean_physics_wasted_s": physics_wasted / n,
                 // The demonstrator's own time simulating the kept pushes (tracking, contact
                 // checks and recording included): the floor before 2026-12-22.
                 "mean_kept_simulating_s": kept_simulating / n,
