@@ -438,6 +438,9 @@ pub struct DemonstratorProfile {
     pub rejected_at_end: usize,
     /// Pushes kept (in demonstrations that were completed, of sets that were delivered).
     pub kept: usize,
+    /// Demonstrations whose every push went as planned but whose recording the perception
+    /// segments otherwise ([`Demonstrator::perform`]): performed again in another layout.
+    pub misperceived: usize,
     /// Pushes that went as planned in a demonstration that could not be completed afterwards,
     /// or in a set of demonstrations the env threw away ([`DemonstratorProfile::discarded`]).
     pub abandoned: usize,
@@ -487,6 +490,7 @@ impl DemonstratorProfile {
             reserved,
             simulated,
             aborted_other_box,
+            misperceived,
             rejected_at_end,
             kept,
             abandoned,
@@ -508,6 +512,7 @@ impl DemonstratorProfile {
         self.reserved += reserved;
         self.simulated += simulated;
         self.aborted_other_box += aborted_other_box;
+        self.misperceived += misperceived;
         self.rejected_at_end += rejected_at_end;
         self.kept += kept;
         self.abandoned += abandoned;
@@ -536,7 +541,8 @@ impl DemonstratorProfile {
     pub fn rejections(&self) -> String {
         format!(
             "of {} candidate pushes: {} not clear, {} near the reserved reproduction boxes, {} \
-             dead ends, {} unreachable, {} too close to another box; {} simulated, {} went wrong",
+             dead ends, {} unreachable, {} too close to another box; {} simulated, {} went wrong; \
+             {} demonstrations perceived otherwise than done",
             self.candidates,
             self.not_clear,
             self.reserved,
@@ -545,6 +551,7 @@ impl DemonstratorProfile {
             self.too_close,
             self.simulated,
             self.aborted_other_box + self.rejected_at_end,
+            self.misperceived,
         )
     }
 }
@@ -584,6 +591,18 @@ fn predicted_after(boxes: &[[f64; 3]; N_BOXES], b: usize, d: Direction) -> [[f64
     out[b][0] += PUSH_TRAVEL * u[0];
     out[b][1] += PUSH_TRAVEL * u[1];
     out
+}
+
+/// Whether the perceived `events` are the `pushes`, one for one, in order: the same box,
+/// direction, hand and close-far.
+fn events_show_pushes(events: &[Event], pushes: &[Push]) -> bool {
+    events.len() == pushes.len()
+        && events.iter().zip(pushes).all(|(e, p)| {
+            e.box_index == p.box_index
+                && e.direction == p.direction
+                && e.hand == p.hand
+                && e.closer == p.closer
+        })
 }
 
 /// Pushes in one demonstration of `invariant`: one for the box (s11), three otherwise.
@@ -1118,6 +1137,8 @@ impl Demonstrator {
         sim.reset();
         layout.apply(sim)?;
         sim.start_recording(Recorder::new());
+        let (steps_before, physics_before) =
+            (self.profile.control_steps_kept, self.profile.physics_kept);
         let Some((pushes, _)) =
             self.execute_pushes(sim, n_pushes, &mut choose, Tracking::Feedforward)?
         else {
@@ -1126,6 +1147,24 @@ impl Demonstrator {
         };
         let recording = sim.finish_recording().expect("recording was started");
         let events = segment(&recording, &self.shoulders);
+        // What is perceived must be what was done: a brush of the idle hand that moved the
+        // pushed box after the push (hand-choice seeds 14403548633079611848 and
+        // 4060727381956801163 of the 50-seed benchmark: an extra event of the other hand)
+        // passes the physical checks but not the segmentation. The layout is given up, as
+        // for a push that went wrong.
+        if !events_show_pushes(&events, &pushes) {
+            let p = &mut self.profile;
+            p.misperceived += 1;
+            p.kept -= pushes.len();
+            p.abandoned += pushes.len();
+            let steps = p.control_steps_kept - steps_before;
+            let physics = p.physics_kept - physics_before;
+            p.control_steps_kept -= steps;
+            p.control_steps_wasted += steps;
+            p.physics_kept -= physics;
+            p.physics_wasted += physics;
+            return Ok(None);
+        }
         Ok(Some(Demonstration {
             recording,
             layout: layout.clone(),
