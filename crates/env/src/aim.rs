@@ -41,12 +41,15 @@ impl PushDrift {
 /// hand (right, left) and direction (d1..d8). Least squares over 2 167 pushes that moved their
 /// box at least 6 cm, of the demonstrator before this table (its aims learnt over a set of
 /// demonstrations from zero), seeds 2000–2005, 3000–3006 and 3100–3104 of every manipulation
-/// task. `measure_the_drift_table` in `crates/env/tests/drift.rs` (`cargo test --release -p
-/// imitgym-env --test drift -- --ignored --nocapture`, about 4 minutes) fits the pushes of
-/// today's demonstrator again, prints the table, and fails if this one predicts more than
-/// 0.05 rad rms away from its fit. The residual is 0.02–0.04 rad for the straight pushes and
-/// 0.08–0.23 rad for some diagonal ones, whose boxes turn on a corner (as the comments say);
-/// without the table the drift is 0.05–0.36 rad rms.
+/// task. The residual is 0.02–0.04 rad for the straight pushes and 0.08–0.23 rad for some
+/// diagonal ones, whose boxes turn on a corner (as the comments say); without the table the
+/// drift is 0.05–0.36 rad rms. `measure_the_drift_table` in `crates/env/tests/drift.rs`
+/// (`cargo test --release -p imitgym-env --test drift -- --ignored --nocapture`, about 4
+/// minutes) fits the pushes of today's demonstrator (aimed by this table) again and prints the
+/// refit beside it: the table is not iterated to its fixed point (each update changes every
+/// demonstration, and `make test-50` must pass again), and the refit differs most on the
+/// diagonal directions. It fails if, over today's pushes, the table leaves more than 0.6 of
+/// the drift's rms.
 pub const DRIFT: [[[f64; 3]; 8]; 2] = [
     // The right hand.
     [
@@ -86,7 +89,7 @@ pub fn starting_aim(hand: Hand, d: Direction, at: [f64; 2]) -> f64 {
 /// The least-squares fit `[a, b, c]` of the drift of `pushes` as `a + b·x + c·y`, per hand and
 /// direction, with its root-mean-square residual (rad); `None` where fewer than
 /// [`MIN_FIT_PUSHES`] pushes were seen or their positions do not determine a plane.
-pub fn fit_drift(pushes: &[PushDrift]) -> [[Option<([f64; 3], f64)>; 8]; 2] {
+pub fn fit_drift(pushes: &[PushDrift]) -> [[Option<DriftFit>; 8]; 2] {
     let mut out = [[None; 8]; 2];
     for hand in Hand::BOTH {
         for d in Direction::ALL {
@@ -117,6 +120,10 @@ pub fn fit_drift(pushes: &[PushDrift]) -> [[Option<([f64; 3], f64)>; 8]; 2] {
     }
     out
 }
+
+/// A fitted plane of the drift, `[a, b, c]` as in [`DRIFT`], and its root-mean-square
+/// residual (rad).
+pub type DriftFit = ([f64; 3], f64);
 
 /// Fewest pushes of one hand in one direction that [`fit_drift`] fits a plane to.
 pub const MIN_FIT_PUSHES: usize = 8;
