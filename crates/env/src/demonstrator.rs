@@ -1393,7 +1393,8 @@ impl Demonstrator {
     /// [`MAX_LAYOUT_ATTEMPTS`]); there is no fallback, so in every episode every nuisance takes
     /// at least two values.
     ///
-    /// Each demonstration starts afresh (its aim corrections learnt over its own pushes, its
+    /// Each demonstration starts afresh (its pushes aimed against [`crate::aim::DRIFT`], the
+    /// corrections on top learnt over its own pushes, its
     /// layouts drawn from its own seed, the seeds drawn from `rng` up front), so the first
     /// `n − 1` are performed at once, on rayon's threads, each by a helper demonstrator with
     /// its own simulation, and the last one, which completes the set, after them on `sim`.
