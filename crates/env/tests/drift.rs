@@ -43,19 +43,16 @@ fn starting_aims_take_the_drift_out_of_the_pushes() {
 
 /// Measures `DRIFT`: demonstrations of every manipulation task, their pushes fitted per hand
 /// and direction, the table printed as Rust, with how much of today's drift `DRIFT` takes out
-/// and how far the refit is from it. About 4 minutes in release:
+/// and how far the refit is from it. A few minutes in release (3 on 2 quiet cores):
 /// `cargo test --release -p imitgym-env --test drift -- --ignored --nocapture`.
 #[test]
 #[ignore = "a measurement (minutes): prints the DRIFT table"]
 fn measure_the_drift_table() {
-    let tasks = [
-        "box-goal",
-        "box-sequence",
-        "box-direction",
-        "hand-choice",
-        "hand-closest",
-        "discover",
-    ];
+    // Every task but the letters, which push nothing.
+    let tasks: Vec<&str> = imitgym_env::TaskSpec::builtin_ids()
+        .into_iter()
+        .filter(|t| *t != "gesture-letters")
+        .collect();
     let seeds: Vec<u64> = (3000..3013).chain(3100..3113).collect();
     let all: Vec<PushDrift> = std::thread::scope(|s| {
         let jobs: Vec<_> = tasks
