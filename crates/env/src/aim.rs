@@ -80,8 +80,13 @@ pub const DRIFT: [[[f64; 3]; 8]; 2] = [
 
 /// The drift (rad) [`DRIFT`] predicts for `hand` pushing a box at `at` in `d`.
 pub fn predicted_drift(hand: Hand, d: Direction, at: [f64; 2]) -> f64 {
-    let [a, b, c] = DRIFT[hand.index()][d.index()];
-    a + b * at[0] + c * at[1]
+    on_plane(&DRIFT[hand.index()][d.index()], at)
+}
+
+/// The drift (rad) a plane `[a, b, c]` (a row of [`DRIFT`], or of [`fit_drift`]) gives a box
+/// at `at`: `a + b·x + c·y`.
+pub fn on_plane(plane: &[f64; 3], at: [f64; 2]) -> f64 {
+    plane[0] + plane[1] * at[0] + plane[2] * at[1]
 }
 
 /// The aim (rad) against the predicted drift, within ±[`MAX_AIM`].
@@ -116,7 +121,7 @@ pub fn fit_drift(pushes: &[PushDrift]) -> [[Option<DriftFit>; 8]; 2] {
             let coef = [coef[0], coef[1], coef[2]];
             let sq: f64 = these
                 .iter()
-                .map(|p| (p.drift() - (coef[0] + coef[1] * p.at[0] + coef[2] * p.at[1])).powi(2))
+                .map(|p| (p.drift() - on_plane(&coef, p.at)).powi(2))
                 .sum();
             out[hand.index()][d.index()] = Some((coef, (sq / these.len() as f64).sqrt()));
         }

@@ -531,10 +531,19 @@ impl DemonstratorProfile {
     /// pushes, their control steps and their physics are abandoned, wasted.
     pub fn discarded(&self) -> DemonstratorProfile {
         let mut p = self.clone();
-        p.abandoned += std::mem::take(&mut p.kept);
-        p.control_steps_wasted += std::mem::take(&mut p.control_steps_kept);
-        p.physics_wasted += std::mem::take(&mut p.physics_kept);
+        p.abandon(p.kept, p.control_steps_kept, p.physics_kept);
         p
+    }
+
+    /// Moves `pushes` kept pushes, their `steps` control steps and their `physics` from the
+    /// kept counts to the abandoned and wasted ones.
+    fn abandon(&mut self, pushes: usize, steps: usize, physics: Duration) {
+        self.kept -= pushes;
+        self.abandoned += pushes;
+        self.control_steps_kept -= steps;
+        self.control_steps_wasted += steps;
+        self.physics_kept -= physics;
+        self.physics_wasted += physics;
     }
 
     /// What became of the candidates, in one line (for error messages).
@@ -855,15 +864,25 @@ impl Demonstrator {
     /// boxes. Planned only, not simulated, and as a fresh demonstrator would (without the aim
     /// corrections it learnt): what a reproduction layout must allow of each box.
     pub fn can_push(&mut self, boxes: &[[f64; 3]; N_BOXES], b: usize) -> Result<bool, EnvError> {
-        let aim = std::mem::take(&mut self.aim);
-        let aimed = std::mem::replace(&mut self.aimed_from_start, false);
         for p in &mut self.planners {
             p.reset();
         }
-        let can = self.can_push_unaimed(boxes, b);
+        self.without_corrections(false, |d| d.can_push_unaimed(boxes, b))
+    }
+
+    /// Runs `f` with no aim corrections and the starting aims on or off (`aimed_from_start`),
+    /// then puts back what this demonstrator had learnt or been told.
+    fn without_corrections<R>(
+        &mut self,
+        aimed_from_start: bool,
+        f: impl FnOnce(&mut Self) -> R,
+    ) -> R {
+        let aim = std::mem::take(&mut self.aim);
+        let aimed = std::mem::replace(&mut self.aimed_from_start, aimed_from_start);
+        let out = f(self);
         self.aim = aim;
         self.aimed_from_start = aimed;
-        can
+        out
     }
 
     fn can_push_unaimed(
@@ -1099,12 +1118,9 @@ impl Demonstrator {
         d: Direction,
         hand: Hand,
     ) -> Result<Option<PushPlan>, EnvError> {
-        let aim = std::mem::take(&mut self.aim);
-        let aimed = std::mem::replace(&mut self.aimed_from_start, true);
-        let plan = self.plan_push_and_return(&REST_POSTURE, box_pos, d, hand);
-        self.aim = aim;
-        self.aimed_from_start = aimed;
-        plan
+        self.without_corrections(true, |s| {
+            s.plan_push_and_return(&REST_POSTURE, box_pos, d, hand)
+        })
     }
 
     /// [`Demonstrator::plan_push`], then the last few millimetres back to the exact rest
@@ -1155,14 +1171,11 @@ impl Demonstrator {
         if !events_show_pushes(&events, &pushes) {
             let p = &mut self.profile;
             p.misperceived += 1;
-            p.kept -= pushes.len();
-            p.abandoned += pushes.len();
-            let steps = p.control_steps_kept - steps_before;
-            let physics = p.physics_kept - physics_before;
-            p.control_steps_kept -= steps;
-            p.control_steps_wasted += steps;
-            p.physics_kept -= physics;
-            p.physics_wasted += physics;
+            let (steps, physics) = (
+                p.control_steps_kept - steps_before,
+                p.physics_kept - physics_before,
+            );
+            p.abandon(pushes.len(), steps, physics);
             return Ok(None);
         }
         Ok(Some(Demonstration {
@@ -1346,12 +1359,7 @@ impl Demonstrator {
             }
             if !done {
                 // The pushes kept so far in this demonstration are lost with it.
-                self.profile.kept -= pushes.len();
-                self.profile.abandoned += pushes.len();
-                self.profile.control_steps_kept -= kept_steps;
-                self.profile.control_steps_wasted += kept_steps;
-                self.profile.physics_kept -= kept_physics;
-                self.profile.physics_wasted += kept_physics;
+                self.profile.abandon(pushes.len(), kept_steps, kept_physics);
                 return Ok(None);
             }
         }

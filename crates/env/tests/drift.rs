@@ -1,7 +1,7 @@
 //! The demonstrator's starting aims (`imitgym_env::aim`): they take the drift out of its
 //! pushes; the measurement of `DRIFT` on today's pushes.
 
-use imitgym_env::aim::{PushDrift, fit_drift, predicted_drift};
+use imitgym_env::aim::{PushDrift, fit_drift, on_plane, predicted_drift};
 use imitgym_env::direction::Direction;
 use imitgym_env::{CacheSetting, Env, EnvConfig, ResetOptions};
 use imitgym_sim::Hand;
@@ -96,7 +96,7 @@ fn measure_the_drift_table() {
                 .iter()
                 .filter(|p| p.hand == hand && p.direction == d)
                 .collect();
-            let Some(([a, b, c], residual)) = fit[hand.index()][d.index()] else {
+            let Some((plane, residual)) = fit[hand.index()][d.index()] else {
                 continue;
             };
             let raw = rms(these.iter().map(|p| p.drift()));
@@ -105,7 +105,7 @@ fn measure_the_drift_table() {
                 .map(|p| p.drift() - predicted_drift(hand, d, p.at)));
             let gap = rms(these
                 .iter()
-                .map(|p| predicted_drift(hand, d, p.at) - (a + b * p.at[0] + c * p.at[1])));
+                .map(|p| predicted_drift(hand, d, p.at) - on_plane(&plane, p.at)));
             println!(
                 "// {hand:?} {d}: {} pushes, drift {raw:.3} rad rms, {left:.3} left by DRIFT, \
                  {residual:.3} by the refit, which is {gap:.3} from DRIFT",

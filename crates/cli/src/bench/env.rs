@@ -84,8 +84,9 @@ fn allocations_per_step() -> anyhow::Result<Value> {
 /// `mj_step2`) took over those control steps as they ran (`DemonstratorProfile::physics_kept`,
 /// summed over the threads, each slowed when two share the machine), and the same number of
 /// control steps as bare `mj_step`s of the robot at rest on one thread, timed right after the
-/// task's resets ([`control_step_s`]; no hand on a box, fewer contacts to solve). Then where the rest went (planning,
-/// simulating pushes that were thrown away, checking reproduction layouts) and the
+/// task's resets ([`control_step_s`]; no hand on a box, fewer contacts to solve). Then where
+/// the rest went (planning, simulating pushes that were thrown away, checking reproduction
+/// layouts) and the
 /// demonstrator's work (planning, simulating and layout checks; summed over threads, were it
 /// to use several) against the same floor; then
 /// the same resets served from the on-disk cache (a fresh env reading what the first wrote
