@@ -242,29 +242,54 @@ pub(crate) fn backward_step(m: &DiscreteHmm, w: &[f64], beta_prev: &mut [f64]) {
 
 /// `out = Σ_r x[r] · rows[r]` for the row-major `rows` (`x.len()` rows of `out.len()`).
 ///
-/// Four rows per pass over `out`, which quarters the loads and stores of `out`; each entry is
-/// still summed row by row in order, `(((out + x₀r₀) + x₁r₁) + …)`, so the result is the same
-/// as one row at a time.
+/// Every entry is summed row by row in order from `+0`, `((0 + x₀r₀) + x₁r₁) + …`: the same
+/// bits as one row at a time. The loops run over blocks of [`COLUMN_GROUPS`] groups of four
+/// columns, rows inside: each group's four sums stay in a vector register for the whole pass
+/// (no store and reload of `out` between rows), and the groups' chains of additions are
+/// independent, enough of them to hide each addition's latency.
 #[inline(always)]
-#[allow(clippy::needless_range_loop)] // indexing slices cut to `n` is what vectorises
+#[allow(clippy::needless_range_loop)] // indexing slices cut to their length is what vectorises
 pub(crate) fn combine_rows(x: &[f64], rows: &[f64], out: &mut [f64]) {
     let n = out.len();
-    out.fill(0.0);
-    let full = x.len() / 4 * 4;
-    for r in (0..full).step_by(4) {
-        let (x0, x1, x2, x3) = (x[r], x[r + 1], x[r + 2], x[r + 3]);
-        let r0 = &rows[r * n..][..n];
-        let r1 = &rows[(r + 1) * n..][..n];
-        let r2 = &rows[(r + 2) * n..][..n];
-        let r3 = &rows[(r + 3) * n..][..n];
-        add4_rows(out, [x0, x1, x2, x3], [r0, r1, r2, r3]);
+    let mut j0 = 0;
+    while j0 + 4 * COLUMN_GROUPS <= n {
+        columns::<COLUMN_GROUPS>(x, rows, n, j0, out);
+        j0 += 4 * COLUMN_GROUPS;
     }
-    for r in full..x.len() {
-        let xr = x[r];
-        let row = &rows[r * n..][..n];
-        for j in 0..n {
-            out[j] += xr * row[j];
+    while j0 + 4 <= n {
+        columns::<1>(x, rows, n, j0, out);
+        j0 += 4;
+    }
+    for j in j0..n {
+        let mut sum = 0.0;
+        for r in 0..x.len() {
+            sum += x[r] * rows[r * n + j];
         }
+        out[j] = sum;
+    }
+}
+
+/// Groups of four columns that [`combine_rows`] sums at once: four groups are sixteen
+/// accumulators in four AVX2 registers, four independent chains of additions against the
+/// adder's latency of four cycles. Measured by `imitgym bench hmm` (the large case's
+/// sequential E-step: 20.3 ms with four rows per pass over `out`, 16.5–16.9 ms with this).
+const COLUMN_GROUPS: usize = 4;
+
+/// Columns `j0 .. j0 + 4C` of [`combine_rows`].
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn columns<const C: usize>(x: &[f64], rows: &[f64], n: usize, j0: usize, out: &mut [f64]) {
+    let mut acc = [[0.0f64; 4]; C];
+    for (r, &xr) in x.iter().enumerate() {
+        let row = &rows[r * n + j0..][..4 * C];
+        for q in 0..C {
+            for l in 0..4 {
+                acc[q][l] += xr * row[4 * q + l];
+            }
+        }
+    }
+    for q in 0..C {
+        out[j0 + 4 * q..][..4].copy_from_slice(&acc[q]);
     }
 }
 
@@ -339,6 +364,44 @@ mod tests {
             total += p;
         }
         total
+    }
+
+    /// [`combine_rows`]'s column blocks give the bits of the plain sum, row by row in order
+    /// from `+0`, for every width around the blocks' edges (1 to 40 columns, 1 to 9 rows) and
+    /// with zeros, negative zeros and subnormals among the entries.
+    #[test]
+    fn combine_rows_gives_the_bits_of_the_row_by_row_sum() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            match state % 11 {
+                0 => 0.0,
+                1 => -0.0,
+                2 => f64::MIN_POSITIVE / 8.0,
+                _ => (state >> 11) as f64 / (1u64 << 53) as f64 - 0.3,
+            }
+        };
+        for n in 1..=40 {
+            for r in 1..=9 {
+                let x: Vec<f64> = (0..r).map(|_| next()).collect();
+                let rows: Vec<f64> = (0..r * n).map(|_| next()).collect();
+                let mut out = vec![f64::NAN; n];
+                combine_rows(&x, &rows, &mut out);
+                for j in 0..n {
+                    let mut sum = 0.0;
+                    for k in 0..r {
+                        sum += x[k] * rows[k * n + j];
+                    }
+                    assert_eq!(
+                        out[j].to_bits(),
+                        sum.to_bits(),
+                        "n {n}, rows {r}, column {j}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
