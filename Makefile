@@ -123,7 +123,7 @@ test: setup fmt-check
 test-50: setup
 	mkdir -p out
 	IMITGYM_BENCHMARK_TRIALS=50 IMITGYM_BENCHMARK_JSON=$(CURDIR)/out/benchmark-50.json \
-		$(CARGO) test --release -p imitgym-agents --test benchmark -- --nocapture
+		$(CARGO) test --release -p imitgym-agents --test integration benchmark:: -- --nocapture
 
 # cargo fuzz (libFuzzer) over the parsers of users' files (fuzz/fuzz_targets/): each target for
 # FUZZ_SECONDS, two at a time, from its checked-in seeds (fuzz/corpus/<target>, written by

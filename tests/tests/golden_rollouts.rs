@@ -1,7 +1,7 @@
 //! Determinism across processes and machines: digests of the demonstrations and of a
 //! fixed-action rollout, for two seeds of every task, against `tests/golden/digests.json`.
 //! Regenerate (after a deliberate change of the physics, the demonstrator or the toolchain)
-//! with `UPDATE_GOLDEN=1 cargo test -p imitgym-tests --test golden_rollouts`.
+//! with `UPDATE_GOLDEN=1 cargo test -p imitgym-tests --test integration golden_rollouts::`.
 
 use std::collections::BTreeMap;
 

@@ -3,7 +3,7 @@
 //! held-out ones recognised, the emission floor measured on noisy recordings, and every
 //! malformed file refused with an error naming its key.
 //!
-//! `cargo test -p imitgym-agents --test gesture_data -- --nocapture` prints the measurements.
+//! `cargo test -p imitgym-agents --test integration gesture_data:: -- --nocapture` prints the measurements.
 
 use std::fs::File;
 use std::path::Path;

@@ -3,7 +3,7 @@
 //! below the threshold and making a new model that then recognises it, and reproductions at
 //! other speeds and amplitudes keeping the letter's shape.
 //!
-//! `cargo test -p imitgym-agents --test paper_gestures -- --nocapture` prints every score.
+//! `cargo test -p imitgym-agents --test integration paper_gestures:: -- --nocapture` prints every score.
 
 use std::sync::OnceLock;
 

@@ -44,7 +44,7 @@ impl PushDrift {
 /// task. The residual is 0.02–0.04 rad for the straight pushes and 0.08–0.23 rad for some
 /// diagonal ones, whose boxes turn on a corner (as the comments say); without the table the
 /// drift is 0.05–0.36 rad rms. `measure_the_drift_table` in `crates/env/tests/drift.rs`
-/// (`cargo test --release -p imitgym-env --test drift -- --ignored --nocapture`, 3 minutes
+/// (`cargo test --release -p imitgym-env --test integration drift:: -- --ignored --nocapture`, 3 minutes
 /// on 2 quiet cores) fits the pushes of today's demonstrator (aimed by this table) again and
 /// prints the refit beside it; it fails if, over all of today's pushes, the table leaves as much drift as
 /// there was. On 2026-12-22 (2 729 pushes) it left 0.147 of 0.225 rad rms: 0.02–0.07 rad of

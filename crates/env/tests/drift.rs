@@ -44,7 +44,7 @@ fn starting_aims_take_the_drift_out_of_the_pushes() {
 /// Measures `DRIFT`: demonstrations of every manipulation task, their pushes fitted per hand
 /// and direction, the table printed as Rust, with how much of today's drift `DRIFT` takes out
 /// and how far the refit is from it. A few minutes in release (3 on 2 quiet cores):
-/// `cargo test --release -p imitgym-env --test drift -- --ignored --nocapture`.
+/// `cargo test --release -p imitgym-env --test integration drift:: -- --ignored --nocapture`.
 #[test]
 #[ignore = "a measurement (minutes): prints the DRIFT table"]
 fn measure_the_drift_table() {

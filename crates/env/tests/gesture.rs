@@ -3,7 +3,7 @@
 //! amplitude and speed are free, the demonstrator is deterministic and draws where it says.
 //!
 //! The demonstrations are computed once (five of each letter, seeded) and shared; each test
-//! prints what it measured (`cargo test --test gesture -- --nocapture`).
+//! prints what it measured (`cargo test -p imitgym-env --test integration gesture:: -- --nocapture`).
 
 use std::sync::OnceLock;
 

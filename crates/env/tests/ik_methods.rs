@@ -4,7 +4,7 @@
 //! how many of its plans leave the joint ranges and by how much (the paper's agent with
 //! `-pinv` clamps such targets into the ranges, so its reach then falls short).
 //!
-//! `cargo test --release -p imitgym-env --test ik_methods -- --nocapture` prints the counts.
+//! `cargo test --release -p imitgym-env --test integration ik_methods:: -- --nocapture` prints the counts.
 
 use imitgym_env::Demonstrator;
 use imitgym_env::direction::Direction;

@@ -1,7 +1,7 @@
 //! The analytic chain's Jacobians equal finite differences (mink's Jacobian test), and so do
 //! the position and orientation tasks' Jacobians.
 
-mod common;
+use crate::common;
 
 use imitgym_ik::db::DbChain;
 use imitgym_ik::testing::{check_jacobian_fd, check_task_jacobian_fd};

@@ -1,7 +1,7 @@
 //! The optional orientation task: the hand's plate turned to a target orientation while the
 //! hand reaches its position.
 
-mod common;
+use crate::common;
 
 use imitgym_ik::db::DbChain;
 use imitgym_ik::{

@@ -2,7 +2,7 @@
 //! QP's exact optimum, in-place updates give the same steps as rebuilding every tick, and the
 //! fast path (the active-set solve before Clarabel) gives Clarabel's steps.
 
-mod common;
+use crate::common;
 
 use imitgym_ik::db::{DbChain, TABLE_TOP_HEIGHT};
 use imitgym_ik::limits::{DEFAULT_MAX_JOINT_VELOCITY, TABLE_MARGIN};

@@ -3,7 +3,7 @@
 //! same targets (its limit violations and failures counted), out-of-reach targets, the
 //! posture pull's bias and two-hand reaches on the 17-DOF chain.
 
-mod common;
+use crate::common;
 
 use imitgym_ik::db::{DbChain, FOREARM, HAND, UPPER_ARM};
 use imitgym_ik::workload::target_sets;
