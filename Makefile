@@ -103,9 +103,10 @@ test-ecosystem: python
 	$(PY_VENV)/bin/pip install -q --disable-pip-version-check "stable-baselines3>=2.4"
 	cd $(PY_DIR) && $(PY_VENV)/bin/python -m pytest $(CURDIR)/python/tests/ecosystem -q -p no:cacheprovider
 
-# A clean run on the 2-core reference machine: 37 min (2026-12-20, a slow phase of the machine;
-# 43 min before proc macros were unoptimised), most of it the tests' build (about 50 test
-# binaries); see the CI-time part of the latest issue note for what to cut next.
+# A clean run (`.ci/run` on a fresh clone) on the 2-core reference machine: 12 min 16 s
+# (2026-12-23; the same machine took 21-37 min on slower days, and CI 33 min for the main
+# before this one), of it the tests' build 4.2 min, the tests 2 min, the docs 1 min, the
+# Python package 1.6 min and the fuzzing 2.9 min (BENCHMARKS.md has the measurements).
 test: setup fmt-check
 	@mkdir -p target
 	@$(MAKE) python-venvs > $(PY_VENV_LOG) 2>&1 & venvs=$$!; \
