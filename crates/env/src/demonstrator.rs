@@ -408,6 +408,10 @@ pub struct DemonstratorProfile {
     /// more when no relocated layout fits the demonstrations). The counts below are summed
     /// over all of them.
     pub demonstration_sets: usize,
+    /// Why each set the env threw away was thrown away, in order (set by the env; empty when
+    /// its first set was kept): the demonstrator's error around the set's reserved layout, or
+    /// no relocated layout around the set. What costs a reset most when it is slow.
+    pub discarded_sets: Vec<String>,
     /// Time the env spent checking reserved and relocated reproduction layouts (planning
     /// whether each box can be pushed there), outside the demonstrations.
     #[serde(serialize_with = "seconds")]
@@ -474,12 +478,13 @@ pub struct DemonstratorProfile {
 
 impl DemonstratorProfile {
     /// Adds `other`'s counts and times to these (not the env's own fields:
-    /// `reserved_layouts`, `demonstration_sets`, `layout_checks`).
+    /// `reserved_layouts`, `demonstration_sets`, `discarded_sets`, `layout_checks`).
     pub fn add(&mut self, other: &DemonstratorProfile) {
         // Destructured, so that a new field cannot be forgotten here.
         let DemonstratorProfile {
             reserved_layouts: _,
             demonstration_sets: _,
+            discarded_sets: _,
             layout_checks: _,
             layouts,
             candidates,

@@ -553,7 +553,10 @@ impl Env {
                 Ok(d) => d,
                 // Demonstrations that found no way around this reserved layout: a new
                 // reserved layout, and new demonstrations around it.
-                Err(EnvError::Demonstrator { .. }) if reserved.is_some() => {
+                Err(EnvError::Demonstrator { what, .. }) if reserved.is_some() => {
+                    profile
+                        .discarded_sets
+                        .push(format!("set {attempt}, around its reserved layout: {what}"));
                     discard(&mut profile);
                     continue;
                 }
@@ -581,6 +584,11 @@ impl Env {
                     break (observed, truth, (layout, kept));
                 }
                 None if attempt < DEMONSTRATION_ATTEMPTS => {
+                    profile.discarded_sets.push(format!(
+                        "set {attempt}: no relocated reproduction layout clear of its strokes and \
+                         arms in {} draws",
+                        crate::layout::RELOCATION_DRAWS
+                    ));
                     discard(&mut profile);
                     continue;
                 }

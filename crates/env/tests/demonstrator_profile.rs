@@ -1,7 +1,8 @@
 //! The demonstrator's profile of a reset: its physics floor (`physics_kept`, what `imitgym
 //! bench env` compares a reset with) counts the pushes of the set of demonstrations delivered,
-//! and a set thrown away is waste.
+//! and a set thrown away is waste, with the reason it was thrown away.
 
+use imitgym_env::demonstrator::MAX_LAYOUT_ATTEMPTS;
 use imitgym_env::{CacheSetting, DemonstratorProfile, Env, EnvConfig, ResetOptions};
 use std::time::Duration;
 
@@ -15,6 +16,16 @@ fn the_physics_floor_counts_the_delivered_pushes_only() {
     let truth = env.ground_truth().unwrap();
     let delivered: usize = truth.demonstrations.iter().map(|d| d.pushes.len()).sum();
     assert_eq!(p.demonstration_sets, 2, "{p:?}");
+    // Why the first set was thrown away, in the demonstrator's words.
+    assert_eq!(p.discarded_sets.len(), 1, "{:?}", p.discarded_sets);
+    let why = &p.discarded_sets[0];
+    assert!(
+        why.starts_with("set 1, around its reserved layout: demonstration ")
+            && why.contains(&format!(
+                "no clear, reachable, verified way in {MAX_LAYOUT_ATTEMPTS} layouts"
+            )),
+        "{why}"
+    );
     assert_eq!(p.kept, delivered, "{p:?}");
     assert!(p.abandoned > 0, "the thrown-away set's pushes: {p:?}");
     assert!(

@@ -101,6 +101,7 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
         let (mut physics_kept, mut physics_wasted) = (0.0, 0.0);
         let (mut simulating, mut layout_checks, mut sets, mut kept_simulating) = (0.0, 0.0, 0, 0.0);
         let mut worst: f64 = 0.0;
+        let mut discarded = Vec::new();
         for seed in seeds.clone() {
             let t = Instant::now();
             env.reset(Some(seed), ResetOptions::default())?;
@@ -117,6 +118,11 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
             simulating += p.simulating.as_secs_f64();
             layout_checks += p.layout_checks.as_secs_f64();
             sets += p.demonstration_sets;
+            discarded.extend(
+                p.discarded_sets
+                    .iter()
+                    .map(|why| format!("seed {seed}: {why}")),
+            );
             kept += p.control_steps_kept;
             wasted += p.control_steps_wasted;
             physics_kept += p.physics_kept.as_secs_f64();
@@ -176,6 +182,8 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
                 "mean_simulating_s": simulating / n,
                 "mean_layout_checks_s": layout_checks / n,
                 "demonstration_sets": sets,
+                // Why each set beyond a seed's first was thrown away.
+                "discarded_sets": discarded,
                 "control_steps_kept": kept,
                 "control_steps_wasted": wasted,
                 "mean_disk_cache_reset_s": disk_total / n,
