@@ -584,20 +584,16 @@ impl Env {
                     break (observed, truth, (layout, kept));
                 }
                 None if attempt < DEMONSTRATION_ATTEMPTS => {
-                    profile.discarded_sets.push(format!(
-                        "set {attempt}: no relocated reproduction layout clear of its strokes and \
-                         arms in {} draws",
-                        crate::layout::RELOCATION_DRAWS
-                    ));
+                    profile
+                        .discarded_sets
+                        .push(format!("set {attempt}: {}", no_relocated_layout()));
                     discard(&mut profile);
                     continue;
                 }
                 None => {
                     return Err(EnvError::demonstrator(format!(
-                        "no relocated reproduction layout clear of the demonstrations' \
-                         strokes and arms in {} draws, after {attempt} sets of \
-                         demonstrations",
-                        crate::layout::RELOCATION_DRAWS
+                        "{}, after {attempt} sets of demonstrations",
+                        no_relocated_layout()
                     ))
                     .in_episode(&self.spec.id, seed));
                 }
@@ -890,4 +886,14 @@ impl Env {
         };
         (score, reproduction)
     }
+}
+
+/// Why a set of demonstrations admits no relocated reproduction layout: the reason a set is
+/// thrown away ([`DemonstratorProfile::discarded_sets`]) and, after the last set, the error.
+fn no_relocated_layout() -> String {
+    format!(
+        "no relocated reproduction layout clear of the demonstrations' strokes and arms in {} \
+         draws",
+        crate::layout::RELOCATION_DRAWS
+    )
 }

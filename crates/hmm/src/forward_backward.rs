@@ -272,7 +272,7 @@ pub(crate) fn combine_rows(x: &[f64], rows: &[f64], out: &mut [f64]) {
 /// Groups of four columns that [`combine_rows`] sums at once: four groups are sixteen
 /// accumulators in four AVX2 registers, four independent chains of additions against the
 /// adder's latency of four cycles. Measured by `imitgym bench hmm` (the large case's
-/// sequential E-step: 20.3 ms with four rows per pass over `out`, 16.5–16.9 ms with this).
+/// sequential E-step: 20.3 ms with four rows per pass over `out`, 17.0–17.4 ms with this).
 const COLUMN_GROUPS: usize = 4;
 
 /// Columns `j0 .. j0 + 4C` of [`combine_rows`].
@@ -371,17 +371,13 @@ mod tests {
     /// with zeros, negative zeros and subnormals among the entries.
     #[test]
     fn combine_rows_gives_the_bits_of_the_row_by_row_sum() {
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            match state % 11 {
-                0 => 0.0,
-                1 => -0.0,
-                2 => f64::MIN_POSITIVE / 8.0,
-                _ => (state >> 11) as f64 / (1u64 << 53) as f64 - 0.3,
-            }
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(40);
+        let mut next = move || match rng.random_range(0..11) {
+            0 => 0.0,
+            1 => -0.0,
+            2 => f64::MIN_POSITIVE / 8.0,
+            _ => rng.random_range(-0.3..0.7),
         };
         for n in 1..=40 {
             for r in 1..=9 {
