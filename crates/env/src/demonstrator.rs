@@ -599,7 +599,11 @@ pub const MAX_AIM: f64 = 0.35;
 pub const AIM_GAIN: f64 = 0.7;
 
 /// Where the boxes at `boxes` stand after box `b` is pushed in `d`, as planned.
-fn predicted_after(boxes: &[[f64; 3]; N_BOXES], b: usize, d: Direction) -> [[f64; 3]; N_BOXES] {
+pub(crate) fn predicted_after(
+    boxes: &[[f64; 3]; N_BOXES],
+    b: usize,
+    d: Direction,
+) -> [[f64; 3]; N_BOXES] {
     let u = d.unit();
     let mut out = *boxes;
     out[b][0] += PUSH_TRAVEL * u[0];

@@ -513,6 +513,7 @@ impl Env {
                     &invariant,
                     &self.scene,
                     dt,
+                    self.spec.layout.jitter_m,
                     &mut self.demonstrator,
                 )
                 .map_err(|e| e.in_episode(&self.spec.id, seed))?

@@ -44,7 +44,10 @@ pub use observed::{
     DemonstrationTruth, EpisodeKind, GestureTruth, GroundTruth, ImitatorView, Observed,
     ObservedDemonstration,
 };
-pub use relocation::{DEMONSTRATION_ATTEMPTS, RESERVED_LAYOUT_ATTEMPTS, RESERVED_ROOM};
+pub use relocation::{
+    DEMONSTRATION_ATTEMPTS, RESERVED_CEILING_FRACTION, RESERVED_DEMONSTRABLE_SHARE,
+    RESERVED_LAYOUT_ATTEMPTS, RESERVED_ROOM, RESERVED_SHARE_LAYOUTS,
+};
 pub use score::Score;
 pub use spaces::{
     Action, ActionMode, BoxSpace, DictSpace, HAND_TARGET_HIGH, HAND_TARGET_LOW, Observation,

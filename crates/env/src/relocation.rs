@@ -37,6 +37,38 @@ pub const DEMONSTRATION_ATTEMPTS: usize = RESERVED_LAYOUT_ATTEMPTS + 3;
 /// one box that had room, the oracle's only reachable push went astray). One when no layout
 /// allows two (the same seed: its demonstrations leave one far corner free).
 pub const RESERVED_ROOM: usize = 2;
+/// Least share of the layouts the demonstrations will draw around a reserved layout in which
+/// some order of a demonstration's pushes is clear of the other boxes and of the reserved
+/// ones, by the hands whose arms keep clear of them (`DemonstrationLayouts::share_reaches`,
+/// geometry and the slot-centre plans, no simulation): 0.2. Over box-direction seeds
+/// 2000–2023 before this check (`imitgym demonstrate`), 9 resets drew 2–5 sets of
+/// demonstrations: 15 reserved layouts around which some demonstration found no way in
+/// [`crate::demonstrator::MAX_LAYOUT_ATTEMPTS`] layouts, each costing its whole set (0.6–1 s),
+/// had shares (strokes alone) of 0.035–0.145; the 21 around which a set was kept, 0.084–0.559,
+/// all at 0.205 or more but two in d5 (see [`RESERVED_CEILING_FRACTION`]). With the check,
+/// every one of those 24 seeds drew one set, and 3 of box-direction seeds 0–119 drew two.
+/// A layout below the share costs a draw (microseconds); a set thrown away costs the set.
+/// `crates/env/tests/reserved.rs` resets four of those seeds (one set each), the crate's unit
+/// tests check the counting.
+pub const RESERVED_DEMONSTRABLE_SHARE: f64 = 0.2;
+/// The share a reserved layout must leave where the demonstrations' layouts themselves allow
+/// little: [`RESERVED_DEMONSTRABLE_SHARE`] or this fraction of the share with nothing
+/// reserved (the ceiling), whichever is less. 0.9: pushing the three boxes toward the robot
+/// (d5) is clear in 0.191 of the layouts (d4 0.40, d6 0.42, the other directions 0.51–0.68;
+/// measured by a probe, and the crate's unit tests check d5's is below 0.2), so no reserved layout reaches 0.2; d5's thrown-away sets (seeds 2007,
+/// 2013, 2015) had reserved layouts at 0.18–0.51 of the ceiling, and the best reserved layouts
+/// reach the ceiling itself (the reserved boxes in no stroke's way; 0.168–0.176 at the 90th
+/// percentile of the candidates). With it, those seeds and 2022 drew one set each.
+pub const RESERVED_CEILING_FRACTION: f64 = 0.9;
+/// Layouts over which [`RESERVED_DEMONSTRABLE_SHARE`] is measured: 256, drawn as the
+/// demonstrations draw theirs (a shuffle of the slots, the jitter of each of the
+/// [`crate::demonstrator::MAX_LAYOUT_ATTEMPTS`] attempts in turn): the share's standard error
+/// at 0.2 is 0.025. The whole draw of a reserved layout with its checks (the profile's
+/// `layout_checks`) took 0.02–0.18 s a reset over box-direction seeds 0–119.
+pub const RESERVED_SHARE_LAYOUTS: usize = 256;
+/// Seed of the [`RESERVED_SHARE_LAYOUTS`] layouts: the same for every episode, so that the
+/// check draws nothing from the episode's generator and does not move the draws after it.
+const RESERVED_SHARE_SEED: u64 = 0x5eed_0f1a_7005;
 
 /// Whether some box at `positions` (resting on the table, centres at height `z`) can be pushed
 /// in each of the eight directions with room on the table ([`Demonstrator::push_is_clear`]).
@@ -85,15 +117,18 @@ fn sweep_clearance(
 /// middle slot on at least one side, some direction that `invariant` allows has a stroke clear
 /// of every reserved box. For s21, whose every push goes the invariant's way, that push, as the
 /// demonstrator plans it from the slot's centre, must also keep its arms clear, by hands that
-/// between them include both hands and both close-far values (nuisances of s21). And every
-/// reserved box can be pushed some way by the robot's own plan ([`Demonstrator::can_push`]).
-/// `None` for a gesture. The demonstrator's planners are reset first: the draw does not depend
+/// between them include both hands and both close-far values (nuisances of s21). In at least
+/// [`RESERVED_DEMONSTRABLE_SHARE`] of the layouts the demonstrations draw (jittered by
+/// `jitter` as they jitter them), some order of a demonstration's pushes is clear
+/// ([`DemonstrationLayouts::share_reaches`]). And every reserved box can be pushed some way by
+/// the robot's own plan ([`Demonstrator::can_push`]). `None` for a gesture. The demonstrator's planners are reset first: the draw does not depend
 /// on what it planned before.
 pub(crate) fn reserved_layout(
     rng: &mut ChaCha8Rng,
     invariant: &Invariant,
     scene: &Scene,
     dt: f64,
+    jitter: f64,
     demonstrator: &mut Demonstrator,
 ) -> Result<Option<BoxLayout>, EnvError> {
     use crate::demonstrator::{CLEARANCE_STRIDE, RESERVED_PLAN_MARGIN};
@@ -112,6 +147,7 @@ pub(crate) fn reserved_layout(
         _ => Direction::ALL.to_vec(),
     };
     let slots = slot_centres();
+    let samples = DemonstrationLayouts::draw(jitter, z);
     // s21: where each hand's arms go when pushing from each slot centre in the one direction.
     let mut arms: Vec<Vec<(Hand, imitgym_sim::Sweep)>> = vec![Vec::new(); slots.len()];
     let shoulders = demonstrator.shoulders();
@@ -135,48 +171,73 @@ pub(crate) fn reserved_layout(
             }
         }
     }
-    let mut check = |positions: &[[f64; 2]; N_BOXES], room: usize| -> Result<bool, EnvError> {
-        if !(room_for(positions, z, room)
-            && sweep_clearance(&mut clearance, &at_rest, positions, z, max)? >= max)
-        {
-            return Ok(false);
-        }
-        // The (hand, closer) pairs with which the box in each slot can still be pushed.
-        let mut ways: Vec<Vec<(Hand, bool)>> = vec![Vec::new(); slots.len()];
-        for (i, slot) in slots.iter().enumerate() {
-            let strokes_clear = allowed.iter().any(|&d| {
-                let stroke = Stroke::of_push(*slot, d);
-                positions.iter().all(|p| stroke.passes(*p))
-            });
-            if !strokes_clear {
-                continue;
+    // What the demonstrations' layouts allow with nothing reserved: the share's ceiling.
+    let ceiling = samples.share(invariant, None, &shoulders, &[[true; 2]; 4]);
+    let needed = RESERVED_DEMONSTRABLE_SHARE.min(RESERVED_CEILING_FRACTION * ceiling);
+    let mut check =
+        |positions: &[[f64; 2]; N_BOXES], room: usize, share: f64| -> Result<bool, EnvError> {
+            if !(room_for(positions, z, room)
+                && sweep_clearance(&mut clearance, &at_rest, positions, z, max)? >= max)
+            {
+                return Ok(false);
             }
-            let at = [slot[0], slot[1], z];
+            // The hands whose arms keep clear of these boxes when pushing from each slot centre
+            // (s21, whose plans are known; any hand otherwise), indexed by `Hand::index`.
+            let mut hands = [[true; 2]; 4];
             if matches!(invariant, Invariant::Direction(_)) {
-                for (hand, sweep) in &arms[i] {
-                    if sweep_clearance(&mut clearance, sweep, positions, z, max)? >= max {
-                        ways[i].push((*hand, is_closer(*hand, at, &shoulders)));
+                for (i, planned) in arms.iter().enumerate() {
+                    hands[i] = [false; 2];
+                    for (hand, sweep) in planned {
+                        hands[i][hand.index()] =
+                            sweep_clearance(&mut clearance, sweep, positions, z, max)? >= max;
                     }
                 }
-            } else {
-                ways[i].extend(Hand::BOTH.map(|h| (h, is_closer(h, at, &shoulders))));
             }
-        }
-        let middle = !ways[2].is_empty() || !ways[3].is_empty();
-        let every_slot = !ways[0].is_empty() && !ways[1].is_empty() && middle;
-        // s21's hands and close-far must vary over its pushes.
-        let all: Vec<(Hand, bool)> = ways.concat();
-        let varied = Hand::BOTH.iter().all(|h| all.iter().any(|w| w.0 == *h))
-            && [true, false].iter().all(|c| all.iter().any(|w| w.1 == *c));
-        Ok(every_slot && varied && every_box_can_be_pushed(demonstrator, positions, z)?)
-    };
+            // The (hand, closer) pairs with which the box in each slot can still be pushed.
+            let mut ways: Vec<Vec<(Hand, bool)>> = vec![Vec::new(); slots.len()];
+            for (i, slot) in slots.iter().enumerate() {
+                let strokes_clear = allowed.iter().any(|&d| {
+                    let stroke = Stroke::of_push(*slot, d);
+                    positions.iter().all(|p| stroke.passes(*p))
+                });
+                if strokes_clear {
+                    let at = [slot[0], slot[1], z];
+                    ways[i].extend(
+                        Hand::BOTH
+                            .into_iter()
+                            .filter(|h| hands[i][h.index()])
+                            .map(|h| (h, is_closer(h, at, &shoulders))),
+                    );
+                }
+            }
+            let middle = !ways[2].is_empty() || !ways[3].is_empty();
+            let every_slot = !ways[0].is_empty() && !ways[1].is_empty() && middle;
+            // s21's hands and close-far must vary over its pushes.
+            let all: Vec<(Hand, bool)> = ways.concat();
+            let varied = Hand::BOTH.iter().all(|h| all.iter().any(|w| w.0 == *h))
+                && [true, false].iter().all(|c| all.iter().any(|w| w.1 == *c));
+            if !(every_slot && varied) {
+                return Ok(false);
+            }
+            let reserved = positions.map(|p| [p[0], p[1], z]);
+            let demonstrable =
+                samples.share_reaches(share, invariant, Some(&reserved), &shoulders, &hands);
+            Ok(demonstrable && every_box_can_be_pushed(demonstrator, positions, z)?)
+        };
     // Two boxes with room in every direction where the regions allow it; one where they do
     // not (s21 in d4 or d6 leaves one far corner free, and only a corner box can go +x).
+    // And the demonstrations' layouts left possible where some layout allows it; where none
+    // does, without it, as before the share was checked.
     let mut layout = None;
-    for room in [RESERVED_ROOM, 1] {
+    for (room, share) in [
+        (RESERVED_ROOM, needed),
+        (1, needed),
+        (RESERVED_ROOM, 0.0),
+        (1, 0.0),
+    ] {
         layout = drawn_checked(
             |feasible| BoxLayout::reserved(rng, feasible),
-            |positions| check(positions, room),
+            |positions| check(positions, room, share),
         )?;
         if layout.is_some() {
             break;
@@ -292,4 +353,256 @@ pub(crate) fn relocated_layout(
         },
     )?;
     Ok((layout, false))
+}
+
+/// The [`RESERVED_SHARE_LAYOUTS`] layouts over which a reserved layout's
+/// [`RESERVED_DEMONSTRABLE_SHARE`] is measured: the boxes (on the table, centres at height `z`)
+/// and the slot centre ([`crate::layout::slot_centres`]) each stands at before jitter.
+struct DemonstrationLayouts {
+    layouts: Vec<([[f64; 3]; N_BOXES], [usize; N_BOXES])>,
+}
+
+impl DemonstrationLayouts {
+    /// Drawn as a demonstration draws its layouts ([`BoxLayout::shuffled`], attempt by attempt
+    /// [`crate::demonstrator::layout_jitter`] of `jitter`), from [`RESERVED_SHARE_SEED`].
+    fn draw(jitter: f64, z: f64) -> Self {
+        use crate::demonstrator::{MAX_LAYOUT_ATTEMPTS, layout_jitter};
+        use rand::SeedableRng;
+        let mut rng = ChaCha8Rng::seed_from_u64(RESERVED_SHARE_SEED);
+        let layouts = (0..RESERVED_SHARE_LAYOUTS)
+            .map(|k| {
+                let attempt = k % MAX_LAYOUT_ATTEMPTS + 1;
+                let l = BoxLayout::shuffled(&mut rng, layout_jitter(jitter, attempt));
+                let boxes = l.positions.map(|p| [p[0], p[1], z]);
+                // slot_centres' order: left, right, middle on the +y side, on the −y side.
+                let centre = l.slot_of.map(|s| match s {
+                    0 => 0,
+                    2 => 1,
+                    _ if l.middle_side > 0.0 => 2,
+                    _ => 3,
+                });
+                (boxes, centre)
+            })
+            .collect();
+        DemonstrationLayouts { layouts }
+    }
+
+    /// Whether at least `share` of the layouts admit a demonstration of `invariant`
+    /// ([`demonstrable`]) with the reproduction boxes at `reserved`, pushed only by the
+    /// `hands` whose arms keep clear of them from each slot centre (indexed as
+    /// [`crate::layout::slot_centres`], then [`Hand::index`]). Geometry only, no planning:
+    /// stops counting as soon as the answer is known.
+    fn share_reaches(
+        &self,
+        share: f64,
+        invariant: &Invariant,
+        reserved: Option<&[[f64; 3]; N_BOXES]>,
+        shoulders: &[[f64; 3]; 2],
+        hands: &[[bool; 2]; 4],
+    ) -> bool {
+        let needed = (share * self.layouts.len() as f64).ceil() as usize;
+        let (mut yes, mut no) = (0, 0);
+        for i in 0..self.layouts.len() {
+            if yes >= needed {
+                return true;
+            }
+            if no > self.layouts.len() - needed {
+                return false;
+            }
+            if self.admits(i, invariant, reserved, shoulders, hands) {
+                yes += 1;
+            } else {
+                no += 1;
+            }
+        }
+        yes >= needed
+    }
+
+    /// The share of the layouts that admit a demonstration, as [`Self::share_reaches`] counts.
+    fn share(
+        &self,
+        invariant: &Invariant,
+        reserved: Option<&[[f64; 3]; N_BOXES]>,
+        shoulders: &[[f64; 3]; 2],
+        hands: &[[bool; 2]; 4],
+    ) -> f64 {
+        let yes = (0..self.layouts.len())
+            .filter(|&i| self.admits(i, invariant, reserved, shoulders, hands))
+            .count();
+        yes as f64 / self.layouts.len() as f64
+    }
+
+    /// Whether layout `i` admits a demonstration of `invariant` ([`demonstrable`]) whose
+    /// strokes keep clear of the `reserved` boxes and whose pushes are by `hands`.
+    fn admits(
+        &self,
+        i: usize,
+        invariant: &Invariant,
+        reserved: Option<&[[f64; 3]; N_BOXES]>,
+        shoulders: &[[f64; 3]; 2],
+        hands: &[[bool; 2]; 4],
+    ) -> bool {
+        let (boxes, centre) = &self.layouts[i];
+        let clear = |b: usize, d: crate::direction::Direction, h: Hand| {
+            let stroke = crate::layout::Stroke::of_push([boxes[b][0], boxes[b][1]], d);
+            hands[centre[b]][h.index()]
+                && reserved.is_none_or(|r| r.iter().all(|r| stroke.passes([r[0], r[1]])))
+        };
+        demonstrable(invariant, boxes, shoulders, &[], &clear)
+    }
+}
+
+/// Whether the pushes `done` of a demonstration of `invariant`, the boxes now at `boxes`, can
+/// be followed by the rest of its pushes, each one of the demonstrator's candidates
+/// ([`crate::demonstrator::candidate_pushes`], with close-far clear) that is clear of the other
+/// boxes ([`Demonstrator::push_is_clear`]) and `clear` by the caller's account, each push
+/// carrying its box as the demonstrator predicts. The demonstrator's own look-ahead, without
+/// the planning.
+fn demonstrable(
+    invariant: &Invariant,
+    boxes: &[[f64; 3]; N_BOXES],
+    shoulders: &[[f64; 3]; 2],
+    done: &[crate::Push],
+    clear: &dyn Fn(usize, crate::direction::Direction, Hand) -> bool,
+) -> bool {
+    use crate::demonstrator::{
+        candidate_pushes, close_far_is_clear, predicted_after, pushes_per_demonstration,
+    };
+    let k = done.len();
+    if k >= pushes_per_demonstration(invariant) {
+        return true;
+    }
+    candidate_pushes(invariant, k, boxes, shoulders, done)
+        .into_iter()
+        .any(|(b, d, h)| {
+            if !(close_far_is_clear(boxes[b], shoulders)
+                && Demonstrator::push_is_clear(boxes, b, d)
+                && clear(b, d, h))
+            {
+                return false;
+            }
+            let push = crate::Push {
+                box_index: b,
+                direction: d,
+                hand: h,
+                closer: is_closer(h, boxes[b], shoulders),
+            };
+            let after = [done, &[push]].concat();
+            demonstrable(
+                invariant,
+                &predicted_after(boxes, b, d),
+                shoulders,
+                &after,
+                clear,
+            )
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::direction::Direction;
+    use rand::{Rng, SeedableRng};
+
+    fn setup() -> (DemonstrationLayouts, [[f64; 3]; 2], f64) {
+        let scene = Scene::builtin().unwrap();
+        let shoulders = Demonstrator::new(&scene).unwrap().shoulders();
+        let z = scene.layout().table_height + scene.layout().boxes[0].half_size;
+        let jitter = crate::task::TaskSpec::load("box-direction")
+            .unwrap()
+            .layout
+            .jitter_m;
+        (DemonstrationLayouts::draw(jitter, z), shoulders, z)
+    }
+
+    fn invariants() -> Vec<Invariant> {
+        let mut all: Vec<Invariant> = Direction::ALL.map(Invariant::Direction).to_vec();
+        all.extend([
+            Invariant::Box(1),
+            Invariant::Sequence([2, 0, 1]),
+            Invariant::Hand(Hand::Left),
+            Invariant::ClosestHand,
+        ]);
+        all
+    }
+
+    #[test]
+    fn the_early_stopping_count_agrees_with_the_whole_count() {
+        let (samples, shoulders, z) = setup();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let n = samples.layouts.len() as f64;
+        for invariant in invariants() {
+            for _ in 0..3 {
+                let r = BoxLayout::reserved(&mut rng, |_| true).unwrap();
+                let reserved = r.positions.map(|p| [p[0], p[1], z]);
+                let hands: [[bool; 2]; 4] =
+                    std::array::from_fn(|_| [rng.random_bool(0.8), rng.random_bool(0.8)]);
+                let share = samples.share(&invariant, Some(&reserved), &shoulders, &hands);
+                let ceiling = samples.share(&invariant, None, &shoulders, &[[true; 2]; 4]);
+                // Reserving boxes and barring hands only takes layouts away.
+                assert!(share <= ceiling, "{invariant}: {share} > {ceiling}");
+                let count = (share * n).round() as usize;
+                for t in 0..=40 {
+                    let t = t as f64 / 40.0;
+                    let needed = (t * n).ceil() as usize;
+                    assert_eq!(
+                        samples.share_reaches(t, &invariant, Some(&reserved), &shoulders, &hands),
+                        count >= needed,
+                        "{invariant}: share {share}, threshold {t}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn reserved_boxes_across_a_slot_s_strokes_leave_no_demonstration() {
+        let (samples, shoulders, z) = setup();
+        let all = [[true; 2]; 4];
+        let d1 = Invariant::Direction(Direction::ALL[0]);
+        assert_eq!(Direction::ALL[0].unit(), [1.0, 0.0]);
+        assert!(samples.share(&d1, None, &shoulders, &all) > 0.5);
+        // A row of boxes 12 cm beyond the left slot in +x, 5 cm apart: the left box's
+        // stroke in d1 ends within RELOCATION_CLEARANCE of one of them however the slot is
+        // jittered (up to MAX_LAYOUT_JITTER).
+        let left = crate::layout::SLOTS[0];
+        let reserved = [-0.05, 0.0, 0.05].map(|dy| [left[0] + 0.12, left[1] + dy, z]);
+        assert_eq!(samples.share(&d1, Some(&reserved), &shoulders, &all), 0.0);
+        // Barring both hands from the left slot does the same.
+        let mut hands = all;
+        hands[0] = [false, false];
+        assert_eq!(samples.share(&d1, None, &shoulders, &hands), 0.0);
+        // A direction whose strokes pass beside the row (−y) is hindered only where the
+        // jitter brings the left box near it.
+        let d7 = Invariant::Direction(Direction::ALL[6]);
+        let u = Direction::ALL[6].unit();
+        assert!(u[0].abs() < 1e-12 && u[1] == -1.0, "{u:?}");
+        let hindered = samples.share(&d7, Some(&reserved), &shoulders, &all);
+        let ceiling = samples.share(&d7, None, &shoulders, &all);
+        assert!(
+            0.0 < hindered && hindered < ceiling,
+            "{hindered} of {ceiling}"
+        );
+    }
+
+    #[test]
+    fn some_directions_allow_less_than_the_share_with_nothing_reserved() {
+        // Why RESERVED_CEILING_FRACTION: pushing all three boxes toward the robot (d5) is
+        // clear in fewer than RESERVED_DEMONSTRABLE_SHARE of the demonstrations' layouts.
+        let (samples, shoulders, _) = setup();
+        let all = [[true; 2]; 4];
+        let ceilings: Vec<f64> = Direction::ALL
+            .iter()
+            .map(|&d| samples.share(&Invariant::Direction(d), None, &shoulders, &all))
+            .collect();
+        assert!(ceilings[4] < RESERVED_DEMONSTRABLE_SHARE, "{ceilings:?}");
+        assert!(
+            ceilings
+                .iter()
+                .filter(|&&c| c >= RESERVED_DEMONSTRABLE_SHARE / RESERVED_CEILING_FRACTION)
+                .count()
+                == 7,
+            "{ceilings:?}"
+        );
+    }
 }

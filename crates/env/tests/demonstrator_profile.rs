@@ -8,10 +8,10 @@ use std::time::Duration;
 
 #[test]
 fn the_physics_floor_counts_the_delivered_pushes_only() {
-    // box-direction seed 2002: the first set of demonstrations finds no way around its
+    // box-direction seed 48: the first set of demonstrations finds no way around its
     // reserved reproduction layout and is thrown away; the second is delivered.
     let mut env = Env::new(&EnvConfig::new("box-direction").with_cache(CacheSetting::Off)).unwrap();
-    env.reset(Some(2002), ResetOptions::default()).unwrap();
+    env.reset(Some(48), ResetOptions::default()).unwrap();
     let p = env.demonstrator_profile().clone();
     let truth = env.ground_truth().unwrap();
     let delivered: usize = truth.demonstrations.iter().map(|d| d.pushes.len()).sum();

@@ -1,7 +1,8 @@
 //! The reserved reproduction layout (`BoxLayout::reserved`, the default relocated reproduction):
 //! where it is drawn, and why there. A box in `RESERVED_REGIONS` lies under the strokes or arms
 //! of few of the demonstrator's pushes from the slots; a box nearer the robot under most of
-//! them, so the demonstrations could not keep clear of it.
+//! them, so the demonstrations could not keep clear of it. And the layouts it reserves leave
+//! the demonstrations possible (`RESERVED_DEMONSTRABLE_SHARE`).
 
 use imitgym_env::BoxLayout;
 use imitgym_env::Demonstrator;
@@ -132,4 +133,28 @@ fn reserved_layouts_lie_in_the_regions_spaced_and_away_from_the_slots() {
     }
     // An impossible requirement is a `None`, not a hang.
     assert!(BoxLayout::reserved(&mut rng, |_| false).is_none());
+}
+
+#[test]
+fn reserved_layouts_leave_the_demonstrations_possible() {
+    // Box-direction seeds whose demonstrations, before `RESERVED_DEMONSTRABLE_SHARE`, found no
+    // way around their first reserved layouts and were thrown away (2002 in d4: one set, 2006
+    // in d6: three, 2013 and 2015 in d5: three each, then fell back to an unreserved set). Now
+    // the first set is kept, around the layout reserved for it.
+    use imitgym_env::{CacheSetting, Env, EnvConfig, ResetOptions};
+    let mut env = Env::new(&EnvConfig::new("box-direction").with_cache(CacheSetting::Off)).unwrap();
+    for seed in [2002, 2006, 2013, 2015] {
+        env.reset(Some(seed), ResetOptions::default()).unwrap();
+        let p = env.demonstrator_profile();
+        assert_eq!(
+            (p.demonstration_sets, p.reserved_layouts),
+            (1, 1),
+            "seed {seed}: {:?}",
+            p.discarded_sets
+        );
+        assert!(
+            !env.ground_truth().unwrap().reproduction_layout_redrawn,
+            "seed {seed}"
+        );
+    }
 }
