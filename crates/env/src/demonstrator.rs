@@ -673,6 +673,16 @@ pub fn candidate_pushes(
     all
 }
 
+/// What a demonstration of a set knows of the demonstrations before it, for the nuisances it
+/// should vary ([`Demonstrator::demonstrate`]).
+#[derive(Debug, Clone, Copy)]
+enum Before<'a> {
+    /// Their pushes (none for the first demonstrations, performed at once).
+    Pushes(&'a [&'a [Push]]),
+    /// Only that between them they vary every nuisance: every candidate varies as much as any.
+    Varied,
+}
+
 impl Demonstrator {
     /// A demonstrator for `scene`.
     pub fn new(scene: &Scene) -> Result<Self, EnvError> {
@@ -1414,11 +1424,20 @@ impl Demonstrator {
     /// corrections on top learnt over its own pushes, its
     /// layouts drawn from its own seed, the seeds drawn from `rng` up front), so the first
     /// `n − 1` are performed at once, on rayon's threads, each by a helper demonstrator with
-    /// its own simulation, and the last one, which completes the set, after them on `sim`.
-    /// The demonstrations depend on `rng` alone, not on the number of threads nor on which
-    /// thread did what. When one of the first `n − 1` finds no way, the others stop at their
-    /// next layout and the error is the first (in order) of those that failed; the profile's
-    /// counts then depend on how far the others got.
+    /// its own simulation. The last one, which completes the set, depends on them only through
+    /// the nuisances they left unvaried, so it is performed beside them, by another helper, as
+    /// if they had left none; if they did leave none (nearly always when each pushes three
+    /// boxes; 13 of box-goal's seeds 2000–2015), that is the demonstration performing it after
+    /// them gives, bit for bit (the golden digests are unchanged by it), and it is kept;
+    /// otherwise its work is thrown away (counted as waste in the profile) and it is performed
+    /// again after them, on `sim`, knowing theirs. Box-direction and hand-closest seeds
+    /// 2000–2015 (`imitgym demonstrate`, alternating with the sequential last demonstration):
+    /// 15 % and 12 % less time. The demonstrations depend on `rng` alone, not on the number of
+    /// threads nor on which thread did what. When one of the first `n − 1` finds no way, the
+    /// others stop at their next layout and the error is the first (in order) of those that
+    /// failed; the profile's counts then depend on how far the others got. A last
+    /// demonstration that finds no way stops nothing; its error (its own rejection counts,
+    /// not the set's) is the set's if the guess held.
     ///
     /// With `reserved` (the reproduction layout drawn before, [`BoxLayout::reserved`]), every
     /// push keeps its hand's stroke [`crate::layout::RELOCATION_CLEARANCE`] and its arms
@@ -1446,12 +1465,24 @@ impl Demonstrator {
             return Ok(Vec::new());
         };
         let failed = AtomicBool::new(false);
-        let helpers = self.helpers(first_seeds.len())?;
-        let firsts: Vec<Result<Option<Demonstration>, EnvError>> = helpers
+        // The last demonstration is performed beside the others too, as if they had already
+        // varied every nuisance between them (`Before::Varied`). When they have, which is
+        // nearly always when each pushes three boxes, it is the demonstration that performing
+        // it after them would give (its choices then no longer depend on theirs), and both
+        // cores work through all five instead of one core through the last.
+        let firsts_len = first_seeds.len();
+        let speculate = firsts_len > 0;
+        let helpers = self.helpers(firsts_len + usize::from(speculate))?;
+        let results: Vec<Result<Option<Demonstration>, EnvError>> = helpers
             .par_iter_mut()
-            .zip(first_seeds)
             .enumerate()
-            .map(|(i, (h, &seed))| {
+            .map(|(i, h)| {
+                let last = i == firsts_len;
+                let (seed, before) = if last {
+                    (last_seed, Before::Varied)
+                } else {
+                    (first_seeds[i], Before::Pushes(&[]))
+                };
                 h.demonstrator.forget();
                 h.demonstrator.reserved = reserved;
                 h.demonstrator.aimed_from_start = true;
@@ -1459,7 +1490,7 @@ impl Demonstrator {
                     &mut h.sim,
                     invariant,
                     (i, n),
-                    &[],
+                    before,
                     jitter,
                     seed,
                     Some(&failed),
@@ -1467,36 +1498,64 @@ impl Demonstrator {
                 h.demonstrator.reserved = None;
                 h.demonstrator.aimed_from_start = false;
                 h.demonstrator.plan_memo = HashMap::new();
-                if d.is_err() {
+                // The guessed last demonstration's failure is the set's only if the guess
+                // holds: it stops nothing.
+                if d.is_err() && !last {
                     failed.store(true, Ordering::Relaxed);
                 }
                 d
             })
             .collect();
-        for h in &self.helpers[..first_seeds.len()] {
+        for h in &self.helpers[..firsts_len] {
             self.profile.add(&h.demonstrator.profile);
         }
+        let mut results = results.into_iter();
         let mut demos = Vec::with_capacity(n);
-        for d in firsts {
+        for d in results.by_ref().take(firsts_len) {
             // `None`: stopped because another failed, whose error is among these.
             if let Some(d) = d? {
                 demos.push(d);
             }
         }
-        if demos.len() < first_seeds.len() {
+        if demos.len() < firsts_len {
             return Err(EnvError::demonstrator(
                 "a demonstration stopped without another failing".to_string(),
             ));
         }
-        self.reserved = reserved;
-        self.aimed_from_start = true;
         let before: Vec<&[Push]> = demos.iter().map(|d| d.pushes.as_slice()).collect();
-        let last =
-            self.demonstrate_one(sim, invariant, (n - 1, n), &before, jitter, last_seed, None);
-        self.reserved = None;
-        self.aimed_from_start = false;
-        // The plans are of no use to the next reset's demonstrations: free them.
-        self.plan_memo = HashMap::new();
+        let guessed = results
+            .next()
+            .filter(|_| Nuisance::unvaried(invariant, before.iter().copied()).is_empty());
+        let last = match guessed {
+            // Stopped (only another's failure stops it, and there was none): performed again.
+            Some(Ok(None)) | None => {
+                if speculate {
+                    let guess = self.helpers[firsts_len].demonstrator.profile.discarded();
+                    self.profile.add(&guess);
+                }
+                self.reserved = reserved;
+                self.aimed_from_start = true;
+                let last = self.demonstrate_one(
+                    sim,
+                    invariant,
+                    (n - 1, n),
+                    Before::Pushes(&before),
+                    jitter,
+                    last_seed,
+                    None,
+                );
+                self.reserved = None;
+                self.aimed_from_start = false;
+                // The plans are of no use to the next reset's demonstrations: free them.
+                self.plan_memo = HashMap::new();
+                last
+            }
+            Some(guessed) => {
+                self.profile
+                    .add(&self.helpers[firsts_len].demonstrator.profile);
+                guessed
+            }
+        };
         demos.push(last?.ok_or_else(|| {
             EnvError::demonstrator("the last demonstration of a set stopped".to_string())
         })?);
@@ -1521,7 +1580,7 @@ impl Demonstrator {
         sim: &mut Simulation,
         invariant: &Invariant,
         (i, n): (usize, usize),
-        before: &[&[Push]],
+        before: Before<'_>,
         jitter: f64,
         seed: u64,
         stop: Option<&AtomicBool>,
@@ -1546,6 +1605,9 @@ impl Demonstrator {
                 all.shuffle(&mut order_rng);
                 // How many nuisances would still take one value with this candidate.
                 let unvaried = |&(b, d, h): &Candidate| {
+                    let Before::Pushes(before) = before else {
+                        return 0;
+                    };
                     let mut these = done.to_vec();
                     these.push(Push {
                         box_index: b,
