@@ -292,6 +292,9 @@ pub struct Demonstrator {
     /// Demonstrators (each with its simulation) that perform the first `n − 1` demonstrations
     /// of a set at once, made when first needed ([`Demonstrator::demonstrate`]).
     helpers: Vec<Helper>,
+    /// Whether the last demonstration of a set is performed beside the others
+    /// ([`Demonstrator::set_last_beside`]).
+    last_beside: bool,
 }
 
 /// A demonstrator of the first demonstrations of a set, with its own simulation.
@@ -418,6 +421,10 @@ pub struct DemonstratorProfile {
     pub layout_checks: Duration,
     /// Layouts drawn (a demonstration that finds no way in its layout draws another).
     pub layouts: usize,
+    /// Sets whose last demonstration, performed beside the others as if they had varied every
+    /// nuisance, was kept because they had ([`Demonstrator::set_last_beside`]); in a set where
+    /// they had not, its work is counted as waste and it is performed again after them.
+    pub last_beside: usize,
     /// Candidate pushes looked at.
     pub candidates: usize,
     /// Candidates rejected by geometry before planning ([`Demonstrator::push_is_clear`]).
@@ -487,6 +494,7 @@ impl DemonstratorProfile {
             discarded_sets: _,
             layout_checks: _,
             layouts,
+            last_beside,
             candidates,
             not_clear,
             dead_end,
@@ -509,6 +517,7 @@ impl DemonstratorProfile {
             drifts,
         } = other;
         self.layouts += layouts;
+        self.last_beside += last_beside;
         self.candidates += candidates;
         self.not_clear += not_clear;
         self.dead_end += dead_end;
@@ -537,6 +546,7 @@ impl DemonstratorProfile {
     pub fn discarded(&self) -> DemonstratorProfile {
         let mut p = self.clone();
         p.abandon(p.kept, p.control_steps_kept, p.physics_kept);
+        p.last_beside = 0;
         p
     }
 
@@ -722,6 +732,7 @@ impl Demonstrator {
             scene: scene.clone(),
             ik,
             helpers: Vec::new(),
+            last_beside: true,
         })
     }
 
@@ -748,6 +759,14 @@ impl Demonstrator {
         self.aim = [[0.0; 8]; 2];
         self.lookahead_memo.clear();
         self.plan_memo.clear();
+    }
+
+    /// Whether [`Demonstrator::demonstrate`] performs the last demonstration of a set beside
+    /// the others, on the guess that they vary every nuisance between them (the default), or
+    /// only after them. The demonstrations are the same either way, bit for bit
+    /// (`crates/env/tests/parallel_demonstrations.rs`); only the time differs.
+    pub fn set_last_beside(&mut self, on: bool) {
+        self.last_beside = on;
     }
 
     /// The largest joint-limit violation (rad) of any configuration its planners' IK visited
@@ -1471,7 +1490,7 @@ impl Demonstrator {
         // it after them would give (its choices then no longer depend on theirs), and both
         // cores work through all five instead of one core through the last.
         let firsts_len = first_seeds.len();
-        let speculate = firsts_len > 0;
+        let speculate = self.last_beside && firsts_len > 0;
         let helpers = self.helpers(firsts_len + usize::from(speculate))?;
         let results: Vec<Result<Option<Demonstration>, EnvError>> = helpers
             .par_iter_mut()
@@ -1553,6 +1572,7 @@ impl Demonstrator {
             Some(guessed) => {
                 self.profile
                     .add(&self.helpers[firsts_len].demonstrator.profile);
+                self.profile.last_beside += 1;
                 guessed
             }
         };

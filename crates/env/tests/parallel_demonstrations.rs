@@ -1,6 +1,7 @@
 //! The first demonstrations of a set are performed at once on rayon's threads
 //! (`Demonstrator::demonstrate`): the demonstrations must not depend on how many threads there
-//! are, nor on what the demonstrator did before, since each starts afresh from its own seed.
+//! are, nor on what the demonstrator did before, since each starts afresh from its own seed;
+//! nor on whether the last is performed beside the others (`Demonstrator::set_last_beside`).
 
 use imitgym_env::{Demonstration, Demonstrator, Invariant, task::DEFAULT_JITTER_M};
 use imitgym_sim::{Scene, Simulation};
@@ -62,4 +63,32 @@ fn the_demonstrations_depend_on_the_seed_alone() {
             assert_ne!(a, b);
         }
     }
+}
+
+#[test]
+fn the_last_demonstration_beside_the_others_is_the_one_after_them() {
+    // Performed beside the first four on the guess that they vary every nuisance, the last
+    // demonstration is kept only when they do, and is then the one performed after them; when
+    // they do not, it is performed again after them. Both ways, the same demonstrations.
+    use imitgym_env::direction::Direction;
+    let scene = Scene::builtin().unwrap();
+    let mut sim = Simulation::new(&scene);
+    let mut beside = Demonstrator::new(&scene).unwrap();
+    let mut after = Demonstrator::new(&scene).unwrap();
+    after.set_last_beside(false);
+    let mut kept = Vec::new();
+    // One push a demonstration (s11): four may leave the hand or close-far unvaried (seeds 8
+    // and 11 do); three pushes a demonstration nearly never.
+    for (invariant, seed) in (6..12).map(|s| (Invariant::Box(1), s)).chain([
+        (Invariant::Direction(Direction::ALL[3]), 2),
+        (Invariant::ClosestHand, 3),
+    ]) {
+        let a = demonstrate(&mut beside, &mut sim, invariant, seed, 2);
+        kept.push(beside.profile().last_beside);
+        let b = demonstrate(&mut after, &mut sim, invariant, seed, 2);
+        assert_eq!(after.profile().last_beside, 0);
+        assert_eq!(a, b, "{invariant} seed {seed}");
+    }
+    // Both ways were taken.
+    assert!(kept.contains(&0) && kept.contains(&1), "{kept:?}");
 }

@@ -102,6 +102,7 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
         let (mut simulating, mut layout_checks, mut sets, mut kept_simulating) = (0.0, 0.0, 0, 0.0);
         let mut worst: f64 = 0.0;
         let mut discarded = Vec::new();
+        let mut last_beside = 0;
         for seed in seeds.clone() {
             let t = Instant::now();
             env.reset(Some(seed), ResetOptions::default())?;
@@ -118,6 +119,7 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
             simulating += p.simulating.as_secs_f64();
             layout_checks += p.layout_checks.as_secs_f64();
             sets += p.demonstration_sets;
+            last_beside += p.last_beside;
             discarded.extend(
                 p.discarded_sets
                     .iter()
@@ -184,6 +186,8 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
                 "demonstration_sets": sets,
                 // Why each set beyond a seed's first was thrown away.
                 "discarded_sets": discarded,
+                // Sets whose last demonstration was performed beside the others and kept.
+                "last_beside": last_beside,
                 "control_steps_kept": kept,
                 "control_steps_wasted": wasted,
                 "mean_disk_cache_reset_s": disk_total / n,
