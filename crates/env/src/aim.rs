@@ -52,7 +52,9 @@ impl PushDrift {
 /// there was (0.27), and on right d2 and left d8 more than without it (0.20 against 0.11,
 /// 0.19 against 0.12), where the refit is 0.18–0.20 rad from these rows. The table is not
 /// iterated to its fixed point: an update changes every demonstration, and `make test-50`
-/// must pass again (the next step for those four rows).
+/// must pass again. On 2026-12-23 the refit of those four rows (0.04–0.19 rad left where the
+/// table leaves 0.19–0.26) was tried on box-direction seeds 0–39 and left out: the resets took
+/// as long and simulated as many pushes (BENCHMARKS.md).
 pub const DRIFT: [[[f64; 3]; 8]; 2] = [
     // The right hand.
     [
