@@ -172,7 +172,12 @@ pub(crate) fn reserved_layout(
         }
     }
     // What the demonstrations' layouts allow with nothing reserved: the share's ceiling.
-    let ceiling = samples.share(invariant, None, &shoulders, &[[true; 2]; 4]);
+    let ceiling = samples.share(&Asked {
+        invariant,
+        reserved: None,
+        shoulders: &shoulders,
+        hands: &[[true; 2]; 4],
+    });
     let needed = RESERVED_DEMONSTRABLE_SHARE.min(RESERVED_CEILING_FRACTION * ceiling);
     let mut check =
         |positions: &[[f64; 2]; N_BOXES], room: usize, share: f64| -> Result<bool, EnvError> {
@@ -220,8 +225,13 @@ pub(crate) fn reserved_layout(
                 return Ok(false);
             }
             let reserved = positions.map(|p| [p[0], p[1], z]);
-            let demonstrable =
-                samples.share_reaches(share, invariant, Some(&reserved), &shoulders, &hands);
+            let asked = Asked {
+                invariant,
+                reserved: Some(&reserved),
+                shoulders: &shoulders,
+                hands: &hands,
+            };
+            let demonstrable = samples.share_reaches(share, &asked);
             Ok(demonstrable && every_box_can_be_pushed(demonstrator, positions, z)?)
         };
     // Two boxes with room in every direction where the regions allow it; one where they do
@@ -387,29 +397,19 @@ impl DemonstrationLayouts {
         DemonstrationLayouts { layouts }
     }
 
-    /// Whether at least `share` of the layouts admit a demonstration of `invariant`
-    /// ([`demonstrable`]) with the reproduction boxes at `reserved`, pushed only by the
-    /// `hands` whose arms keep clear of them from each slot centre (indexed as
-    /// [`crate::layout::slot_centres`], then [`Hand::index`]). Geometry only, no planning:
-    /// stops counting as soon as the answer is known.
-    fn share_reaches(
-        &self,
-        share: f64,
-        invariant: &Invariant,
-        reserved: Option<&[[f64; 3]; N_BOXES]>,
-        shoulders: &[[f64; 3]; 2],
-        hands: &[[bool; 2]; 4],
-    ) -> bool {
+    /// Whether at least `share` of the layouts admit a demonstration as `asked`. Geometry
+    /// only, no planning: stops counting as soon as the answer is known.
+    fn share_reaches(&self, share: f64, asked: &Asked<'_>) -> bool {
         let needed = (share * self.layouts.len() as f64).ceil() as usize;
         let (mut yes, mut no) = (0, 0);
-        for i in 0..self.layouts.len() {
+        for layout in &self.layouts {
             if yes >= needed {
                 return true;
             }
             if no > self.layouts.len() - needed {
                 return false;
             }
-            if self.admits(i, invariant, reserved, shoulders, hands) {
+            if asked.admitted_by(layout) {
                 yes += 1;
             } else {
                 no += 1;
@@ -418,37 +418,34 @@ impl DemonstrationLayouts {
         yes >= needed
     }
 
-    /// The share of the layouts that admit a demonstration, as [`Self::share_reaches`] counts.
-    fn share(
-        &self,
-        invariant: &Invariant,
-        reserved: Option<&[[f64; 3]; N_BOXES]>,
-        shoulders: &[[f64; 3]; 2],
-        hands: &[[bool; 2]; 4],
-    ) -> f64 {
-        let yes = (0..self.layouts.len())
-            .filter(|&i| self.admits(i, invariant, reserved, shoulders, hands))
-            .count();
+    /// The share of the layouts that admit a demonstration as `asked`.
+    fn share(&self, asked: &Asked<'_>) -> f64 {
+        let yes = self.layouts.iter().filter(|l| asked.admitted_by(l)).count();
         yes as f64 / self.layouts.len() as f64
     }
+}
 
-    /// Whether layout `i` admits a demonstration of `invariant` ([`demonstrable`]) whose
-    /// strokes keep clear of the `reserved` boxes and whose pushes are by `hands`.
-    fn admits(
-        &self,
-        i: usize,
-        invariant: &Invariant,
-        reserved: Option<&[[f64; 3]; N_BOXES]>,
-        shoulders: &[[f64; 3]; 2],
-        hands: &[[bool; 2]; 4],
-    ) -> bool {
-        let (boxes, centre) = &self.layouts[i];
+/// A demonstration of `invariant` ([`demonstrable`]) whose strokes keep clear of the `reserved`
+/// boxes, pushed only by the `hands` whose arms keep clear of them from each slot centre
+/// (indexed as [`crate::layout::slot_centres`], then [`Hand::index`]).
+struct Asked<'a> {
+    invariant: &'a Invariant,
+    reserved: Option<&'a [[f64; 3]; N_BOXES]>,
+    shoulders: &'a [[f64; 3]; 2],
+    hands: &'a [[bool; 2]; 4],
+}
+
+impl Asked<'_> {
+    /// Whether `layout` (its boxes and the slot centre of each) admits it.
+    fn admitted_by(&self, (boxes, centre): &([[f64; 3]; N_BOXES], [usize; N_BOXES])) -> bool {
         let clear = |b: usize, d: crate::direction::Direction, h: Hand| {
             let stroke = crate::layout::Stroke::of_push([boxes[b][0], boxes[b][1]], d);
-            hands[centre[b]][h.index()]
-                && reserved.is_none_or(|r| r.iter().all(|r| stroke.passes([r[0], r[1]])))
+            self.hands[centre[b]][h.index()]
+                && self
+                    .reserved
+                    .is_none_or(|r| r.iter().all(|r| stroke.passes([r[0], r[1]])))
         };
-        demonstrable(invariant, boxes, shoulders, &[], &clear)
+        demonstrable(self.invariant, boxes, self.shoulders, &[], &clear)
     }
 }
 
@@ -515,6 +512,20 @@ mod tests {
         (DemonstrationLayouts::draw(jitter, z), shoulders, z)
     }
 
+    fn ask<'a>(
+        invariant: &'a Invariant,
+        reserved: Option<&'a [[f64; 3]; N_BOXES]>,
+        shoulders: &'a [[f64; 3]; 2],
+        hands: &'a [[bool; 2]; 4],
+    ) -> Asked<'a> {
+        Asked {
+            invariant,
+            reserved,
+            shoulders,
+            hands,
+        }
+    }
+
     fn invariants() -> Vec<Invariant> {
         let mut all: Vec<Invariant> = Direction::ALL.map(Invariant::Direction).to_vec();
         all.extend([
@@ -537,8 +548,8 @@ mod tests {
                 let reserved = r.positions.map(|p| [p[0], p[1], z]);
                 let hands: [[bool; 2]; 4] =
                     std::array::from_fn(|_| [rng.random_bool(0.8), rng.random_bool(0.8)]);
-                let share = samples.share(&invariant, Some(&reserved), &shoulders, &hands);
-                let ceiling = samples.share(&invariant, None, &shoulders, &[[true; 2]; 4]);
+                let share = samples.share(&ask(&invariant, Some(&reserved), &shoulders, &hands));
+                let ceiling = samples.share(&ask(&invariant, None, &shoulders, &[[true; 2]; 4]));
                 // Reserving boxes and barring hands only takes layouts away.
                 assert!(share <= ceiling, "{invariant}: {share} > {ceiling}");
                 let count = (share * n).round() as usize;
@@ -546,7 +557,10 @@ mod tests {
                     let t = t as f64 / 40.0;
                     let needed = (t * n).ceil() as usize;
                     assert_eq!(
-                        samples.share_reaches(t, &invariant, Some(&reserved), &shoulders, &hands),
+                        samples.share_reaches(
+                            t,
+                            &ask(&invariant, Some(&reserved), &shoulders, &hands)
+                        ),
                         count >= needed,
                         "{invariant}: share {share}, threshold {t}"
                     );
@@ -561,24 +575,27 @@ mod tests {
         let all = [[true; 2]; 4];
         let d1 = Invariant::Direction(Direction::ALL[0]);
         assert_eq!(Direction::ALL[0].unit(), [1.0, 0.0]);
-        assert!(samples.share(&d1, None, &shoulders, &all) > 0.5);
+        assert!(samples.share(&ask(&d1, None, &shoulders, &all)) > 0.5);
         // A row of boxes 12 cm beyond the left slot in +x, 5 cm apart: the left box's
         // stroke in d1 ends within RELOCATION_CLEARANCE of one of them however the slot is
         // jittered (up to MAX_LAYOUT_JITTER).
         let left = crate::layout::SLOTS[0];
         let reserved = [-0.05, 0.0, 0.05].map(|dy| [left[0] + 0.12, left[1] + dy, z]);
-        assert_eq!(samples.share(&d1, Some(&reserved), &shoulders, &all), 0.0);
+        assert_eq!(
+            samples.share(&ask(&d1, Some(&reserved), &shoulders, &all)),
+            0.0
+        );
         // Barring both hands from the left slot does the same.
         let mut hands = all;
         hands[0] = [false, false];
-        assert_eq!(samples.share(&d1, None, &shoulders, &hands), 0.0);
+        assert_eq!(samples.share(&ask(&d1, None, &shoulders, &hands)), 0.0);
         // A direction whose strokes pass beside the row (−y) is hindered only where the
         // jitter brings the left box near it.
         let d7 = Invariant::Direction(Direction::ALL[6]);
         let u = Direction::ALL[6].unit();
         assert!(u[0].abs() < 1e-12 && u[1] == -1.0, "{u:?}");
-        let hindered = samples.share(&d7, Some(&reserved), &shoulders, &all);
-        let ceiling = samples.share(&d7, None, &shoulders, &all);
+        let hindered = samples.share(&ask(&d7, Some(&reserved), &shoulders, &all));
+        let ceiling = samples.share(&ask(&d7, None, &shoulders, &all));
         assert!(
             0.0 < hindered && hindered < ceiling,
             "{hindered} of {ceiling}"
@@ -593,7 +610,7 @@ mod tests {
         let all = [[true; 2]; 4];
         let ceilings: Vec<f64> = Direction::ALL
             .iter()
-            .map(|&d| samples.share(&Invariant::Direction(d), None, &shoulders, &all))
+            .map(|&d| samples.share(&ask(&Invariant::Direction(d), None, &shoulders, &all)))
             .collect();
         assert!(ceilings[4] < RESERVED_DEMONSTRABLE_SHARE, "{ceilings:?}");
         assert!(
