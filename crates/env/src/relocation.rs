@@ -55,16 +55,17 @@ pub const RESERVED_DEMONSTRABLE_SHARE: f64 = 0.2;
 /// little: [`RESERVED_DEMONSTRABLE_SHARE`] or this fraction of the share with nothing
 /// reserved (the ceiling), whichever is less. 0.9: pushing the three boxes toward the robot
 /// (d5) is clear in 0.191 of the layouts (d4 0.40, d6 0.42, the other directions 0.51–0.68;
-/// measured by a probe, and the crate's unit tests check d5's is below 0.2), so no reserved layout reaches 0.2; d5's thrown-away sets (seeds 2007,
-/// 2013, 2015) had reserved layouts at 0.18–0.51 of the ceiling, and the best reserved layouts
-/// reach the ceiling itself (the reserved boxes in no stroke's way; 0.168–0.176 at the 90th
-/// percentile of the candidates). With it, those seeds and 2022 drew one set each.
+/// measured by a probe, and the crate's unit tests check that d5's is below 0.2), so no
+/// reserved layout reaches 0.2; d5's thrown-away sets (seeds 2007, 2013, 2015) had reserved
+/// layouts at 0.18–0.51 of the ceiling, and the best reserved layouts reach the ceiling itself
+/// (the reserved boxes in no stroke's way; 0.168–0.176 at the 90th percentile of the
+/// candidates). With it, those seeds and 2022 drew one set each.
 pub const RESERVED_CEILING_FRACTION: f64 = 0.9;
 /// Layouts over which [`RESERVED_DEMONSTRABLE_SHARE`] is measured: 256, drawn as the
 /// demonstrations draw theirs (a shuffle of the slots, the jitter of each of the
 /// [`crate::demonstrator::MAX_LAYOUT_ATTEMPTS`] attempts in turn): the share's standard error
-/// at 0.2 is 0.025. The whole draw of a reserved layout with its checks (the profile's
-/// `layout_checks`) took 0.02–0.18 s a reset over box-direction seeds 0–119.
+/// at 0.2 is 0.025. The profile's `layout_checks` (the reserved layout's draw with its checks,
+/// and the relocated layout's check) were 0.02–0.18 s a reset over box-direction seeds 0–119.
 pub const RESERVED_SHARE_LAYOUTS: usize = 256;
 /// Seed of the [`RESERVED_SHARE_LAYOUTS`] layouts: the same for every episode, so that the
 /// check draws nothing from the episode's generator and does not move the draws after it.
@@ -121,8 +122,9 @@ fn sweep_clearance(
 /// [`RESERVED_DEMONSTRABLE_SHARE`] of the layouts the demonstrations draw (jittered by
 /// `jitter` as they jitter them), some order of a demonstration's pushes is clear
 /// ([`DemonstrationLayouts::share_reaches`]). And every reserved box can be pushed some way by
-/// the robot's own plan ([`Demonstrator::can_push`]). `None` for a gesture. The demonstrator's planners are reset first: the draw does not depend
-/// on what it planned before.
+/// the robot's own plan ([`Demonstrator::can_push`]). `None` for a gesture. The
+/// demonstrator's planners are reset first: the draw does not depend on what it planned
+/// before.
 pub(crate) fn reserved_layout(
     rng: &mut ChaCha8Rng,
     invariant: &Invariant,
@@ -406,7 +408,7 @@ impl DemonstrationLayouts {
             if yes >= needed {
                 return true;
             }
-            if no > self.layouts.len() - needed {
+            if no > self.layouts.len().saturating_sub(needed) {
                 return false;
             }
             if asked.admitted_by(layout) {
