@@ -1530,11 +1530,24 @@ impl Demonstrator {
         }
         let mut results = results.into_iter();
         let mut demos = Vec::with_capacity(n);
+        let mut failure = None;
         for d in results.by_ref().take(firsts_len) {
-            // `None`: stopped because another failed, whose error is among these.
-            if let Some(d) = d? {
-                demos.push(d);
+            match d {
+                Ok(Some(d)) => demos.push(d),
+                // Stopped because another failed, whose error is among these.
+                Ok(None) => {}
+                Err(e) => {
+                    failure.get_or_insert(e);
+                }
             }
+        }
+        if let Some(e) = failure {
+            // The guessed last demonstration's work is waste with the set's.
+            if speculate {
+                let guess = self.helpers[firsts_len].demonstrator.profile.discarded();
+                self.profile.add(&guess);
+            }
+            return Err(e);
         }
         if demos.len() < firsts_len {
             return Err(EnvError::demonstrator(

@@ -46,9 +46,12 @@ fn a_discarded_profile_keeps_nothing() {
         control_steps_wasted: 100,
         physics_kept: Duration::from_millis(900),
         physics_wasted: Duration::from_millis(20),
+        last_beside: 1,
         ..DemonstratorProfile::default()
     };
     let d = p.discarded();
+    // A set thrown away kept no last demonstration either.
+    assert_eq!(d.last_beside, 0);
     assert_eq!((d.kept, d.abandoned), (0, 17));
     assert_eq!((d.control_steps_kept, d.control_steps_wasted), (0, 5665));
     assert_eq!(d.physics_kept, Duration::ZERO);
