@@ -4,7 +4,15 @@
   <compiler angle="radian" autolimits="true"/>
   <!-- 2 ms physics step: DB's 500 Hz servo rate. implicitfast integrates the joint damping
        implicitly, which keeps the light wrist and eye links stable at this step. -->
-  <option timestep="0.002" integrator="implicitfast" gravity="0 0 -9.81" cone="elliptic"/>
+  <!-- Sleeping islands: a box at rest (every velocity under sleep_tolerance, 1 mm/s, MuJoCo's
+       default, for 10 steps) leaves the pipeline until something awake touches it, so the two
+       boxes a push leaves alone cost no contact solving; the robot, actuated, never sleeps.
+       A third less physics a push (BENCHMARKS.md); `tests/sleep.rs` in imitgym-sim shows the
+       boxes fall asleep, wake when pushed and that a checkpoint keeps it bit for bit. -->
+  <option timestep="0.002" integrator="implicitfast" gravity="0 0 -9.81" cone="elliptic"
+          sleep_tolerance="0.001">
+    <flag sleep="enable"/>
+  </option>
   <size memory="8M"/>
   <statistic center="0.3 0 1.0" extent="1.4"/>
 

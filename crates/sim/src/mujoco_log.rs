@@ -62,6 +62,18 @@ fn handle(message: &MjLogMessage) {
         MjtLogTopic::mjTOPIC_TIME_CMP => "mujoco::time_cmp",
         MjtLogTopic::mjTOPIC_SLEEP => "mujoco::sleep",
     };
+    let level = match message.level() {
+        MjtLogLevel::mjLOG_ERROR => log::Level::Error,
+        MjtLogLevel::mjLOG_WARNING => log::Level::Warn,
+        MjtLogLevel::mjLOG_INFO => log::Level::Info,
+        MjtLogLevel::mjLOG_DEBUG => log::Level::Debug,
+    };
+    // Nothing is formatted for a message no one reads: MuJoCo reports every island that falls
+    // asleep or wakes (`mujoco::sleep`), and a step must not allocate (the env's
+    // step_allocations test).
+    if level != log::Level::Error && !log::log_enabled!(target: target, level) {
+        return;
+    }
     // mujoco-rs' accessors panic on invalid UTF-8, which only text that a caller passed to
     // MuJoCo can contain (MuJoCo's own is ASCII); catch it, as a panic here would abort.
     let text = std::panic::catch_unwind(|| describe(message))

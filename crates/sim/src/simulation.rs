@@ -165,7 +165,12 @@ impl Simulation {
         self.scene.timestep() * FRAME_SKIP as f64
     }
 
-    /// The complete state, for bit-identical restore.
+    /// The integration state: time, positions, velocities, actuation, controls and the
+    /// solver's warm start. It is all there is to an awake simulation; it cannot hold what
+    /// MuJoCo keeps of a sleeping island (the boxes at rest sleep: `mjcf/scene.xml`), so
+    /// [`Simulation::set_state`] wakes it and stepping on from there may differ in the last
+    /// bits. For a bit-identical copy use [`Simulation::checkpoint`] or
+    /// [`Simulation::copy_from`].
     pub fn state(&self) -> SimState {
         SimState {
             steps: self.steps,
@@ -178,7 +183,10 @@ impl Simulation {
         }
     }
 
-    /// Restores a state taken with [`Simulation::state`] (from a simulation of the same scene).
+    /// Restores a state taken with [`Simulation::state`] (from a simulation of the same scene),
+    /// from a reset of MuJoCo's data, so every island awake whatever this simulation held:
+    /// bit-identical to the simulation the state came from when nothing in that one slept
+    /// ([`Simulation::state`]).
     pub fn set_state(&mut self, state: &SimState) -> Result<(), SimError> {
         let (nq, nv, nu) = self.scene.layout().dims;
         check_vector("state.qpos", &state.qpos, nq)?;
@@ -187,6 +195,9 @@ impl Simulation {
         check_vector("state.ctrl", &state.ctrl, nu)?;
         check_vector("state.qacc_warmstart", &state.qacc_warmstart, nv)?;
         check_finite("state.time", &[state.time])?;
+        // From a reset: what the destination held before (a sleeping island's latent state,
+        // applied forces) does not leak into the restored run.
+        self.data.reset();
         self.data.qpos_mut().copy_from_slice(&state.qpos);
         self.data.qvel_mut().copy_from_slice(&state.qvel);
         self.data.act_mut().copy_from_slice(&state.act);
@@ -197,6 +208,24 @@ impl Simulation {
         self.data.set_time(state.time);
         self.steps = state.steps;
         self.data.forward();
+        Ok(())
+    }
+
+    /// Takes the state of `other`, a simulation of the same scene, whole (all of MuJoCo's
+    /// data, sleeping islands included: `mj_copyData`), so that stepping both on gives the
+    /// same bits; [`Simulation::set_state`] of `other.state()` wakes what sleeps. The
+    /// recording and the torques of this simulation are left as they are. A simulation of
+    /// another scene is a [`SimError::ModelMismatch`].
+    pub fn copy_from(&mut self, other: &Simulation) -> Result<(), SimError> {
+        other
+            .data
+            .copy_to(&mut self.data)
+            .map_err(|e| SimError::ModelMismatch {
+                what: "the copied simulation's",
+                reason: e.to_string(),
+            })?;
+        self.steps = other.steps;
+        self.warnings_seen = self.divergence_counts();
         Ok(())
     }
 
@@ -378,6 +407,16 @@ impl Simulation {
             })
     }
 
+    /// Which boxes sleep now: at rest, left out of the physics until something awake touches
+    /// them (MuJoCo's sleeping islands, enabled in `mjcf/scene.xml`; a scene that does not
+    /// enable them never sleeps).
+    pub fn boxes_asleep(&self) -> [bool; N_BOXES] {
+        let tree = self.scene.model().body_treeid();
+        let asleep = self.data.tree_asleep();
+        let boxes = &self.scene.layout().boxes;
+        std::array::from_fn(|b| usize::try_from(tree[boxes[b].body]).is_ok_and(|t| asleep[t] >= 0))
+    }
+
     /// Which hand touches which box now: `[hand][box]` (a hand the robot lacks touches none).
     pub fn hand_box_contacts(&self) -> [[bool; N_BOXES]; 2] {
         let roles = &self.scene.layout().geom_roles;
@@ -557,6 +596,30 @@ impl Simulation {
         }
         self.steps += n as u64;
     }
+
+    /// [`Simulation::raw_mj_steps`] with box `awake` kept from sleeping (its tree's awake
+    /// count held at MuJoCo's most awake before every step), the other boxes left to sleep:
+    /// the world of a push, one box in play, without the push. For the demonstrator's physics
+    /// floor (`imitgym bench env`), not for use.
+    #[cfg(feature = "testing")]
+    pub fn raw_mj_steps_with_box_awake(&mut self, n: usize, awake: usize) {
+        const MOST_AWAKE: i32 = -1 - mujoco_rs::mujoco_c::mjMINAWAKE as i32;
+        let body = self.scene.layout().boxes[awake].body;
+        let tree = usize::try_from(self.scene.model().body_treeid()[body]).ok();
+        for _ in 0..n {
+            if let Some(t) = tree {
+                // SAFETY: `t` is a tree of this model; only an awake tree's count (negative) is
+                // changed, to another awake value, which leaves the sleep cycles (the
+                // non-negative entries) as they are.
+                let asleep = unsafe { self.data.tree_asleep_mut() };
+                if asleep[t] < 0 {
+                    asleep[t] = MOST_AWAKE;
+                }
+            }
+            self.data.step();
+        }
+        self.steps += n as u64;
+    }
 }
 
 impl Simulation {
@@ -578,29 +641,50 @@ impl Simulation {
     }
 }
 
-/// A saved point of a [`Simulation`]: its state and its recording so far, to try something and
-/// go back.
-#[derive(Debug, Clone)]
+/// A saved point of a [`Simulation`]: the whole of its MuJoCo data (with the sleeping
+/// islands' latent state, which [`SimState`] cannot hold: see [`Simulation::set_state`]), its
+/// recording so far and its last torques, to try something and go back bit for bit.
+#[derive(Clone)]
 pub struct Checkpoint {
-    state: SimState,
+    data: MjData<Arc<MjModel>>,
+    steps: u64,
     recorder: Option<Recorder>,
     tau: Vec<f64>,
 }
 
+impl std::fmt::Debug for Checkpoint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Checkpoint")
+            .field("steps", &self.steps)
+            .field("time", &self.data.time())
+            .field("recording", &self.recorder.is_some())
+            .finish_non_exhaustive()
+    }
+}
+
 impl Simulation {
-    /// Saves the state and the recording so far.
+    /// Saves the state (all of MuJoCo's data: `mj_copyData`) and the recording so far.
     pub fn checkpoint(&self) -> Checkpoint {
         Checkpoint {
-            state: self.state(),
+            data: self.data.clone(),
+            steps: self.steps,
             recorder: self.recorder.clone(),
             tau: self.tau.clone(),
         }
     }
 
     /// Returns to a checkpoint of this simulation (bit-identical: stepping on from here repeats
-    /// what stepping on from the checkpoint did).
+    /// what stepping on from the checkpoint did, sleeping islands included). A checkpoint of a
+    /// simulation of another scene is a [`SimError::ModelMismatch`].
     pub fn restore(&mut self, checkpoint: &Checkpoint) -> Result<(), SimError> {
-        self.set_state(&checkpoint.state)?;
+        checkpoint
+            .data
+            .copy_to(&mut self.data)
+            .map_err(|e| SimError::ModelMismatch {
+                what: "the checkpoint's",
+                reason: e.to_string(),
+            })?;
+        self.steps = checkpoint.steps;
         self.recorder = checkpoint.recorder.clone();
         self.tau.clone_from(&checkpoint.tau);
         self.warnings_seen = self.divergence_counts();

@@ -1,7 +1,9 @@
-//! A full snapshot of the simulation state, for bit-identical save and restore.
+//! A snapshot of the simulation's integration state, to compare, digest and restore.
 
-/// Everything that determines the future of a [`crate::Simulation`] given the same commands:
-/// time, positions, velocities, actuator state, controls and the solver's warm start.
+/// Everything that determines the future of an awake [`crate::Simulation`] given the same
+/// commands: time, positions, velocities, actuator state, controls and the solver's warm
+/// start. A sleeping island's latent state is not in it ([`crate::Simulation::state`]): a
+/// [`crate::Checkpoint`] is the bit-identical save of a simulation whose boxes sleep.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimState {
     /// Physics steps taken since reset.

@@ -9,5 +9,6 @@ mod model;
 mod reach;
 mod recorder;
 mod render;
+mod sleep;
 mod threads;
 mod tracking;

@@ -76,7 +76,7 @@ impl PrivilegedAgent for OracleAgent {
                 TargetStream::new((1..=steps).map(|k| traj.sample(k as f64 * dt).0).collect());
             return Ok(());
         }
-        self.scratch.set_state(&world.state())?;
+        self.scratch.copy_from(world)?;
         let shoulders = observed.shoulders;
         // One push shows every invariant but the sequence, which needs all three.
         let n = if matches!(invariant, Invariant::Sequence(_)) {
