@@ -84,7 +84,8 @@ fn allocations_per_step() -> anyhow::Result<Value> {
 /// `mj_step2`) took over those control steps as they ran (`DemonstratorProfile::physics_kept`,
 /// summed over the threads, each slowed when two share the machine), and the same number of
 /// control steps as bare `mj_step`s of the robot at rest on one thread, timed right after the
-/// task's resets ([`control_step_s`]; no hand on a box, fewer contacts to solve). Then where
+/// task's resets ([`control_step_s`]; one box awake as in a push, but no hand on it: fewer
+/// contacts to solve). Then where
 /// the rest went (planning, simulating pushes that were thrown away, checking reproduction
 /// layouts) and the
 /// demonstrator's work (planning, simulating and layout checks; summed over threads, were it
@@ -165,7 +166,8 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
                 "mean_physics_floor_s": floor / n,
                 // MuJoCo's time over the kept pushes, as they ran (summed over threads).
                 "mean_physics_of_pushes_s": physics_kept / n,
-                // The kept control steps as bare mj_steps of the robot at rest, one thread.
+                // The kept control steps as bare mj_steps of the robot at rest, one box awake,
+                // one thread.
                 "mean_physics_at_rest_s": at_rest / n,
                 "at_rest_control_step_s": step_s,
                 "mean_physics_wasted_s": physics_wasted / n,
@@ -202,8 +204,10 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
 }
 
 /// Seconds per control step of bare physics of `scene` on this thread ([`FRAME_SKIP`]
-/// `mj_step`s, the controls holding the rest posture, the boxes resting on the table): the
-/// best of [`ROUNDS`] runs of [`STEPS`] control steps.
+/// `mj_step`s, the controls holding the rest posture, the boxes resting on the table, one of
+/// them kept awake as the box a push moves is and the other two asleep, as they are through
+/// a push: `Simulation::raw_mj_steps_with_box_awake`): the best of [`ROUNDS`] runs of
+/// [`STEPS`] control steps.
 fn control_step_s(scene: &imitgym_sim::Scene) -> anyhow::Result<f64> {
     let mut sim = Simulation::new(scene);
     for _ in 0..10 {
@@ -214,7 +218,7 @@ fn control_step_s(scene: &imitgym_sim::Scene) -> anyhow::Result<f64> {
     for _ in 0..ROUNDS {
         sim.set_state(&start)?;
         let t = Instant::now();
-        sim.raw_mj_steps(STEPS * FRAME_SKIP);
+        sim.raw_mj_steps_with_box_awake(STEPS * FRAME_SKIP, 0);
         best = best.min(t.elapsed().as_secs_f64());
     }
     Ok(best / STEPS as f64)
