@@ -191,7 +191,9 @@ impl PushPlanner for Demonstrator {
 /// reproduction's pushes must add up to before the agent stops: 0.7 (about 10 cm for the
 /// demonstrator's 14 cm pushes, the paper's |C|). A push that fell shorter (a box that slid
 /// off the plate) is followed by one more ([`EXTRA_PUSHES`]) in the same direction: the
-/// level-2 metric J₁&₂ compares the object's path with the demonstrated one.
+/// level-2 metric J₁&₂ compares the object's path with the demonstrated one. So that the
+/// extra push has a box to push, the first push is of a box after whose push some box can
+/// still be pushed that way, where one can be (`leaves_a_push`).
 pub const PATH_SHARE: f64 = 0.7;
 
 /// Pushes the agent may add for s21 when the path fell short ([`PATH_SHARE`]): one; a push
@@ -294,6 +296,18 @@ impl PushQueue {
             }
         }
         let centres: [[f64; 3]; N_BOXES] = std::array::from_fn(|o| boxes[o].pos);
+        if let Invariant::Direction(d) = invariant
+            && self.extra_left > 0
+        {
+            // While a push may still fall short, the boxes whose push leaves one more push in
+            // the direction possible come first (stable: in the drawn order among them), so
+            // that the extra push has a box to push.
+            let (roomy, cramped): (Vec<usize>, Vec<usize>) = self
+                .pending
+                .iter()
+                .partition(|&&b| leaves_a_push(&centres, b, d));
+            self.pending = roomy.into_iter().chain(cramped).collect();
+        }
         while !self.pending.is_empty() {
             let b = self.pending.remove(0);
             let later: &[usize] = if self.all_of_them { &self.pending } else { &[] };
@@ -310,6 +324,16 @@ impl PushQueue {
         self.done = true;
         Ok(None)
     }
+}
+
+/// Whether, after box `b` is pushed [`PUSH_TRAVEL`] along `d` (as predicted), some box (`b`
+/// included) can still be pushed along `d` ([`Demonstrator::push_is_clear`]).
+fn leaves_a_push(centres: &[[f64; 3]; N_BOXES], b: usize, d: Direction) -> bool {
+    let u = d.unit();
+    let mut after = *centres;
+    after[b][0] += PUSH_TRAVEL * u[0];
+    after[b][1] += PUSH_TRAVEL * u[1];
+    (0..N_BOXES).any(|o| Demonstrator::push_is_clear(&after, o, d))
 }
 
 /// The first clear, reachable push of box `b` that keeps `invariant` and after which each box
@@ -381,6 +405,26 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn a_push_that_blocks_every_further_push_in_its_direction_is_tried_last() {
+        // box-direction seed 9370218965779684112 (d8, +x−y): pushing the pink box (1) toward
+        // the blue one (2) leaves no box a clear d8 push, so the extra push a short path needs
+        // (PATH_SHARE) had nothing to push (31 % off); pushing the blue box first leaves the
+        // pink one its way.
+        let centres = [
+            [0.4188, -0.3386, 0.985],
+            [0.4728, 0.3298, 0.985],
+            [0.5803, 0.1264, 0.985],
+        ];
+        let d8 = Direction::ALL[7];
+        assert_eq!(d8.number(), 8);
+        assert!(!leaves_a_push(&centres, 1, d8));
+        assert!(leaves_a_push(&centres, 2, d8));
+        // The corner box (0) has no clear d8 push itself, nor does anything block the others.
+        assert!(!Demonstrator::push_is_clear(&centres, 0, d8));
+        assert!(leaves_a_push(&centres, 0, d8));
+    }
 
     #[test]
     fn directions_by_room_keep_the_boxes_apart_then_central() {
