@@ -217,14 +217,23 @@ impl Simulation {
     /// recording and the torques of this simulation are left as they are. A simulation of
     /// another scene is a [`SimError::ModelMismatch`].
     pub fn copy_from(&mut self, other: &Simulation) -> Result<(), SimError> {
-        other
-            .data
-            .copy_to(&mut self.data)
+        self.take_data(&other.data, other.steps, "the copied simulation's")
+    }
+
+    /// MuJoCo's whole data from `data` (`mj_copyData`) and the step count `steps`; `what`
+    /// names the source in the [`SimError::ModelMismatch`] of another scene's data.
+    fn take_data(
+        &mut self,
+        data: &MjData<Arc<MjModel>>,
+        steps: u64,
+        what: &'static str,
+    ) -> Result<(), SimError> {
+        data.copy_to(&mut self.data)
             .map_err(|e| SimError::ModelMismatch {
-                what: "the copied simulation's",
+                what,
                 reason: e.to_string(),
             })?;
-        self.steps = other.steps;
+        self.steps = steps;
         self.warnings_seen = self.divergence_counts();
         Ok(())
     }
@@ -677,17 +686,9 @@ impl Simulation {
     /// what stepping on from the checkpoint did, sleeping islands included). A checkpoint of a
     /// simulation of another scene is a [`SimError::ModelMismatch`].
     pub fn restore(&mut self, checkpoint: &Checkpoint) -> Result<(), SimError> {
-        checkpoint
-            .data
-            .copy_to(&mut self.data)
-            .map_err(|e| SimError::ModelMismatch {
-                what: "the checkpoint's",
-                reason: e.to_string(),
-            })?;
-        self.steps = checkpoint.steps;
+        self.take_data(&checkpoint.data, checkpoint.steps, "the checkpoint's")?;
         self.recorder = checkpoint.recorder.clone();
         self.tau.clone_from(&checkpoint.tau);
-        self.warnings_seen = self.divergence_counts();
         Ok(())
     }
 }
