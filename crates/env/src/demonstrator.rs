@@ -608,12 +608,10 @@ pub const MAX_AIM: f64 = 0.35;
 /// against.
 pub const AIM_GAIN: f64 = 0.7;
 
-/// Where the boxes at `boxes` stand after box `b` is pushed in `d`, as planned.
-pub(crate) fn predicted_after(
-    boxes: &[[f64; 3]; N_BOXES],
-    b: usize,
-    d: Direction,
-) -> [[f64; 3]; N_BOXES] {
+/// Where the boxes at `boxes` stand after box `b` is pushed in `d`, as planned: carried
+/// [`PUSH_TRAVEL`] along `d`, the others where they were. The demonstrator's look-ahead, and the
+/// paper's agent's room for the pushes after one.
+pub fn predicted_after(boxes: &[[f64; 3]; N_BOXES], b: usize, d: Direction) -> [[f64; 3]; N_BOXES] {
     let u = d.unit();
     let mut out = *boxes;
     out[b][0] += PUSH_TRAVEL * u[0];

@@ -24,7 +24,7 @@
 //! One push, except for s12: one push reproduces the goal, the path or the hand–object
 //! relation, and each further push is one more chance to disturb another box.
 
-use imitgym_env::demonstrator::PUSH_TRAVEL;
+use imitgym_env::demonstrator::{PUSH_TRAVEL, predicted_after};
 use imitgym_env::events::is_closer;
 use imitgym_env::{AgentError, Demonstrator, Direction, Invariant, Observation, Observed};
 use imitgym_sim::{BoxPose, Hand, HandValues, N_BOXES, N_JOINTS};
@@ -326,13 +326,10 @@ impl PushQueue {
     }
 }
 
-/// Whether, after box `b` is pushed [`PUSH_TRAVEL`] along `d` (as predicted), some box (`b`
+/// Whether, after box `b` is pushed along `d` ([`predicted_after`]), some box (`b`
 /// included) can still be pushed along `d` ([`Demonstrator::push_is_clear`]).
 fn leaves_a_push(centres: &[[f64; 3]; N_BOXES], b: usize, d: Direction) -> bool {
-    let u = d.unit();
-    let mut after = *centres;
-    after[b][0] += PUSH_TRAVEL * u[0];
-    after[b][1] += PUSH_TRAVEL * u[1];
+    let after = predicted_after(centres, b, d);
     (0..N_BOXES).any(|o| Demonstrator::push_is_clear(&after, o, d))
 }
 
@@ -369,10 +366,7 @@ fn plan_push(
     .filter(|h| h.index() < shoulders.len())
     .collect();
     let leaves_room = |d: Direction| {
-        let u = d.unit();
-        let mut after = *centres;
-        after[b][0] += PUSH_TRAVEL * u[0];
-        after[b][1] += PUSH_TRAVEL * u[1];
+        let after = predicted_after(centres, b, d);
         later.iter().all(|&o| {
             Direction::ALL
                 .iter()
