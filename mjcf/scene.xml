@@ -8,7 +8,8 @@
        default, for 10 steps) leaves the pipeline until something awake touches it, so the two
        boxes a push leaves alone cost no contact solving; the robot, actuated, never sleeps.
        A third less physics a push (BENCHMARKS.md); `tests/sleep.rs` in imitgym-sim shows the
-       boxes fall asleep, wake when pushed and that a checkpoint keeps it bit for bit. -->
+       boxes fall asleep, wake when a box lands on them and that a checkpoint keeps it bit for
+       bit. -->
   <option timestep="0.002" integrator="implicitfast" gravity="0 0 -9.81" cone="elliptic"
           sleep_tolerance="0.001">
     <flag sleep="enable"/>

@@ -8,7 +8,8 @@
        default, for 10 steps) leaves the pipeline until something awake touches it, so the two
        boxes a push leaves alone cost no contact solving; the robot, actuated, never sleeps.
        A third less physics a push (BENCHMARKS.md); `tests/sleep.rs` in imitgym-sim shows the
-       boxes fall asleep, wake when pushed and that a checkpoint keeps it bit for bit. -->
+       boxes fall asleep, wake when a box lands on them and that a checkpoint keeps it bit for
+       bit. -->
   <option timestep="0.002" integrator="implicitfast" gravity="0 0 -9.81" cone="elliptic"
           sleep_tolerance="0.001">
     <flag sleep="enable"/>
@@ -37,4 +38,4 @@
 
   <worldbody>
     <light name="key" pos="1.2 -1.0 2.8" dir="-0.4 0.35 -1" diffuse="0.6 0.6 0.6" castshadow="true"/>
-    <light name="fill" pos="-0.5 1.5 2.5" dir="0.3 -0.5 -1" diffuse="0.25 0.25 0.25" cast
+    <light name="fill" pos="-0.5 1.5 2.5" dir="0.3 -0.5 -1" diffuse="0.25 0.25 
