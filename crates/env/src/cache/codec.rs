@@ -8,6 +8,7 @@ use imitgym_sim::{BOX_RATE_HZ, Hand, JOINT_RATE_HZ, N_BOXES, Recording, derivati
 use ndarray::{Array, Array1, Array2, Array3, Dimension, IxDyn};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
+use rayon::prelude::*;
 
 use crate::demonstrator::Push;
 use crate::direction::Direction;
@@ -51,6 +52,18 @@ impl Enc {
     }
     fn bool(&mut self, v: bool) {
         self.u8(u8::from(v));
+    }
+    /// A count, then each item as its length in bytes and its bytes ([`Dec::items`] decodes
+    /// them at once).
+    fn items<T>(&mut self, items: &[T], put: fn(&mut Enc, &T)) {
+        self.len(items.len());
+        let mut item = Enc::default();
+        for t in items {
+            item.0.clear();
+            put(&mut item, t);
+            self.len(item.0.len());
+            self.0.extend_from_slice(&item.0);
+        }
     }
     fn f64s<'a>(&mut self, shape: &[usize], values: impl Iterator<Item = &'a f64>) {
         self.len(shape.len());
@@ -152,6 +165,28 @@ impl<'a> Dec<'a> {
             v => Err(DecodeError(format!("bool {v}"))),
         }
     }
+    /// What [`Enc::items`] wrote, each item decoded by `get` from its own bytes (which it
+    /// must use up), on rayon's threads: a demonstration's arrays are most of an entry, and
+    /// the fresh pages they fill most of a read's time (the performance issue's item 2).
+    fn items<T: Send>(&mut self, what: &str, get: fn(&mut Dec<'_>) -> Result<T>) -> Result<Vec<T>> {
+        let n = self.len()?;
+        let slices = (0..n)
+            .map(|_| {
+                let len = self.len()?;
+                self.take(len)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        slices
+            .into_par_iter()
+            .enumerate()
+            .map(|(k, bytes)| {
+                let mut d = Dec::new(bytes);
+                get(&mut d)
+                    .and_then(|t| d.finish().map(|()| t))
+                    .map_err(|e| DecodeError(format!("{what} {k}: {}", e.0)))
+            })
+            .collect()
+    }
     fn shape(&mut self, rank: usize) -> Result<Vec<usize>> {
         let r = self.len()?;
         if r != rank {
@@ -215,7 +250,11 @@ impl<'a> Dec<'a> {
     fn b3(&mut self) -> Result<Array3<bool>> {
         let s = self.shape(3)?;
         let n: usize = s.iter().product();
-        let v = (0..n).map(|_| self.bool()).collect::<Result<Vec<_>>>()?;
+        let bytes = self.take(n)?;
+        if let Some(v) = bytes.iter().find(|&&b| b > 1) {
+            return Err(DecodeError(format!("bool {v}")));
+        }
+        let v = bytes.iter().map(|&b| b == 1).collect();
         Array3::from_shape_vec((s[0], s[1], s[2]), v).map_err(|e| DecodeError(e.to_string()))
     }
     pub(crate) fn finish(&self) -> Result<()> {
@@ -536,14 +575,8 @@ pub(crate) fn encode(d: &Demonstrated) -> Vec<u8> {
     } = d;
     let mut e = Enc::default();
     put_invariant(&mut e, invariant);
-    e.len(observed.len());
-    for o in observed.iter() {
-        put_observed(&mut e, o);
-    }
-    e.len(truth.len());
-    for t in truth.iter() {
-        put_truth(&mut e, t);
-    }
+    e.items(&observed[..], put_observed);
+    e.items(&truth[..], put_truth);
     put_rng(&mut e, rng);
     put_layout(&mut e, &relocated.0);
     e.bool(relocated.1);
@@ -554,14 +587,8 @@ pub(crate) fn encode(d: &Demonstrated) -> Vec<u8> {
 pub(crate) fn decode(bytes: &[u8]) -> Result<Demonstrated> {
     let mut d = Dec::new(bytes);
     let invariant = get_invariant(&mut d)?;
-    let n = d.len()?;
-    let observed = (0..n)
-        .map(|_| get_observed(&mut d))
-        .collect::<Result<Vec<_>>>()?;
-    let n = d.len()?;
-    let truth = (0..n)
-        .map(|_| get_truth(&mut d))
-        .collect::<Result<Vec<_>>>()?;
+    let observed = d.items("observed demonstration", get_observed)?;
+    let truth = d.items("demonstration's truth", get_truth)?;
     let rng = get_rng(&mut d)?;
     let layout = get_layout(&mut d)?;
     let kept = d.bool()?;
@@ -667,6 +694,42 @@ mod tests {
         assert_same(&r, &back);
         let extra = 8 * 2 * (r.joint_pos.len() + r.hand_pos.len());
         assert!(len >= derived_len + extra, "{len} against {derived_len}");
+    }
+
+    /// Items decoded at once come back in order; an item whose length prefix does not match
+    /// its bytes fails, naming the item, whether the prefix claims too many bytes or too few.
+    #[test]
+    fn items_decode_in_order_and_a_wrong_length_names_the_item() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let layouts: Vec<BoxLayout> = (0..7)
+            .map(|_| BoxLayout::shuffled(&mut rng, 0.02))
+            .collect();
+        let mut e = Enc::default();
+        e.items(&layouts, put_layout);
+        let mut d = Dec::new(&e.0);
+        assert_eq!(d.items("layout", get_layout).expect("decodes"), layouts);
+        d.finish().expect("whole");
+        // Item 2's length prefix: after the count and items 0 and 1, each a prefix and its bytes.
+        let item_len = (e.0.len() - 8) / layouts.len() - 8;
+        let at = 8 + 2 * (8 + item_len);
+        assert_eq!(e.0[at..at + 8], (item_len as u64).to_le_bytes());
+        for (claimed, expect) in [(item_len + 1, "left over"), (item_len - 1, "truncated")] {
+            let mut bytes = e.0.clone();
+            bytes[at..at + 8].copy_from_slice(&(claimed as u64).to_le_bytes());
+            // Keep every later prefix where it was: one byte more or less in item 2's bytes.
+            if claimed > item_len {
+                bytes.insert(at + 8 + item_len, 0);
+            } else {
+                bytes.remove(at + 8 + item_len - 1);
+            }
+            let err = Dec::new(&bytes).items("layout", get_layout).unwrap_err();
+            assert!(
+                err.0.starts_with("layout 2: ") && err.0.contains(expect),
+                "{}",
+                err.0
+            );
+        }
     }
 
     #[test]

@@ -44,8 +44,10 @@ use crate::task::TaskSpec;
 /// every float as its bits); entries of another format are stale. Format 2 stores a
 /// recording's positions and the time step its velocities and accelerations derive from (they
 /// are the recorder's finite differences, recomputed on reading by the same function, bit for
-/// bit); derivatives that are not exactly that are stored as they are.
-pub const CACHE_FORMAT: u32 = 2;
+/// bit); derivatives that are not exactly that are stored as they are. Format 3 prefixes each
+/// demonstration (observed, and its truth) with its length in bytes, so that a read decodes
+/// the five at once.
+pub const CACHE_FORMAT: u32 = 3;
 
 /// The demonstrator's identity: a digest, made by `build.rs`, of the sources of this crate,
 /// `imitgym-sim` and `imitgym-ik`, the MJCF, the task specs, `Cargo.lock` and
@@ -55,7 +57,7 @@ pub const DEMONSTRATOR_DIGEST: &str = env!("IMITGYM_DEMONSTRATOR_DIGEST");
 /// The default bound on the cache's size: 4 GiB (`IMITGYM_CACHE_MAX_MB` sets another). An
 /// episode's demonstrations take 0.63 MB (a gesture) to 1.95 MB (five recordings of boxes at
 /// 60 Hz and of 30 joints, 2 hands and 6 contact pairs at 100 Hz; box-sequence seed 0 and
-/// gesture-letters seed 0, format 2), so a 50-seed Table 1 (350 episodes) takes about 0.6 GB.
+/// gesture-letters seed 0; format 3 adds 80 bytes), so a 50-seed Table 1 (350 episodes) takes about 0.6 GB.
 pub const DEFAULT_CACHE_MAX_BYTES: u64 = 4 << 30;
 
 /// The first bytes of every entry.
