@@ -76,6 +76,47 @@ fn identical_state_renders_identical_pixels_and_a_moved_box_does_not() -> Result
     Ok(())
 }
 
+/// A renderer draws into an off-screen buffer of its frame's size, not MuJoCo's default of the
+/// model's `offwidth` × `offheight`: the same pixels, colour and depth, in both profiles and at
+/// several sizes, for a moved arm and box.
+#[test]
+fn a_frame_sized_buffer_draws_the_pixels_of_the_models_buffer() -> Result<(), SimError> {
+    use imitgym_sim::render::RenderProfile;
+    let scene = Scene::builtin()?;
+    let mut sim = Simulation::new(&scene);
+    let mut q = sim.joint_positions();
+    q[3] = 0.6;
+    q[13] = -0.4;
+    sim.set_joint_positions(&q)?;
+    let mut pose = sim.box_pose(1)?;
+    pose.pos[0] += 0.05;
+    sim.set_box_pose(1, &pose)?;
+    for (w, h, camera) in [
+        (640, 480, "overview"),
+        (160, 120, "top"),
+        (333, 101, "r_eye"),
+    ] {
+        let cam = Camera::Named(camera.into());
+        let mut ours = Renderer::new(&scene, w, h)?;
+        let mut theirs = Renderer::with_model_sized_buffer(&scene, w, h)?;
+        for profile in [RenderProfile::Full, RenderProfile::Rollout] {
+            ours.set_profile(profile);
+            theirs.set_profile(profile);
+            let (a, b) = (ours.render(&sim, &cam)?, theirs.render(&sim, &cam)?);
+            assert!(a == b, "{w}x{h} {camera} {profile:?}: the pixels differ");
+        }
+        let (a, b) = (
+            ours.render_depth(&sim, &cam)?,
+            theirs.render_depth(&sim, &cam)?,
+        );
+        assert!(
+            a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
+            "{w}x{h} {camera}: the depth differs"
+        );
+    }
+    Ok(())
+}
+
 #[test]
 fn depth_free_camera_eye_cameras_and_gif() -> Result<(), SimError> {
     let scene = Scene::builtin()?;

@@ -76,6 +76,16 @@ pub enum Camera {
     },
 }
 
+/// The size of a renderer's off-screen buffer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum OffscreenBuffer {
+    /// The frame's size.
+    Frame,
+    /// The model's `offwidth` × `offheight`, MuJoCo's default.
+    #[cfg_attr(not(feature = "testing"), allow(dead_code))]
+    Model,
+}
+
 /// How much of MuJoCo's lighting a frame gets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum RenderProfile {
@@ -145,6 +155,33 @@ impl Renderer {
         width: u32,
         height: u32,
     ) -> Result<Self, SimError> {
+        Self::with_buffer(model, width, height, OffscreenBuffer::Frame)
+    }
+
+    /// [`Renderer::new`] drawing into an off-screen buffer of the model's
+    /// `<visual><global offwidth offheight>` (1920 × 1080 in the imitgym scene), as MuJoCo's
+    /// own renderers do, instead of one of the frame's size: the same pixels, slower
+    /// (`tests/render.rs` compares the two). Not API.
+    #[cfg(feature = "testing")]
+    pub fn with_model_sized_buffer(
+        scene: &Scene,
+        width: u32,
+        height: u32,
+    ) -> Result<Self, SimError> {
+        Self::with_buffer(
+            Arc::clone(scene.model()),
+            width,
+            height,
+            OffscreenBuffer::Model,
+        )
+    }
+
+    fn with_buffer(
+        model: Arc<MjModel>,
+        width: u32,
+        height: u32,
+        buffer: OffscreenBuffer,
+    ) -> Result<Self, SimError> {
         crate::init();
         let g = &model.vis().global;
         let (max_w, max_h) = (g.offwidth as u32, g.offheight as u32);
@@ -165,6 +202,15 @@ impl Renderer {
         // leaves this thread (it is not Send).
         let mut mjr = unsafe { MjrContext::new(model) };
         mjr.offscreen();
+        if buffer == OffscreenBuffer::Frame {
+            // MuJoCo makes the off-screen buffers (multisampled colour, depth and stencil, and
+            // the ones it resolves into) of the model's offwidth × offheight, and its
+            // reflection pass clears the stencil of the whole buffer every frame (that
+            // `glClear` has no scissor): for a 640 × 480 frame in the scene's 1920 × 1080,
+            // seven times the samples drawn. A buffer of the frame's own size draws the same
+            // pixels (the viewport is the whole frame either way) in less of llvmpipe's time.
+            mjr.resize_offscreen(width, height);
+        }
         let map = &model.vis().map;
         let extent = model.stat().extent;
         Ok(Renderer {
