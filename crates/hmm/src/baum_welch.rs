@@ -4,7 +4,9 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{HmmError, Result};
-use crate::forward_backward::{add4_rows, backward_step, forward_into, scaled_weights};
+use crate::forward_backward::{
+    add4_rows, backward_step, forward_into, forward_into_pair, scaled_weights,
+};
 use crate::init::Init;
 use crate::log_product::LogProduct;
 use crate::model::DiscreteHmm;
@@ -283,6 +285,9 @@ struct Workspace {
     m: usize,
     alpha: Vec<f64>,
     scaling: Vec<f64>,
+    /// α̂ and c of the second sequence of a pair ([`Workspace::expectation_general`]).
+    alpha_pair: Vec<f64>,
+    scaling_pair: Vec<f64>,
     beta: Vec<f64>,
     beta_prev: Vec<f64>,
     /// w_t = b(o_t) ∘ β̂_t / c_t for every t (row-major T × N).
@@ -306,6 +311,8 @@ impl Workspace {
             m,
             alpha: vec![0.0; max_len * n],
             scaling: vec![0.0; max_len],
+            alpha_pair: vec![0.0; max_len * n],
+            scaling_pair: vec![0.0; max_len],
             beta: vec![0.0; n],
             beta_prev: vec![0.0; n],
             w: vec![0.0; max_len * n],
@@ -409,32 +416,62 @@ impl Workspace {
         self.initial.fill(0.0);
         self.xi.fill(0.0);
         self.emission_by_symbol.fill(0.0);
+        let n = self.n;
         let mut total = 0.0;
-        for (k, s) in sequences.iter().enumerate() {
-            let ll = self.accumulate(model, s.as_ref());
-            if ll == f64::NEG_INFINITY {
-                return Err(HmmError::ZeroLikelihood { sequence: k });
+        // Two sequences' forward passes at once (`forward_into_pair`: the same bits as one at
+        // a time), then each one's backward pass and counts, in order.
+        let mut pairs = sequences.chunks(2);
+        for (p, pair) in pairs.by_ref().enumerate() {
+            let k = 2 * p;
+            let lls = match pair {
+                [a, b] => {
+                    let (a, b) = (a.as_ref(), b.as_ref());
+                    forward_into_pair(
+                        model,
+                        [a, b],
+                        [
+                            &mut self.alpha[..a.len() * n],
+                            &mut self.alpha_pair[..b.len() * n],
+                        ],
+                        [
+                            &mut self.scaling[..a.len()],
+                            &mut self.scaling_pair[..b.len()],
+                        ],
+                    )
+                    .to_vec()
+                }
+                [a] => {
+                    let a = a.as_ref();
+                    vec![forward_into(
+                        model,
+                        a,
+                        &mut self.alpha[..a.len() * n],
+                        &mut self.scaling[..a.len()],
+                    )]
+                }
+                _ => unreachable!("chunks of two"),
+            };
+            for (q, (s, ll)) in pair.iter().zip(lls).enumerate() {
+                if ll == f64::NEG_INFINITY {
+                    return Err(HmmError::ZeroLikelihood { sequence: k + q });
+                }
+                if q == 1 {
+                    std::mem::swap(&mut self.alpha, &mut self.alpha_pair);
+                    std::mem::swap(&mut self.scaling, &mut self.scaling_pair);
+                }
+                self.backward_counts(model, s.as_ref());
+                total += ll;
             }
-            total += ll;
         }
         Ok(total)
     }
 
-    /// Forward pass, then a backward pass that adds γ and ξ to the counts as it goes (β̂ is
-    /// never stored).
+    /// The backward pass of a sequence whose forward pass is in `alpha` and `scaling`: adds γ
+    /// and ξ to the counts as it goes (β̂ is never stored).
     #[inline(always)]
-    fn accumulate(&mut self, model: &DiscreteHmm, seq: &[usize]) -> f64 {
+    fn backward_counts(&mut self, model: &DiscreteHmm, seq: &[usize]) {
         let n = self.n;
         let t_len = seq.len();
-        let ll = forward_into(
-            model,
-            seq,
-            &mut self.alpha[..t_len * n],
-            &mut self.scaling[..t_len],
-        );
-        if ll == f64::NEG_INFINITY {
-            return ll;
-        }
         self.beta.fill(1.0);
         for t in (0..t_len).rev() {
             let alpha_t = &self.alpha[t * n..(t + 1) * n];
@@ -454,7 +491,6 @@ impl Workspace {
             std::mem::swap(&mut self.beta, &mut self.beta_prev);
         }
         accumulate_xi(&mut self.xi, &self.alpha, &self.w, n, t_len, 0..n);
-        ll
     }
 
     /// The M-step: normalised expected counts plus pseudo-counts, from `model`'s counts into
@@ -500,7 +536,10 @@ impl Workspace {
 
 /// `xi[i][j] += Σ_{t = T−1 … 1} α̂_{t−1}(i) w_t(j)` for the states i of `rows` (`xi` holds
 /// those rows only), four time steps per pass over a row of `xi` and in that order of t, so
-/// the result is the same as one step at a time.
+/// the result is the same as one step at a time. The passes go in blocks of
+/// [`XI_BLOCK_PASSES`], every row through a block before the next block: the block's rows of
+/// w stay in the first-level cache for all the states instead of being read again from the
+/// whole sequence's for each (each entry still gets its terms in the same order).
 #[allow(clippy::needless_range_loop)] // indexing slices cut to `n` is what vectorises
 #[inline(always)]
 pub(crate) fn accumulate_xi(
@@ -511,26 +550,39 @@ pub(crate) fn accumulate_xi(
     t_len: usize,
     rows: std::ops::Range<usize>,
 ) {
+    let a = |t: usize, i: usize| alpha[(t - 1) * n + i];
+    let w_row = |t: usize| &w[t * n..][..n];
+    // The passes start at t = T − 1, T − 5, … while t ≥ 4; the steps left are one at a time.
+    let mut t_hi = t_len - 1;
+    while t_hi >= 4 {
+        let passes = ((t_hi - 4) / 4 + 1).min(XI_BLOCK_PASSES);
+        for i in rows.clone() {
+            let row = &mut xi[(i - rows.start) * n..][..n];
+            let mut t = t_hi;
+            for _ in 0..passes {
+                let x = [a(t, i), a(t - 1, i), a(t - 2, i), a(t - 3, i)];
+                add4_rows(row, x, [w_row(t), w_row(t - 1), w_row(t - 2), w_row(t - 3)]);
+                t -= 4;
+            }
+        }
+        t_hi -= 4 * passes;
+    }
     for i in rows.clone() {
         let row = &mut xi[(i - rows.start) * n..][..n];
-        let a = |t: usize| alpha[(t - 1) * n + i];
-        let w_row = |t: usize| &w[t * n..][..n];
-        let mut t = t_len - 1;
-        while t >= 4 {
-            let (a0, a1, a2, a3) = (a(t), a(t - 1), a(t - 2), a(t - 3));
-            let rows = [w_row(t), w_row(t - 1), w_row(t - 2), w_row(t - 3)];
-            add4_rows(row, [a0, a1, a2, a3], rows);
-            t -= 4;
-        }
-        while t >= 1 {
-            let (at, wt) = (a(t), w_row(t));
+        for t in (1..=t_hi).rev() {
+            let (at, wt) = (a(t, i), w_row(t));
             for j in 0..n {
                 row[j] += at * wt[j];
             }
-            t -= 1;
         }
     }
 }
+
+/// Passes of four time steps per block of [`accumulate_xi`]: 32 rows of w, 5 KB at 20 states
+/// (25 KB at 100), within a first-level data cache. Measured on `imitgym bench hmm`'s large
+/// case (20 states, four sequences of 1000, 20 re-estimations, sequential E-step, a driver
+/// alternating the two builds, 2026-12-23): 15.4–16.2 ms unblocked, 14.5–15.3 ms with this.
+const XI_BLOCK_PASSES: usize = 8;
 
 fn normalise_row(row: &mut [f64], previous: &[f64]) {
     let sum: f64 = row.iter().sum();

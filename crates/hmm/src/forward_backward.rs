@@ -186,6 +186,149 @@ pub(crate) fn forward_into(
     ll.ln()
 }
 
+/// [`forward_into`] of two sequences at once, with the bits of each on its own: while both
+/// run, each step's two recursions share one pass over A and their chains of additions (the
+/// columns' sums, c_t's sum over the states, the normalisation) interleave, so that the one
+/// hides the other's latency (a sequence's step waits on its previous one; two sequences' do
+/// not wait on each other). Returns both ln P(O | λ), each `-inf` if impossible.
+#[inline(always)]
+pub(crate) fn forward_into_pair(
+    m: &DiscreteHmm,
+    seqs: [&[usize]; 2],
+    alphas: [&mut [f64]; 2],
+    scalings: [&mut [f64]; 2],
+) -> [f64; 2] {
+    let n = m.n_states();
+    let [s0, s1] = seqs;
+    let [a0, a1] = alphas;
+    let [c0, c1] = scalings;
+    let mut ll = [LogProduct::new(), LogProduct::new()];
+    c0[0] = start(m, s0[0], &mut a0[..n]);
+    c1[0] = start(m, s1[0], &mut a1[..n]);
+    let mut alive = [c0[0] != 0.0, c1[0] != 0.0];
+    ll[0].push(c0[0]);
+    ll[1].push(c1[0]);
+    let both = s0.len().min(s1.len());
+    let mut t = 1;
+    while t < both && alive[0] && alive[1] {
+        let (done0, rest0) = a0.split_at_mut(t * n);
+        let (done1, rest1) = a1.split_at_mut(t * n);
+        let c = step_pair(
+            m,
+            [s0[t], s1[t]],
+            [&done0[(t - 1) * n..], &done1[(t - 1) * n..]],
+            [&mut rest0[..n], &mut rest1[..n]],
+        );
+        (c0[t], c1[t]) = (c[0], c[1]);
+        for k in 0..2 {
+            alive[k] = c[k] != 0.0;
+            if alive[k] {
+                ll[k].push(c[k]);
+            }
+        }
+        t += 1;
+    }
+    // Whatever is left of either, on its own.
+    let mut rest = |k: usize, seq: &[usize], alpha: &mut [f64], scaling: &mut [f64]| {
+        if !alive[k] {
+            return f64::NEG_INFINITY;
+        }
+        for t in t..seq.len() {
+            let (done, rest) = alpha.split_at_mut(t * n);
+            scaling[t] = step(m, seq[t], &done[(t - 1) * n..], &mut rest[..n]);
+            if scaling[t] == 0.0 {
+                return f64::NEG_INFINITY;
+            }
+            ll[k].push(scaling[t]);
+        }
+        ll[k].ln()
+    };
+    [rest(0, s0, a0, c0), rest(1, s1, a1, c1)]
+}
+
+/// [`step`] of two sequences at once: the same bits for each.
+#[inline(always)]
+fn step_pair(m: &DiscreteHmm, o: [usize; 2], prev: [&[f64]; 2], cur: [&mut [f64]; 2]) -> [f64; 2] {
+    let n = m.n_states();
+    let [cur0, cur1] = cur;
+    combine_rows_pair(prev, m.transition(), [&mut *cur0, &mut *cur1]);
+    let b0 = &m.emission_by_symbol[o[0] * n..(o[0] + 1) * n];
+    let b1 = &m.emission_by_symbol[o[1] * n..(o[1] + 1) * n];
+    let (mut c0, mut c1) = (0.0, 0.0);
+    for j in 0..n {
+        cur0[j] *= b0[j];
+        c0 += cur0[j];
+        cur1[j] *= b1[j];
+        c1 += cur1[j];
+    }
+    [normalise(cur0, c0), normalise(cur1, c1)]
+}
+
+/// [`combine_rows`] of two vectors over the same rows: each pass's loads of the rows serve
+/// both, and the two sets of sums are independent chains.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn combine_rows_pair(x: [&[f64]; 2], rows: &[f64], out: [&mut [f64]; 2]) {
+    let [out0, out1] = out;
+    let n = out0.len();
+    let groups = n / 4;
+    let passes = groups.div_ceil(MAX_PAIR_COLUMN_GROUPS);
+    let mut j0 = 0;
+    for p in 0..passes {
+        let c = (groups - j0 / 4).div_ceil(passes - p);
+        let o = [&mut *out0, &mut *out1];
+        match c {
+            1 => columns_pair::<1>(x, rows, n, j0, o),
+            2 => columns_pair::<2>(x, rows, n, j0, o),
+            3 => columns_pair::<3>(x, rows, n, j0, o),
+            4 => columns_pair::<4>(x, rows, n, j0, o),
+            _ => columns_pair::<MAX_PAIR_COLUMN_GROUPS>(x, rows, n, j0, o),
+        }
+        j0 += 4 * c;
+    }
+    for j in j0..n {
+        let (mut s0, mut s1) = (0.0, 0.0);
+        for r in 0..x[0].len() {
+            s0 += x[0][r] * rows[r * n + j];
+            s1 += x[1][r] * rows[r * n + j];
+        }
+        out0[j] = s0;
+        out1[j] = s1;
+    }
+}
+
+/// The most groups of four columns per pass of [`combine_rows_pair`]: five groups of two
+/// vectors are ten accumulator registers, with the row's loads and two broadcast weights
+/// within AVX2's sixteen.
+const MAX_PAIR_COLUMN_GROUPS: usize = 5;
+
+/// Columns `j0 .. j0 + 4C` of [`combine_rows_pair`].
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn columns_pair<const C: usize>(
+    x: [&[f64]; 2],
+    rows: &[f64],
+    n: usize,
+    j0: usize,
+    out: [&mut [f64]; 2],
+) {
+    let mut acc = [[[0.0f64; 4]; C]; 2];
+    for (r, (&x0, &x1)) in x[0].iter().zip(x[1]).enumerate() {
+        let row = &rows[r * n + j0..][..4 * C];
+        for q in 0..C {
+            for l in 0..4 {
+                acc[0][q][l] += x0 * row[4 * q + l];
+                acc[1][q][l] += x1 * row[4 * q + l];
+            }
+        }
+    }
+    for (o, a) in out.into_iter().zip(&acc) {
+        for q in 0..C {
+            o[j0 + 4 * q..][..4].copy_from_slice(&a[q]);
+        }
+    }
+}
+
 /// α̂_1 = π ∘ b(o_1) / c_1 into `alpha`; returns c_1 (0 if o_1 is impossible).
 #[inline(always)]
 pub(crate) fn start(m: &DiscreteHmm, o: usize, alpha: &mut [f64]) -> f64 {
@@ -243,22 +386,30 @@ pub(crate) fn backward_step(m: &DiscreteHmm, w: &[f64], beta_prev: &mut [f64]) {
 /// `out = Σ_r x[r] · rows[r]` for the row-major `rows` (`x.len()` rows of `out.len()`).
 ///
 /// Every entry is summed row by row in order from `+0`, `((0 + x₀r₀) + x₁r₁) + …`: the same
-/// bits as one row at a time. The loops run over blocks of [`COLUMN_GROUPS`] groups of four
-/// columns, rows inside: each group's four sums stay in a vector register for the whole pass
-/// (no store and reload of `out` between rows), and the groups' chains of additions are
-/// independent, enough of them to hide each addition's latency.
+/// bits as one row at a time. The loops run over passes of up to [`MAX_COLUMN_GROUPS`] groups
+/// of four columns, rows inside: each group's four sums stay in a vector register for the
+/// whole pass (no store and reload of `out` between rows), and the groups' chains of additions
+/// are independent, enough of them to hide each addition's latency. The groups are spread
+/// evenly over as few passes as hold them (20 columns: one pass of five groups, not one of
+/// four and then a lone group whose single chain of additions waits on each one).
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // indexing slices cut to their length is what vectorises
 pub(crate) fn combine_rows(x: &[f64], rows: &[f64], out: &mut [f64]) {
     let n = out.len();
+    let groups = n / 4;
+    let passes = groups.div_ceil(MAX_COLUMN_GROUPS);
     let mut j0 = 0;
-    while j0 + 4 * COLUMN_GROUPS <= n {
-        columns::<COLUMN_GROUPS>(x, rows, n, j0, out);
-        j0 += 4 * COLUMN_GROUPS;
-    }
-    while j0 + 4 <= n {
-        columns::<1>(x, rows, n, j0, out);
-        j0 += 4;
+    for p in 0..passes {
+        let c = (groups - j0 / 4).div_ceil(passes - p);
+        match c {
+            1 => columns::<1>(x, rows, n, j0, out),
+            2 => columns::<2>(x, rows, n, j0, out),
+            3 => columns::<3>(x, rows, n, j0, out),
+            4 => columns::<4>(x, rows, n, j0, out),
+            5 => columns::<5>(x, rows, n, j0, out),
+            _ => columns::<MAX_COLUMN_GROUPS>(x, rows, n, j0, out),
+        }
+        j0 += 4 * c;
     }
     for j in j0..n {
         let mut sum = 0.0;
@@ -269,11 +420,14 @@ pub(crate) fn combine_rows(x: &[f64], rows: &[f64], out: &mut [f64]) {
     }
 }
 
-/// Groups of four columns that [`combine_rows`] sums at once: four groups are sixteen
-/// accumulators in four AVX2 registers, four independent chains of additions against the
-/// adder's latency of four cycles. Measured by `imitgym bench hmm` (the large case's
-/// sequential E-step: 20.3 ms with four rows per pass over `out`, 17.0–17.4 ms with this).
-const COLUMN_GROUPS: usize = 4;
+/// The most groups of four columns that [`combine_rows`] sums in one pass: six groups are
+/// twenty-four accumulators in six AVX2 registers, beside the row's loads and the broadcast
+/// weight, within the sixteen registers. Reason: `imitgym bench hmm`'s large case has 20
+/// states, five groups, which a limit of four ran as a pass of four and then a lone group
+/// whose one chain of additions waits on each of them; one pass of five: its sequential
+/// E-step 17.2 → 16.95 ms and 17.6 → 17.4 ms (two runs alternating the builds, 2026-12-23),
+/// a small gain. The `combine_rows` test checks the bits at every width to 40.
+const MAX_COLUMN_GROUPS: usize = 6;
 
 /// Columns `j0 .. j0 + 4C` of [`combine_rows`].
 #[inline(always)]
@@ -395,6 +549,80 @@ mod tests {
                         sum.to_bits(),
                         "n {n}, rows {r}, column {j}"
                     );
+                }
+            }
+        }
+    }
+
+    /// [`forward_into_pair`] gives each sequence the bits [`forward_into`] gives it alone: α̂,
+    /// c and ln P, for sequences of different lengths, at widths around the column groups,
+    /// and with either sequence (or both) impossible at some step (then only ln P = -inf is
+    /// specified), the other one running on alone after it.
+    #[test]
+    fn forward_pairs_give_the_bits_of_one_at_a_time() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(41);
+        for n in [1, 3, 4, 9, 20, 21, 24, 25, 33] {
+            let row = |rng: &mut rand_chacha::ChaCha8Rng, k: usize| -> Vec<f64> {
+                let v: Vec<f64> = (0..k).map(|_| rng.random_range(0.01..1.0)).collect();
+                let s: f64 = v.iter().sum();
+                v.iter().map(|x| x / s).collect()
+            };
+            // Symbol 2 is impossible in every state: a sequence holding it has P = 0 there.
+            let emission = (0..n)
+                .map(|_| {
+                    let mut r = row(&mut rng, 2);
+                    r.push(0.0);
+                    r
+                })
+                .collect();
+            let model = DiscreteHmm::new(
+                row(&mut rng, n),
+                (0..n).map(|_| row(&mut rng, n)).collect(),
+                emission,
+            )
+            .unwrap();
+            for (l0, l1, bad0, bad1) in [
+                (40, 40, None, None),
+                (7, 55, None, None),
+                (60, 1, None, None),
+                (30, 30, Some(12), None),
+                (30, 30, None, Some(0)),
+                (25, 40, Some(3), Some(9)),
+                (50, 20, None, Some(19)),
+            ] {
+                let seq = |rng: &mut rand_chacha::ChaCha8Rng, len: usize, bad: Option<usize>| {
+                    let mut s: Vec<usize> = (0..len).map(|_| rng.random_range(0..2)).collect();
+                    if let Some(t) = bad {
+                        s[t] = 2;
+                    }
+                    s
+                };
+                let (s0, s1) = (seq(&mut rng, l0, bad0), seq(&mut rng, l1, bad1));
+                let alone = |s: &[usize]| {
+                    let (mut a, mut c) = (vec![0.0; s.len() * n], vec![0.0; s.len()]);
+                    let ll = forward_into(&model, s, &mut a, &mut c);
+                    (a, c, ll)
+                };
+                let ((a0, c0, ll0), (a1, c1, ll1)) = (alone(&s0), alone(&s1));
+                let (mut p0, mut p1) = (vec![0.0; l0 * n], vec![0.0; l1 * n]);
+                let (mut q0, mut q1) = (vec![0.0; l0], vec![0.0; l1]);
+                let lls =
+                    forward_into_pair(&model, [&s0, &s1], [&mut p0, &mut p1], [&mut q0, &mut q1]);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                let case = format!("n {n}, lengths {l0} {l1}, impossible at {bad0:?} {bad1:?}");
+                assert_eq!(
+                    [lls[0].to_bits(), lls[1].to_bits()],
+                    [ll0.to_bits(), ll1.to_bits()],
+                    "{case}"
+                );
+                assert_eq!(ll0 == f64::NEG_INFINITY, bad0.is_some(), "{case}");
+                assert_eq!(ll1 == f64::NEG_INFINITY, bad1.is_some(), "{case}");
+                if bad0.is_none() {
+                    assert_eq!((bits(&p0), bits(&q0)), (bits(&a0), bits(&c0)), "{case}");
+                }
+                if bad1.is_none() {
+                    assert_eq!((bits(&p1), bits(&q1)), (bits(&a1), bits(&c1)), "{case}");
                 }
             }
         }

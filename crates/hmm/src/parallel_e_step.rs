@@ -5,9 +5,9 @@
 //! that adds ξ to the transition counts. Run on large problems it is the whole cost of a fit.
 //! Here it is cut in two phases that split without changing a single addition:
 //!
-//! 1. **The recursions, sequence by sequence in parallel.** Each sequence's forward and
+//! 1. **The recursions, two sequences a task, in parallel.** Each sequence's forward and
 //!    backward passes depend on the model alone, so they run on any thread into that
-//!    sequence's own buffers: α̂, c, the backward weights w_t and γ_t = α̂_t ∘ β̂_t (the very
+//!    sequence's own buffers (two sequences' forward passes at once, `forward_into_pair`): α̂, c, the backward weights w_t and γ_t = α̂_t ∘ β̂_t (the very
 //!    products the sequential pass adds, so the same roundings).
 //! 2. **The counts, state by state in parallel.** Every count is a sum over (sequence, t) of
 //!    terms of phase 1. Each thread takes a block of states (rows i of the counts) and adds
@@ -25,7 +25,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 
-use crate::forward_backward::{backward_step, forward_into, scaled_weights};
+use crate::forward_backward::{backward_step, forward_into, forward_into_pair, scaled_weights};
 use crate::model::DiscreteHmm;
 
 /// Least work of an E-step, Σ_k T_k · N² (sequence lengths T_k, N states), for which it runs
@@ -112,10 +112,11 @@ impl ParallelEStep {
         let (n, m) = (model.n_states(), model.n_symbols());
         self.passes
             .resize_with(sequences.len(), SequencePass::default);
+        // Two sequences a task, their forward passes at once (`forward_into_pair`).
         self.passes
-            .par_iter_mut()
-            .zip(sequences.par_iter())
-            .for_each(|(pass, s)| pass.run(model, s.as_ref()));
+            .par_chunks_mut(2)
+            .zip(sequences.par_chunks(2))
+            .for_each(|(passes, seqs)| SequencePass::run(passes, seqs, model));
         let mut total = 0.0;
         for (k, pass) in self.passes.iter().enumerate() {
             if pass.log_likelihood == f64::NEG_INFINITY {
@@ -154,36 +155,73 @@ impl ParallelEStep {
 }
 
 impl SequencePass {
-    /// Phase 1 for `seq`, in the AVX2 form where the CPU has it ([`crate::kernels`]).
-    fn run(&mut self, model: &DiscreteHmm, seq: &[usize]) {
+    /// Phase 1 for one or two sequences, in the AVX2 form where the CPU has it
+    /// ([`crate::kernels`]).
+    fn run<S: AsRef<[usize]>>(passes: &mut [SequencePass], seqs: &[S], model: &DiscreteHmm) {
         #[cfg(target_arch = "x86_64")]
         if crate::kernels::avx2() {
             // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { self.run_avx2(model, seq) };
+            return unsafe { Self::run_avx2(passes, seqs, model) };
         }
-        self.run_inline(model, seq)
+        Self::run_inline(passes, seqs, model)
     }
 
     /// # Safety
     /// The CPU must have AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn run_avx2(&mut self, model: &DiscreteHmm, seq: &[usize]) {
-        self.run_inline(model, seq)
+    unsafe fn run_avx2<S: AsRef<[usize]>>(
+        passes: &mut [SequencePass],
+        seqs: &[S],
+        model: &DiscreteHmm,
+    ) {
+        Self::run_inline(passes, seqs, model)
     }
 
     /// The sequential E-step's forward and backward passes, storing what it adds.
     #[inline(always)]
-    fn run_inline(&mut self, model: &DiscreteHmm, seq: &[usize]) {
+    fn run_inline<S: AsRef<[usize]>>(passes: &mut [SequencePass], seqs: &[S], model: &DiscreteHmm) {
         let n = model.n_states();
-        let t_len = seq.len();
+        for (pass, seq) in passes.iter_mut().zip(seqs) {
+            pass.resize(n, seq.as_ref().len());
+        }
+        match (passes, seqs) {
+            ([p0, p1], [s0, s1]) => {
+                let lls = forward_into_pair(
+                    model,
+                    [s0.as_ref(), s1.as_ref()],
+                    [&mut p0.alpha, &mut p1.alpha],
+                    [&mut p0.scaling, &mut p1.scaling],
+                );
+                (p0.log_likelihood, p1.log_likelihood) = (lls[0], lls[1]);
+                p0.backward(model, s0.as_ref());
+                p1.backward(model, s1.as_ref());
+            }
+            (passes, seqs) => {
+                for (pass, seq) in passes.iter_mut().zip(seqs) {
+                    let seq = seq.as_ref();
+                    pass.log_likelihood =
+                        forward_into(model, seq, &mut pass.alpha, &mut pass.scaling);
+                    pass.backward(model, seq);
+                }
+            }
+        }
+    }
+
+    fn resize(&mut self, n: usize, t_len: usize) {
         for v in [&mut self.alpha, &mut self.w, &mut self.gamma] {
             v.resize(t_len * n, 0.0);
         }
         self.scaling.resize(t_len, 0.0);
         self.beta.resize(n, 0.0);
         self.beta_prev.resize(n, 0.0);
-        self.log_likelihood = forward_into(model, seq, &mut self.alpha, &mut self.scaling);
+    }
+
+    /// The backward pass after the forward one (nothing for an impossible sequence).
+    #[inline(always)]
+    fn backward(&mut self, model: &DiscreteHmm, seq: &[usize]) {
+        let n = model.n_states();
+        let t_len = seq.len();
         if self.log_likelihood == f64::NEG_INFINITY {
             return;
         }

@@ -282,6 +282,46 @@ fn sequence_impossible_under_the_start_is_an_error() {
     assert_eq!(result, Err(HmmError::ZeroLikelihood { sequence: 1 }));
 }
 
+/// A sequence impossible under the start is named, whichever it is of several, in the
+/// general form (more than 8 states, two sequences' forward passes at once) and in the
+/// parallel form.
+#[test]
+fn an_impossible_sequence_among_many_is_named() {
+    let n = 12;
+    let row = |k: usize, i: usize| -> Vec<f64> {
+        let v: Vec<f64> = (0..k).map(|j| 1.0 + ((i * 7 + j * 3) % 5) as f64).collect();
+        let s: f64 = v.iter().sum();
+        v.iter().map(|x| x / s).collect()
+    };
+    // Symbol 3 is impossible in every state.
+    let start = DiscreteHmm::new(
+        row(n, 0),
+        (0..n).map(|i| row(n, i + 1)).collect(),
+        (0..n)
+            .map(|i| {
+                let mut r = row(3, i + 2);
+                r.push(0.0);
+                r
+            })
+            .collect(),
+    )
+    .unwrap();
+    for sequential in [true, false] {
+        imitgym_hmm::use_sequential_e_step(sequential);
+        for bad in 0..5 {
+            let mut seqs = random_sequences(9 + bad as u64, 5, 3000, 3);
+            seqs[bad][1777] = 3;
+            let result = BaumWelch::default().fit_from(&start, &seqs);
+            assert_eq!(
+                result,
+                Err(HmmError::ZeroLikelihood { sequence: bad }),
+                "sequential {sequential}"
+            );
+        }
+    }
+    imitgym_hmm::use_sequential_e_step(false);
+}
+
 /// The AVX2 form of the recursions (where the CPU has it) and the portable form give the same
 /// bits: every parameter of models trained both ways, at the paper's size and at a size where
 /// every inner loop runs whole groups of four and a remainder (21 states), with pseudo-counts.
