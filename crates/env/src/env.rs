@@ -183,8 +183,6 @@ pub struct Env {
     cache: HashMap<u64, Demonstrated>,
     disk: Option<DemonstrationCache>,
     disk_stats: CacheStats,
-    /// The bytes of the last entry read from `disk`, kept so that the next read reuses them.
-    disk_buf: Vec<u8>,
     cache_problem: Option<String>,
     last_source: Option<DemonstrationSource>,
     episode: Option<Episode>,
@@ -325,7 +323,6 @@ impl Env {
             cache: HashMap::new(),
             disk: None,
             disk_stats: CacheStats::default(),
-            disk_buf: Vec::new(),
             cache_problem: None,
             last_source: None,
             episode: None,
@@ -460,7 +457,7 @@ impl Env {
                 .map(|_| DemonstrationCache::key(&self.spec, seed));
             let mut found = None;
             if let (Some(disk), Some(key)) = (&self.disk, &key) {
-                match disk.load(key, &mut self.disk_buf) {
+                match disk.load(key) {
                     Lookup::Hit(d) => found = Some(*d),
                     Lookup::Miss => self.disk_stats.misses += 1,
                     Lookup::Invalid(why) => {

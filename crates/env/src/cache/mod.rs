@@ -60,6 +60,17 @@ pub const DEMONSTRATOR_DIGEST: &str = env!("IMITGYM_DEMONSTRATOR_DIGEST");
 /// gesture-letters seed 0; format 3 adds 80 bytes), so a 50-seed Table 1 (350 episodes) takes about 0.6 GB.
 pub const DEFAULT_CACHE_MAX_BYTES: u64 = 4 << 30;
 
+thread_local! {
+    /// The bytes of the entry last read on this thread, kept for the next read whichever env
+    /// makes it: an entry is about 2 MB, and a buffer grown afresh for every env faults in
+    /// 480 new pages (about 1 ms on the reference machine) on its first read.
+    static READ_BUFFER: std::cell::RefCell<Vec<u8>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// The largest [`READ_BUFFER`] kept after a read (a larger one is freed): 16 MiB, eight times
+/// the largest built-in task's entries, so a user's long task does not pin its memory.
+const READ_BUFFER_KEPT: usize = 16 << 20;
+
 /// The first bytes of every entry.
 const MAGIC: &[u8; 8] = b"IMGDEMO\0";
 /// The extension of entries.
@@ -219,10 +230,20 @@ impl DemonstrationCache {
         self.dir.join(format!("{}.{EXTENSION}", hex(key)))
     }
 
-    /// Reads and verifies the entry of `key`, reading the file into `buf` (cleared first; an
-    /// env keeps one between resets, so that a read does not fault in fresh pages).
-    pub(crate) fn load(&self, key: &[u8; 32], buf: &mut Vec<u8>) -> Lookup {
-        buf.clear();
+    /// Reads and verifies the entry of `key`, reading the file into the calling thread's
+    /// [`READ_BUFFER`].
+    pub(crate) fn load(&self, key: &[u8; 32]) -> Lookup {
+        READ_BUFFER.with_borrow_mut(|buf| {
+            buf.clear();
+            let lookup = self.load_into(key, buf);
+            if buf.capacity() > READ_BUFFER_KEPT {
+                *buf = Vec::new();
+            }
+            lookup
+        })
+    }
+
+    fn load_into(&self, key: &[u8; 32], buf: &mut Vec<u8>) -> Lookup {
         let read = std::fs::File::open(self.path(key)).and_then(|mut f| {
             use std::io::Read;
             f.read_to_end(buf)
