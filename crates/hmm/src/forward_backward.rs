@@ -272,10 +272,7 @@ fn combine_rows_pair(x: [&[f64]; 2], rows: &[f64], out: [&mut [f64]; 2]) {
     let [out0, out1] = out;
     let n = out0.len();
     let groups = n / 4;
-    let passes = groups.div_ceil(MAX_PAIR_COLUMN_GROUPS);
-    let mut j0 = 0;
-    for p in 0..passes {
-        let c = (groups - j0 / 4).div_ceil(passes - p);
+    for (j0, c) in column_passes(groups, MAX_PAIR_COLUMN_GROUPS) {
         let o = [&mut *out0, &mut *out1];
         match c {
             1 => columns_pair::<1>(x, rows, n, j0, o),
@@ -284,9 +281,8 @@ fn combine_rows_pair(x: [&[f64]; 2], rows: &[f64], out: [&mut [f64]; 2]) {
             4 => columns_pair::<4>(x, rows, n, j0, o),
             _ => columns_pair::<MAX_PAIR_COLUMN_GROUPS>(x, rows, n, j0, o),
         }
-        j0 += 4 * c;
     }
-    for j in j0..n {
+    for j in 4 * groups..n {
         let (mut s0, mut s1) = (0.0, 0.0);
         for r in 0..x[0].len() {
             s0 += x[0][r] * rows[r * n + j];
@@ -397,10 +393,7 @@ pub(crate) fn backward_step(m: &DiscreteHmm, w: &[f64], beta_prev: &mut [f64]) {
 pub(crate) fn combine_rows(x: &[f64], rows: &[f64], out: &mut [f64]) {
     let n = out.len();
     let groups = n / 4;
-    let passes = groups.div_ceil(MAX_COLUMN_GROUPS);
-    let mut j0 = 0;
-    for p in 0..passes {
-        let c = (groups - j0 / 4).div_ceil(passes - p);
+    for (j0, c) in column_passes(groups, MAX_COLUMN_GROUPS) {
         match c {
             1 => columns::<1>(x, rows, n, j0, out),
             2 => columns::<2>(x, rows, n, j0, out),
@@ -409,15 +402,27 @@ pub(crate) fn combine_rows(x: &[f64], rows: &[f64], out: &mut [f64]) {
             5 => columns::<5>(x, rows, n, j0, out),
             _ => columns::<MAX_COLUMN_GROUPS>(x, rows, n, j0, out),
         }
-        j0 += 4 * c;
     }
-    for j in j0..n {
+    for j in 4 * groups..n {
         let mut sum = 0.0;
         for r in 0..x.len() {
             sum += x[r] * rows[r * n + j];
         }
         out[j] = sum;
     }
+}
+
+/// The passes of [`combine_rows`] and [`combine_rows_pair`]: (first column, groups of four
+/// columns) for `groups` groups spread evenly over as few passes of at most `max` as hold them.
+#[inline(always)]
+fn column_passes(groups: usize, max: usize) -> impl Iterator<Item = (usize, usize)> {
+    let passes = groups.div_ceil(max);
+    (0..passes).scan(0, move |done, p| {
+        let c = (groups - *done).div_ceil(passes - p);
+        let j0 = 4 * *done;
+        *done += c;
+        Some((j0, c))
+    })
 }
 
 /// The most groups of four columns that [`combine_rows`] sums in one pass: six groups are
