@@ -420,8 +420,7 @@ impl Workspace {
         let mut total = 0.0;
         // Two sequences' forward passes at once (`forward_into_pair`: the same bits as one at
         // a time), then each one's backward pass and counts, in order.
-        let mut pairs = sequences.chunks(2);
-        for (p, pair) in pairs.by_ref().enumerate() {
+        for (p, pair) in sequences.chunks(2).enumerate() {
             let k = 2 * p;
             let lls = match pair {
                 [a, b] => {
@@ -438,16 +437,16 @@ impl Workspace {
                             &mut self.scaling_pair[..b.len()],
                         ],
                     )
-                    .to_vec()
                 }
                 [a] => {
                     let a = a.as_ref();
-                    vec![forward_into(
+                    let ll = forward_into(
                         model,
                         a,
                         &mut self.alpha[..a.len() * n],
                         &mut self.scaling[..a.len()],
-                    )]
+                    );
+                    [ll, f64::NAN]
                 }
                 _ => unreachable!("chunks of two"),
             };
