@@ -213,3 +213,44 @@ fn off_writes_nothing_and_the_directory_keeps_its_bound() {
     assert_eq!(bounded.clear().unwrap(), 1);
     assert!(entries(dir.path()).is_empty());
 }
+
+/// Resets served from the cache on rayon's threads, many at once (as the benchmark harness
+/// runs episodes), each entry's demonstrations decoded on rayon's threads too: every reset is
+/// a hit and gives what a reset on one thread gives.
+#[test]
+fn resets_from_the_cache_run_at_once_on_rayons_threads() {
+    const TASK_NEST: &str = "box-goal";
+    use rayon::prelude::*;
+    let dir = tempfile::tempdir().unwrap();
+    let seeds: Vec<u64> = (0..4).collect();
+    let mut writer = env(TASK_NEST, dir_setting(dir.path()));
+    let expected: Vec<String> = seeds
+        .iter()
+        .map(|&s| {
+            let (_, observed) = writer.reset(Some(s), ResetOptions::default()).unwrap();
+            serde_json::to_string(&observed.demonstrations).unwrap()
+        })
+        .collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    for _ in 0..3 {
+        let got: Vec<(u64, String, u64)> = pool.install(|| {
+            (0..24)
+                .into_par_iter()
+                .map(|k| {
+                    let seed = seeds[k % seeds.len()];
+                    let mut e = env(TASK_NEST, dir_setting(dir.path()));
+                    let (_, observed) = e.reset(Some(seed), ResetOptions::default()).unwrap();
+                    let json = serde_json::to_string(&observed.demonstrations).unwrap();
+                    (seed, json, e.cache_stats().hits)
+                })
+                .collect()
+        });
+        for (seed, json, hits) in got {
+            assert_eq!(hits, 1, "seed {seed}");
+            assert!(json == expected[seed as usize], "seed {seed}");
+        }
+    }
+}

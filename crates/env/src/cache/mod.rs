@@ -233,14 +233,16 @@ impl DemonstrationCache {
     /// Reads and verifies the entry of `key`, reading the file into the calling thread's
     /// [`READ_BUFFER`].
     pub(crate) fn load(&self, key: &[u8; 32]) -> Lookup {
-        READ_BUFFER.with_borrow_mut(|buf| {
-            buf.clear();
-            let lookup = self.load_into(key, buf);
-            if buf.capacity() > READ_BUFFER_KEPT {
-                *buf = Vec::new();
-            }
-            lookup
-        })
+        // Taken out, not borrowed, for the read: the decoding runs on rayon's threads, and a
+        // rayon thread waiting on it may run another env's reset, which reads too (it then
+        // finds no buffer and grows its own).
+        let mut buf = READ_BUFFER.take();
+        buf.clear();
+        let lookup = self.load_into(key, &mut buf);
+        if buf.capacity() <= READ_BUFFER_KEPT {
+            READ_BUFFER.set(buf);
+        }
+        lookup
     }
 
     fn load_into(&self, key: &[u8; 32], buf: &mut Vec<u8>) -> Lookup {
