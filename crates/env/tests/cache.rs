@@ -2,7 +2,7 @@
 //! (the observed demonstrations, the ground truth, the first observation and a fixed-action
 //! rollout), for a manipulation and a gesture task; a corrupt, truncated, stale or
 //! undecodable entry is computed again and rewritten, never trusted; `off` writes nothing;
-//! the directory stays within its bound.
+//! the directory stays within its bound; resets served at once on rayon's threads agree.
 
 use std::path::{Path, PathBuf};
 
