@@ -175,7 +175,22 @@ pub(crate) fn forward_into(
     }
     let mut ll = LogProduct::new();
     ll.push(scaling[0]);
-    for t in 1..seq.len() {
+    forward_from(m, seq, alpha, scaling, 1, ll)
+}
+
+/// The forward recursion from step `t0` on (α̂ and c before it done, their product in `ll`):
+/// ln P(O | λ), or `-inf` at the first impossible step.
+#[inline(always)]
+fn forward_from(
+    m: &DiscreteHmm,
+    seq: &[usize],
+    alpha: &mut [f64],
+    scaling: &mut [f64],
+    t0: usize,
+    mut ll: LogProduct,
+) -> f64 {
+    let n = m.n_states();
+    for t in t0..seq.len() {
         let (done, rest) = alpha.split_at_mut(t * n);
         scaling[t] = step(m, seq[t], &done[(t - 1) * n..], &mut rest[..n]);
         if scaling[t] == 0.0 {
@@ -229,19 +244,12 @@ pub(crate) fn forward_into_pair(
         t += 1;
     }
     // Whatever is left of either, on its own.
-    let mut rest = |k: usize, seq: &[usize], alpha: &mut [f64], scaling: &mut [f64]| {
-        if !alive[k] {
-            return f64::NEG_INFINITY;
+    let rest = |k: usize, seq: &[usize], alpha: &mut [f64], scaling: &mut [f64]| {
+        if alive[k] {
+            forward_from(m, seq, alpha, scaling, t, ll[k])
+        } else {
+            f64::NEG_INFINITY
         }
-        for t in t..seq.len() {
-            let (done, rest) = alpha.split_at_mut(t * n);
-            scaling[t] = step(m, seq[t], &done[(t - 1) * n..], &mut rest[..n]);
-            if scaling[t] == 0.0 {
-                return f64::NEG_INFINITY;
-            }
-            ll[k].push(scaling[t]);
-        }
-        ll[k].ln()
     };
     [rest(0, s0, a0, c0), rest(1, s1, a1, c1)]
 }
