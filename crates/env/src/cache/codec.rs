@@ -57,12 +57,13 @@ impl Enc {
     /// them at once).
     fn items<T>(&mut self, items: &[T], put: fn(&mut Enc, &T)) {
         self.len(items.len());
-        let mut item = Enc::default();
         for t in items {
-            item.0.clear();
-            put(&mut item, t);
-            self.len(item.0.len());
-            self.0.extend_from_slice(&item.0);
+            // The item's length, written over once its bytes are in.
+            let at = self.0.len();
+            self.len(0);
+            put(self, t);
+            let len = (self.0.len() - at - 8) as u64;
+            self.0[at..at + 8].copy_from_slice(&len.to_le_bytes());
         }
     }
     fn f64s<'a>(&mut self, shape: &[usize], values: impl Iterator<Item = &'a f64>) {
