@@ -4,6 +4,7 @@
 use imitgym_sim::{
     BoxPose, Clearance, Command, Hand, IkMethod, JointReference, JointTrajectory, N_BOXES,
     N_JOINTS, REST_POSTURE, ReachError, ReachPlanner, Recorder, Recording, Scene, Simulation,
+    Sweep,
 };
 use rand::Rng;
 use rand::SeedableRng;
@@ -77,6 +78,12 @@ const LOOKAHEAD_MEMO: usize = 4096;
 /// 3 000 plans, 720 of them different), and every plan is made on a fresh QP solver, so a
 /// remembered plan is exactly the one planning again would make.
 const PLAN_MEMO: usize = 512;
+/// Plans whose arm poses are kept before the sweep memo is cleared (memory bound only: a
+/// plan's sweep is about 60 kB, 6 arm geoms at about 100 postures, so 128 are 8 MB, and freed
+/// with the plans after each set of demonstrations). The look-ahead checks the same plan
+/// against other boxes again and again (hand-closest seed 2005: 1 888 checks of 433 plans),
+/// and a sweep holds exactly the poses `mj_kinematics` gives at each of its postures.
+const SWEEP_MEMO: usize = 128;
 
 /// What a push's plan is a function of: the start posture, the box position, the direction,
 /// the hand and the aim (as bits).
@@ -279,6 +286,9 @@ pub struct Demonstrator {
     lookahead_memo: HashMap<(usize, usize, usize, [u64; 3 * N_BOXES]), bool>,
     /// Plans made since the last [`Demonstrator::forget`] ([`PLAN_MEMO`]; `None`: unreachable).
     plan_memo: HashMap<PlanKey, Option<JointTrajectory>>,
+    /// The arms' geom poses along the plans checked since the last [`Demonstrator::forget`]
+    /// ([`Demonstrator::least_clearance`]), by the plans' bits ([`SWEEP_MEMO`]).
+    sweep_memo: HashMap<Vec<u64>, Sweep>,
     shoulders: [[f64; 3]; 2],
     rest_hands: [[f64; 3]; 2],
     /// The reserved reproduction boxes that the demonstration under way keeps clear of.
@@ -718,6 +728,7 @@ impl Demonstrator {
             aimed_from_start: false,
             lookahead_memo: HashMap::new(),
             plan_memo: HashMap::new(),
+            sweep_memo: HashMap::new(),
             shoulders: [
                 sim.shoulder_position(Hand::Right)?,
                 sim.shoulder_position(Hand::Left)?,
@@ -757,6 +768,7 @@ impl Demonstrator {
         self.aim = [[0.0; 8]; 2];
         self.lookahead_memo.clear();
         self.plan_memo.clear();
+        self.sweep_memo.clear();
     }
 
     /// Whether [`Demonstrator::demonstrate`] performs the last demonstration of a set beside
@@ -977,7 +989,10 @@ impl Demonstrator {
 
     /// The least distance between the arms and a box other than `b` (at `boxes`), and between
     /// the arms and the reserved reproduction boxes, over the postures of the plan `traj` then
-    /// `back`, every [`CLEARANCE_STRIDE`] control steps, each capped at 5 cm.
+    /// `back`, every [`CLEARANCE_STRIDE`] control steps, each capped at 5 cm. The arms' poses
+    /// along a plan are computed once ([`Clearance::arm_sweep`], kept in the sweep memo) and
+    /// measured against each placement of the boxes: the distances of a `mj_kinematics` per
+    /// posture and placement, without them.
     fn least_clearance(
         &mut self,
         traj: &JointTrajectory,
@@ -986,22 +1001,38 @@ impl Demonstrator {
         b: usize,
     ) -> Result<(f64, f64), EnvError> {
         const CAP: f64 = 0.05;
-        let dt = self.control_dt;
-        let (mut others, mut reserved) = (CAP, CAP);
-        for t in [traj, back] {
-            let steps = (t.duration() / dt).ceil() as usize;
-            for s in (0..=steps).step_by(CLEARANCE_STRIDE) {
-                let q = t.sample((s as f64 * dt).min(t.duration())).0;
-                self.clearance.set(&q, boxes)?;
-                for o in (0..N_BOXES).filter(|&o| o != b) {
-                    others = others.min(self.clearance.to_box(o, CAP)?);
+        let mut key = Vec::new();
+        traj.append_bits(&mut key);
+        back.append_bits(&mut key);
+        if !self.sweep_memo.contains_key(&key) {
+            let dt = self.control_dt;
+            let mut postures = Vec::new();
+            for t in [traj, back] {
+                let steps = (t.duration() / dt).ceil() as usize;
+                for s in (0..=steps).step_by(CLEARANCE_STRIDE) {
+                    postures.push(t.sample((s as f64 * dt).min(t.duration())).0);
                 }
-                if let Some(r) = self.reserved {
-                    self.clearance.set(&q, &r)?;
-                    for o in 0..N_BOXES {
-                        reserved = reserved.min(self.clearance.to_box(o, CAP)?);
-                    }
-                }
+            }
+            let sweep = self
+                .clearance
+                .arm_sweep(postures.iter().map(|q| q.as_slice()))?;
+            if self.sweep_memo.len() >= SWEEP_MEMO {
+                self.sweep_memo.clear();
+            }
+            self.sweep_memo.insert(key.clone(), sweep);
+        }
+        let sweep = &self.sweep_memo[&key];
+        // The minimum of the same distances in another order: the same number.
+        let placed = self.clearance.place(boxes)?;
+        let mut others = CAP;
+        for o in (0..N_BOXES).filter(|&o| o != b) {
+            others = others.min(self.clearance.least_to_box(sweep, o, &placed, CAP)?);
+        }
+        let mut reserved = CAP;
+        if let Some(r) = &self.reserved {
+            let placed = self.clearance.place(r)?;
+            for o in 0..N_BOXES {
+                reserved = reserved.min(self.clearance.least_to_box(sweep, o, &placed, CAP)?);
             }
         }
         Ok((others, reserved))
@@ -1515,6 +1546,7 @@ impl Demonstrator {
                 h.demonstrator.reserved = None;
                 h.demonstrator.aimed_from_start = false;
                 h.demonstrator.plan_memo = HashMap::new();
+                h.demonstrator.sweep_memo = HashMap::new();
                 // The guessed last demonstration's failure is the set's only if the guess
                 // holds: it stops nothing.
                 if d.is_err() && !last {
@@ -1578,6 +1610,7 @@ impl Demonstrator {
                 self.aimed_from_start = false;
                 // The plans are of no use to the next reset's demonstrations: free them.
                 self.plan_memo = HashMap::new();
+                self.sweep_memo = HashMap::new();
                 last
             }
             Some(guessed) => {

@@ -31,6 +31,20 @@ impl Sweep {
     }
 }
 
+/// How far (m) beyond the bounding spheres' reach [`Clearance::least_to_box`]'s squared-distance
+/// test leaves a geom out: far more than the rounding of a squared distance or of `hypot` at
+/// the scene's scale (1e-15 m), so that it leaves out only geoms `to_box`'s own test does
+/// (`tests/clearance.rs` compares the two).
+const SQUARED_TEST_MARGIN: f64 = 1e-6;
+
+/// Where the boxes' geoms stand for a placement of the boxes, as [`Clearance::set`] places
+/// them (MuJoCo's `mj_kinematics`): what [`Clearance::least_to_box`] measures against.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlacedBoxes {
+    /// (position, rotation matrix row-major) of each box's geom, box order.
+    poses: [([f64; 3], [f64; 9]); N_BOXES],
+}
+
 /// Distances between the colliding geoms of both arms (hands, forearms, upper arms) and the
 /// boxes, at a given posture and box placement.
 #[derive(Debug)]
@@ -107,6 +121,100 @@ impl Clearance {
             }
         }
         Ok(sweep)
+    }
+
+    /// The arms' geom poses over `postures`, every one of them (none left out by height): what
+    /// [`Clearance::set`] at each posture gives [`Clearance::to_box`] to measure, computed once
+    /// for [`Clearance::least_to_box`] to measure against any placement of the boxes.
+    pub fn arm_sweep<'a>(
+        &mut self,
+        postures: impl IntoIterator<Item = &'a [f64]>,
+    ) -> Result<Sweep, SimError> {
+        self.sweep(postures, f64::INFINITY)
+    }
+
+    /// Where the boxes' geoms stand with the boxes at `boxes`: one `mj_kinematics` (the robot's
+    /// posture is left as it was; a box's geom does not depend on it).
+    pub fn place(&mut self, boxes: &[BoxPose; N_BOXES]) -> Result<PlacedBoxes, SimError> {
+        for b in boxes {
+            check_vector("box position", &b.pos, 3)?;
+            check_vector("box orientation", &b.quat, 4)?;
+        }
+        let qpos = self.data.qpos_mut();
+        for (&a, b) in self.box_qpos.iter().zip(boxes) {
+            qpos[a..a + 3].copy_from_slice(&b.pos);
+            qpos[a + 3..a + 7].copy_from_slice(&b.quat);
+        }
+        // SAFETY: `data` was made from `model`; mj_kinematics fills the geom poses read below.
+        unsafe { mujoco_rs::mujoco_c::mj_kinematics(self.model.ffi(), self.data.ffi_mut()) };
+        let (xpos, xmat) = (self.data.geom_xpos(), self.data.geom_xmat());
+        Ok(PlacedBoxes {
+            poses: self.box_geoms.map(|g| (xpos[g], xmat[g])),
+        })
+    }
+
+    /// The least over the postures of `sweep` ([`Clearance::arm_sweep`]) of what
+    /// [`Clearance::to_box`] gives for box `b` with the boxes at `placed`, capped at `max`: the
+    /// same distances (each asked of `mj_geomDistance` with `max`, for the arm geoms whose
+    /// bounding sphere comes within `max`), without a `mj_kinematics` per posture.
+    pub fn least_to_box(
+        &mut self,
+        sweep: &Sweep,
+        b: usize,
+        placed: &PlacedBoxes,
+        max: f64,
+    ) -> Result<f64, SimError> {
+        let (Some(&box_geom), Some(&(centre, mat))) = (self.box_geoms.get(b), placed.poses.get(b))
+        else {
+            return Err(SimError::OutOfRange {
+                what: "box index",
+                value: b.to_string(),
+                allowed: format!("0..{N_BOXES}"),
+            });
+        };
+        let m = &self.model;
+        let rbound = m.geom_rbound();
+        // SAFETY: the geom ids come from this model's layout and index `geom_xpos` (3 per geom)
+        // and `geom_xmat` (9 per geom) in range: only the scratch copy's geom poses are
+        // written, which mj_geomDistance reads; `fromto` may be null.
+        unsafe {
+            let d = self.data.ffi_mut();
+            std::ptr::copy_nonoverlapping(centre.as_ptr(), d.geom_xpos.add(3 * box_geom), 3);
+            std::ptr::copy_nonoverlapping(mat.as_ptr(), d.geom_xmat.add(9 * box_geom), 9);
+        }
+        let mut least = max;
+        for (g, p, r) in &sweep.poses {
+            let (dx, dy, dz) = (p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]);
+            // First without `hypot` (most geoms are far from most boxes): a squared distance
+            // beyond the spheres' reach by a micrometre, far more than the rounding of either
+            // form, cannot pass the test below.
+            let reach = rbound[*g] + rbound[box_geom] + max + SQUARED_TEST_MARGIN;
+            if reach >= 0.0 && dx * dx + dy * dy + dz * dz > reach * reach {
+                continue;
+            }
+            // `to_box`'s test: bounding spheres further apart than `max` are not asked.
+            let gap = dx.hypot(dy).hypot(dz);
+            let near = gap - rbound[*g] - rbound[box_geom] < max;
+            if !near {
+                continue;
+            }
+            // SAFETY: as above.
+            let dist = unsafe {
+                let d = self.data.ffi_mut();
+                std::ptr::copy_nonoverlapping(p.as_ptr(), d.geom_xpos.add(3 * g), 3);
+                std::ptr::copy_nonoverlapping(r.as_ptr(), d.geom_xmat.add(9 * g), 9);
+                mujoco_rs::mujoco_c::mj_geomDistance(
+                    m.ffi(),
+                    d,
+                    *g as i32,
+                    box_geom as i32,
+                    max,
+                    std::ptr::null_mut(),
+                )
+            };
+            least = least.min(dist);
+        }
+        Ok(least)
     }
 
     /// The least distance (m) between box `b`, placed at `at`, and the arms' geoms anywhere in

@@ -22,7 +22,7 @@ mod tracker;
 pub use atomic_file::{
     AtomicFile, remove_temporary_files, remove_temporary_files_on_signals, write_atomically,
 };
-pub use clearance::{Clearance, Sweep};
+pub use clearance::{Clearance, PlacedBoxes, Sweep};
 pub use error::SimError;
 #[cfg(feature = "render")]
 pub use imitator::render_rest;

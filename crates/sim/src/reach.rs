@@ -114,6 +114,16 @@ impl JointTrajectory {
         (&self.times, &self.knots)
     }
 
+    /// Appends to `out` the bits of every number that defines the trajectory (its times, knots
+    /// and tangents): equal bits, the same postures at every time. A memo's key.
+    pub fn append_bits(&self, out: &mut Vec<u64>) {
+        out.push(self.times.len() as u64);
+        out.extend(self.times.iter().map(|t| t.to_bits()));
+        for q in self.knots.iter().chain(&self.tangents) {
+            out.extend(q.iter().map(|v| v.to_bits()));
+        }
+    }
+
     /// Position, velocity and acceleration at time `t` (clamped to the trajectory).
     pub fn sample(&self, t: f64) -> ([f64; N_JOINTS], [f64; N_JOINTS], [f64; N_JOINTS]) {
         let n = self.times.len();

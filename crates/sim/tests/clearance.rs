@@ -1,7 +1,11 @@
 //! `Clearance`: distances between the arms and the boxes by MuJoCo's geometry, at a posture and
-//! over a sweep of postures, agreeing with each other and with where the hands are.
+//! over a sweep of postures, agreeing with each other and with where the hands are; the arms'
+//! sweep measured against placed boxes gives exactly the distances of a posture at a time.
 
-use imitgym_sim::{BoxPose, Clearance, Hand, N_BOXES, REST_POSTURE, Scene, SimError, Simulation};
+use imitgym_sim::{
+    BoxPose, Clearance, Hand, N_BOXES, N_JOINTS, REST_POSTURE, Scene, SimError, Simulation,
+};
+use rand::{Rng, SeedableRng};
 
 fn boxes_at(sim: &Simulation) -> [BoxPose; N_BOXES] {
     std::array::from_fn(|b| sim.box_pose(b).unwrap())
@@ -53,6 +57,75 @@ fn distances_at_a_posture_and_over_a_sweep() {
     assert!((c.sweep_to_box(&sweep, 0, &far, 0.5).unwrap() - below).abs() < 1e-9);
     // Nothing of the rest posture reaches below the floor.
     assert!(c.sweep([rest], -1.0).unwrap().is_empty());
+}
+
+/// Postures scattered about the rest posture (±0.6 rad a joint), and boxes placed about the
+/// hands at those postures, turned any way (their quaternions a little off unit length, as a
+/// simulation leaves them): `least_to_box` over the arms' sweep must give, bit for bit, the
+/// least of `to_box` after `set` at each posture, which is what the demonstrator measured before.
+#[test]
+fn a_sweep_against_placed_boxes_gives_the_distances_of_each_posture() {
+    let scene = Scene::builtin().unwrap();
+    let mut sim = Simulation::new(&scene);
+    let mut c = Clearance::new(&scene);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2005);
+    let (mut near, mut overlapping, mut compared) = (0, 0, 0);
+    for _ in 0..12 {
+        let postures: Vec<[f64; N_JOINTS]> = (0..8)
+            .map(|_| REST_POSTURE.map(|q| q + rng.random_range(-0.6..0.6)))
+            .collect();
+        let sweep = c.arm_sweep(postures.iter().map(|q| q.as_slice())).unwrap();
+        for _ in 0..6 {
+            // About a hand of one of the postures.
+            let q = postures[rng.random_range(0..postures.len())];
+            sim.set_joint_positions(&q).unwrap();
+            let boxes: [BoxPose; N_BOXES] = std::array::from_fn(|_| {
+                let hand = sim
+                    .hand_position(if rng.random_bool(0.5) {
+                        Hand::Right
+                    } else {
+                        Hand::Left
+                    })
+                    .unwrap();
+                let quat: [f64; 4] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+                let norm = quat.iter().map(|v| v * v).sum::<f64>().sqrt();
+                let off = 1.0 + rng.random_range(-1e-12..1e-12);
+                BoxPose {
+                    pos: hand.map(|x| x + rng.random_range(-0.15..0.15)),
+                    quat: quat.map(|v| v / norm * off),
+                }
+            });
+            let placed = c.place(&boxes).unwrap();
+            for max in [0.02_f64, 0.05, 0.3] {
+                for b in 0..N_BOXES {
+                    let mut each = max;
+                    for q in &postures {
+                        c.set(q, &boxes).unwrap();
+                        each = each.min(c.to_box(b, max).unwrap());
+                    }
+                    let swept = c.least_to_box(&sweep, b, &placed, max).unwrap();
+                    assert_eq!(swept, each, "box {b} at {:?}, max {max}", boxes[b]);
+                    compared += 1;
+                    near += usize::from(each < max);
+                    overlapping += usize::from(each < 0.0);
+                }
+            }
+        }
+    }
+    // Not a comparison of caps: many are measured distances, some of them overlaps.
+    assert!(
+        near > compared / 4 && overlapping > 10,
+        "{near} of {compared} within the cap, {overlapping} overlapping"
+    );
+    let rest = c.arm_sweep([REST_POSTURE.as_slice()]).unwrap();
+    let placed = c.place(&boxes_at(&sim)).unwrap();
+    assert!(matches!(
+        c.least_to_box(&rest, 3, &placed, 0.05),
+        Err(SimError::OutOfRange { .. })
+    ));
+    let mut bad = boxes_at(&sim);
+    bad[1].quat[2] = f64::NAN;
+    assert!(matches!(c.place(&bad), Err(SimError::NonFinite { .. })));
 }
 
 #[test]
