@@ -79,8 +79,10 @@ const LOOKAHEAD_MEMO: usize = 4096;
 /// remembered plan is exactly the one planning again would make.
 const PLAN_MEMO: usize = 512;
 /// Plans whose arm poses are kept before the sweep memo is cleared (memory bound only: a
-/// plan's sweep is about 60 kB, 6 arm geoms at about 100 postures, so 128 are 8 MB, and freed
-/// with the plans after each set of demonstrations). The look-ahead checks the same plan
+/// plan's sweep is about 35 kB, the four colliding arm geoms (a forearm capsule and a hand box
+/// each side) at about 90 postures, so 128 are 4.5 MB, freed with the plans after each set of
+/// demonstrations; hand-closest seed 2005's peak resident memory went from 88 to 105 MB with
+/// its six demonstrators' memos). The look-ahead checks the same plan
 /// against other boxes again and again (hand-closest seed 2005: 1 888 checks of 433 plans),
 /// and a sweep holds exactly the poses `mj_kinematics` gives at each of its postures.
 const SWEEP_MEMO: usize = 128;
