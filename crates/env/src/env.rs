@@ -1,6 +1,5 @@
 //! The environment: one imitation trial of the paper per episode.
 
-use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -27,9 +26,16 @@ use crate::score::{Score, score_manipulation};
 use crate::spaces::{Action, ActionMode, BoxSpace, DictSpace, Observation};
 use crate::task::{ReproductionLayout, TaskSpec};
 
-/// Demonstration sets kept per env, by seed (resetting with a seed seen before skips the
-/// demonstrator).
+/// Demonstration sets kept in memory per env, by seed, when it has no on-disk cache
+/// (resetting with a seed seen before skips the demonstrator); the oldest goes first.
 pub const DEMONSTRATION_CACHE: usize = 32;
+
+/// Demonstration sets kept in memory per env when it has an on-disk cache, which serves a seed
+/// seen before in a few milliseconds: the last two (the same seed again costs nothing), so
+/// that a run over many seeds does not keep 32 sets alive (the three-box tasks' are 5.5 MB
+/// each: 176 MB an env), and the oldest set, dropped before the next is read, leaves its
+/// memory to it.
+pub const DEMONSTRATION_CACHE_WITH_DISK: usize = 2;
 
 /// How to make an [`Env`].
 #[derive(Debug, Clone, PartialEq)]
@@ -180,7 +186,9 @@ pub struct Env {
     profile: DemonstratorProfile,
     hand_ik: Option<HandTargetIk>,
     seed_source: ChaCha8Rng,
-    cache: HashMap<u64, Demonstrated>,
+    /// The demonstrations of the last seeds, oldest first ([`DEMONSTRATION_CACHE`],
+    /// [`DEMONSTRATION_CACHE_WITH_DISK`]).
+    cache: Vec<(u64, Demonstrated)>,
     disk: Option<DemonstrationCache>,
     disk_stats: CacheStats,
     cache_problem: Option<String>,
@@ -320,7 +328,7 @@ impl Env {
             profile: DemonstratorProfile::default(),
             hand_ik,
             seed_source: ChaCha8Rng::seed_from_u64(0),
-            cache: HashMap::new(),
+            cache: Vec::new(),
             disk: None,
             disk_stats: CacheStats::default(),
             cache_problem: None,
@@ -448,9 +456,19 @@ impl Env {
     /// The demonstrations of `seed`: from the in-memory cache, the on-disk cache, or performed
     /// now (and then stored in both).
     fn demonstrations(&mut self, seed: u64) -> Result<&Demonstrated, EnvError> {
-        if self.cache.contains_key(&seed) {
+        if let Some(i) = self.cache.iter().position(|(s, _)| *s == seed) {
             self.last_source = Some(DemonstrationSource::Memory);
-        } else {
+            return Ok(&self.cache[i].1);
+        }
+        {
+            let kept = if self.disk.is_some() {
+                DEMONSTRATION_CACHE_WITH_DISK
+            } else {
+                DEMONSTRATION_CACHE
+            };
+            // Before the next set is read or made, so that it reuses the memory.
+            let over = (self.cache.len() + 1).saturating_sub(kept);
+            self.cache.drain(..over);
             let key = self
                 .disk
                 .as_ref()
@@ -484,12 +502,9 @@ impl Env {
                     d
                 }
             };
-            if self.cache.len() >= DEMONSTRATION_CACHE {
-                self.cache.clear();
-            }
-            self.cache.insert(seed, demonstrated);
+            self.cache.push((seed, demonstrated));
         }
-        Ok(&self.cache[&seed])
+        Ok(&self.cache.last().expect("just pushed").1)
     }
 
     /// Runs the demonstrator for `seed`.

@@ -30,7 +30,10 @@ pub use agent::{
 pub use cache::{CacheInfo, CacheSetting, CacheStats, DemonstrationCache, DemonstrationSource};
 pub use demonstrator::{Demonstration, Demonstrator, DemonstratorProfile, Nuisance, Push};
 pub use direction::Direction;
-pub use env::{Env, EnvConfig, Reproduction, ResetOptions, Step, StepInfo};
+pub use env::{
+    DEMONSTRATION_CACHE, DEMONSTRATION_CACHE_WITH_DISK, Env, EnvConfig, Reproduction, ResetOptions,
+    Step, StepInfo,
+};
 pub use error::{EnvError, panic_message};
 pub use events::{Event, EventCounts};
 pub use export::write_npz;

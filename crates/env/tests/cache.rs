@@ -2,7 +2,8 @@
 //! (the observed demonstrations, the ground truth, the first observation and a fixed-action
 //! rollout), for a manipulation and a gesture task; a corrupt, truncated, stale or
 //! undecodable entry is computed again and rewritten, never trusted; `off` writes nothing;
-//! the directory stays within its bound; resets served at once on rayon's threads agree.
+//! the directory stays within its bound; resets served at once on rayon's threads agree; an
+//! env keeps few sets in memory when it has a disk cache, up to its bound when it has none.
 
 use std::path::{Path, PathBuf};
 
@@ -253,4 +254,56 @@ fn resets_from_the_cache_run_at_once_on_rayons_threads() {
             assert!(json == expected[seed as usize], "seed {seed}");
         }
     }
+}
+
+/// With an on-disk cache an env keeps only the last [`DEMONSTRATION_CACHE_WITH_DISK`] sets in
+/// memory (a seed seen before further back is read from disk, the same demonstrations); with
+/// none it keeps up to [`DEMONSTRATION_CACHE`], the oldest dropped first.
+#[test]
+fn an_env_with_a_disk_cache_keeps_few_sets_in_memory() {
+    use imitgym_env::{DEMONSTRATION_CACHE, DEMONSTRATION_CACHE_WITH_DISK};
+    let dir = tempfile::tempdir().unwrap();
+    let seeds = 40..40 + DEMONSTRATION_CACHE_WITH_DISK as u64 + 1;
+    let mut disk = env("gesture-letters", dir_setting(dir.path()));
+    let mut off = env("gesture-letters", CacheSetting::Off);
+    let mut first = Vec::new();
+    for s in seeds.clone() {
+        let (_, o) = disk.reset(Some(s), ResetOptions::default()).unwrap();
+        first.push(o.demonstrations.clone());
+        off.reset(Some(s), ResetOptions::default()).unwrap();
+    }
+    let (_, again) = disk
+        .reset(Some(seeds.start), ResetOptions::default())
+        .unwrap();
+    assert_eq!(
+        disk.last_demonstration_source(),
+        Some(DemonstrationSource::Disk)
+    );
+    assert!(again.demonstrations == first[0]);
+    let (_, last) = disk
+        .reset(Some(seeds.end - 1), ResetOptions::default())
+        .unwrap();
+    assert_eq!(
+        disk.last_demonstration_source(),
+        Some(DemonstrationSource::Memory)
+    );
+    assert!(last.demonstrations == first[first.len() - 1]);
+    off.reset(Some(seeds.start), ResetOptions::default())
+        .unwrap();
+    assert_eq!(
+        off.last_demonstration_source(),
+        Some(DemonstrationSource::Memory)
+    );
+    // Past its bound the oldest is dropped: performed again, the same demonstrations.
+    for s in 100..100 + DEMONSTRATION_CACHE as u64 {
+        off.reset(Some(s), ResetOptions::default()).unwrap();
+    }
+    let (_, redone) = off
+        .reset(Some(seeds.start + 1), ResetOptions::default())
+        .unwrap();
+    assert_eq!(
+        off.last_demonstration_source(),
+        Some(DemonstrationSource::Computed)
+    );
+    assert!(redone.demonstrations == first[1]);
 }
