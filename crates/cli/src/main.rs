@@ -222,6 +222,10 @@ enum Cmd {
         /// `agents`: run on one worker first too, and report the speed-up.
         #[arg(long)]
         speedup: bool,
+        /// `env` and `all`: the episode seeds A..B (half-open) of the per-task reset
+        /// measurement, which the reset goals are read from (default 2000..2003).
+        #[arg(long, value_parser = cache::parse_range)]
+        seeds: Option<(u64, u64)>,
     },
 }
 
@@ -499,7 +503,9 @@ fn main() -> ExitCode {
             seed,
             workers,
             speedup,
+            seeds,
         } => {
+            let reset_seeds = seeds.map_or(bench::env::RESET_SEEDS, |(a, b)| a..b);
             let value = match what {
                 BenchKind::Agents => bench::agents::run(&bench::agents::Args {
                     tasks,
@@ -511,11 +517,11 @@ fn main() -> ExitCode {
                     quiet: json,
                 }),
                 BenchKind::Step => bench::step::run(),
-                BenchKind::Env => bench::env::run(),
+                BenchKind::Env => bench::env::run(reset_seeds),
                 BenchKind::Hmm => bench::hmm::run(),
                 BenchKind::Ik => bench::ik::run(),
                 BenchKind::Robot => bench::robot::run(),
-                BenchKind::All => bench::all::run(!json),
+                BenchKind::All => bench::all::run(!json, reset_seeds),
             };
             value.map(|v| {
                 println!(

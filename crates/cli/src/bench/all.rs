@@ -245,8 +245,9 @@ fn python_front() -> std::result::Result<Value, String> {
 }
 
 /// Runs every benchmark, then reads the goals off them. `progress`: a line on stderr as each
-/// benchmark starts.
-pub fn run(progress: bool) -> Result<Value> {
+/// benchmark starts; `reset_seeds`: the seeds of `env`'s per-task resets, which the reset
+/// goals are read from.
+pub fn run(progress: bool, reset_seeds: std::ops::Range<u64>) -> Result<Value> {
     let say = |what: &str| {
         if progress {
             eprintln!("imitgym bench all: {what}");
@@ -256,7 +257,7 @@ pub fn run(progress: bool) -> Result<Value> {
     say("step (physics, rendering against the Python renderer)");
     all.insert("step".into(), super::step::run()?);
     say("env (resets of every task, steps, allocations, vector env)");
-    all.insert("env".into(), super::env::run()?);
+    all.insert("env".into(), super::env::run(reset_seeds)?);
     say("ik (against mink)");
     all.insert("ik".into(), super::ik::run()?);
     say("hmm (against hmmlearn)");

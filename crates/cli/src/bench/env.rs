@@ -19,8 +19,9 @@ const ROUNDS: usize = 5;
 /// Batch sizes of the VecEnv scaling measurement.
 const BATCH: [usize; 4] = [1, 2, 4, 8];
 
-/// Fresh seeds reset per task by the per-task reset measurement.
-const RESET_SEEDS: std::ops::Range<u64> = 2000..2003;
+/// Fresh seeds reset per task by the per-task reset measurement, unless `--seeds` says
+/// otherwise: three, so that `bench all` stays near a minute and a half.
+pub const RESET_SEEDS: std::ops::Range<u64> = 2000..2003;
 
 /// The episode whose steps' allocations are counted, per action mode.
 const ALLOCATION_SEED: u64 = 1000;
@@ -224,8 +225,8 @@ fn control_step_s(scene: &imitgym_sim::Scene) -> anyhow::Result<f64> {
     Ok(best / STEPS as f64)
 }
 
-/// Runs the environment benchmark.
-pub fn run() -> anyhow::Result<Value> {
+/// Runs the environment benchmark, the per-task resets over `reset_seeds`.
+pub fn run(reset_seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
     // No on-disk cache: the resets below measure the demonstrator.
     let cfg = EnvConfig::new(TASK).with_cache(CacheSetting::Off);
     let mut env = Env::new(&cfg)?;
@@ -325,7 +326,7 @@ pub fn run() -> anyhow::Result<Value> {
         "env_over_raw_ratio": env_rate / raw_rate,
         "env_overhead_percent": 100.0 * (raw_rate / env_rate - 1.0),
         "vec_env": scaling,
-        "resets": resets(RESET_SEEDS)?,
+        "resets": resets(reset_seeds)?,
         "allocations_per_step": allocations_per_step()?,
         "two_unsynchronised_threads_speedup_vs_1": (2 * STEPS) as f64 / best_pair / base,
         "raw_physics_two_threads_speedup": 2.0 * best_raw / best_raw_pair,
