@@ -4,7 +4,8 @@
 //!
 //! Episodes take turns among the [`Adversary`]s; each ends at its horizon or when the
 //! physics diverges, and the next starts with a reset (the seeds cycle over
-//! [`SOAK_SEEDS`], so the demonstrations are computed once and then come from the env's memory).
+//! [`SOAK_SEEDS`], so the demonstrations are computed once and then come from the env's memory
+//! or, past its last two, from its disk cache).
 //! Resident memory is read from `/proc/self/status` before the first env exists, after the
 //! warm-up (every env made and reset with every seed once), and at the end; the growth is end
 //! against warm-up.
@@ -24,7 +25,7 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::{Value, json};
 
 /// Episode seeds the soak cycles over: several, so that resets change the scene, few, so that
-/// the demonstrations are computed once each.
+/// the demonstrations are computed once each (then read again from memory or disk).
 pub const SOAK_SEEDS: u64 = 3;
 
 /// The goal for the soak: resident memory grows by less than this (%) from the

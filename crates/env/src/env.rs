@@ -30,11 +30,12 @@ use crate::task::{ReproductionLayout, TaskSpec};
 /// (resetting with a seed seen before skips the demonstrator); the oldest goes first.
 pub const DEMONSTRATION_CACHE: usize = 32;
 
-/// Demonstration sets kept in memory per env when it has an on-disk cache, which serves a seed
-/// seen before in a few milliseconds: the last two (the same seed again costs nothing), so
-/// that a run over many seeds does not keep 32 sets alive (the three-box tasks' are 5.5 MB
-/// each: 176 MB an env), and the oldest set, dropped before the next is read, leaves its
-/// memory to it.
+/// Demonstration sets kept in memory per env that are also on disk (read from it, or written
+/// to it), since the on-disk cache serves them again in a few milliseconds: the last two (the
+/// same seed again costs nothing), so that a run over many seeds does not keep 32 sets alive
+/// (the three-box tasks' are 5.5 MB each: 176 MB an env), and the oldest set, dropped before
+/// the next is read, leaves its memory to it. A set the disk could not take (a read-only or
+/// full directory) stays within [`DEMONSTRATION_CACHE`].
 pub const DEMONSTRATION_CACHE_WITH_DISK: usize = 2;
 
 /// How to make an [`Env`].
@@ -186,9 +187,9 @@ pub struct Env {
     profile: DemonstratorProfile,
     hand_ik: Option<HandTargetIk>,
     seed_source: ChaCha8Rng,
-    /// The demonstrations of the last seeds, oldest first ([`DEMONSTRATION_CACHE`],
-    /// [`DEMONSTRATION_CACHE_WITH_DISK`]).
-    cache: Vec<(u64, Demonstrated)>,
+    /// The demonstrations of the last seeds, oldest first, and whether each is on disk too
+    /// ([`DEMONSTRATION_CACHE`], [`DEMONSTRATION_CACHE_WITH_DISK`]).
+    cache: Vec<(u64, Demonstrated, bool)>,
     disk: Option<DemonstrationCache>,
     disk_stats: CacheStats,
     cache_problem: Option<String>,
@@ -456,18 +457,20 @@ impl Env {
     /// The demonstrations of `seed`: from the in-memory cache, the on-disk cache, or performed
     /// now (and then stored in both).
     fn demonstrations(&mut self, seed: u64) -> Result<&Demonstrated, EnvError> {
-        if let Some(i) = self.cache.iter().position(|(s, _)| *s == seed) {
+        if let Some(i) = self.cache.iter().position(|(s, ..)| *s == seed) {
             self.last_source = Some(DemonstrationSource::Memory);
             return Ok(&self.cache[i].1);
         }
         {
-            let kept = if self.disk.is_some() {
-                DEMONSTRATION_CACHE_WITH_DISK
-            } else {
-                DEMONSTRATION_CACHE
-            };
-            // Before the next set is read or made, so that it reuses the memory.
-            let over = (self.cache.len() + 1).saturating_sub(kept);
+            // Room for the next set, made before it is read or made, so that it reuses the
+            // memory: the oldest of those on disk beyond the last few, then the oldest of all.
+            let mut on_disk = self.cache.iter().filter(|(.., d)| *d).count();
+            while on_disk > 0 && on_disk >= DEMONSTRATION_CACHE_WITH_DISK {
+                let oldest = self.cache.iter().position(|(.., d)| *d);
+                self.cache.remove(oldest.expect("counted"));
+                on_disk -= 1;
+            }
+            let over = (self.cache.len() + 1).saturating_sub(DEMONSTRATION_CACHE);
             self.cache.drain(..over);
             let key = self
                 .disk
@@ -484,25 +487,30 @@ impl Env {
                     }
                 }
             }
-            let demonstrated = match found {
+            let (demonstrated, on_disk) = match found {
                 Some(d) => {
                     self.disk_stats.hits += 1;
                     self.last_source = Some(DemonstrationSource::Disk);
-                    d
+                    (d, true)
                 }
                 None => {
                     let d = self.perform_demonstrations(seed)?;
-                    if let (Some(disk), Some(key)) = (&self.disk, &key)
-                        && let Err(e) = disk.store(key, &d)
-                    {
-                        self.disk_stats.write_errors += 1;
-                        self.cache_problem = Some(format!("writing {}: {e}", disk.dir().display()));
+                    let mut stored = false;
+                    if let (Some(disk), Some(key)) = (&self.disk, &key) {
+                        match disk.store(key, &d) {
+                            Ok(()) => stored = true,
+                            Err(e) => {
+                                self.disk_stats.write_errors += 1;
+                                self.cache_problem =
+                                    Some(format!("writing {}: {e}", disk.dir().display()));
+                            }
+                        }
                     }
                     self.last_source = Some(DemonstrationSource::Computed);
-                    d
+                    (d, stored)
                 }
             };
-            self.cache.push((seed, demonstrated));
+            self.cache.push((seed, demonstrated, on_disk));
         }
         Ok(&self.cache.last().expect("just pushed").1)
     }

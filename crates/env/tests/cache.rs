@@ -256,22 +256,32 @@ fn resets_from_the_cache_run_at_once_on_rayons_threads() {
     }
 }
 
-/// With an on-disk cache an env keeps only the last [`DEMONSTRATION_CACHE_WITH_DISK`] sets in
-/// memory (a seed seen before further back is read from disk, the same demonstrations); with
-/// none it keeps up to [`DEMONSTRATION_CACHE`], the oldest dropped first.
+/// With an on-disk cache an env keeps in memory only the last [`DEMONSTRATION_CACHE_WITH_DISK`]
+/// sets the disk holds (a seed seen before further back is read from disk, the same
+/// demonstrations); sets the disk could not take, and every set when there is no disk cache,
+/// up to [`DEMONSTRATION_CACHE`], the oldest dropped first.
 #[test]
 fn an_env_with_a_disk_cache_keeps_few_sets_in_memory() {
     use imitgym_env::{DEMONSTRATION_CACHE, DEMONSTRATION_CACHE_WITH_DISK};
     let dir = tempfile::tempdir().unwrap();
+    // A file where the cache directory should be: every write fails.
+    let unwritable = dir.path().join("a-file");
+    std::fs::write(&unwritable, b"not a directory").unwrap();
     let seeds = 40..40 + DEMONSTRATION_CACHE_WITH_DISK as u64 + 1;
-    let mut disk = env("gesture-letters", dir_setting(dir.path()));
+    let mut disk = env("gesture-letters", dir_setting(&dir.path().join("cache")));
+    let mut failing = env("gesture-letters", dir_setting(&unwritable));
     let mut off = env("gesture-letters", CacheSetting::Off);
     let mut first = Vec::new();
     for s in seeds.clone() {
         let (_, o) = disk.reset(Some(s), ResetOptions::default()).unwrap();
         first.push(o.demonstrations.clone());
+        failing.reset(Some(s), ResetOptions::default()).unwrap();
         off.reset(Some(s), ResetOptions::default()).unwrap();
     }
+    assert_eq!(
+        failing.cache_stats().write_errors,
+        seeds.clone().count() as u64
+    );
     let (_, again) = disk
         .reset(Some(seeds.start), ResetOptions::default())
         .unwrap();
@@ -288,22 +298,39 @@ fn an_env_with_a_disk_cache_keeps_few_sets_in_memory() {
         Some(DemonstrationSource::Memory)
     );
     assert!(last.demonstrations == first[first.len() - 1]);
-    off.reset(Some(seeds.start), ResetOptions::default())
+    for e in [&mut failing, &mut off] {
+        e.reset(Some(seeds.start), ResetOptions::default()).unwrap();
+        assert_eq!(
+            e.last_demonstration_source(),
+            Some(DemonstrationSource::Memory)
+        );
+    }
+    // Past its bound the oldest is dropped first: performed again, the same demonstrations,
+    // while the newest are still in memory.
+    let fresh = 100..100 + DEMONSTRATION_CACHE as u64 - 2;
+    for s in fresh.clone() {
+        off.reset(Some(s), ResetOptions::default()).unwrap();
+    }
+    // Made: seeds.start and the two after it, then `fresh`: one over the bound, so the oldest,
+    // seeds.start, went (being asked for again did not make it newer).
+    off.reset(Some(seeds.start + 1), ResetOptions::default())
         .unwrap();
     assert_eq!(
         off.last_demonstration_source(),
         Some(DemonstrationSource::Memory)
     );
-    // Past its bound the oldest is dropped: performed again, the same demonstrations.
-    for s in 100..100 + DEMONSTRATION_CACHE as u64 {
-        off.reset(Some(s), ResetOptions::default()).unwrap();
-    }
     let (_, redone) = off
-        .reset(Some(seeds.start + 1), ResetOptions::default())
+        .reset(Some(seeds.start), ResetOptions::default())
         .unwrap();
     assert_eq!(
         off.last_demonstration_source(),
         Some(DemonstrationSource::Computed)
     );
-    assert!(redone.demonstrations == first[1]);
+    assert!(redone.demonstrations == first[0]);
+    off.reset(Some(fresh.end - 1), ResetOptions::default())
+        .unwrap();
+    assert_eq!(
+        off.last_demonstration_source(),
+        Some(DemonstrationSource::Memory)
+    );
 }

@@ -61,8 +61,10 @@ fn distances_at_a_posture_and_over_a_sweep() {
 
 /// Postures scattered about the rest posture (±0.6 rad a joint), and boxes placed about the
 /// hands at those postures, turned any way (their quaternions a little off unit length, as a
-/// simulation leaves them): `least_to_box` over the arms' sweep must give, bit for bit, the
-/// least of `to_box` after `set` at each posture, which is what the demonstrator measured before.
+/// simulation leaves them): `least_to_box` must give, bit for bit, `to_box` after `set` at
+/// each posture (a sweep of one posture), and over the sweep of all the least of those, which
+/// is what the demonstrator measured before; the scratch data holds other boxes' poses when it
+/// is asked, so the poses measured are the placement's.
 #[test]
 fn a_sweep_against_placed_boxes_gives_the_distances_of_each_posture() {
     let scene = Scene::builtin().unwrap();
@@ -96,13 +98,24 @@ fn a_sweep_against_placed_boxes_gives_the_distances_of_each_posture() {
                 }
             });
             let placed = c.place(&boxes).unwrap();
+            // Elsewhere, so that the scratch data holds other poses than those measured.
+            let away: [BoxPose; N_BOXES] = std::array::from_fn(|o| BoxPose {
+                pos: [0.3, 0.1 * o as f64, 2.0],
+                quat: [1.0, 0.0, 0.0, 0.0],
+            });
             for max in [0.02_f64, 0.05, 0.3] {
                 for b in 0..N_BOXES {
                     let mut each = max;
                     for q in &postures {
                         c.set(q, &boxes).unwrap();
-                        each = each.min(c.to_box(b, max).unwrap());
+                        let at_q = c.to_box(b, max).unwrap();
+                        each = each.min(at_q);
+                        let one = c.arm_sweep([q.as_slice()]).unwrap();
+                        c.set(q, &away).unwrap();
+                        let swept_q = c.least_to_box(&one, b, &placed, max).unwrap();
+                        assert_eq!(swept_q, at_q, "box {b} at {:?}, max {max}", boxes[b]);
                     }
+                    c.set(&postures[0], &away).unwrap();
                     let swept = c.least_to_box(&sweep, b, &placed, max).unwrap();
                     assert_eq!(swept, each, "box {b} at {:?}, max {max}", boxes[b]);
                     compared += 1;
