@@ -37,6 +37,8 @@ pub const DEMONSTRATION_CACHE: usize = 32;
 /// the next is read, leaves its memory to it. A set the disk could not take (a read-only or
 /// full directory) stays within [`DEMONSTRATION_CACHE`].
 pub const DEMONSTRATION_CACHE_WITH_DISK: usize = 2;
+// At least one: the set just read or made is kept.
+const _: () = assert!(DEMONSTRATION_CACHE_WITH_DISK >= 1 && DEMONSTRATION_CACHE >= 1);
 
 /// How to make an [`Env`].
 #[derive(Debug, Clone, PartialEq)]
@@ -465,7 +467,7 @@ impl Env {
             // Room for the next set, made before it is read or made, so that it reuses the
             // memory: the oldest of those on disk beyond the last few, then the oldest of all.
             let mut on_disk = self.cache.iter().filter(|(.., d)| *d).count();
-            while on_disk > 0 && on_disk >= DEMONSTRATION_CACHE_WITH_DISK {
+            while on_disk >= DEMONSTRATION_CACHE_WITH_DISK {
                 let oldest = self.cache.iter().position(|(.., d)| *d);
                 self.cache.remove(oldest.expect("counted"));
                 on_disk -= 1;
