@@ -96,6 +96,54 @@ impl Clearance {
         Ok(())
     }
 
+    /// The geom of box `b`.
+    fn box_geom(&self, b: usize) -> Result<usize, SimError> {
+        self.box_geoms
+            .get(b)
+            .copied()
+            .ok_or_else(|| SimError::OutOfRange {
+                what: "box index",
+                value: b.to_string(),
+                allowed: format!("0..{N_BOXES}"),
+            })
+    }
+
+    /// Puts geom `g` of the scratch copy at `pos`, turned by the row-major `mat`.
+    fn put_geom(&mut self, g: usize, pos: &[f64; 3], mat: &[f64; 9]) {
+        // SAFETY: `g` comes from this model's layout and indexes `geom_xpos` (3 per geom) and
+        // `geom_xmat` (9 per geom) in range; only the scratch copy's geom poses are written.
+        unsafe {
+            let d = self.data.ffi_mut();
+            std::ptr::copy_nonoverlapping(pos.as_ptr(), d.geom_xpos.add(3 * g), 3);
+            std::ptr::copy_nonoverlapping(mat.as_ptr(), d.geom_xmat.add(9 * g), 9);
+        }
+    }
+
+    /// MuJoCo's distance between arm geom `g`, put at `pos` and `mat`, and `box_geom` where it
+    /// stands, capped at `distmax` (`mj_geomDistance` reads only the two geoms' poses).
+    fn distance_at(
+        &mut self,
+        g: usize,
+        pos: &[f64; 3],
+        mat: &[f64; 9],
+        box_geom: usize,
+        distmax: f64,
+    ) -> f64 {
+        self.put_geom(g, pos, mat);
+        // SAFETY: `data` was made from `model`; both geom ids come from its layout; `fromto`
+        // may be null.
+        unsafe {
+            mujoco_rs::mujoco_c::mj_geomDistance(
+                self.model.ffi(),
+                self.data.ffi_mut(),
+                g as i32,
+                box_geom as i32,
+                distmax,
+                std::ptr::null_mut(),
+            )
+        }
+    }
+
     /// The arms' geom poses over `postures` (robot joint vectors), those whose bounding
     /// sphere reaches below height `below_z` (m): the part of a motion that could touch a box
     /// standing on the table.
@@ -164,24 +212,12 @@ impl Clearance {
         placed: &PlacedBoxes,
         max: f64,
     ) -> Result<f64, SimError> {
-        let (Some(&box_geom), Some(&(centre, mat))) = (self.box_geoms.get(b), placed.poses.get(b))
-        else {
-            return Err(SimError::OutOfRange {
-                what: "box index",
-                value: b.to_string(),
-                allowed: format!("0..{N_BOXES}"),
-            });
-        };
-        let m = &self.model;
-        let rbound = m.geom_rbound();
-        // SAFETY: the geom ids come from this model's layout and index `geom_xpos` (3 per geom)
-        // and `geom_xmat` (9 per geom) in range: only the scratch copy's geom poses are
-        // written, which mj_geomDistance reads; `fromto` may be null.
-        unsafe {
-            let d = self.data.ffi_mut();
-            std::ptr::copy_nonoverlapping(centre.as_ptr(), d.geom_xpos.add(3 * box_geom), 3);
-            std::ptr::copy_nonoverlapping(mat.as_ptr(), d.geom_xmat.add(9 * box_geom), 9);
-        }
+        let box_geom = self.box_geom(b)?;
+        let (centre, mat) = placed.poses[b];
+        self.put_geom(box_geom, &centre, &mat);
+        // The model shared, not borrowed from `self`, which measures below.
+        let model = Arc::clone(&self.model);
+        let rbound = model.geom_rbound();
         let mut least = max;
         for (g, p, r) in &sweep.poses {
             let (dx, dy, dz) = (p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]);
@@ -198,21 +234,7 @@ impl Clearance {
             if !near {
                 continue;
             }
-            // SAFETY: as above.
-            let dist = unsafe {
-                let d = self.data.ffi_mut();
-                std::ptr::copy_nonoverlapping(p.as_ptr(), d.geom_xpos.add(3 * g), 3);
-                std::ptr::copy_nonoverlapping(r.as_ptr(), d.geom_xmat.add(9 * g), 9);
-                mujoco_rs::mujoco_c::mj_geomDistance(
-                    m.ffi(),
-                    d,
-                    *g as i32,
-                    box_geom as i32,
-                    max,
-                    std::ptr::null_mut(),
-                )
-            };
-            least = least.min(dist);
+            least = least.min(self.distance_at(*g, p, r, box_geom, max));
         }
         Ok(least)
     }
@@ -226,27 +248,16 @@ impl Clearance {
         at: &BoxPose,
         max: f64,
     ) -> Result<f64, SimError> {
-        let Some(&box_geom) = self.box_geoms.get(b) else {
-            return Err(SimError::OutOfRange {
-                what: "box index",
-                value: b.to_string(),
-                allowed: format!("0..{N_BOXES}"),
-            });
-        };
+        let box_geom = self.box_geom(b)?;
         check_vector("box position", &at.pos, 3)?;
         check_vector("box orientation", &at.quat, 4)?;
-        let m = &self.model;
-        let rbound = m.geom_rbound();
         let mut mat = [0.0; 9];
-        // SAFETY: `mat` holds 9 numbers, `quat` 4. The geom ids come from this model's layout
-        // and index `geom_xpos` (3 per geom) and `geom_xmat` (9 per geom) in range: only the
-        // scratch copy's geom poses are written, which mj_geomDistance reads.
-        unsafe {
-            mujoco_rs::mujoco_c::mju_quat2Mat(&mut mat, &at.quat);
-            let d = self.data.ffi_mut();
-            std::ptr::copy_nonoverlapping(at.pos.as_ptr(), d.geom_xpos.add(3 * box_geom), 3);
-            std::ptr::copy_nonoverlapping(mat.as_ptr(), d.geom_xmat.add(9 * box_geom), 9);
-        }
+        // SAFETY: `mat` holds 9 numbers, `quat` 4.
+        unsafe { mujoco_rs::mujoco_c::mju_quat2Mat(&mut mat, &at.quat) };
+        self.put_geom(box_geom, &at.pos, &mat);
+        // The model shared, not borrowed from `self`, which measures below.
+        let model = Arc::clone(&self.model);
+        let rbound = model.geom_rbound();
         let mut least = max;
         for (g, p, r) in &sweep.poses {
             let gap = (p[0] - at.pos[0])
@@ -255,21 +266,7 @@ impl Clearance {
             if gap - rbound[*g] - rbound[box_geom] >= least {
                 continue;
             }
-            // SAFETY: as above; `fromto` may be null.
-            let dist = unsafe {
-                let d = self.data.ffi_mut();
-                std::ptr::copy_nonoverlapping(p.as_ptr(), d.geom_xpos.add(3 * g), 3);
-                std::ptr::copy_nonoverlapping(r.as_ptr(), d.geom_xmat.add(9 * g), 9);
-                mujoco_rs::mujoco_c::mj_geomDistance(
-                    m.ffi(),
-                    d,
-                    *g as i32,
-                    box_geom as i32,
-                    least,
-                    std::ptr::null_mut(),
-                )
-            };
-            least = least.min(dist);
+            least = least.min(self.distance_at(*g, p, r, box_geom, least));
         }
         Ok(least)
     }
@@ -278,13 +275,7 @@ impl Clearance {
     /// [`Clearance::set`], capped at `max` (MuJoCo returns `max` when the geoms are further
     /// apart, so a small `max` is cheap). Negative when they overlap.
     pub fn to_box(&mut self, b: usize, max: f64) -> Result<f64, SimError> {
-        let Some(&box_geom) = self.box_geoms.get(b) else {
-            return Err(SimError::OutOfRange {
-                what: "box index",
-                value: b.to_string(),
-                allowed: format!("0..{N_BOXES}"),
-            });
-        };
+        let box_geom = self.box_geom(b)?;
         let m = &self.model;
         let rbound = m.geom_rbound();
         let xpos = self.data.geom_xpos();
