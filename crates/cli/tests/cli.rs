@@ -156,6 +156,19 @@ fn bench_agents_prints_the_report_json() {
         err.contains("unknown agent `genius`") && !err.contains("panicked"),
         "{err}"
     );
+    // The reset seeds of `bench env`: an empty or malformed range is refused before any work.
+    for (seeds, says) in [("5..5", "is empty"), ("7", "not a range"), ("a..9", "`a`")] {
+        let bad = imitgym()
+            .args(["bench", "env", "--seeds", seeds])
+            .output()
+            .unwrap();
+        assert!(!bad.status.success());
+        let err = String::from_utf8_lossy(&bad.stderr);
+        assert!(
+            err.contains("--seeds") && err.contains(says) && !err.contains("panicked"),
+            "{seeds}: {err}"
+        );
+    }
 }
 
 #[test]
