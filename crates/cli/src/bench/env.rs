@@ -103,6 +103,7 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
         let (mut physics_kept, mut physics_wasted) = (0.0, 0.0);
         let (mut simulating, mut layout_checks, mut sets, mut kept_simulating) = (0.0, 0.0, 0, 0.0);
         let mut worst: f64 = 0.0;
+        let mut by_seed = serde_json::Map::new();
         let mut discarded = Vec::new();
         let mut last_beside = 0;
         for seed in seeds.clone() {
@@ -111,6 +112,7 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
             let reset_s = t.elapsed().as_secs_f64();
             total += reset_s;
             worst = worst.max(reset_s);
+            by_seed.insert(seed.to_string(), json!(reset_s));
             let p = env.demonstrator_profile();
             let steps = p.control_steps_kept + p.control_steps_wasted;
             if steps > 0 {
@@ -163,6 +165,8 @@ fn resets(seeds: std::ops::Range<u64>) -> anyhow::Result<Value> {
                 "seeds": [seeds.start, seeds.end],
                 "mean_reset_s": total / n,
                 "worst_reset_s": worst,
+                // Each seed's reset with demonstrations, to see which seeds make the tail.
+                "reset_s_by_seed": by_seed,
                 // The smaller of the two below.
                 "mean_physics_floor_s": floor / n,
                 // MuJoCo's time over the kept pushes, as they ran (summed over threads).
