@@ -77,23 +77,34 @@ impl Clearance {
     /// Places the robot at posture `q` and the boxes at `boxes` (the scratch copy only).
     pub fn set(&mut self, q: &[f64], boxes: &[BoxPose; N_BOXES]) -> Result<(), SimError> {
         check_vector("posture", q, self.robot_qpos.len())?;
+        self.put_boxes(boxes)?;
+        let qpos = self.data.qpos_mut();
+        for (&a, &v) in self.robot_qpos.iter().zip(q) {
+            qpos[a] = v;
+        }
+        self.kinematics();
+        Ok(())
+    }
+
+    /// Writes the boxes' free joints at `boxes` into the scratch copy, every pose checked
+    /// before any is written.
+    fn put_boxes(&mut self, boxes: &[BoxPose; N_BOXES]) -> Result<(), SimError> {
         for b in boxes {
             check_vector("box position", &b.pos, 3)?;
             check_vector("box orientation", &b.quat, 4)?;
         }
         let qpos = self.data.qpos_mut();
-        for (&a, &v) in self.robot_qpos.iter().zip(q) {
-            qpos[a] = v;
-        }
         for (&a, b) in self.box_qpos.iter().zip(boxes) {
             qpos[a..a + 3].copy_from_slice(&b.pos);
             qpos[a + 3..a + 7].copy_from_slice(&b.quat);
         }
-        let m = &self.model;
-        // SAFETY: `data` was made from `m`; mj_kinematics fills the geom poses that
-        // mj_geomDistance reads.
-        unsafe { mujoco_rs::mujoco_c::mj_kinematics(m.ffi(), self.data.ffi_mut()) };
         Ok(())
+    }
+
+    /// `mj_kinematics` on the scratch copy: the geom poses `mj_geomDistance` reads.
+    fn kinematics(&mut self) {
+        // SAFETY: `data` was made from `model`.
+        unsafe { mujoco_rs::mujoco_c::mj_kinematics(self.model.ffi(), self.data.ffi_mut()) };
     }
 
     /// The geom of box `b`.
@@ -130,6 +141,12 @@ impl Clearance {
         distmax: f64,
     ) -> f64 {
         self.put_geom(g, pos, mat);
+        self.geom_distance(g, box_geom, distmax)
+    }
+
+    /// MuJoCo's distance between arm geom `g` and `box_geom` where the scratch copy has them,
+    /// capped at `distmax`.
+    fn geom_distance(&mut self, g: usize, box_geom: usize, distmax: f64) -> f64 {
         // SAFETY: `data` was made from `model`; both geom ids come from its layout; `fromto`
         // may be null.
         unsafe {
@@ -184,17 +201,8 @@ impl Clearance {
     /// Where the boxes' geoms stand with the boxes at `boxes`: one `mj_kinematics` (the robot's
     /// posture is left as it was; a box's geom does not depend on it).
     pub fn place(&mut self, boxes: &[BoxPose; N_BOXES]) -> Result<PlacedBoxes, SimError> {
-        for b in boxes {
-            check_vector("box position", &b.pos, 3)?;
-            check_vector("box orientation", &b.quat, 4)?;
-        }
-        let qpos = self.data.qpos_mut();
-        for (&a, b) in self.box_qpos.iter().zip(boxes) {
-            qpos[a..a + 3].copy_from_slice(&b.pos);
-            qpos[a + 3..a + 7].copy_from_slice(&b.quat);
-        }
-        // SAFETY: `data` was made from `model`; mj_kinematics fills the geom poses read below.
-        unsafe { mujoco_rs::mujoco_c::mj_kinematics(self.model.ffi(), self.data.ffi_mut()) };
+        self.put_boxes(boxes)?;
+        self.kinematics();
         let (xpos, xmat) = (self.data.geom_xpos(), self.data.geom_xmat());
         Ok(PlacedBoxes {
             poses: self.box_geoms.map(|g| (xpos[g], xmat[g])),
@@ -276,8 +284,7 @@ impl Clearance {
     /// apart, so a small `max` is cheap). Negative when they overlap.
     pub fn to_box(&mut self, b: usize, max: f64) -> Result<f64, SimError> {
         let box_geom = self.box_geom(b)?;
-        let m = &self.model;
-        let rbound = m.geom_rbound();
+        let rbound = self.model.geom_rbound();
         let xpos = self.data.geom_xpos();
         let centre = xpos[box_geom];
         let near: Vec<usize> = self
@@ -295,18 +302,7 @@ impl Clearance {
             .collect();
         let mut least = max;
         for g in near {
-            // SAFETY: both geom ids come from this model's layout; `fromto` may be null.
-            let d = unsafe {
-                mujoco_rs::mujoco_c::mj_geomDistance(
-                    m.ffi(),
-                    self.data.ffi_mut(),
-                    g as i32,
-                    box_geom as i32,
-                    max,
-                    std::ptr::null_mut(),
-                )
-            };
-            least = least.min(d);
+            least = least.min(self.geom_distance(g, box_geom, max));
         }
         Ok(least)
     }
