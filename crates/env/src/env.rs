@@ -463,57 +463,55 @@ impl Env {
             self.last_source = Some(DemonstrationSource::Memory);
             return Ok(&self.cache[i].1);
         }
-        {
-            // Room for the next set, made before it is read or made, so that it reuses the
-            // memory: the oldest of those on disk beyond the last few, then the oldest of all.
-            let mut on_disk = self.cache.iter().filter(|(.., d)| *d).count();
-            while on_disk >= DEMONSTRATION_CACHE_WITH_DISK {
-                let oldest = self.cache.iter().position(|(.., d)| *d);
-                self.cache.remove(oldest.expect("counted"));
-                on_disk -= 1;
-            }
-            let over = (self.cache.len() + 1).saturating_sub(DEMONSTRATION_CACHE);
-            self.cache.drain(..over);
-            let key = self
-                .disk
-                .as_ref()
-                .map(|_| DemonstrationCache::key(&self.spec, seed));
-            let mut found = None;
-            if let (Some(disk), Some(key)) = (&self.disk, &key) {
-                match disk.load(key) {
-                    Lookup::Hit(d) => found = Some(*d),
-                    Lookup::Miss => self.disk_stats.misses += 1,
-                    Lookup::Invalid(why) => {
-                        self.disk_stats.invalid += 1;
-                        self.cache_problem = Some(why);
-                    }
+        // Room for the next set, made before it is read or made, so that it reuses the
+        // memory: the oldest of those on disk beyond the last few, then the oldest of all.
+        let mut on_disk = self.cache.iter().filter(|(.., d)| *d).count();
+        while on_disk >= DEMONSTRATION_CACHE_WITH_DISK {
+            let oldest = self.cache.iter().position(|(.., d)| *d);
+            self.cache.remove(oldest.expect("counted"));
+            on_disk -= 1;
+        }
+        let over = (self.cache.len() + 1).saturating_sub(DEMONSTRATION_CACHE);
+        self.cache.drain(..over);
+        let key = self
+            .disk
+            .as_ref()
+            .map(|_| DemonstrationCache::key(&self.spec, seed));
+        let mut found = None;
+        if let (Some(disk), Some(key)) = (&self.disk, &key) {
+            match disk.load(key) {
+                Lookup::Hit(d) => found = Some(*d),
+                Lookup::Miss => self.disk_stats.misses += 1,
+                Lookup::Invalid(why) => {
+                    self.disk_stats.invalid += 1;
+                    self.cache_problem = Some(why);
                 }
             }
-            let (demonstrated, on_disk) = match found {
-                Some(d) => {
-                    self.disk_stats.hits += 1;
-                    self.last_source = Some(DemonstrationSource::Disk);
-                    (d, true)
-                }
-                None => {
-                    let d = self.perform_demonstrations(seed)?;
-                    let mut stored = false;
-                    if let (Some(disk), Some(key)) = (&self.disk, &key) {
-                        match disk.store(key, &d) {
-                            Ok(()) => stored = true,
-                            Err(e) => {
-                                self.disk_stats.write_errors += 1;
-                                self.cache_problem =
-                                    Some(format!("writing {}: {e}", disk.dir().display()));
-                            }
+        }
+        let (demonstrated, on_disk) = match found {
+            Some(d) => {
+                self.disk_stats.hits += 1;
+                self.last_source = Some(DemonstrationSource::Disk);
+                (d, true)
+            }
+            None => {
+                let d = self.perform_demonstrations(seed)?;
+                let mut stored = false;
+                if let (Some(disk), Some(key)) = (&self.disk, &key) {
+                    match disk.store(key, &d) {
+                        Ok(()) => stored = true,
+                        Err(e) => {
+                            self.disk_stats.write_errors += 1;
+                            self.cache_problem =
+                                Some(format!("writing {}: {e}", disk.dir().display()));
                         }
                     }
-                    self.last_source = Some(DemonstrationSource::Computed);
-                    (d, stored)
                 }
-            };
-            self.cache.push((seed, demonstrated, on_disk));
-        }
+                self.last_source = Some(DemonstrationSource::Computed);
+                (d, stored)
+            }
+        };
+        self.cache.push((seed, demonstrated, on_disk));
         Ok(&self.cache.last().expect("just pushed").1)
     }
 

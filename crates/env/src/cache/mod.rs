@@ -57,7 +57,8 @@ pub const DEMONSTRATOR_DIGEST: &str = env!("IMITGYM_DEMONSTRATOR_DIGEST");
 /// The default bound on the cache's size: 4 GiB (`IMITGYM_CACHE_MAX_MB` sets another). An
 /// episode's demonstrations take 0.63 MB (a gesture) to 1.95 MB (five recordings of boxes at
 /// 60 Hz and of 30 joints, 2 hands and 6 contact pairs at 100 Hz; box-sequence seed 0 and
-/// gesture-letters seed 0; format 3 adds 80 bytes), so a 50-seed Table 1 (350 episodes) takes about 0.6 GB.
+/// gesture-letters seed 0; format 3 adds 80 bytes), so a 50-seed Table 1 (350 episodes)
+/// takes about 0.6 GB.
 pub const DEFAULT_CACHE_MAX_BYTES: u64 = 4 << 30;
 
 thread_local! {
