@@ -68,15 +68,17 @@ pub fn open_npz<R: Read + Seek>(mut reader: R) -> Result<NpzReader<R>, (Option<S
                 .unwrap_or(entry.name())
                 .to_string();
             let size = entry.size();
-            let (claimed, header) =
+            let (claim, header) =
                 claimed_bytes(&mut entry).map_err(|why| (Some(name.clone()), why))?;
             let size = size.saturating_sub(header);
-            if claimed > MAX_NPZ_ARRAY_BYTES {
+            let claimed = claim.data;
+            if claim.allocation.max(claimed) > MAX_NPZ_ARRAY_BYTES {
                 return Err((
                     Some(name),
                     format!(
-                        "its header claims {claimed} bytes of data, more than the \
-                         {MAX_NPZ_ARRAY_BYTES} imitgym reads"
+                        "its header claims {} bytes of data, more than the \
+                         {MAX_NPZ_ARRAY_BYTES} imitgym reads",
+                        claim.allocation.max(claimed)
                     ),
                 ));
             }
@@ -92,10 +94,13 @@ pub fn open_npz<R: Read + Seek>(mut reader: R) -> Result<NpzReader<R>, (Option<S
     NpzReader::new(reader).map_err(|e| (None, format!("not a .npz: {e}")))
 }
 
-/// The bytes of data an `.npy` entry's header claims (the product of its shape times its item
-/// size, from the type descriptor's digits, 1 when there are none), and the bytes of the
-/// header itself (magic string, version, length and dictionary).
-fn claimed_bytes(entry: &mut impl Read) -> Result<(u64, u64), String> {
+/// The bytes an `.npy` entry's header makes `ndarray-npy` allocate, and the bytes of the
+/// header itself (magic string, version, length and dictionary). The dictionary is parsed as
+/// `ndarray-npy` parses it (`py_literal`), and a header it would read otherwise than this
+/// count (a repeated or unknown key, a shape that is not a tuple of integers) is refused:
+/// `ndarray-npy` keeps the last of repeated keys, so a count of the first could pass a
+/// header whose last shape claims petabytes.
+fn claimed_bytes(entry: &mut impl Read) -> Result<(Claim, u64), String> {
     let mut head = [0u8; 8];
     entry
         .read_exact(&mut head)
@@ -124,40 +129,77 @@ fn claimed_bytes(entry: &mut impl Read) -> Result<(u64, u64), String> {
         .read_exact(&mut header)
         .map_err(|_| "a truncated .npy header".to_string())?;
     let header = String::from_utf8_lossy(&header);
-    let shape = field(&header, "shape")
-        .and_then(|s| s.strip_prefix('('))
-        .and_then(|s| s.split(')').next())
-        .ok_or("an .npy header without a shape")?;
-    let mut elements: u64 = 1;
-    for dim in shape.split(',').map(str::trim).filter(|d| !d.is_empty()) {
-        let d: u64 = dim
-            .trim_end_matches('L')
-            .parse()
-            .map_err(|_| format!("an .npy shape ({shape}) of non-integers"))?;
-        elements = elements
-            .checked_mul(d)
-            .ok_or_else(|| format!("an .npy shape ({shape}) too large to count"))?;
-    }
-    let descr = field(&header, "descr").unwrap_or("");
-    let digits: String = descr
-        .trim_start_matches(['\'', '"'])
-        .chars()
-        .skip_while(|c| !c.is_ascii_digit())
-        .take_while(char::is_ascii_digit)
-        .collect();
-    let item: u64 = digits.parse().unwrap_or(1).max(1);
-    let data = elements
-        .checked_mul(item)
-        .ok_or_else(|| format!("an .npy shape ({shape}) too large to count"))?;
-    Ok((data, (8 + length_field + len) as u64))
+    let claim = parse_header(header.trim_end())?;
+    Ok((claim, (8 + length_field + len) as u64))
 }
 
-/// The text after `'key':` in a header dictionary.
-fn field<'a>(header: &'a str, key: &str) -> Option<&'a str> {
-    ["'", "\""].iter().find_map(|q| {
-        let k = format!("{q}{key}{q}");
-        let at = header.find(&k)? + k.len();
-        Some(header[at..].trim_start().strip_prefix(':')?.trim_start())
+/// What an `.npy` header claims: the bytes of data the entry must hold (elements times the
+/// type descriptor's item size), and the bytes `ndarray-npy` allocates for it before it checks
+/// the type (elements times 8: every array imitgym reads is of `f64`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Claim {
+    data: u64,
+    allocation: u64,
+}
+
+/// [`Claim`] of an `.npy` header dictionary (the text after the length field, without its
+/// newline).
+fn parse_header(text: &str) -> Result<Claim, String> {
+    use py_literal::Value;
+    let Ok(Value::Dict(entries)) = text.parse::<Value>() else {
+        return Err("an .npy header that is not a Python dictionary".into());
+    };
+    let (mut descr, mut shape, mut order) = (None, None, None);
+    for (key, value) in entries {
+        let Value::String(key) = key else {
+            return Err("an .npy header with a key that is not a string".into());
+        };
+        let slot = match key.as_str() {
+            "descr" => &mut descr,
+            "shape" => &mut shape,
+            "fortran_order" => &mut order,
+            other => return Err(format!("an .npy header with the unknown key `{other}`")),
+        };
+        if slot.replace(value).is_some() {
+            return Err(format!("an .npy header with the key `{key}` twice"));
+        }
+    }
+    let (Some(descr), Some(shape), Some(_)) = (descr, shape, order) else {
+        return Err("an .npy header without its descr, fortran_order and shape".into());
+    };
+    let Value::Tuple(dims) = shape else {
+        return Err("an .npy header whose shape is not a tuple".into());
+    };
+    let mut elements: u64 = 1;
+    for dim in &dims {
+        let d = match dim {
+            Value::Integer(i) => i.to_string().parse::<u64>().ok(),
+            _ => None,
+        }
+        .ok_or_else(|| format!("an .npy shape ({dims:?}) of other than non-negative integers"))?;
+        elements = elements
+            .checked_mul(d)
+            .ok_or_else(|| format!("an .npy shape ({dims:?}) too large to count"))?;
+    }
+    // The item size: the digits of a simple descriptor (`'<f8'`: 8), 1 for anything else (a
+    // structured type is refused by the typed read that follows).
+    let item: u64 = match &descr {
+        Value::String(d) => d
+            .chars()
+            .skip_while(|c| !c.is_ascii_digit())
+            .take_while(char::is_ascii_digit)
+            .collect::<String>()
+            .parse()
+            .unwrap_or(1),
+        _ => 1,
+    }
+    .max(1);
+    let too_large = || format!("an .npy shape ({dims:?}) too large to count");
+    Ok(Claim {
+        data: elements.checked_mul(item).ok_or_else(too_large)?,
+        allocation: elements
+            .checked_mul(std::mem::size_of::<f64>() as u64)
+            .ok_or_else(too_large)?,
     })
 }
 
@@ -241,6 +283,44 @@ mod tests {
             ),
         )]);
         assert!(refused(overflow).1.contains("too large"));
+        // ndarray-npy keeps the last of repeated keys: a first shape of nothing does not let a
+        // second of petabytes through, nor does a shape hidden in the descriptor's text.
+        let repeated = npz(&[(
+            "a.npy",
+            npy(
+                "{'descr': '<f8', 'fortran_order': False, 'shape': (0, 8), \
+                 'shape': (100000000000000, 8), }",
+                &[],
+            ),
+        )]);
+        assert!(refused(repeated).1.contains("`shape` twice"));
+        let hidden = npz(&[(
+            "a.npy",
+            npy(
+                "{'descr': \"'shape': (1,)\", 'fortran_order': False, \
+                 'shape': (100000000000000, 8), }",
+                &[],
+            ),
+        )]);
+        assert!(refused(hidden).1.contains("more than the"));
+        let unknown = npz(&[(
+            "a.npy",
+            npy(
+                "{'descr': '<f8', 'fortran_order': False, 'shape': (2,), 'x': 1, }",
+                &[0; 16],
+            ),
+        )]);
+        assert!(refused(unknown).1.contains("unknown key `x`"));
+        // One-byte items claim their data's bytes but allocate eight each before the type
+        // check: counted at eight.
+        let bytes = npz(&[(
+            "a.npy",
+            npy(
+                "{'descr': '|u1', 'fortran_order': False, 'shape': (268435456,), }",
+                &[],
+            ),
+        )]);
+        assert!(refused(bytes).1.contains("claims 2147483648 bytes"));
         assert!(open_npz(Cursor::new(b"not a zip".to_vec())).is_err());
     }
 }
