@@ -21,11 +21,12 @@ ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 EPOCH = (2004, 1, 1, 0, 0, 0)
 
 
-def npy(descr, shape, data=b""):
-    """An .npy (version 1.0) of `descr` and `shape` followed by `data` (not checked)."""
+def npy(descr, shape, data=b"", extra=""):
+    """An .npy (version 1.0) of `descr` and `shape` followed by `data` (not checked); `extra`
+    is more of the header's dictionary, after the shape."""
     # numpy's spelling: (3,) for one dimension, (3, 2) for two.
     shape_text = "(" + ", ".join(str(d) for d in shape) + ("," if len(shape) == 1 else "") + ")"
-    header = f"{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape_text}, }}"
+    header = f"{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape_text}, {extra}}}"
     pad = 64 - (10 + len(header) + 1) % 64
     header = header + " " * (pad % 64) + "\n"
     return b"\x93NUMPY\x01\x00" + struct.pack("<H", len(header)) + header.encode() + data
@@ -80,6 +81,10 @@ def discover_cases():
         # A header that claims a trillion elements over no data: read as-is, it would make the
         # reader allocate 8 TB and abort.
         "shape_bomb.npz": npz([("demo0_events", npy("<f8", (1000000, 1000000)))]),
+        # A shape of nothing, then, repeated, a shape of petabytes: the reader keeps the last.
+        "repeated_shape.npz": npz(
+            [("demo0_events", npy("<f8", (0, 8), extra="'shape': (100000000000000, 8), "))]
+        ),
         # 300 MB of zeros deflated to a few hundred kB.
         "zip_bomb.npz": npz(
             [("demo0_events", npy("<f8", (4915200, 8), bytes(4915200 * 8 * 8)))], compress=True
@@ -110,6 +115,7 @@ def gesture_cases():
             [("A/0", ex), ("A/0/t", tt), ("A/1", npy("<f8", (3, 3), f8([0.1] * 9))), ("A/1/t", tt)]
         ),
         "ragged.npz": npz([("A/0", npy("|O", (2,), b"\x80\x04N.")), ("A/0/t", tt)]),
+        "same_example_twice.npz": npz([("A/1", ex), ("A/1/t", tt), ("A/01", ex), ("A/01/t", tt)]),
         "shape_bomb.npz": npz([("A/0", npy("<f8", (1000000, 1000000))), ("A/0/t", tt)]),
     }
 

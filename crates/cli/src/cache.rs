@@ -31,7 +31,12 @@ impl Seeds {
     }
 }
 
-/// Parses `A..B` (half-open).
+/// The most seeds a range of `--seeds` may hold, and the most `--trials`: 100 000, as
+/// `imitgym table1 --trials` allows. Each seed is a reset of every task (about a second
+/// computed): a longer range is a typo, and `0..10^12` would allocate terabytes for its list.
+pub const MAX_SEEDS: u64 = 100_000;
+
+/// Parses `A..B` (half-open), at most [`MAX_SEEDS`] seeds.
 pub fn parse_range(s: &str) -> Result<(u64, u64), String> {
     let (a, b) = s
         .split_once("..")
@@ -40,6 +45,12 @@ pub fn parse_range(s: &str) -> Result<(u64, u64), String> {
     let b: u64 = b.trim().parse().map_err(|e| format!("`{b}`: {e}"))?;
     if b <= a {
         return Err(format!("the range {a}..{b} is empty"));
+    }
+    if b - a > MAX_SEEDS {
+        return Err(format!(
+            "the range {a}..{b} holds {} seeds, more than the {MAX_SEEDS} allowed",
+            b - a
+        ));
     }
     Ok((a, b))
 }

@@ -283,8 +283,8 @@ enum CacheCmd {
         seeds: Option<(u64, u64)>,
         /// Instead of --seeds: the episode seeds of this many trials under --seed, as
         /// `imitgym table1` and `bench agents` draw them.
-        #[arg(long)]
-        trials: Option<usize>,
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=cache::MAX_SEEDS))]
+        trials: Option<u64>,
         /// The benchmark seed of --trials.
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -462,6 +462,7 @@ fn main() -> ExitCode {
             } => match (seeds, trials) {
                 (Some((a, b)), None) => cache::build(&tasks, &cache::Seeds::Range(a, b), workers),
                 (None, Some(trials)) => {
+                    let trials = trials as usize; // at most MAX_SEEDS
                     cache::build(&tasks, &cache::Seeds::Trials { trials, seed }, workers)
                 }
                 _ => Err(anyhow::anyhow!(

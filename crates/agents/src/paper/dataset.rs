@@ -118,7 +118,13 @@ pub fn read_gesture_from<R: Read + Seek>(
                     .into(),
             ));
         };
-        examples.insert((label.to_string(), index), name.clone());
+        if let Some(other) = examples.insert((label.to_string(), index), name.clone()) {
+            // `A/1` and `A/01` are one example twice: neither is dropped silently.
+            return Err(err(
+                Some(name),
+                format!("the same example as `{other}` (index {index} of `{label}`)"),
+            ));
+        }
     }
     if examples.is_empty() {
         return Err(err(None, "no `<label>/<index>` example in the file".into()));

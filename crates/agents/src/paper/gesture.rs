@@ -203,17 +203,30 @@ pub enum GestureError {
     },
 }
 
+/// The most time intervals N a gesture configuration may ask for: a letter's HMM has N + 1
+/// states and is fitted to sequences of N + 1 symbols, so its dense transition matrix and each
+/// Baum-Welch pass grow as N²: N = 200 (29× the paper's 7) is still a fraction of a second a
+/// fit, and a larger N is a typo (`--intervals 100000` would need an 80 GB matrix; a value near
+/// `usize::MAX` would wrap N + 1 to 0). Tested by `bad_examples_are_named_errors`.
+pub const MAX_INTERVALS: usize = 200;
+
+/// The most symbols M per channel: the emission rows hold M probabilities a state; 1000 (200×
+/// the paper's 5) is far finer than the angles' noise, and a larger M is a typo.
+pub const MAX_SYMBOLS: usize = 1000;
+
 impl GestureConfig {
-    /// Checks N ≥ 1, M ≥ 2, a finite threshold and a finite, non-negative pseudo-count.
+    /// Checks 1 ≤ N ≤ [`MAX_INTERVALS`], 2 ≤ M ≤ [`MAX_SYMBOLS`], a finite threshold and a
+    /// finite, non-negative pseudo-count.
     pub fn validate(&self) -> Result<(), GestureError> {
-        if self.intervals < 1
-            || self.symbols < 2
+        if !(1..=MAX_INTERVALS).contains(&self.intervals)
+            || !(2..=MAX_SYMBOLS).contains(&self.symbols)
             || !self.threshold.is_finite()
             || !(self.emission_pseudo_count.is_finite() && self.emission_pseudo_count >= 0.0)
         {
             return Err(GestureError::Config(format!(
-                "need N >= 1 intervals, M >= 2 symbols, a finite threshold and a finite \
-                 emission pseudo-count >= 0, got N = {}, M = {}, threshold {}, pseudo-count {}",
+                "need 1 <= N <= {MAX_INTERVALS} intervals, 2 <= M <= {MAX_SYMBOLS} symbols, a \
+                 finite threshold and a finite emission pseudo-count >= 0, got N = {}, M = {}, \
+                 threshold {}, pseudo-count {}",
                 self.intervals, self.symbols, self.threshold, self.emission_pseudo_count
             )));
         }
@@ -955,7 +968,41 @@ mod tests {
         let short = t.slice(s![..10]);
         let e = encode("C/1", short, x.view(), &cfg).unwrap_err();
         assert!(e.to_string().contains("time stamps"), "{e}");
-        let bad = GestureConfig { symbols: 1, ..cfg };
-        assert!(bad.validate().is_err());
+        for bad in [
+            GestureConfig { symbols: 1, ..cfg },
+            GestureConfig {
+                symbols: MAX_SYMBOLS + 1,
+                ..cfg
+            },
+            GestureConfig {
+                intervals: 0,
+                ..cfg
+            },
+            GestureConfig {
+                intervals: MAX_INTERVALS + 1,
+                ..cfg
+            },
+            GestureConfig {
+                intervals: usize::MAX,
+                ..cfg
+            },
+        ] {
+            let e = bad.validate().unwrap_err();
+            assert!(matches!(e, GestureError::Config(_)), "{e}");
+        }
+        for good in [
+            GestureConfig {
+                intervals: MAX_INTERVALS,
+                symbols: MAX_SYMBOLS,
+                ..cfg
+            },
+            GestureConfig {
+                intervals: 1,
+                symbols: 2,
+                ..cfg
+            },
+        ] {
+            good.validate().unwrap();
+        }
     }
 }
