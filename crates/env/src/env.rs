@@ -281,6 +281,7 @@ impl Env {
         scene: Scene,
         imitator: &ImitatorSetting,
     ) -> Result<Self, EnvError> {
+        spec.validate(&format!("task `{}`", spec.id))?;
         let imitator = ImitatorBody::make(imitator, &scene)?;
         imitator.check_task(&spec)?;
         let demo_sim = Simulation::new(&scene);

@@ -267,6 +267,23 @@ impl TaskSpec {
         };
         let spec: TaskSpec =
             toml::from_str(text).map_err(|e| err(e.to_string().trim_end().to_string()))?;
+        spec.validate(source_name)?;
+        Ok(spec)
+    }
+
+    /// Checks what a task file's parse checks, for a spec built or changed in code (its fields
+    /// are public): the level agrees with the strategy, 2 to 20 demonstrations, a horizon in
+    /// [[`MIN_HORIZON_S`], [`MAX_HORIZON_S`]], a layout jitter in [0, 0.03] m. Every env
+    /// checks its spec so ([`crate::Env::with_spec`]); `source_name` names it in the error.
+    ///
+    /// # Errors
+    /// [`EnvError::TaskSpec`], naming the key.
+    pub fn validate(&self, source_name: &str) -> Result<(), EnvError> {
+        let err = |message: String| EnvError::TaskSpec {
+            source_name: source_name.to_string(),
+            message,
+        };
+        let spec = self;
         if spec.level != spec.strategy.level() {
             return Err(err(format!(
                 "key `level` = {} does not match strategy `{}` (level {})",
@@ -296,6 +313,6 @@ impl TaskSpec {
                 spec.layout.jitter_m
             )));
         }
-        Ok(spec)
+        Ok(())
     }
 }

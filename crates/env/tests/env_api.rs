@@ -81,6 +81,48 @@ fn bad_input_is_a_typed_error() {
     for good in ["0.05", "600.0"] {
         task(good).unwrap();
     }
+    // A spec changed in code (its fields are public) is checked by the env as a file is:
+    // a NaN horizon once made an episode of no step, no demonstrations a panic at reset.
+    let spec = TaskSpec::load("box-goal").unwrap();
+    let scene = || imitgym_sim::Scene::builtin().unwrap();
+    for (key, bad) in [
+        (
+            "horizon_s",
+            TaskSpec {
+                horizon_s: f64::NAN,
+                ..spec.clone()
+            },
+        ),
+        (
+            "horizon_s",
+            TaskSpec {
+                horizon_s: 1e12,
+                ..spec.clone()
+            },
+        ),
+        (
+            "demonstrations",
+            TaskSpec {
+                demonstrations: 0,
+                ..spec.clone()
+            },
+        ),
+        (
+            "level",
+            TaskSpec {
+                level: 4,
+                ..spec.clone()
+            },
+        ),
+    ] {
+        let err = Env::with_spec(bad, ActionMode::JointPosition, scene()).unwrap_err();
+        assert!(matches!(err, EnvError::TaskSpec { .. }), "{key}: {err}");
+        assert!(
+            err.to_string().contains(key) && err.to_string().contains("box-goal"),
+            "{err}"
+        );
+    }
+    Env::with_spec(spec, ActionMode::JointPosition, scene()).unwrap();
 
     let mut env = Env::new(&EnvConfig::new("box-goal")).unwrap();
     assert!(matches!(
