@@ -203,7 +203,16 @@ fn off_writes_nothing_and_the_directory_keeps_its_bound() {
     let bounded = DemonstrationCache::new(dir.path()).with_max_bytes(size * 3 / 2);
     let mut e = env("box-goal", CacheSetting::Off);
     e.use_disk_cache(Some(bounded.clone()));
+    // Temporary files of writers: one of a process that has ended (a PID beyond the kernel's
+    // limit), swept when the next entry is stored; one of a live process (PID 1), kept, by
+    // the store and by `clear`.
+    let dead = dir.path().join(".0123abcd.demos.4194304999.7.tmp");
+    let live = dir.path().join(".0123abcd.demos.1.0.tmp");
+    std::fs::write(&dead, b"half an entry").unwrap();
+    std::fs::write(&live, b"an entry being written").unwrap();
     e.reset(Some(4), ResetOptions::default()).unwrap();
+    assert!(!dead.exists() || !Path::new("/proc/self").exists());
+    assert!(live.exists());
     assert_eq!(e.cache_stats().misses, 1);
     let left = entries(dir.path());
     assert_eq!(left.len(), 1, "{left:?}");
@@ -213,6 +222,18 @@ fn off_writes_nothing_and_the_directory_keeps_its_bound() {
     assert!(info.bytes <= size * 3 / 2);
     assert_eq!(bounded.clear().unwrap(), 1);
     assert!(entries(dir.path()).is_empty());
+    assert!(
+        live.exists(),
+        "another process's entry in the making is left to it"
+    );
+    // Nothing else: no temporary file of this process's stores is left behind.
+    let mut rest: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    rest.sort();
+    assert_eq!(rest, [live.file_name().unwrap()]);
 }
 
 /// Resets served from the cache on rayon's threads, many at once (as the benchmark harness

@@ -39,14 +39,19 @@ pub struct AtomicFile {
     path: PathBuf,
 }
 
-/// The temporary sibling of `path` for process `pid`: `.NAME.PID.tmp`.
-fn tmp_name(path: &Path, pid: u32) -> PathBuf {
+/// The temporary sibling of `path` for writer `n` of process `pid`: `.NAME.PID.N.tmp`. Each
+/// writer has its own (two threads writing one path at once do not write into one file; the
+/// last rename wins, whole).
+fn tmp_name(path: &Path, pid: u32, n: u64) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.{pid}.tmp"))
+    path.with_file_name(format!(".{name}.{pid}.{n}.tmp"))
 }
+
+/// The number of the next writer of this process ([`tmp_name`]).
+static WRITERS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 /// Installs, for a program (the `imitgym` command; a library user decides for their own
 /// process), a SIGINT/SIGTERM/SIGHUP handler that calls [`remove_temporary_files`] and then
@@ -96,6 +101,8 @@ fn sweep_stale(path: &Path) {
         let Some(pid) = file
             .strip_prefix(&prefix)
             .and_then(|rest| rest.strip_suffix(".tmp"))
+            // `PID.N` (`PID` alone from versions before the writer's number).
+            .and_then(|rest| rest.split('.').next())
             .and_then(|pid| pid.parse::<u32>().ok())
         else {
             continue;
@@ -117,10 +124,12 @@ impl AtomicFile {
             ));
         }
         sweep_stale(&path);
-        let tmp = tmp_name(&path, std::process::id());
+        let n = WRITERS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let tmp = tmp_name(&path, std::process::id(), n);
         // Created and listed under the lock, so a signal's sweep sees every temporary file.
+        // New, never another's truncated.
         let mut list = live();
-        let file = File::create(&tmp)?;
+        let file = File::options().write(true).create_new(true).open(&tmp)?;
         list.push(tmp.clone());
         drop(list);
         Ok(AtomicFile {
@@ -152,8 +161,20 @@ impl AtomicFile {
         self.finish(file)
     }
 
-    fn finish(mut self, file: File) -> io::Result<PathBuf> {
+    /// [`AtomicFile::commit`] without the sync: for a file whose reader verifies it (a
+    /// checksum) and makes it again when it is torn, as the demonstration cache does with its
+    /// entries, so that storing one does not wait for the disk.
+    pub fn commit_unsynced(mut self) -> io::Result<PathBuf> {
+        let file = self.file.take().expect("open until committed");
+        self.rename(file)
+    }
+
+    fn finish(self, file: File) -> io::Result<PathBuf> {
         file.sync_all()?;
+        self.rename(file)
+    }
+
+    fn rename(mut self, file: File) -> io::Result<PathBuf> {
         drop(file);
         // Renamed and taken off the list under the lock: a signal's sweep comes before (the
         // rename then waits for the process to end) or after (nothing left to remove).
@@ -165,6 +186,40 @@ impl AtomicFile {
         self.tmp = PathBuf::new();
         Ok(std::mem::take(&mut self.path))
     }
+}
+
+/// Removes, in `dir`, every writer's temporary file (`.NAME.PID.N.tmp`) whose process has
+/// ended (an interrupted or crashed writer's), and returns how many; the files of live
+/// processes, this one's included, are kept. Nothing on a platform without `/proc`. For a
+/// directory of many targets (the demonstration cache), where [`AtomicFile::create`]'s sweep
+/// of its own target's leftovers would miss the others'.
+pub fn sweep_stale_in(dir: &Path) -> usize {
+    if !Path::new("/proc/self").exists() {
+        return 0;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let file = entry.file_name().to_string_lossy().into_owned();
+        let pid = file
+            .strip_prefix('.')
+            .and_then(|f| f.strip_suffix(".tmp"))
+            .and_then(|f| {
+                let mut parts = f.rsplitn(3, '.');
+                let (_n, pid, _name) = (parts.next()?, parts.next()?, parts.next()?);
+                pid.parse::<u32>().ok()
+            });
+        if let Some(pid) = pid
+            && pid != std::process::id()
+            && !Path::new(&format!("/proc/{pid}")).exists()
+            && std::fs::remove_file(entry.path()).is_ok()
+        {
+            removed += 1;
+        }
+    }
+    removed
 }
 
 /// Takes `tmp` off the list of live temporary files.
@@ -225,13 +280,37 @@ mod tests {
         assert_eq!(names(dir.path()), ["out.bin", "sub"]);
         // A dead process's temporary file (PID beyond the kernel's limit) is swept; another
         // live process's (ours from the parent's view: PID 1) is kept.
-        let dead = dir.path().join(".out.bin.4194304999.tmp");
-        let live = dir.path().join(".out.bin.1.tmp");
+        let dead = dir.path().join(".out.bin.4194304999.3.tmp");
+        let dead_old_form = dir.path().join(".out.bin.4194304998.tmp");
+        let live = dir.path().join(".out.bin.1.0.tmp");
         std::fs::write(&dead, b"stale").unwrap();
+        std::fs::write(&dead_old_form, b"stale").unwrap();
         std::fs::write(&live, b"live").unwrap();
         write_atomically(&target, b"two").unwrap();
-        assert!(!dead.exists() || !Path::new("/proc/self").exists());
+        if Path::new("/proc/self").exists() {
+            assert!(!dead.exists() && !dead_old_form.exists());
+        }
         assert!(live.exists());
         assert_eq!(std::fs::read(&target).unwrap(), b"two");
+        std::fs::remove_file(&live).unwrap();
+        // Writers of one path at once, on threads of one process: each its own temporary
+        // file, so the target is always one writer's whole bytes.
+        std::thread::scope(|s| {
+            for k in 0..8u8 {
+                let target = &target;
+                s.spawn(move || {
+                    let mut f = AtomicFile::create(target).unwrap();
+                    std::io::Write::write_all(f.file(), &[k; 4096]).unwrap();
+                    f.commit().unwrap();
+                });
+            }
+        });
+        let bytes = std::fs::read(&target).unwrap();
+        assert_eq!(bytes.len(), 4096);
+        assert!(
+            bytes.iter().all(|&b| b == bytes[0]),
+            "two writers' bytes in one file"
+        );
+        assert_eq!(names(dir.path()), ["out.bin", "sub"]);
     }
 }

@@ -20,7 +20,8 @@ mod state;
 mod tracker;
 
 pub use atomic_file::{
-    AtomicFile, remove_temporary_files, remove_temporary_files_on_signals, write_atomically,
+    AtomicFile, remove_temporary_files, remove_temporary_files_on_signals, sweep_stale_in,
+    write_atomically,
 };
 pub use clearance::{Clearance, PlacedBoxes, Sweep};
 pub use error::SimError;

@@ -32,7 +32,6 @@
 pub(crate) mod codec;
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use sha2::{Digest, Sha256};
 
@@ -276,19 +275,12 @@ impl DemonstrationCache {
         bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
         bytes.extend_from_slice(&checksum(&payload));
         bytes.extend_from_slice(&payload);
-        let path = self.path(key);
-        static COUNTER: AtomicU64 = AtomicU64::new(0);
-        let tmp = self.dir.join(format!(
-            ".{}.{}.{}.tmp",
-            hex(key),
-            std::process::id(),
-            COUNTER.fetch_add(1, Ordering::Relaxed)
-        ));
-        let result = std::fs::write(&tmp, &bytes).and_then(|()| std::fs::rename(&tmp, &path));
-        if result.is_err() {
-            let _ = std::fs::remove_file(&tmp);
-        }
-        result?;
+        // A temporary file of its own, listed for the signal handler's clean-up (an
+        // interrupted `imitgym cache build` leaves none), removed on any error, renamed into
+        // place. Not synced: a torn entry fails its checksum and is made again.
+        let mut file = imitgym_sim::AtomicFile::create(self.path(key))?;
+        std::io::Write::write_all(file.file(), &bytes)?;
+        file.commit_unsynced()?;
         self.evict()
     }
 
@@ -313,8 +305,10 @@ impl DemonstrationCache {
         Ok(out)
     }
 
-    /// Removes the oldest entries until the rest fit the bound.
+    /// Removes the temporary files of writers that have ended (a killed process's), then the
+    /// oldest entries until the rest fit the bound.
     fn evict(&self) -> std::io::Result<()> {
+        imitgym_sim::sweep_stale_in(&self.dir);
         let entries = self.entries()?;
         let mut total: u64 = entries.iter().map(|e| e.1).sum();
         for (p, len, _) in entries {
@@ -342,7 +336,8 @@ impl DemonstrationCache {
         })
     }
 
-    /// Removes every entry (and leftover temporary file); returns how many entries.
+    /// Removes every entry, and the temporary files of writers that have ended (those of a
+    /// process storing an entry now are left to it); returns how many entries.
     ///
     /// # Errors
     /// [`EnvError::Cache`] when the directory cannot be listed or an entry removed.
@@ -351,14 +346,7 @@ impl DemonstrationCache {
         for (p, _, _) in &entries {
             std::fs::remove_file(p).map_err(|e| self.error(e))?;
         }
-        if let Ok(dir) = std::fs::read_dir(&self.dir) {
-            for e in dir.flatten() {
-                let p = e.path();
-                if p.extension().is_some_and(|x| x == "tmp") {
-                    let _ = std::fs::remove_file(p);
-                }
-            }
-        }
+        imitgym_sim::sweep_stale_in(&self.dir);
         Ok(entries.len())
     }
 
