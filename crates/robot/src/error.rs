@@ -71,6 +71,14 @@ pub enum RobotError {
     /// The robot has no link.
     #[error("the robot has no <link>")]
     NoLinks,
+    /// More links than imitgym converts ([`crate::MAX_LINKS`]).
+    #[error("the robot has {links} <link>s, more than the {max} imitgym converts")]
+    TooManyLinks {
+        /// How many it has.
+        links: usize,
+        /// The most allowed.
+        max: usize,
+    },
     /// A revolute or prismatic joint without a usable `<limit lower upper>`.
     #[error("joint \"{joint}\" ({kind}): {reason}")]
     BadLimit {

@@ -12,7 +12,9 @@ use std::path::{Path, PathBuf};
 pub use error::RobotError;
 pub use hands::{HAND_SITES, HandChain, HandSpec, SHOULDER_SITES, resolve_hands};
 pub use mesh::{MeshFile, MeshResolver};
-pub use model::{Geometry, Inertial, Joint, JointKind, Link, Mimic, Pose, RobotModel, Shape};
+pub use model::{
+    Geometry, Inertial, Joint, JointKind, Link, MAX_LINKS, Mimic, Pose, RobotModel, Shape,
+};
 pub use warning::Warning;
 
 /// Mass of a moving body the URDF gives none (kg): light enough not to change a real robot's

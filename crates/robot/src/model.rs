@@ -7,6 +7,12 @@ use std::path::{Path, PathBuf};
 use crate::mesh::{MeshFile, MeshResolver};
 use crate::{RobotError, Warning};
 
+/// The most links a URDF may have: 1 000, ten times a large humanoid's. The conversion walks
+/// the kinematic tree recursively, a stack frame per level, so that a generated chain of 10⁵
+/// links would overflow a thread's stack (an abort, not an error), and the tree checks are
+/// quadratic in the links. Tested by `a_robot_of_too_many_links_is_an_error`.
+pub const MAX_LINKS: usize = 1000;
+
 /// A rigid transform as URDF writes it: translation (m) and fixed-axis roll, pitch, yaw (rad).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Pose {
@@ -199,6 +205,12 @@ impl RobotModel {
         let mut warnings = Vec::new();
         if urdf.links.is_empty() {
             return Err(RobotError::NoLinks);
+        }
+        if urdf.links.len() > MAX_LINKS {
+            return Err(RobotError::TooManyLinks {
+                links: urdf.links.len(),
+                max: MAX_LINKS,
+            });
         }
         let mut link_index = HashMap::new();
         for (i, l) in urdf.links.iter().enumerate() {
@@ -609,4 +621,40 @@ fn joint(j: &urdf_rs::Joint, warnings: &mut Vec<Warning>) -> Result<Joint, Robot
         friction,
         mimic,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A chain of `n` links joined by revolute joints.
+    fn chain(n: usize) -> String {
+        let mut urdf = String::from("<robot name=\"chain\">\n");
+        for i in 0..n {
+            urdf += &format!("<link name=\"l{i}\"/>\n");
+        }
+        for i in 1..n {
+            urdf += &format!(
+                "<joint name=\"j{i}\" type=\"revolute\"><parent link=\"l{}\"/>\
+                 <child link=\"l{i}\"/><axis xyz=\"0 0 1\"/>\
+                 <limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>\n",
+                i - 1
+            );
+        }
+        urdf + "</robot>\n"
+    }
+
+    #[test]
+    fn a_robot_of_too_many_links_is_an_error() {
+        let meshes = MeshResolver::new(".", &[]);
+        let err = RobotModel::parse(&chain(MAX_LINKS + 1), "chain.urdf", &meshes).unwrap_err();
+        assert!(
+            matches!(err, RobotError::TooManyLinks { links, max } if links == MAX_LINKS + 1 && max == MAX_LINKS),
+            "{err}"
+        );
+        assert!(err.to_string().contains("1001 <link>s"), "{err}");
+        // The bound itself is converted.
+        let model = RobotModel::parse(&chain(MAX_LINKS), "chain.urdf", &meshes).unwrap();
+        assert_eq!(model.links.len(), MAX_LINKS);
+    }
 }
