@@ -1,4 +1,7 @@
-"""Python shapes of what the Rust core returns: the events' structured array, the spaces."""
+"""Python shapes of what the Rust core returns: the events' structured array, the spaces.
+
+The env and the benchmark's Python agents get the same shapes: ``observed`` and
+``reproduction`` are also what ``_core.benchmark`` hands a Python agent."""
 
 from __future__ import annotations
 
@@ -62,11 +65,17 @@ def reproduction_columns(reproduction: Dict[str, Any]) -> Dict[str, Any]:
     return dict(reproduction, events=columns(reproduction["events"]))
 
 
+def reproduction(rep: Dict[str, Any]) -> Dict[str, Any]:
+    """The reproduction with its events made a structured array (in place)."""
+    rep["events"] = events(rep["events"])
+    return rep
+
+
 def step_info(info: Dict[str, Any]) -> Dict[str, Any]:
     """A step's info with the reproduction's events made a structured array (in place)."""
-    reproduction = info.get("reproduction")
-    if reproduction is not None:
-        reproduction["events"] = events(reproduction["events"])
+    rep = info.get("reproduction")
+    if rep is not None:
+        reproduction(rep)
     return info
 
 

@@ -6,8 +6,10 @@ scoring and retrieval error as the command line. A Python agent is any object wi
 ``observe(observed) -> None`` (``observed``: the episode's observed view, the dict that
 ``ImitgymEnv.reset`` returns as info), ``act(observation) -> action`` and ``report() -> dict``
 (what it discovered: ``{"strategy": "s21", "invariant": {"strategy": "s21", "direction": 3}}``,
-every key optional; see :func:`discovery`), and optionally ``finish(reproduction)``. Each
-episode gets a fresh ``copy.deepcopy`` of it, as each gets a fresh Rust agent.
+every key optional; see :func:`discovery`), and optionally ``finish(reproduction)`` (the
+``reproduction`` of the last step's info). ``observed`` and ``reproduction`` are what the env
+gives, the events as a structured array of :data:`EVENT_DTYPE`. Each episode gets a fresh
+``copy.deepcopy`` of it, as each gets a fresh Rust agent.
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ from __future__ import annotations
 import json
 import time
 from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
 
 from . import _convert, _core
 from .errors import OptionError
@@ -31,19 +35,29 @@ ALL_TASKS: Tuple[str, ...] = (
 )
 
 
+def _trial(trial: Any) -> int:
+    if isinstance(trial, bool) or not isinstance(trial, (int, np.integer)) or trial < 0:
+        raise OptionError(f"bad option `trial` = {trial!r}: a non-negative integer")
+    return int(trial)
+
+
 class RustAgent:
     """An agent of the Rust core, by name (``"paper"``, ``"replay"``, ``"modal-copy"``, ...).
 
-    In :func:`benchmark` the Rust harness makes a fresh one for each episode. It can also be
-    stepped from Python like any agent: ``observe(info)`` with the info of
-    ``ImitgymEnv.reset`` (or the same shapes from your own data), ``act(observation)``,
-    ``finish(info["reproduction"])`` at the end and ``report()``. Privileged agents (the
-    oracle) read the ground truth and run only in :func:`benchmark`. Pickles by name.
+    In :func:`benchmark` the Rust harness makes a fresh one for each episode (for trial ``k``,
+    whatever ``trial`` says here). It can also be stepped from Python like any agent:
+    ``observe(info)`` with the info of ``ImitgymEnv.reset`` (or the same shapes from your own
+    data), ``act(observation)``, ``finish(info["reproduction"])`` at the end and ``report()``;
+    each ``observe`` starts a fresh Rust agent, as the harness does. ``trial`` seeds the
+    agent's own random choices as the harness's trial of that number does, so the agent made
+    with ``trial=k`` and stepped from ``env.reset(seed=imitgym.episode_seed(seed, k))`` gives
+    the result of trial ``k`` of ``benchmark(..., seed=seed)``. Privileged agents (the oracle)
+    read the ground truth and run only in :func:`benchmark`. Pickles by name and trial.
     """
 
     def __init__(self, name: str, trial: int = 0) -> None:
         self.name = name
-        self.trial = trial
+        self.trial = _trial(trial)
         self._core: Optional[_core.Agent] = None
 
     def __getstate__(self) -> Dict[str, Any]:
@@ -58,8 +72,8 @@ class RustAgent:
         return self._core
 
     def observe(self, observed: Dict[str, Any]) -> None:
-        """Watches the demonstrations of a new episode (a fresh Rust agent each time)."""
-        self._core = None
+        """Watches the demonstrations of a new episode (a fresh Rust agent each time, made by
+        the same spec: the paper's agent trains its letter models once, not per episode)."""
         self._agent().observe(_convert.observed_columns(observed))
 
     def act(self, observation: Dict[str, Any]) -> Any:
@@ -75,13 +89,14 @@ class RustAgent:
         return json.loads(self._agent().report_json())
 
     def __repr__(self) -> str:
-        return f"RustAgent({self.name!r})"
+        trial = f", trial={self.trial}" if self.trial else ""
+        return f"RustAgent({self.name!r}{trial})"
 
     def __eq__(self, other: object) -> bool:
-        return isinstance(other, RustAgent) and other.name == self.name
+        return isinstance(other, RustAgent) and (other.name, other.trial) == (self.name, self.trial)
 
     def __hash__(self) -> int:
-        return hash(self.name)
+        return hash((self.name, self.trial))
 
 
 class PaperAgent(RustAgent):
@@ -91,7 +106,10 @@ class PaperAgent(RustAgent):
     ``aligned=True`` reproduces letters from time-aligned models (the best found is the
     default of ``imitgym table1``: ``BEST_PAPER_AGENT``); ``intervals``/``symbols`` set the
     level-4 discretisation; ``ik="pinv"`` plans with the paper's pseudo-inverse instead of the
-    Clarabel QP.
+    Clarabel QP; ``trial`` (0, 1, ...) seeds the agent's own random choices as the harness
+    does for that trial: stepping ``PaperAgent(trial=k)`` from
+    ``env.reset(seed=imitgym.episode_seed(seed, k))`` gives trial ``k``'s result in
+    ``benchmark(PaperAgent(), ..., seed=seed)``.
     """
 
     def __init__(
@@ -100,6 +118,7 @@ class PaperAgent(RustAgent):
         intervals: Optional[int] = None,
         symbols: Optional[int] = None,
         ik: str = "qp",
+        trial: int = 0,
     ) -> None:
         if ik not in ("qp", "pinv"):
             raise OptionError(f"bad option `ik` = {ik!r}: 'qp' or 'pinv'")
@@ -110,7 +129,7 @@ class PaperAgent(RustAgent):
             name += f"-n{int(intervals)}-m{int(symbols)}"  # type: ignore[arg-type]
         if ik == "pinv":
             name += "-pinv"
-        super().__init__(name)
+        super().__init__(name, trial)
 
 
 def agent(name: str) -> RustAgent:

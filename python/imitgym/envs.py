@@ -54,6 +54,17 @@ def _positive_int(name: str, value: Any) -> int:
     return int(value)
 
 
+def check_frame_size(width: int, height: int, most: Tuple[int, int]) -> None:
+    """An ``OptionError`` unless a ``width`` x ``height`` frame fits in the model's offscreen
+    buffer, ``most`` (``<visual><global offwidth offheight>``)."""
+    for name, value, limit in (("width", width, most[0]), ("height", height, most[1])):
+        if value > limit:
+            raise OptionError(
+                f"bad option `{name}` = {value}: at most {limit}, the {most[0]}x{most[1]} "
+                "offscreen buffer of the model (<visual><global offwidth offheight>)"
+            )
+
+
 class ImitgymEnv(gymnasium.Env):
     """An imitgym task as a gymnasium env.
 
@@ -70,8 +81,9 @@ class ImitgymEnv(gymnasium.Env):
     Arguments: ``task`` (a built-in id such as ``"box-goal"`` or a task TOML file),
     ``action_mode`` (``joint_position``, ``joint_torque`` or ``hand_targets``), ``layout`` (the
     reproduction layout, the task's by default), ``render_mode`` (``None`` or ``"rgb_array"``),
-    ``width``, ``height``, ``camera`` and ``render_profile`` (``"full"`` or ``"rollout"``: no
-    shadows and no reflections, for videos) of the rendered frames, ``cache`` (the demonstration
+    ``width``, ``height`` (at most the model's offscreen buffer, 1920 x 1080 for the built-in
+    scene), ``camera`` and ``render_profile`` (``"full"`` or ``"rollout"``: no shadows and no
+    reflections, for videos) of the rendered frames, ``cache`` (the demonstration
     cache directory, ``"off"``, or ``None`` for ``IMITGYM_CACHE`` or the platform's).
 
     Another robot than the DB humanoid reproduces (the humanoid still demonstrates) with
@@ -139,6 +151,7 @@ class ImitgymEnv(gymnasium.Env):
             a["package_paths"],
             a["base"],
         )
+        check_frame_size(a["width"], a["height"], self._core.max_frame_size)
         self.render_mode = render_mode
         self.task = self._core.task()
         self.metadata = dict(type(self).metadata, render_fps=int(round(1.0 / self._core.dt)))
@@ -178,7 +191,8 @@ class ImitgymEnv(gymnasium.Env):
         the next seed of the env's generator (seeded by the last ``seed``). ``options`` may
         hold ``layout``."""
         check_seed(seed)
-        super().reset(seed=seed)
+        # gymnasium seeds its generator from a Python int only (not a NumPy integer).
+        super().reset(seed=None if seed is None else int(seed))
         layout = reset_layout(options, self._args["layout"])
         episode = int(seed) if seed is not None else int(self.np_random.integers(0, 2**63))
         obs, observed = self._env().reset(episode, layout)

@@ -97,7 +97,8 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
         """Resets every sub-env: sub-env ``i`` gets ``sub_seed(seed, i, 0)``; without a seed, a
         base seed from the vector env's generator. ``options`` may hold ``layout``."""
         check_seed(seed, " (one integer: sub-env i's seed is imitgym.sub_seed(seed, i, 0))")
-        super().reset(seed=seed)
+        # gymnasium seeds its generator from a Python int only (not a NumPy integer).
+        super().reset(seed=None if seed is None else int(seed))
         layout = reset_layout(options, self._layout)
         base = int(seed) if seed is not None else int(self.np_random.integers(0, 2**63))
         obs, observed = self._vec().reset(base, layout)

@@ -73,7 +73,8 @@ def test_the_corpus_is_there() -> None:
         ({"width": 0}, imitgym.OptionError, "width"),
         ({"height": 0}, imitgym.OptionError, "height"),
         ({"width": -5}, imitgym.OptionError, "width"),
-        ({"width": 100000}, imitgym.ImitgymError, "100000"),
+        ({"width": 100000}, imitgym.OptionError, "100000"),
+        ({"width": 1920, "height": 1200}, imitgym.OptionError, "height"),
         ({"camera": "nosuchcamera"}, imitgym.OptionError, "overview"),
     ],
 )
@@ -88,6 +89,25 @@ def test_bad_input_options_are_clear_errors(
         finally:
             env.close()
     assert name in str(caught.value)
+
+
+def test_bad_input_frame_beyond_the_offscreen_buffer_is_refused_at_construction(
+    short_task: str,
+) -> None:
+    with pytest.raises(imitgym.OptionError, match="height` = 1200: at most 1080"):
+        imitgym.make_from_file(short_task, width=1920, height=1200)
+    # The largest frame the buffer allows renders.
+    env = imitgym.make_from_file(short_task, render_mode="rgb_array", width=1920, height=1080,
+                                 render_profile="rollout")
+    assert env._core.max_frame_size == (1920, 1080)
+    env.reset(seed=0)
+    assert env.render().shape == (1080, 1920, 3)
+    # What the Rust core refuses itself is an OptionError too, not a SimulationError.
+    with pytest.raises(imitgym.OptionError, match="frame size"):
+        env._core.render("overview", 1921, 100)
+    with pytest.raises(imitgym.OptionError, match="ceiling"):
+        env._core.render("ceiling", 64, 48)
+    env.close()
 
 
 @pytest.mark.parametrize("seed", [2**64, -1, 2**70])

@@ -4,6 +4,9 @@
 from __future__ import annotations
 
 import pickle
+import subprocess
+import sys
+import textwrap
 
 import numpy as np
 import pytest
@@ -124,25 +127,157 @@ def test_bad_benchmark_options_raise():
         imitgym.benchmark([imitgym.agent("oracle"), imitgym.agent("oracle")])
 
 
-def test_the_paper_agent_stepped_from_python_is_the_one_the_harness_runs():
-    assert imitgym.PaperAgent(aligned=True, intervals=20, symbols=13).name == imitgym.BEST_PAPER_AGENT
-    r = imitgym.benchmark(imitgym.PaperAgent(), tasks=["box-goal"], trials=1, progress=False)
-    s = r["tasks"]["box-goal"]["agents"]["paper"]
-    assert s["agent_failures"] == 0 and s["retrieval_error_percent"] == 0.0
-    # The same agent, seed and env, stepped by hand: the same score and the same report.
-    agent, env = imitgym.PaperAgent(), imitgym.ImitgymEnv("box-goal")
-    obs, info = env.reset(seed=imitgym.episode_seed(0, 0))
+def step_by_hand(agent, env, seed):
+    """One episode of ``agent`` in ``env`` from ``seed``: the last step's info and the report."""
+    obs, info = env.reset(seed=seed)
     agent.observe(info)
     while True:
         obs, reward, terminated, truncated, step_info = env.step(agent.act(obs))
         if terminated or truncated:
             break
-    agent.finish(step_info["reproduction"])
+    if hasattr(agent, "finish"):
+        agent.finish(step_info["reproduction"])
+    return step_info, agent.report()
+
+
+def test_the_paper_agent_stepped_from_python_is_the_one_the_harness_runs():
+    assert imitgym.PaperAgent(aligned=True, intervals=20, symbols=13).name == imitgym.BEST_PAPER_AGENT
+    r = imitgym.benchmark(imitgym.PaperAgent(), tasks=["box-goal"], trials=2, progress=False)
+    s = r["tasks"]["box-goal"]["agents"]["paper"]
+    assert s["agent_failures"] == 0 and s["episodes"][0]["retrieved"]
+    # The same agent, seed and env, stepped by hand: the agent of trial k on trial k's seed
+    # gives trial k's score and report (the harness seeds the agent's own choices by trial).
+    # Its second episode is a fresh agent's, as the harness's are.
+    env = imitgym.ImitgymEnv("box-goal")
+    for k, episode in enumerate(s["episodes"]):
+        assert episode["seed"] == imitgym.episode_seed(0, k)
+        agent = imitgym.PaperAgent(trial=k)
+        for _ in range(2 if k else 1):
+            step_info, report = step_by_hand(agent, env, episode["seed"])
+            assert step_info["score"]["error_percent"] == episode["error_percent"], k
+            assert report == episode["discovery"], k
+    # A copy is a fresh agent of the same name and trial.
+    copy = pickle.loads(pickle.dumps(agent))
+    assert (copy.name, copy.trial) == ("paper", 1) and copy == agent
+    assert copy != imitgym.PaperAgent()
+
+
+@pytest.mark.parametrize("trial", [-1, 1.5, True, "1"])
+def test_a_bad_trial_is_an_option_error(trial):
+    with pytest.raises(imitgym.OptionError, match="trial"):
+        imitgym.PaperAgent(trial=trial)
+    with pytest.raises(imitgym.OptionError, match="trial"):
+        imitgym.RustAgent("replay", trial)
+
+
+def form(d):
+    """What a dict of arrays looks like: each key's dtype and shape past the first axis."""
+    return {k: (v.dtype, v.shape[1:]) if isinstance(v, np.ndarray) else type(v)
+            for k, v in d.items()}
+
+
+class SeesWhatTheEnvGives:
+    """A Python agent that fails unless the harness hands it what the env gives: every
+    demonstration's events as a structured array of EVENT_DTYPE, and the reproduction of the
+    form of ``env.step``'s last info."""
+
+    name = "sees-what-the-env-gives"
+
+    def __init__(self, reproduction_form):
+        self.reproduction_form = reproduction_form
+
+    def observe(self, observed):
+        for d in observed["demonstrations"]:
+            assert isinstance(d["events"], np.ndarray), type(d["events"])
+            assert d["events"].dtype == imitgym.EVENT_DTYPE, d["events"].dtype
+        hits = np.concatenate([d["events"]["box"] for d in observed["demonstrations"]])
+        self.box = int(np.bincount(hits, minlength=3).argmax()) if len(hits) else 0
+        self.finished = False
+
+    def act(self, observation):
+        return np.zeros(30)
+
+    def finish(self, reproduction):
+        assert reproduction["events"].dtype == imitgym.EVENT_DTYPE
+        assert form(reproduction) == self.reproduction_form, form(reproduction)
+        self.finished = True
+
+    def report(self):
+        if not self.finished:
+            return {"strategy": "finish-not-called"}
+        return imitgym.discovery("s11", box=self.box)
+
+
+def test_a_python_agent_in_the_benchmark_sees_what_the_env_gives(short_task):
+    env = imitgym.make_from_file(short_task)
+    seed = imitgym.episode_seed(0, 0)
+    step_info, _ = step_by_hand(PushNearest(), env, seed)
+    expected = form(step_info["reproduction"])
+    assert expected["events"] == (imitgym.EVENT_DTYPE, ())
+    by_hand, report = step_by_hand(SeesWhatTheEnvGives(expected), env, seed)
+    r = imitgym.benchmark({"sees": SeesWhatTheEnvGives(expected)}, tasks=[short_task],
+                          trials=1, seed=0, progress=False)
+    s = r["tasks"][short_task]["agents"]["sees"]
     episode = s["episodes"][0]
-    assert step_info["score"]["error_percent"] == episode["error_percent"]
-    assert agent.report() == episode["discovery"]
-    # A copy is a fresh agent of the same name.
-    assert pickle.loads(pickle.dumps(agent)).name == "paper"
+    assert s["agent_failures"] == 0, episode.get("failure")
+    assert episode["seed"] == seed
+    assert episode["error_percent"] == by_hand["score"]["error_percent"]
+    assert episode["discovery"]["strategy"] == report["strategy"] == "s11"
+
+
+def test_a_rust_agent_stepped_and_reported_from_two_threads_finishes(short_task):
+    # In a child process: a deadlock would hold the GIL, and no timeout in this process
+    # could then run. The child's threads have their own timeout, the child one more.
+    code = textwrap.dedent(f"""
+        import threading
+        import imitgym
+
+        env = imitgym.make_from_file({short_task!r})
+        agent = imitgym.PaperAgent()
+        obs, info = env.reset(seed=0)
+        agent.observe(info)
+        done = threading.Event()
+        reports = [0]
+        errors = []
+
+        def act():
+            global obs
+            try:
+                for _ in range(env.horizon):
+                    obs, *_ = env.step(agent.act(obs))
+            except BaseException as e:
+                errors.append(repr(e))
+            finally:
+                done.set()
+
+        def report():
+            while not done.is_set():
+                agent.report()
+                reports[0] += 1
+
+        threads = [threading.Thread(target=act, daemon=True),
+                   threading.Thread(target=report, daemon=True)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(timeout=120)
+        assert not any(t.is_alive() for t in threads), "a thread is stuck"
+        assert not errors and reports[0] > 0, errors
+        print("finished")
+    """)
+    try:
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             timeout=300)
+    except subprocess.TimeoutExpired:
+        pytest.fail("act in one thread and report in another deadlocked")
+    assert out.returncode == 0 and "finished" in out.stdout, out.stderr
+
+
+def with_demo(info, **arrays):
+    """A copy of the observed view whose first demonstration has ``arrays`` instead."""
+    demos = list(info["demonstrations"])
+    demos[0] = dict(demos[0], **arrays)
+    return dict(info, demonstrations=demos)
 
 
 def test_a_rust_agent_refuses_malformed_data():
@@ -152,8 +287,43 @@ def test_a_rust_agent_refuses_malformed_data():
     broken = dict(info, shoulders=np.zeros((3, 3)))
     with pytest.raises(imitgym.DataError, match="shoulders"):
         agent.observe(broken)
+    # Arrays of one clock with different row counts, events of an empty recording, an event
+    # at a time that is not a number: DataErrors naming the array, not a panic's
+    # InternalError in the agent.
+    d = info["demonstrations"][0]
+    assert len(d["events"]) > 0
+    for key in ("box_vel", "joint_acc", "hand_pos", "contacts"):
+        with pytest.raises(imitgym.DataError, match=f"`{key}` has"):
+            agent.observe(with_demo(info, **{key: d[key][:-1]}))
+    box_keys = ("box_time", "box_pos", "box_vel", "box_acc")
+    with pytest.raises(imitgym.DataError, match="`box_time`: no samples"):
+        agent.observe(with_demo(info, **{k: d[k][:0] for k in box_keys}))
+    for key in ("start", "end"):
+        events = d["events"].copy()
+        events[key][0] = np.nan
+        with pytest.raises(imitgym.DataError, match=f"`{key}` = NaN is not finite"):
+            agent.observe(with_demo(info, events=events))
+    agent.observe(info)  # the view itself is fine
     del info["demonstrations"][0]["box_pos"]
     with pytest.raises(imitgym.DataError, match="box_pos"):
         agent.observe(info)
     with pytest.raises(imitgym.OptionError, match="ground truth"):
         imitgym.agent("oracle").observe(info)
+
+
+def test_a_rust_agent_refuses_a_malformed_reproduction(short_task):
+    env = imitgym.make_from_file(short_task)
+    step_info, _ = step_by_hand(PushNearest(), env, 0)
+    rep = step_info["reproduction"]
+    agent = imitgym.agent("do-nothing")
+    for key in ("box_pos", "joint_vel", "hand_acc"):
+        with pytest.raises(imitgym.DataError, match=f"`{key}` has"):
+            agent.finish(dict(rep, **{key: rep[key][:-1]}))
+    event = np.zeros(1, dtype=imitgym.EVENT_DTYPE)
+    event["direction"] = 1
+    empty = {k: (rep[k][:0] if isinstance(rep[k], np.ndarray) else rep[k]) for k in rep}
+    with pytest.raises(imitgym.DataError, match="`box_time`: no samples"):
+        agent.finish(dict(empty, events=event))
+    event["end"] = np.inf
+    with pytest.raises(imitgym.DataError, match="`end` = inf is not finite"):
+        agent.finish(dict(rep, events=event))

@@ -70,6 +70,16 @@ def test_the_same_seed_gives_the_same_demonstrations_and_observations():
                     info_a["demonstrations"][0]["box_pos"])
 
 
+@pytest.mark.parametrize("seed", [np.int64(3), np.uint64(3), np.int32(3)])
+def test_a_numpy_integer_seed_is_the_same_seed(seed):
+    a, b = imitgym.ImitgymEnv("box-goal"), imitgym.ImitgymEnv("box-goal")
+    obs_a, info_a = a.reset(seed=3)
+    obs_b, info_b = b.reset(seed=seed)
+    assert same(obs_a, obs_b) and same(info_a, info_b)
+    # gymnasium's generator is seeded the same way too.
+    assert a.np_random.bit_generator.state == b.np_random.bit_generator.state
+
+
 def test_the_observed_view_is_the_fair_one():
     env = imitgym.ImitgymEnv("discover")
     _, info = env.reset(seed=1)

@@ -92,6 +92,14 @@ def test_the_gil_is_released_while_the_vector_env_resets_and_steps():
     assert _counting(lambda: [venv.step(actions) for _ in range(200)]) > 0
 
 
+def test_a_numpy_integer_seed_is_the_same_seed(short_task):
+    a, b = (ImitgymVectorEnv(short_task, num_envs=2) for _ in range(2))
+    obs_a, _ = a.reset(seed=11)
+    obs_b, _ = b.reset(seed=np.int64(11))
+    assert all(np.array_equal(obs_a[k], obs_b[k]) for k in obs_a)
+    assert a.np_random.bit_generator.state == b.np_random.bit_generator.state
+
+
 def test_bad_vector_input_raises_clear_errors():
     venv = ImitgymVectorEnv("box-goal", num_envs=2)
     venv.reset(seed=3)

@@ -9,20 +9,52 @@ use imitgym_env::{
 };
 use numpy::PyArrayMethods;
 use pyo3::prelude::*;
-use pyo3::types::PyList;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyList};
 
 use crate::convert;
 use crate::env::reset_options;
 use crate::errors::{guard, harness_err, raise};
 
 /// A Python object with `observe(observed)`, `act(observation)`, `report()` (and optionally
-/// `finish(reproduction)`) as an [`Agent`]: each call takes the GIL, converts, and calls.
+/// `finish(reproduction)`) as an [`Agent`]: each call takes the GIL, converts (the observed
+/// view and the reproduction in the shapes `ImitgymEnv` gives, see [`PythonShapes`]), and
+/// calls.
 struct PyAgent {
     object: Py<PyAny>,
     mode: ActionMode,
     /// The imitator's joints and hands, from the observed view.
     dims: (usize, usize),
     discovery: Option<Discovery>,
+}
+
+/// The Python layer's shapes of what the env hands an agent, `imitgym._convert.observed` and
+/// `imitgym._convert.reproduction` (the events as a structured array of `EVENT_DTYPE`): a
+/// Python agent in the benchmark sees what `ImitgymEnv`'s infos give.
+struct PythonShapes {
+    observed: Py<PyAny>,
+    reproduction: Py<PyAny>,
+}
+
+/// [`PythonShapes`], looked up once.
+fn python_shapes(py: Python<'_>) -> PyResult<&'static PythonShapes> {
+    static SHAPES: PyOnceLock<PythonShapes> = PyOnceLock::new();
+    SHAPES.get_or_try_init(py, || {
+        let module = py.import("imitgym._convert")?;
+        PyResult::Ok(PythonShapes {
+            observed: module.getattr("observed")?.unbind(),
+            reproduction: module.getattr("reproduction")?.unbind(),
+        })
+    })
+}
+
+/// `dict` in the Python layer's shape, by `shape` (one of [`PythonShapes`]' functions).
+fn shaped<'py>(
+    py: Python<'py>,
+    shape: &Py<PyAny>,
+    dict: Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyAny>> {
+    shape.bind(py).call1((dict,))
 }
 
 /// A Python exception as an agent error: its type, message and traceback.
@@ -56,7 +88,9 @@ impl Agent for PyAgent {
         self.dims = (observed.joint_ranges.len(), observed.imitator.hands());
         self.discovery = None;
         self.call(|py, agent| {
-            agent.call_method1("observe", (convert::observed(py, observed)?,))?;
+            let shapes = python_shapes(py)?;
+            let observed = shaped(py, &shapes.observed, convert::observed(py, observed)?)?;
+            agent.call_method1("observe", (observed,))?;
             Ok(())
         })
     }
@@ -82,7 +116,13 @@ impl Agent for PyAgent {
     fn finish(&mut self, reproduction: &Reproduction) -> Result<(), AgentError> {
         let json = self.call(|py, agent| {
             if agent.hasattr("finish")? {
-                agent.call_method1("finish", (convert::reproduction(py, reproduction)?,))?;
+                let shapes = python_shapes(py)?;
+                let reproduction = shaped(
+                    py,
+                    &shapes.reproduction,
+                    convert::reproduction(py, reproduction)?,
+                )?;
+                agent.call_method1("finish", (reproduction,))?;
             }
             let report = agent.call_method0("report")?;
             if report.is_none() {

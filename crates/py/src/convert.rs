@@ -268,6 +268,12 @@ fn array<'py, T: numpy::Element + Clone>(
             "shape {got:?}, expected {shape:?} (None: any)"
         )));
     }
+    if got.contains(&0) {
+        // No element: made here (a view of none, `a[:0]`, can have strides that ndarray's
+        // checks refuse).
+        return ndarray::ArrayD::from_shape_vec(ndarray::IxDyn(&got), Vec::new())
+            .map_err(|e| bad(e.to_string()));
+    }
     Ok(a.readonly().as_array().to_owned())
 }
 
@@ -275,8 +281,73 @@ fn dim<T, D: ndarray::Dimension>(a: ndarray::ArrayD<T>) -> ndarray::Array<T, D> 
     a.into_dimensionality::<D>().expect("the shape was checked")
 }
 
-/// A [`Recording`] from the arrays [`recording`] writes.
+/// A `DataError` unless each of `arrays` (name, rows) has as many rows as `first` (name,
+/// rows): `per` says what a row is (`"time stamp"`, `"event"`).
+fn same_rows(first: (&str, usize), arrays: &[(&str, usize)], per: &str) -> PyResult<()> {
+    let (head, n) = first;
+    match arrays.iter().find(|(_, rows)| *rows != n) {
+        Some((key, rows)) => Err(crate::errors::raise(
+            "DataError",
+            format!("`{key}` has {rows} rows and `{head}` {n}: one row per {per} in both"),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// A [`Recording`] from the arrays [`recording`] writes: the box arrays with a row per
+/// `box_time` stamp, the joint and hand arrays and `contacts` with a row per `joint_time` one.
 fn recording_from<'py>(d: &Bound<'py, PyDict>) -> PyResult<Recording> {
+    let r = recording_arrays(d)?;
+    same_rows(
+        ("box_time", r.box_time.len()),
+        &[
+            ("box_pos", r.box_pos.shape()[0]),
+            ("box_vel", r.box_vel.shape()[0]),
+            ("box_acc", r.box_acc.shape()[0]),
+        ],
+        "time stamp",
+    )?;
+    same_rows(
+        ("joint_time", r.joint_time.len()),
+        &[
+            ("joint_pos", r.joint_pos.shape()[0]),
+            ("joint_vel", r.joint_vel.shape()[0]),
+            ("joint_acc", r.joint_acc.shape()[0]),
+            ("hand_pos", r.hand_pos.shape()[0]),
+            ("hand_vel", r.hand_vel.shape()[0]),
+            ("hand_acc", r.hand_acc.shape()[0]),
+            ("contacts", r.contacts.shape()[0]),
+        ],
+        "time stamp",
+    )?;
+    Ok(r)
+}
+
+/// A `DataError` if `events` were segmented from an empty `recording`: an event is measured
+/// on the samples around it.
+fn events_have_samples(recording: &Recording, events: &[Event]) -> PyResult<()> {
+    if events.is_empty() {
+        return Ok(());
+    }
+    for (key, n) in [
+        ("box_time", recording.box_time.len()),
+        ("joint_time", recording.joint_time.len()),
+    ] {
+        if n == 0 {
+            return Err(crate::errors::raise(
+                "DataError",
+                format!(
+                    "`{key}`: no samples, but the recording has {} events",
+                    events.len()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The arrays of a [`Recording`], each of its shape (the time axes not compared yet).
+fn recording_arrays<'py>(d: &Bound<'py, PyDict>) -> PyResult<Recording> {
     use ndarray::{Ix1, Ix2, Ix3};
     let t = |k| array::<f64>(d, k, &[None]).map(dim::<f64, Ix1>);
     let boxes = |k| array::<f64>(d, k, &[None, Some(N_BOXES), Some(3)]).map(dim::<f64, Ix3>);
@@ -311,22 +382,18 @@ fn events_from<'py>(d: &Bound<'py, PyDict>) -> PyResult<Vec<Event>> {
     let closer = array::<bool>(d, "closer", &[None])?;
     let disp = array::<f64>(d, "displacement", &[None, Some(2)])?;
     let n = start.len();
-    if [
-        end.len(),
-        boxes.len(),
-        directions.len(),
-        hands.len(),
-        closer.len(),
-        disp.shape()[0],
-    ]
-    .iter()
-    .any(|&m| m != n)
-    {
-        return Err(crate::errors::raise(
-            "DataError",
-            "the event columns differ in length".into(),
-        ));
-    }
+    same_rows(
+        ("start", n),
+        &[
+            ("end", end.len()),
+            ("box", boxes.len()),
+            ("direction", directions.len()),
+            ("hand", hands.len()),
+            ("closer", closer.len()),
+            ("displacement", disp.shape()[0]),
+        ],
+        "event",
+    )?;
     (0..n)
         .map(|k| {
             let bad = |what: &str| crate::errors::raise("DataError", format!("event {k}: {what}"));
@@ -343,6 +410,11 @@ fn events_from<'py>(d: &Bound<'py, PyDict>) -> PyResult<Vec<Event>> {
                 1 => imitgym_sim::Hand::Left,
                 _ => return Err(bad("hand not 0 (right) or 1 (left)")),
             };
+            for (key, t) in [("start", start[k]), ("end", end[k])] {
+                if !t.is_finite() {
+                    return Err(bad(&format!("`{key}` = {t} is not finite")));
+                }
+            }
             Ok(Event {
                 start: start[k],
                 end: end[k],
@@ -378,18 +450,26 @@ pub fn observed_from<'py>(d: &Bound<'py, PyDict>) -> PyResult<Observed> {
     for demo in dict_item(d, "demonstrations")?.try_iter()? {
         let demo = demo?.cast_into::<PyDict>()?;
         demonstrations.push(match kind {
-            EpisodeKind::Manipulation => ObservedDemonstration::Manipulation {
-                recording: recording_from(&demo)?,
-                events: events_from(&dict_item(&demo, "events")?.cast_into::<PyDict>()?)?,
-            },
-            EpisodeKind::Gesture => ObservedDemonstration::Gesture {
-                time: dim(array::<f64>(&demo, "time", &[None])?),
-                joints: dim(array::<f64>(
+            EpisodeKind::Manipulation => {
+                let recording = recording_from(&demo)?;
+                let events = events_from(&dict_item(&demo, "events")?.cast_into::<PyDict>()?)?;
+                events_have_samples(&recording, &events)?;
+                ObservedDemonstration::Manipulation { recording, events }
+            }
+            EpisodeKind::Gesture => {
+                let time: ndarray::Array1<f64> = dim(array::<f64>(&demo, "time", &[None])?);
+                let joints: ndarray::Array2<f64> = dim(array::<f64>(
                     &demo,
                     "joints",
                     &[None, Some(GESTURE_JOINTS.len())],
-                )?),
-            },
+                )?);
+                same_rows(
+                    ("time", time.len()),
+                    &[("joints", joints.nrows())],
+                    "time stamp",
+                )?;
+                ObservedDemonstration::Gesture { time, joints }
+            }
         });
     }
     let shoulders: ndarray::Array2<f64> = dim(array::<f64>(d, "shoulders", &[Some(2), Some(3)])?);
@@ -453,8 +533,8 @@ pub fn observation_from<'py>(d: &Bound<'py, PyDict>) -> PyResult<Observation> {
 
 /// A [`Reproduction`] from the dict [`reproduction`] writes (events as columns).
 pub fn reproduction_from<'py>(d: &Bound<'py, PyDict>) -> PyResult<Reproduction> {
-    Ok(Reproduction {
-        recording: recording_from(d)?,
-        events: events_from(&dict_item(d, "events")?.cast_into::<PyDict>()?)?,
-    })
+    let recording = recording_from(d)?;
+    let events = events_from(&dict_item(d, "events")?.cast_into::<PyDict>()?)?;
+    events_have_samples(&recording, &events)?;
+    Ok(Reproduction { recording, events })
 }

@@ -258,8 +258,16 @@ impl PyEnv {
         })
     }
 
+    /// The largest frame `render` makes, `(width, height)`: the offscreen buffer of the scene
+    /// the imitator reproduces in (`<visual><global offwidth offheight>`).
+    #[getter]
+    fn max_frame_size(&self) -> (u32, u32) {
+        self.env.scene().max_frame_size()
+    }
+
     /// The current state rendered from the named `camera` (OSMesa) with `profile` (`full` or
-    /// `rollout`): `(height, width, 3)` uint8.
+    /// `rollout`): `(height, width, 3)` uint8. An unknown camera or a frame beyond
+    /// `max_frame_size` is an `OptionError`.
     #[pyo3(signature = (camera, width, height, profile = "full"))]
     fn render<'py>(
         &self,

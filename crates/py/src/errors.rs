@@ -43,6 +43,16 @@ fn env_class(e: &EnvError) -> &'static str {
         EnvError::Cache { .. } | EnvError::Write { .. } | EnvError::Read { .. } => "FileError",
         EnvError::WorkerPanicked { .. } | EnvError::SubEnvPanicked { .. } => "InternalError",
         EnvError::Sim(imitgym_sim::SimError::Render { .. }) => "RenderError",
+        // What a caller asks `render` for: a camera the model lacks, a frame beyond its
+        // offscreen buffer, an unknown profile; a bad `IMITGYM_GL` is the renderer's set-up.
+        EnvError::Sim(imitgym_sim::SimError::UnknownCamera { .. })
+        | EnvError::Sim(imitgym_sim::SimError::OutOfRange {
+            what: "frame size" | "render profile",
+            ..
+        }) => "OptionError",
+        EnvError::Sim(imitgym_sim::SimError::OutOfRange {
+            what: "IMITGYM_GL", ..
+        }) => "RenderError",
         EnvError::Robot(_) => "RobotError",
         EnvError::NotApplicable { .. } => "OptionError",
         _ => "SimulationError",
