@@ -111,8 +111,10 @@ def test_the_last_step_has_the_score_and_the_reproduction():
         obs, reward, terminated, truncated, info = env.step(hold)
         assert obs["time"][0] == pytest.approx((t + 1) * env.dt, abs=1e-9) or t + 1 == env.horizon
         if t + 1 < env.horizon:
-            assert reward == 0.0 and not truncated and "score" not in info
-    assert truncated and not terminated
+            assert reward == 0.0 and not terminated and "score" not in info
+    # Scored at the horizon, a terminal state of the task (its time is observed): terminated,
+    # so that a learner does not bootstrap past it; nothing outside the task truncates it.
+    assert terminated and not truncated
     assert info["score"]["error_percent"] == pytest.approx(100.0)
     assert reward == pytest.approx(1 - info["score"]["error_percent"] / 100)
     rep = info["reproduction"]

@@ -137,9 +137,13 @@ pub struct Step {
     pub observation: Observation,
     /// The reward: 0 until the last step, then `1 − error / 100`.
     pub reward: f64,
-    /// The episode ended for a reason other than time (divergence).
+    /// The episode ended: it reached its horizon, where it is scored (a terminal state of the
+    /// task, not a time limit from outside it: the reward comes then, and the observation
+    /// holds the time, so a learner must not bootstrap past it), or the physics diverged
+    /// (`info.diverged`).
     pub terminated: bool,
-    /// The episode reached its horizon.
+    /// Never set by the env (no limit from outside the task cuts an episode short); a
+    /// `TimeLimit` wrapper sets it in Python.
     pub truncated: bool,
     /// Details.
     pub info: StepInfo,
@@ -820,13 +824,13 @@ impl Env {
         };
         episode.step_count += 1;
         let diverged = outcome.diverged.is_some();
-        let truncated = !diverged && episode.step_count >= self.horizon;
+        let at_horizon = !diverged && episode.step_count >= self.horizon;
         let mut info = StepInfo {
             diverged,
             ..StepInfo::default()
         };
         let mut reward = 0.0;
-        if diverged || truncated {
+        if diverged || at_horizon {
             episode.done = true;
             let (score, reproduction) = self.score_episode(diverged);
             reward = score.reward();
@@ -836,8 +840,8 @@ impl Env {
         Ok(Step {
             observation: self.observe(),
             reward,
-            terminated: diverged,
-            truncated,
+            terminated: diverged || at_horizon,
+            truncated: false,
             info,
         })
     }

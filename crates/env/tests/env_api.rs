@@ -441,7 +441,8 @@ fn vec_env_auto_resets_with_the_next_sub_seed() {
     for k in 1..=5 {
         let out = venv.step(&vec![hold.clone(); 3]).unwrap();
         for (i, s) in out.iter().enumerate() {
-            assert_eq!(s.step.truncated, k == 5);
+            assert_eq!(s.step.terminated, k == 5);
+            assert!(!s.step.truncated);
             match &s.reset {
                 Some((first, observed)) => {
                     assert_eq!(k, 5);
@@ -476,7 +477,7 @@ fn vec_env_next_step_autoreset_resets_in_the_step_after_and_ignores_that_action(
         let out = venv.step(&vec![hold.clone(); 2]).unwrap();
         assert!(
             out.iter()
-                .all(|s| s.step.truncated == (k == 5) && s.reset.is_none())
+                .all(|s| s.step.terminated == (k == 5) && s.reset.is_none())
         );
     }
     // The step after the end: a reset with the next sub-seed, whatever the action (a NaN).
