@@ -218,11 +218,12 @@ impl GestureConfig {
     /// Checks 1 ≤ N ≤ [`MAX_INTERVALS`], 2 ≤ M ≤ [`MAX_SYMBOLS`], a finite threshold and a
     /// finite, non-negative pseudo-count.
     pub fn validate(&self) -> Result<(), GestureError> {
-        if !(1..=MAX_INTERVALS).contains(&self.intervals)
-            || !(2..=MAX_SYMBOLS).contains(&self.symbols)
-            || !self.threshold.is_finite()
-            || !(self.emission_pseudo_count.is_finite() && self.emission_pseudo_count >= 0.0)
-        {
+        let fits = (1..=MAX_INTERVALS).contains(&self.intervals)
+            && (2..=MAX_SYMBOLS).contains(&self.symbols)
+            && self.threshold.is_finite()
+            && self.emission_pseudo_count.is_finite()
+            && self.emission_pseudo_count >= 0.0;
+        if !fits {
             return Err(GestureError::Config(format!(
                 "need 1 <= N <= {MAX_INTERVALS} intervals, 2 <= M <= {MAX_SYMBOLS} symbols, a \
                  finite threshold and a finite emission pseudo-count >= 0, got N = {}, M = {}, \
