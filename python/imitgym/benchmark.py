@@ -266,7 +266,8 @@ def benchmark(
     ``workers``, ``backend`` and ``chunk``. ``backend="local"`` runs on ``workers`` threads (0:
     one per core); ``backend="ray"`` runs each part (a task's ``chunk`` trials) as a Ray task
     that makes its env by id in its own worker (``ray.init(address=ray_address)`` unless Ray
-    is initialised already). Progress goes to a tqdm bar when tqdm is installed.
+    is initialised already). Progress goes to a tqdm bar when tqdm is installed. Ctrl-C stops
+    a local run after the episodes under way and raises ``KeyboardInterrupt``.
     """
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
         raise OptionError(f"bad option `trials` = {trials!r}: at least 1")

@@ -273,6 +273,42 @@ def test_a_rust_agent_stepped_and_reported_from_two_threads_finishes(short_task)
     assert out.returncode == 0 and "finished" in out.stdout, out.stderr
 
 
+def test_ctrl_c_stops_a_running_benchmark(short_task):
+    # A child runs 20 000 episodes (an hour) without a progress bar, in one call into the
+    # harness; a SIGINT must end it with KeyboardInterrupt after the episodes under way, not
+    # after the last one (the harness ran on the main thread, where Python's signal handler
+    # never got to run).
+    import os
+    import signal
+
+    code = textwrap.dedent(f"""
+        import sys
+        import imitgym
+
+        print("running", flush=True)
+        try:
+            imitgym.benchmark("do-nothing", tasks=[{short_task!r}], trials=20000, seed=424242,
+                              progress=False)
+        except KeyboardInterrupt:
+            print("interrupted", flush=True)
+            sys.exit(3)
+        print("ran to the end", flush=True)
+    """)
+    env = dict(os.environ, IMITGYM_CACHE="off")
+    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        assert child.stdout.readline().strip() == "running"
+        import time
+
+        time.sleep(2.0)
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=120)
+    finally:
+        child.kill()
+    assert child.returncode == 3 and "interrupted" in out, (child.returncode, out, err)
+
+
 def with_demo(info, **arrays):
     """A copy of the observed view whose first demonstration has ``arrays`` instead."""
     demos = list(info["demonstrations"])

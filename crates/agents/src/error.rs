@@ -39,6 +39,14 @@ pub enum HarnessError {
         /// serde's message: what is wrong, and where.
         reason: String,
     },
+    /// The run was cancelled ([`crate::Cancel`]) before every episode ran: no report.
+    #[error("the benchmark was cancelled after {done} of {units} episodes")]
+    Cancelled {
+        /// Units (task, trial) whose episodes had run.
+        done: usize,
+        /// Units of the whole run.
+        units: usize,
+    },
     /// Writing the report failed; nothing half-written is left at `path`.
     #[error("cannot write {path}: {reason}")]
     Write {

@@ -2,8 +2,8 @@
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use imitgym_env::{ActionMode, Env, EnvConfig, ImitatorSetting, ResetOptions, TaskSpec, sub_seed};
@@ -39,6 +39,32 @@ pub struct BenchmarkOptions {
     /// The envs' action mode (`joint_position` by default; the paper's agent drives imitators
     /// other than the DB humanoid in `hand_targets`).
     pub action_mode: ActionMode,
+    /// Stops the run when set from another thread (a Python caller's Ctrl-C): the workers take
+    /// no new episode, and [`benchmark`] returns [`HarnessError::Cancelled`].
+    pub cancel: Cancel,
+}
+
+/// A flag that cancels a [`benchmark`] run; clones share it.
+#[derive(Debug, Clone, Default)]
+pub struct Cancel(Arc<AtomicBool>);
+
+impl Cancel {
+    /// Asks the run to stop after the episodes under way.
+    pub fn cancel(&self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+
+    /// Whether [`Cancel::cancel`] was called.
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+}
+
+/// Two flags are equal when they are the same flag.
+impl PartialEq for Cancel {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
 }
 
 impl Default for BenchmarkOptions {
@@ -52,6 +78,7 @@ impl Default for BenchmarkOptions {
             progress: true,
             imitator: ImitatorSetting::Db,
             action_mode: ActionMode::JointPosition,
+            cancel: Cancel::default(),
         }
     }
 }
@@ -363,6 +390,9 @@ pub fn benchmark(
             scope.spawn(|| {
                 let mut envs: HashMap<usize, Env> = HashMap::new();
                 loop {
+                    if options.cancel.is_cancelled() {
+                        break;
+                    }
                     let unit = next.fetch_add(1, Ordering::Relaxed);
                     if unit >= units {
                         break;
@@ -436,6 +466,10 @@ pub fn benchmark(
         return Err(e);
     }
     let mut results = results.into_inner().expect("not poisoned");
+    let done = results.iter().filter(|r| r.is_some()).count();
+    if done < units && options.cancel.is_cancelled() {
+        return Err(HarnessError::Cancelled { done, units });
+    }
     let mut report = Report {
         seed: options.seed,
         trials: options.trials,

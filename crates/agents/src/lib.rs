@@ -11,7 +11,8 @@ pub mod table1;
 
 pub use error::HarnessError;
 pub use harness::{
-    AgentSummary, BenchmarkOptions, Report, TaskReport, benchmark, episode_seed, write_atomically,
+    AgentSummary, BenchmarkOptions, Cancel, Report, TaskReport, benchmark, episode_seed,
+    write_atomically,
 };
 pub use registry::{
     AgentContext, AgentFactory, AgentSpec, BEST_PAPER_AGENT, RANDOM_AGENT_SEED, REFERENCE_AGENTS,

@@ -366,3 +366,38 @@ fn actions_clipped_into_the_action_space_are_counted() {
     );
     assert_eq!(r.clipped_steps, 0);
 }
+
+/// A run cancelled from elsewhere (here by the agent's factory, as a Python caller's Ctrl-C
+/// would from its thread) takes no new episode and returns `Cancelled`, not a partial report;
+/// a flag set before the run stops it before any episode.
+#[test]
+fn a_cancelled_run_stops_taking_episodes_and_is_an_error() {
+    let cancel = imitgym_agents::Cancel::default();
+    let inner = reference_agent("do-nothing").unwrap();
+    let flag = cancel.clone();
+    let cancels = AgentSpec::new("cancels", move |cx| {
+        flag.cancel();
+        (inner.factory)(cx)
+    });
+    let opts = BenchmarkOptions {
+        trials: 3,
+        workers: 1,
+        cancel: cancel.clone(),
+        ..options(1)
+    };
+    let err = benchmark(&[cancels], &["box-goal".to_string()], &opts).unwrap_err();
+    assert!(
+        matches!(err, HarnessError::Cancelled { done: 1, units: 3 }),
+        "{err}"
+    );
+    let err = benchmark(
+        &[reference_agent("do-nothing").unwrap()],
+        &["box-goal".to_string()],
+        &opts,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(err, HarnessError::Cancelled { done: 0, units: 3 }),
+        "{err}"
+    );
+}

@@ -194,11 +194,51 @@ pub fn benchmark(
             progress,
             ..BenchmarkOptions::default()
         };
-        let report = py
-            .detach(|| run(&specs, &tasks, &options))
-            .map_err(harness_err)?;
+        let report = run_interruptibly(py, &specs, &tasks, &options)?;
         Ok(report.to_json())
     })
+}
+
+/// How often a running benchmark lets Python look at its signals (s): a Ctrl-C is seen within
+/// this, and the run then stops after the episodes under way.
+const SIGNAL_CHECK_S: f64 = 0.1;
+
+/// The harness on a thread of its own, this one waiting with the GIL released and, every
+/// [`SIGNAL_CHECK_S`], looking at Python's signals (which only the main thread can): a
+/// Ctrl-C cancels the run ([`imitgym_agents::Cancel`]), waits for the episodes under way, and
+/// is raised as Python's `KeyboardInterrupt`. Run on the calling thread, a benchmark could not
+/// be interrupted until its last episode.
+fn run_interruptibly(
+    py: Python<'_>,
+    specs: &[AgentSpec],
+    tasks: &[String],
+    options: &BenchmarkOptions,
+) -> PyResult<Report> {
+    let joined = std::thread::scope(|s| {
+        let handle = s.spawn(|| run(specs, tasks, options));
+        let wait = |limit: Option<std::time::Duration>| {
+            let t0 = std::time::Instant::now();
+            while !handle.is_finished() && limit.is_none_or(|l| t0.elapsed() < l) {
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+            handle.is_finished()
+        };
+        let check = std::time::Duration::from_secs_f64(SIGNAL_CHECK_S);
+        while !py.detach(|| wait(Some(check))) {
+            if let Err(interrupt) = py.check_signals() {
+                options.cancel.cancel();
+                py.detach(|| wait(None));
+                let _ = handle.join();
+                return Err(interrupt);
+            }
+        }
+        Ok(handle.join())
+    })?;
+    match joined {
+        Ok(report) => report.map_err(harness_err),
+        // A panic outside the episodes (which the harness records): `guard` reports it.
+        Err(panic) => std::panic::resume_unwind(panic),
+    }
 }
 
 /// Joins the JSON reports of parts of one benchmark (`imitgym_agents::Report::merge`).
