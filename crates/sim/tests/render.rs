@@ -278,6 +278,55 @@ fn render_rgb_repeats_frames_and_follows_size_scene_state_and_thread() -> Result
     Ok(())
 }
 
+/// Envs of their own scenes rendered in turn on one thread (a synchronous vector env): each
+/// keeps its renderer while at most `RENDERERS_PER_THREAD` (scene, size) pairs are in use; one
+/// more in turn makes a renderer a frame. On a thread of its own, so that no other test's
+/// renderers count.
+#[test]
+fn renderers_are_kept_per_scene_and_size() -> Result<(), SimError> {
+    use imitgym_sim::render::{RENDERERS_PER_THREAD, renderers_made_on_this_thread};
+    std::thread::spawn(|| -> Result<(), SimError> {
+        let cam = Camera::Named("overview".into());
+        let sims: Vec<Simulation> = (0..RENDERERS_PER_THREAD + 1)
+            .map(|_| Scene::builtin().map(|s| Simulation::new(&s)))
+            .collect::<Result<_, _>>()?;
+        let kept = &sims[..RENDERERS_PER_THREAD];
+        let first: Vec<RgbImage> = kept
+            .iter()
+            .map(|s| render_rgb(s, &cam, 64, 48))
+            .collect::<Result<_, _>>()?;
+        assert_eq!(renderers_made_on_this_thread(), RENDERERS_PER_THREAD as u64);
+        for _ in 0..3 {
+            for (s, f) in kept.iter().zip(&first) {
+                assert!(render_rgb(s, &cam, 64, 48)? == *f);
+            }
+        }
+        assert_eq!(renderers_made_on_this_thread(), RENDERERS_PER_THREAD as u64);
+        // One more scene in turn: the least recently used goes, and is made again when used;
+        // once every scene has been seen, each frame makes one.
+        let before = renderers_made_on_this_thread();
+        for s in &sims {
+            render_rgb(s, &cam, 64, 48)?;
+        }
+        assert_eq!(renderers_made_on_this_thread(), before + 1);
+        for s in &sims {
+            render_rgb(s, &cam, 64, 48)?;
+        }
+        assert_eq!(
+            renderers_made_on_this_thread(),
+            before + 1 + sims.len() as u64
+        );
+        // Another size of a kept scene is another renderer too.
+        render_rgb(&sims[RENDERERS_PER_THREAD], &cam, 64, 48)?;
+        let made = renderers_made_on_this_thread();
+        render_rgb(&sims[RENDERERS_PER_THREAD], &cam, 80, 60)?;
+        assert_eq!(renderers_made_on_this_thread(), made + 1);
+        Ok(())
+    })
+    .join()
+    .expect("render thread")
+}
+
 #[test]
 fn render_rgb_rejects_an_empty_or_oversized_frame() -> Result<(), SimError> {
     let scene = Scene::builtin()?;

@@ -13,7 +13,9 @@ use mujoco_rs::prelude::*;
 use ndarray::Array2;
 
 pub use gif_writer::{GifEncoding, GifWriter};
-pub use per_thread::{render_rgb, render_rgb_with};
+pub use per_thread::{
+    RENDERERS_PER_THREAD, render_rgb, render_rgb_with, renderers_made_on_this_thread,
+};
 
 use crate::{Scene, SimError, Simulation};
 
