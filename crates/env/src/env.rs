@@ -671,6 +671,12 @@ impl Env {
         };
         self.sim.reset();
         layout.apply(&mut self.sim)?;
+        // The IK of `hand_targets` starts each episode as a new env's does: an in-place
+        // Clarabel solver keeps the scaling of the first problem it solved, so without this an
+        // episode's last bits (and then its physics) depended on the episodes before it.
+        if let Some(ik) = self.hand_ik.as_mut() {
+            ik.reset();
+        }
         self.sim.start_recording(Recorder::for_duration(
             self.horizon as f64 * self.sim.control_dt(),
         ));

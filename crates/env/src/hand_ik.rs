@@ -113,6 +113,14 @@ impl HandTargetIk {
             .collect()
     }
 
+    /// Forgets what earlier ticks left behind (the QP's Clarabel solver, whose in-place
+    /// updates keep its first problem's scaling; the last step), so that the ticks after give
+    /// the bits a new `HandTargetIk`'s would: called at every env reset.
+    pub fn reset(&mut self) {
+        self.qp.reset_solver();
+        self.last = None;
+    }
+
     /// What the QP of the last [`HandTargetIk::tick`] did: its status, whether Clarabel
     /// solved it ([`IkStep::interior_point`]) or the active-set fast path did; its `dq` is
     /// empty. `None` before the first tick and after a tick that failed.

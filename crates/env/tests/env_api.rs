@@ -305,6 +305,42 @@ fn torque_and_hand_target_modes_drive_the_robot() {
     assert!(s.observation.hand_pos[0][2] < o0.hand_pos[0][2]);
 }
 
+/// An episode in `hand_targets` is the same bits in a new env and after other episodes of the
+/// same env (as the harness runs them, one env a worker). The IK's Clarabel solver, which keeps
+/// the scaling of the first problem it solved, is made anew at every reset; its steps are
+/// polished to the active set's exact solution, and with these targets (out of reach: more
+/// than the joints' speed limits allow, so that Clarabel solves some ticks) they gave the same
+/// bits without the reset too (2026-12-24): this guards the property, whichever keeps it.
+#[test]
+fn a_hand_target_episode_does_not_depend_on_the_episodes_before() {
+    let cfg = EnvConfig {
+        action_mode: ActionMode::HandTargets,
+        ..EnvConfig::new("box-goal")
+    };
+    let episode = |env: &mut Env, seed: u64, targets: [[f64; 3]; 2]| {
+        let (first, _) = env.reset(Some(seed), ResetOptions::default()).unwrap();
+        let mut obs = vec![first.to_vec()];
+        for _ in 0..60 {
+            let s = env.step(&Action::HandTargets(targets.into())).unwrap();
+            obs.push(s.observation.to_vec());
+        }
+        obs.iter()
+            .flatten()
+            .map(|x| x.to_bits())
+            .collect::<Vec<u64>>()
+    };
+    let far = [[0.9, -0.6, 0.7], [0.9, 0.6, 1.6]];
+    let other = [[0.1, 0.5, 1.6], [0.8, -0.5, 0.6]];
+    let fresh = episode(&mut Env::new(&cfg).unwrap(), 2, far);
+    let mut used = Env::new(&cfg).unwrap();
+    episode(&mut used, 5, other);
+    episode(&mut used, 7, far);
+    assert!(
+        episode(&mut used, 2, far) == fresh,
+        "the same episode after two others differs"
+    );
+}
+
 #[test]
 fn vec_env_of_4_equals_4_sequential_envs() {
     let cfg = EnvConfig::new("hand-choice");
