@@ -208,6 +208,8 @@ impl Simulation {
         self.data.set_time(state.time);
         self.steps = state.steps;
         self.data.forward();
+        // The reset cleared MuJoCo's warning counts: read from there on.
+        self.warnings_seen = self.divergence_counts();
         Ok(())
     }
 
@@ -577,6 +579,13 @@ impl Simulation {
             .find(|(_, (now, seen))| **now > *seen);
         self.warnings_seen = counts;
         if let Some(((_, what), _)) = fresh {
+            // MuJoCo's reset after a bad acceleration sets that warning's count back to 1: the
+            // counts start from 0 again, so that the next divergence is a new count too.
+            let w = self.data.warning_mut();
+            for (i, _) in DIVERGENCE_WARNINGS {
+                w[i as usize].number = 0;
+            }
+            self.warnings_seen = [0; 4];
             return Some(Divergence::Warning(what));
         }
         let finite = self

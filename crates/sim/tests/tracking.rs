@@ -189,6 +189,23 @@ fn physics_divergence_is_reported_not_fatal() {
             .diverged
             .is_none()
     );
+    // The same divergence again, after a state was set or straight on: reported each time
+    // (MuJoCo's reset after a bad acceleration sets its warning's count back to 1, which
+    // once read as nothing new), and steps that do not diverge are not reported.
+    for _ in 0..3 {
+        sim.set_state(&st).unwrap();
+        let out = sim.step(Command::Torque(&[0.0; N_JOINTS])).unwrap();
+        assert!(out.diverged.is_some(), "{out:?}");
+    }
+    sim.reset();
+    for _ in 0..5 {
+        assert!(
+            sim.step(Command::hold(&REST_POSTURE))
+                .unwrap()
+                .diverged
+                .is_none()
+        );
+    }
 }
 
 #[test]
