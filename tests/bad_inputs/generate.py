@@ -115,6 +115,7 @@ def gesture_cases():
             [("A/0", ex), ("A/0/t", tt), ("A/1", npy("<f8", (3, 3), f8([0.1] * 9))), ("A/1/t", tt)]
         ),
         "ragged.npz": npz([("A/0", npy("|O", (2,), b"\x80\x04N.")), ("A/0/t", tt)]),
+        "time_in_nanoseconds.npz": npz([("A/0", ex), ("A/0/t", npy("<f8", (3,), f8([0.0, 1e7, 2e7])))]),
         "same_example_twice.npz": npz([("A/1", ex), ("A/1/t", tt), ("A/01", ex), ("A/01/t", tt)]),
         "shape_bomb.npz": npz([("A/0", npy("<f8", (1000000, 1000000))), ("A/0/t", tt)]),
     }

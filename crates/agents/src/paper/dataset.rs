@@ -31,6 +31,12 @@ pub const MIN_TRAINING_EXAMPLES: usize = 2;
 /// The fewest samples an example may have: two, to have a time span at all.
 pub const MIN_SAMPLES: usize = 2;
 
+/// The longest example read (s): ten minutes, a hundred times a drawn letter's few seconds.
+/// An example is resampled at [`RESAMPLE_RATE_HZ`] over its span, so time stamps in
+/// nanoseconds (a 3 s drawing spanning 3·10⁹ "s") would ask for 3·10¹¹ samples and abort on
+/// allocation. Tested by the bad-input corpus (`npz_gestures/time_in_nanoseconds.npz`).
+pub const MAX_EXAMPLE_S: f64 = 600.0;
+
 /// One labelled example, resampled to [`RESAMPLE_RATE_HZ`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct LabelledExample {
@@ -179,6 +185,16 @@ pub fn read_gesture_from<R: Read + Seek>(
         }
         if let Some(k) = time.iter().position(|v| !v.is_finite()) {
             return Err(err(Some(&tkey), format!("time stamp {k} is {}", time[k])));
+        }
+        let span = time[time.len() - 1] - time[0];
+        if span > MAX_EXAMPLE_S {
+            return Err(err(
+                Some(&tkey),
+                format!(
+                    "the example lasts {span} s, more than the {MAX_EXAMPLE_S} s read (time \
+                     stamps are in seconds)"
+                ),
+            ));
         }
         if let Some(k) = (1..time.len()).find(|&k| time[k] <= time[k - 1]) {
             return Err(err(
