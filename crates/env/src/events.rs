@@ -55,11 +55,15 @@ pub struct EventCounts {
 }
 
 impl EventCounts {
-    /// Counts `events`.
+    /// Counts `events`; an event of no box of the scene (a `box_index` of 3 or more, which
+    /// neither the segmentation nor a checked file makes) is not counted.
     pub fn of<'a>(events: impl IntoIterator<Item = &'a Event>) -> Self {
         let mut c = EventCounts::default();
         for e in events {
-            c.hits[e.box_index] += 1;
+            let Some(hits) = c.hits.get_mut(e.box_index) else {
+                continue;
+            };
+            *hits += 1;
             c.directions[e.direction.index()] += 1;
             c.arms[e.hand.index()] += 1;
             c.close_far[usize::from(!e.closer)] += 1;

@@ -114,8 +114,26 @@ pub fn determine(observed: &Observed) -> Determination {
 }
 
 /// The observation process on the events of manipulation demonstrations, one slice per
-/// demonstration (levels 1–3; see the [module docs](self)).
+/// demonstration (levels 1–3; see the [module docs](self)). Events of no box of the scene (a
+/// `box_index` of 3 or more, which neither the segmentation nor a checked file makes) are not
+/// observed.
 pub fn determine_from_events(demonstrations: &[&[Event]]) -> Determination {
+    if demonstrations
+        .iter()
+        .any(|d| d.iter().any(|e| e.box_index >= N_BOXES))
+    {
+        let kept: Vec<Vec<Event>> = demonstrations
+            .iter()
+            .map(|d| {
+                d.iter()
+                    .filter(|e| e.box_index < N_BOXES)
+                    .cloned()
+                    .collect()
+            })
+            .collect();
+        let slices: Vec<&[Event]> = kept.iter().map(Vec::as_slice).collect();
+        return determine_from_events(&slices);
+    }
     let orders: Vec<Vec<usize>> = demonstrations
         .iter()
         .map(|d| order_of_first_hits(d))
@@ -243,6 +261,22 @@ mod tests {
     }
 
     use Hand::{Left as L, Right as R};
+
+    /// An event of a box the scene does not have (built by hand; neither the segmentation
+    /// nor a checked file makes one) is not observed: the determination of the others, no
+    /// panic.
+    #[test]
+    fn events_of_no_box_are_not_observed() {
+        let demos: Vec<Vec<Event>> = (0..5).map(|_| vec![hit(1, 1, R, true)]).collect();
+        let mut with_ghost = demos.clone();
+        with_ghost[2].insert(0, hit(3, 5, L, false));
+        with_ghost[4].push(hit(usize::MAX, 2, L, true));
+        assert_eq!(run(&with_ghost), run(&demos));
+        assert_eq!(
+            EventCounts::of(with_ghost.iter().flatten()),
+            EventCounts::of(demos.iter().flatten())
+        );
+    }
 
     #[test]
     fn one_box_in_varied_ways_is_s11() {
