@@ -103,8 +103,9 @@ impl HandTargetIk {
     /// IK's own forward kinematics.
     pub fn hand_positions(&mut self, q: &[f64]) -> Result<Vec<[f64; 3]>, EnvError> {
         use imitgym_ik::Kinematics;
-        let chain_q = self.kin.chain_q(q);
+        // The length checked before the chain's angles are read from it.
         self.kin.set_base_configuration(q)?;
+        let chain_q = self.kin.chain_q(q);
         (0..self.hands)
             .map(|h| {
                 let p = self.kin.frame(&chain_q, h)?.position;

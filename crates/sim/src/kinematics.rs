@@ -132,11 +132,18 @@ impl MjKinematics {
     }
 
     /// Extracts the chain's angles from the robot's (one per joint).
+    ///
+    /// # Panics
+    /// If `q30` has fewer entries than the robot has joints (as indexing does; check it with
+    /// [`MjKinematics::set_base_configuration`] first).
     pub fn chain_q(&self, q30: &[f64]) -> Vec<f64> {
         self.indices.iter().map(|&i| q30[i]).collect()
     }
 
     /// Writes chain angles into the robot's.
+    ///
+    /// # Panics
+    /// If `q30` has fewer entries than the robot has joints.
     pub fn write_chain_q(&self, q: &[f64], q30: &mut [f64]) {
         for (&i, &v) in self.indices.iter().zip(q) {
             q30[i] = v;

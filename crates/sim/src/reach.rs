@@ -124,10 +124,11 @@ impl JointTrajectory {
         }
     }
 
-    /// Position, velocity and acceleration at time `t` (clamped to the trajectory).
+    /// Position, velocity and acceleration at time `t` (clamped to the trajectory; a NaN
+    /// time is its start).
     pub fn sample(&self, t: f64) -> ([f64; N_JOINTS], [f64; N_JOINTS], [f64; N_JOINTS]) {
         let n = self.times.len();
-        if n == 1 || t <= self.times[0] {
+        if n == 1 || t <= self.times[0] || t.is_nan() {
             return (self.knots[0], [0.0; N_JOINTS], [0.0; N_JOINTS]);
         }
         if t >= self.times[n - 1] {
@@ -174,7 +175,12 @@ impl JointTrajectory {
 
     /// Tracks the trajectory from the simulation's current time, then holds the last knot for
     /// `settle` seconds. Stops early if the physics diverges.
+    ///
+    /// # Errors
+    /// [`SimError::NonFinite`] for a `settle` that is not finite (an infinite one stepped for
+    /// ever); as [`Simulation::step`].
     pub fn follow(&self, sim: &mut Simulation, settle: f64) -> Result<StepOutcome, SimError> {
+        crate::error::check_finite("settle", &[settle])?;
         let dt = sim.control_dt();
         let steps = ((self.duration() + settle.max(0.0)) / dt).ceil() as usize;
         for k in 0..steps {

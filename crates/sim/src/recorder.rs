@@ -125,7 +125,10 @@ impl Recorder {
     /// an episode of that length never grows its buffers (the env's step allocates nothing).
     pub fn for_duration(seconds: f64) -> Self {
         let mut r = Self::new();
-        let samples = |rate: f64| (seconds.max(0.0) * rate).ceil() as usize + 2;
+        // Room for an hour at most: a longer recording grows as it goes (an infinite duration
+        // once overflowed the count).
+        let seconds = seconds.clamp(0.0, 3600.0);
+        let samples = |rate: f64| (seconds * rate).ceil() as usize + 2;
         let (nb, nj) = (samples(r.boxes.rate), samples(r.joints.rate));
         r.boxes.times.reserve(nb);
         r.boxes.values.reserve(nb * 3 * N_BOXES);
@@ -161,8 +164,13 @@ impl Recorder {
 
     /// Feeds one physics frame. Frames must come in increasing time; the first sets t = 0 of
     /// every stream and the number of joints and hands recorded (later frames of other sizes
-    /// are a bug of the caller: they are cut or padded to those).
+    /// are a bug of the caller: they are cut or padded to those). A frame whose time is not
+    /// finite, or not after the previous frame's, is a bug of the caller too: it is dropped
+    /// (a NaN time once made this loop for ever).
     pub fn push(&mut self, frame: &Frame) {
+        if !frame.t.is_finite() || self.prev.as_ref().is_some_and(|p| frame.t <= p.t) {
+            return;
+        }
         let t0 = *self.t0.get_or_insert(frame.t);
         let (nj, nh) = *self.widths.get_or_insert_with(|| {
             let (nj, nh) = (frame.joints.len(), frame.hands.len());

@@ -25,6 +25,13 @@ fn right_hand_reaches_above_a_box_within_1_cm_of_the_commanded_pose() {
         "IK put the hand {} m from the point",
         dist(commanded_hand, above)
     );
+    // A NaN time samples the start, as times before it do (it underflowed an index); a
+    // settle that is not finite is an error, not a loop for ever.
+    assert_eq!(traj.sample(f64::NAN), traj.sample(-1.0));
+    assert!(matches!(
+        traj.follow(&mut sim, f64::INFINITY),
+        Err(imitgym_sim::SimError::NonFinite { what: "settle", .. })
+    ));
     let out = traj.follow(&mut sim, 0.5).unwrap();
     assert!(out.diverged.is_none());
     let d = dist(sim.hand_position(Hand::Right).unwrap(), commanded_hand);

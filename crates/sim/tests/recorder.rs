@@ -2,6 +2,41 @@
 
 use imitgym_sim::{Command, Frame, N_BOXES, N_JOINTS, REST_POSTURE, Recorder, Scene, Simulation};
 
+/// Frames of a time that is not finite or not after the last are dropped (a NaN time made the
+/// recorder loop for ever), and an infinite duration reserves room for a while, not for ever.
+#[test]
+fn frames_out_of_time_are_dropped() {
+    let frame = |t: f64| Frame {
+        t,
+        boxes: [[t, 0.0, 0.0]; N_BOXES],
+        joints: [t; N_JOINTS].into(),
+        hands: [[0.0, t, 0.0]; 2].into(),
+        contacts: [[false; N_BOXES]; 2].into(),
+    };
+    let record = |times: &[f64]| {
+        let mut rec = Recorder::for_duration(f64::INFINITY);
+        for &t in times {
+            rec.push(&frame(t));
+        }
+        rec.finish()
+    };
+    let clean = record(&[0.0, 0.1, 0.2, 0.3]);
+    let noisy = record(&[
+        f64::NAN,
+        0.0,
+        0.1,
+        f64::INFINITY,
+        0.05,
+        0.1,
+        f64::NAN,
+        0.2,
+        f64::NEG_INFINITY,
+        0.3,
+    ]);
+    assert_eq!(noisy, clean);
+    assert_eq!(clean.joint_time.len(), 31);
+}
+
 /// x(t) = A sin(ω t): the recorder's velocity and acceleration against the analytic ones.
 #[test]
 fn derivatives_match_an_analytic_trajectory() {
