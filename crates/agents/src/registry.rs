@@ -14,7 +14,9 @@ use crate::runner::AnyAgent;
 
 /// What a factory may know when it makes an agent for an episode: the robot's own scene (its
 /// body and the table, for kinematics) and the trial's number. Not the episode's seed, task or
-/// anything else of its truth.
+/// anything else of its truth; but the trial's number and a known benchmark seed give the
+/// episode's seed ([`crate::episode_seed`]), so a benchmark of an agent one does not trust is
+/// run with a seed drawn out of its sight (the README's fairness paragraph).
 #[derive(Debug, Clone, Copy)]
 pub struct AgentContext<'a> {
     /// The scene the episode runs in.
