@@ -125,8 +125,8 @@ pub struct StepInfo {
     /// At the end of the episode, the reproduction's recording and events.
     pub reproduction: Option<Arc<Reproduction>>,
     /// A [`crate::VecEnv`] sub-env whose step panicked (a bug: please report it with the
-    /// message): the episode is terminated there, scored as failed, and the sub-env is made
-    /// again; the other sub-envs are not affected.
+    /// message): the episode is terminated there with reward 0 and no score, and the sub-env
+    /// is made again; the other sub-envs are not affected.
     pub panicked: Option<String>,
 }
 

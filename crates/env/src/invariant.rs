@@ -71,16 +71,30 @@ impl Invariant {
     }
 }
 
+/// The name of box `b`, or `box b` for an index the scene does not have (an invariant built by
+/// hand: named, not a panic; it retrieves nothing and reads back as an error).
+fn box_name(b: usize) -> std::borrow::Cow<'static, str> {
+    match imitgym_sim::BOX_NAMES.get(b) {
+        Some(name) => (*name).into(),
+        None => format!("box {b}").into(),
+    }
+}
+
 impl std::fmt::Display for Invariant {
     /// In words: `move the pink box`, `move the boxes in the order blue, green, pink`, ...
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        use imitgym_sim::BOX_NAMES;
+        let name = box_name;
         match self {
-            Invariant::Box(b) => write!(f, "move the {} box", BOX_NAMES[*b]),
+            Invariant::Box(b) => match imitgym_sim::BOX_NAMES.get(*b) {
+                Some(n) => write!(f, "move the {n} box"),
+                None => write!(f, "move box {b}, which the scene does not have"),
+            },
             Invariant::Sequence(o) => write!(
                 f,
                 "move the boxes in the order {}, {}, {}",
-                BOX_NAMES[o[0]], BOX_NAMES[o[1]], BOX_NAMES[o[2]]
+                name(o[0]),
+                name(o[1]),
+                name(o[2])
             ),
             Invariant::Direction(d) => write!(f, "move the boxes in direction {d}"),
             Invariant::Hand(h) => write!(f, "use the {} hand", hand_name(*h)),
@@ -95,13 +109,12 @@ impl std::fmt::Display for Invariant {
 /// "hand": "left"}`, `{"strategy": "s32"}`, `{"strategy": "s4", "letter": "A"}`.
 impl serde::Serialize for Invariant {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        use imitgym_sim::BOX_NAMES;
         let mut m = serializer.serialize_map(None)?;
         m.serialize_entry("strategy", self.strategy().name())?;
         match self {
-            Invariant::Box(b) => m.serialize_entry("box", BOX_NAMES[*b])?,
+            Invariant::Box(b) => m.serialize_entry("box", &box_name(*b))?,
             Invariant::Sequence(o) => {
-                let names: Vec<&str> = o.iter().map(|&b| BOX_NAMES[b]).collect();
+                let names: Vec<_> = o.iter().map(|&b| box_name(b)).collect();
                 m.serialize_entry("order", &names)?
             }
             Invariant::Direction(d) => m.serialize_entry("direction", d)?,
@@ -240,5 +253,14 @@ mod tests {
                 .to_string();
             assert!(err.contains(says), "{bad}: {err}");
         }
+        // A box the scene does not have (built by hand, 1-based): named in words and JSON,
+        // not a panic, and refused when read back.
+        assert_eq!(
+            Invariant::Box(3).to_string(),
+            "move box 3, which the scene does not have"
+        );
+        let json = serde_json::to_string(&Invariant::Sequence([0, 1, 5])).unwrap();
+        assert!(json.contains("box 5"), "{json}");
+        assert!(serde_json::from_str::<Invariant>(&json).is_err());
     }
 }

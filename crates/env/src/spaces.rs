@@ -203,6 +203,13 @@ impl Action {
             ActionMode::JointPosition => Action::JointPosition(values.to_vec()),
             ActionMode::JointTorque => Action::JointTorque(values.to_vec()),
             ActionMode::HandTargets => {
+                if hands > 2 {
+                    return Err(EnvError::Option {
+                        name: "hands",
+                        value: hands.to_string(),
+                        allowed: "1 or 2 (a robot's hands)".into(),
+                    });
+                }
                 let mut h = HandValues::with_len(hands);
                 h.as_flattened_mut().copy_from_slice(values);
                 Action::HandTargets(h)

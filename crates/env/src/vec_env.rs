@@ -447,7 +447,8 @@ impl VecEnv {
     }
 
     /// Steps every sub-env with its action, in parallel. A sub-env whose episode ends is reset
-    /// at once with its next seed. The actions are checked first ([`Env::check_action`]): one
+    /// with its next seed: at once (same-step autoreset) or in the step after (next-step, see
+    /// [`AutoReset`]). The actions are checked first ([`Env::check_action`]): one
     /// that is not accepted is an error, and no sub-env has stepped.
     pub fn step(&mut self, actions: &[Action]) -> Result<Vec<VecStep>, EnvError> {
         self.step_owned(actions.to_vec())

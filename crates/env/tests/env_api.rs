@@ -162,6 +162,11 @@ fn bad_input_is_a_typed_error() {
             ..
         })
     ));
+    // Three hands: an error (no robot has more than two), not the inline vector's panic.
+    assert!(matches!(
+        Action::from_flat(ActionMode::HandTargets, &[0.0; 9], 30, 3),
+        Err(EnvError::Option { name: "hands", .. })
+    ));
     // A flat action is checked once, by the step.
     let infinite = Action::from_flat(
         ActionMode::HandTargets,
