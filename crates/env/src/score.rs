@@ -7,7 +7,7 @@
 
 use imitgym_sim::N_BOXES;
 
-use crate::events::Event;
+use crate::events::{Event, MIN_HIT_DISPLACEMENT};
 use crate::invariant::Invariant;
 
 /// The displacement (m) that counts as a full reproduction of a push: the paper's |C| = 10 cm,
@@ -16,7 +16,8 @@ pub const REFERENCE_DISPLACEMENT: f64 = 0.10;
 
 /// An episode succeeds when its error is at most this (percent). The paper's simulated retrieval
 /// reached 0 % at every level and the robot 5–30 %; 10 % separates a reproduction of the
-/// invariant from a near miss (measured by `tests/episodes.rs`: oracle ≤ 5 %, do-nothing 100 %).
+/// invariant from a near miss (measured by `crates/agents/tests/benchmark.rs`: the oracle's mean
+/// at most 5 % on every manipulation task, doing nothing 100 %).
 pub const SUCCESS_ERROR_PERCENT: f64 = 10.0;
 
 /// The score of one episode, with every term named.
@@ -52,11 +53,12 @@ impl Score {
         Score::from_terms(vec![("diverged", 1.0)])
     }
 
-    /// The error is 100 × the largest term: every part of the invariant must hold.
+    /// The error is 100 × the largest term: every part of the invariant must hold. A term that
+    /// is not a number counts as a full failure (1), never as none.
     pub fn from_terms(terms: Vec<(&'static str, f64)>) -> Self {
         let worst = terms
             .iter()
-            .map(|(_, v)| v.clamp(0.0, 1.0))
+            .map(|(_, v)| if v.is_nan() { 1.0 } else { v.clamp(0.0, 1.0) })
             .fold(0.0, f64::max);
         let error_percent = 100.0 * worst;
         Score {
@@ -109,16 +111,24 @@ impl<'de> serde::Deserialize<'de> for Score {
             }
         }
         let raw = Raw::deserialize(d)?;
-        Ok(Score {
-            error_percent: raw.error_percent,
-            success: raw.success,
-            terms: raw
-                .terms
+        let score = Score::from_terms(
+            raw.terms
                 .0
                 .into_iter()
                 .map(|(k, v)| (intern(k), v))
                 .collect(),
-        })
+        );
+        // The error and success are the terms' (a report merged from parts is checked, not
+        // trusted).
+        if score.error_percent.to_bits() != raw.error_percent.to_bits()
+            || score.success != raw.success
+        {
+            return Err(serde::de::Error::custom(format!(
+                "error_percent {} and success {} are not those of the terms ({}, {})",
+                raw.error_percent, raw.success, score.error_percent, score.success
+            )));
+        }
+        Ok(score)
     }
 }
 
@@ -154,7 +164,9 @@ fn levenshtein(a: &[usize], b: &[usize]) -> usize {
 /// Scores a manipulation reproduction from its events (levels 1–3).
 ///
 /// - s11, box b: `miss` = 1 − min(1, |Δx_b| / [`REFERENCE_DISPLACEMENT`]) for box b's net
-///   planar displacement, `spill` = the fraction of the other two boxes that were hit.
+///   planar displacement, `spill` = the fraction of the other two boxes that were hit or moved
+///   at least [`MIN_HIT_DISPLACEMENT`] all the same (shoved by the pushed box: no hand touched
+///   them, so no event).
 /// - s12, order o: `sequence` = edit distance between the boxes hit (in order, repeats of the
 ///   same box merged) and o, over 3.
 /// - s21, direction d: `miss` = 1 − min(1, Σ over hits of max(0, Δx·d̂) / reference),
@@ -178,10 +190,16 @@ pub fn score_manipulation(
     };
     let miss_if_none = if events.is_empty() { 1.0 } else { 0.0 };
     match *invariant {
+        // A box the scene does not have (an invariant built by hand): nothing of it moved.
+        Invariant::Box(b) if b >= N_BOXES => Score::from_terms(vec![("miss", 1.0)]),
         Invariant::Box(b) => {
             let d = box_displacement[b][0].hypot(box_displacement[b][1]);
+            let moved = |o: usize| {
+                let [dx, dy] = box_displacement[o];
+                dx.hypot(dy) >= MIN_HIT_DISPLACEMENT
+            };
             let others = (0..N_BOXES)
-                .filter(|&o| o != b && events.iter().any(|e| e.box_index == o))
+                .filter(|&o| o != b && (events.iter().any(|e| e.box_index == o) || moved(o)))
                 .count();
             Score::from_terms(vec![
                 ("miss", 1.0 - (d / REFERENCE_DISPLACEMENT).min(1.0)),
@@ -235,6 +253,43 @@ mod tests {
         let again: Score = serde_json::from_str(&json).unwrap();
         assert!(std::ptr::eq(back.terms[0].0, again.terms[0].0));
         assert!(serde_json::from_str::<Score>(r#"{"error_percent":1,"success":true}"#).is_err());
+    }
+
+    /// s11's spill counts another box that moved without a hand touching it (shoved by the
+    /// pushed one) as one that was hit; a box nudged less than a hit's displacement is not.
+    #[test]
+    fn a_box_shoved_by_the_pushed_one_is_spilled() {
+        let mut moved = [[0.0; 2]; 3];
+        moved[1] = [0.14, 0.0];
+        let push = [hit(1, 1, Hand::Right, true)];
+        assert_eq!(
+            score_manipulation(&Invariant::Box(1), &push, &moved).error_percent,
+            0.0
+        );
+        moved[2] = [0.0, MIN_HIT_DISPLACEMENT * 0.5];
+        assert_eq!(
+            score_manipulation(&Invariant::Box(1), &push, &moved).error_percent,
+            0.0
+        );
+        moved[2] = [0.0, MIN_HIT_DISPLACEMENT];
+        let s = score_manipulation(&Invariant::Box(1), &push, &moved);
+        assert_eq!(s.terms[1], ("spill", 0.5), "{s:?}");
+        assert_eq!(s.error_percent, 50.0);
+    }
+
+    /// A NaN term is a full failure, not a pass; a box the scene does not have scores 100 %,
+    /// not a panic; a score read from JSON must be its terms' score.
+    #[test]
+    fn nan_terms_fail_and_read_scores_are_checked() {
+        let s = Score::from_terms(vec![("shape", f64::NAN)]);
+        assert_eq!((s.error_percent, s.success), (100.0, false));
+        let none = [[0.0; 2]; 3];
+        assert_eq!(
+            score_manipulation(&Invariant::Box(3), &[], &none).error_percent,
+            100.0
+        );
+        let forged = r#"{"error_percent":0,"success":true,"terms":{"miss":1}}"#;
+        assert!(serde_json::from_str::<Score>(forged).is_err());
     }
 
     fn hit(b: usize, d: u8, hand: Hand, closer: bool) -> Event {
