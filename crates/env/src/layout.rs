@@ -170,7 +170,8 @@ impl BoxLayout {
         }
     }
 
-    /// A new random arrangement, jittered by up to `jitter` m in x and y.
+    /// A new random arrangement, jittered by up to `jitter` m in x and y (at most
+    /// [`crate::demonstrator::MAX_LAYOUT_JITTER`]).
     pub fn shuffled(rng: &mut impl Rng, jitter: f64) -> Self {
         let mut slots = [0, 1, 2];
         slots.shuffle(rng);
@@ -292,7 +293,14 @@ impl BoxLayout {
         )
     }
 
+    /// Jitters of at most `jitter` (m), itself at most [`crate::demonstrator::MAX_LAYOUT_JITTER`] (what
+    /// the demonstrator grows to; an infinite one once panicked in the draw; NaN is none).
     fn draw_jitter(rng: &mut impl Rng, jitter: f64) -> [[f64; 2]; N_BOXES] {
+        let jitter = if jitter.is_nan() {
+            0.0
+        } else {
+            jitter.min(crate::demonstrator::MAX_LAYOUT_JITTER)
+        };
         std::array::from_fn(|_| {
             if jitter > 0.0 {
                 [
@@ -326,6 +334,28 @@ impl BoxLayout {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    /// A jitter beyond the demonstrator's largest is drawn at that largest (an infinite one
+    /// panicked in the draw), NaN as none; the ones the tasks use are drawn as given.
+    #[test]
+    fn jitters_are_bounded() {
+        use crate::demonstrator::MAX_LAYOUT_JITTER;
+        let offsets = |jitter: f64| {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+            let l = BoxLayout::shuffled(&mut rng, jitter);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+            let plain = BoxLayout::shuffled(&mut rng, 0.0);
+            (0..N_BOXES)
+                .map(|b| {
+                    let (p, q) = (l.positions[b], plain.positions[b]);
+                    (p[0] - q[0]).abs().max((p[1] - q[1]).abs())
+                })
+                .fold(0.0, f64::max)
+        };
+        assert!(offsets(f64::INFINITY) <= MAX_LAYOUT_JITTER + 1e-12);
+        assert_eq!(offsets(f64::NAN), 0.0);
+        assert!(offsets(0.015) <= 0.015 + 1e-12);
+    }
 
     #[test]
     fn relocated_boxes_keep_clear_of_the_strokes_and_of_each_other() {

@@ -386,13 +386,18 @@ impl Observation {
     }
 
     /// This observation with every value clipped into `space` (as [`Observation::space`]
-    /// made it).
+    /// made it). Values beyond the space's length, and bounds that are not an interval (NaN,
+    /// low above high: a space built by hand), are left as they are.
     pub fn clipped(mut self, space: &DictSpace) -> Self {
-        let clip = |x: &mut f64, lo: f64, hi: f64| *x = x.clamp(lo, hi);
+        let clip = |x: &mut f64, lo: f64, hi: f64| {
+            if lo <= hi {
+                *x = x.clamp(lo, hi);
+            }
+        };
         let at = |name: &str, values: &mut [f64]| {
             if let Some(e) = space.get(name) {
-                for (k, x) in values.iter_mut().enumerate() {
-                    clip(x, e.low[k], e.high[k]);
+                for ((x, &lo), &hi) in values.iter_mut().zip(&e.low).zip(&e.high) {
+                    clip(x, lo, hi);
                 }
             }
         };

@@ -244,6 +244,21 @@ fn observations_stay_in_the_space() {
             "time"
         ]
     );
+    // Clipping into a space of another robot (fewer joints) or of bounds that are not an
+    // interval clips what it can, and panics on none of it.
+    let mut odd = env.observation_space().clone();
+    for e in &mut odd.entries {
+        e.low.truncate(e.low.len() / 2);
+        e.high.truncate(e.high.len() / 2);
+        if let Some(l) = e.low.first_mut() {
+            *l = f64::NAN;
+        }
+        if let Some(h) = e.high.last_mut() {
+            *h = f64::NEG_INFINITY;
+        }
+    }
+    let clipped = o.clone().clipped(&odd);
+    assert_eq!(clipped.to_vec().len(), o.to_vec().len());
     // The joint ranges are finite bounds (with the documented margin).
     let jp = env.observation_space().get("joint_pos").unwrap();
     assert!(jp.low.iter().chain(&jp.high).all(|v| v.is_finite()));
