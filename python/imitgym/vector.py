@@ -134,6 +134,10 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
                     columns.setdefault("demonstrations", [None] * n)[i] = _convert.observed(
                         info["observed"]
                     )["demonstrations"]
+                    if "skipped_seeds" in info:
+                        # Seeds before this episode's whose demonstrations could not be made:
+                        # [(seed, error)], skipped for the next (nearly never).
+                        columns.setdefault("skipped_seeds", [None] * n)[i] = info["skipped_seeds"]
                 elif "panicked" in info:
                     # The sub-env's step panicked (a bug in imitgym: please report it): its
                     # episode is terminated there, and it resets in the next step.

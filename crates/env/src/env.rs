@@ -207,6 +207,9 @@ pub struct Env {
     /// Fault injection for tests: the steps left until a step panics.
     #[cfg(feature = "testing")]
     panic_in: Option<usize>,
+    /// Fault injection for tests: seeds whose reset fails as a demonstrator error would.
+    #[cfg(feature = "testing")]
+    failing_seeds: Vec<u64>,
 }
 
 impl std::fmt::Debug for Env {
@@ -348,6 +351,8 @@ impl Env {
             scene,
             #[cfg(feature = "testing")]
             panic_in: None,
+            #[cfg(feature = "testing")]
+            failing_seeds: Vec::new(),
         })
     }
 
@@ -356,6 +361,13 @@ impl Env {
     #[cfg(feature = "testing")]
     pub fn inject_panic(&mut self, n: usize) {
         self.panic_in = Some(n.max(1));
+    }
+
+    /// Fault injection for tests (feature `testing`): a reset with `seed` fails from now on,
+    /// as one whose demonstrations cannot be made does.
+    #[cfg(feature = "testing")]
+    pub fn inject_reset_failure(&mut self, seed: u64) {
+        self.failing_seeds.push(seed);
     }
 
     /// The task.
@@ -647,6 +659,13 @@ impl Env {
         options: ResetOptions,
     ) -> Result<(Observation, Observed), EnvError> {
         let seed = seed.unwrap_or_else(|| self.seed_source.random());
+        #[cfg(feature = "testing")]
+        if self.failing_seeds.contains(&seed) {
+            self.episode = None;
+            return Err(EnvError::demonstrator(format!(
+                "a failure injected by the test (seed {seed})"
+            )));
+        }
         let jitter = self.spec.layout.jitter_m;
         let demonstrated = self.demonstrations(seed)?;
         let (invariant, relocated, observed_demos, truth_demos) = (

@@ -56,7 +56,7 @@ pub use spaces::{
     Action, ActionMode, BoxSpace, DictSpace, HAND_TARGET_HIGH, HAND_TARGET_LOW, Observation,
 };
 pub use task::{MAX_HORIZON_S, MIN_HORIZON_S, ReproductionLayout, StrategyKind, TaskSpec};
-pub use vec_env::{AutoReset, VecEnv, VecStep, sub_seed};
+pub use vec_env::{AUTORESET_ATTEMPTS, AutoReset, VecEnv, VecStep, sub_seed};
 
 #[cfg(test)]
 mod thread_model {

@@ -57,7 +57,18 @@ pub struct VecStep {
     /// set when this entry is the reset of a sub-env whose episode ended in the previous step
     /// (its action was ignored).
     pub reset: Option<(Observation, Observed)>,
+    /// Episodes of this sub-env that could not be reset (their demonstrations could not be
+    /// made) while it reset itself, each `(seed, error)`: it went on to its next episode's
+    /// seed, up to [`AUTORESET_ATTEMPTS`] in all. Empty nearly always.
+    pub skipped: Vec<(u64, String)>,
 }
+
+/// The most episodes a sub-env tries when it resets itself after an episode: a seed whose
+/// demonstrations cannot be made (a demonstrator error, which the harness records as a failed
+/// episode) is skipped for the next one, so that one bad seed does not stop the vector env
+/// (it stopped every sub-env until the next `reset`, the others' steps lost); three failures
+/// in a row are the error. Tested by `vec_env_skips_a_seed_whose_reset_fails`.
+pub const AUTORESET_ATTEMPTS: u64 = 3;
 
 /// Some of the envs, with their global indices and episode counters.
 struct Shard {
@@ -80,6 +91,8 @@ enum Job {
     Step(Arc<Vec<Action>>),
     #[cfg(feature = "testing")]
     InjectPanic(usize, usize),
+    #[cfg(feature = "testing")]
+    InjectResetFailure(usize, u64),
     Stop,
 }
 
@@ -171,6 +184,32 @@ impl Shard {
         }
     }
 
+    /// Resets env `k` into its next episode, as an autoreset does: a seed whose reset fails
+    /// (not a panic: [`Shard::reset_one`] makes the env again for that) is skipped for the next,
+    /// up to [`AUTORESET_ATTEMPTS`]; the skipped seeds and why go into `skipped`.
+    fn autoreset_one(
+        &mut self,
+        k: usize,
+        skipped: &mut Vec<(u64, String)>,
+    ) -> Result<(Observation, Observed), EnvError> {
+        let mut attempt = 1;
+        loop {
+            self.episodes[k] += 1;
+            match self.reset_one(k) {
+                Ok(r) => return Ok(r),
+                Err(e)
+                    if attempt < AUTORESET_ATTEMPTS
+                        && !matches!(e, EnvError::SubEnvPanicked { .. }) =>
+                {
+                    let seed = sub_seed(self.base, self.indices[k], self.episodes[k]);
+                    skipped.push((seed, e.to_string()));
+                    attempt += 1;
+                }
+                Err(e) => return Err(e),
+            }
+        }
+    }
+
     fn run(&mut self, job: &Job) -> Result<Done, EnvError> {
         match job {
             Job::Reset(base, options) => {
@@ -188,10 +227,10 @@ impl Shard {
                 let mut out = Vec::with_capacity(self.envs.len());
                 for k in 0..self.envs.len() {
                     let i = self.indices[k];
+                    let mut skipped = Vec::new();
                     if self.pending[k] {
                         self.pending[k] = false;
-                        self.episodes[k] += 1;
-                        let (first, observed) = self.reset_one(k)?;
+                        let (first, observed) = self.autoreset_one(k, &mut skipped)?;
                         let step = Step {
                             observation: first.clone(),
                             reward: 0.0,
@@ -204,6 +243,7 @@ impl Shard {
                             VecStep {
                                 step,
                                 reset: Some((first, observed)),
+                                skipped,
                             },
                         ));
                         continue;
@@ -211,17 +251,21 @@ impl Shard {
                     let step = self.step_one(k, &actions[i])?;
                     let ended = step.terminated || step.truncated;
                     let reset = match self.autoreset {
-                        AutoReset::SameStep if ended => {
-                            self.episodes[k] += 1;
-                            Some(self.reset_one(k)?)
-                        }
+                        AutoReset::SameStep if ended => Some(self.autoreset_one(k, &mut skipped)?),
                         AutoReset::NextStep if ended => {
                             self.pending[k] = true;
                             None
                         }
                         _ => None,
                     };
-                    out.push((i, VecStep { step, reset }));
+                    out.push((
+                        i,
+                        VecStep {
+                            step,
+                            reset,
+                            skipped,
+                        },
+                    ));
                 }
                 Ok(Done::Step(out))
             }
@@ -229,6 +273,13 @@ impl Shard {
             Job::InjectPanic(index, at) => {
                 if let Some(k) = self.indices.iter().position(|i| i == index) {
                     self.envs[k].inject_panic(*at);
+                }
+                Ok(Done::Step(Vec::new()))
+            }
+            #[cfg(feature = "testing")]
+            Job::InjectResetFailure(index, seed) => {
+                if let Some(k) = self.indices.iter().position(|i| i == index) {
+                    self.envs[k].inject_reset_failure(*seed);
                 }
                 Ok(Done::Step(Vec::new()))
             }
@@ -496,6 +547,13 @@ impl VecEnv {
     /// [`Env::inject_panic`]).
     pub fn inject_panic(&mut self, index: usize, at: usize) -> Result<(), EnvError> {
         self.run(|| Job::InjectPanic(index, at)).map(|_| ())
+    }
+
+    /// Fault injection for tests: sub-env `index`'s resets with `seed` fail (see
+    /// [`Env::inject_reset_failure`]).
+    pub fn inject_reset_failure(&mut self, index: usize, seed: u64) -> Result<(), EnvError> {
+        self.run(|| Job::InjectResetFailure(index, seed))
+            .map(|_| ())
     }
 }
 

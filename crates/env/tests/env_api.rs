@@ -613,3 +613,69 @@ fn vec_env_survives_a_panicking_sub_env_on_the_callers_thread_and_on_a_worker() 
         }
     }
 }
+
+/// A sub-env whose next episode cannot be reset (its demonstrations cannot be made) skips that
+/// seed for its next one, says so in `skipped`, and the batch goes on; every other sub-env's
+/// step is delivered. Three seeds in a row that fail are the error.
+#[test]
+fn vec_env_skips_a_seed_whose_reset_fails() {
+    use imitgym_env::{AUTORESET_ATTEMPTS, AutoReset};
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = five_step_task(&dir);
+    let hold = Action::JointPosition(vec![0.0; 30]);
+    for autoreset in [AutoReset::SameStep, AutoReset::NextStep] {
+        let mut venv = VecEnv::with_autoreset(&cfg, 2, 2, autoreset).unwrap();
+        venv.reset(9, ResetOptions::default()).unwrap();
+        // Sub-env 1's episode 1 fails; its episode 2 is what it plays next.
+        venv.inject_reset_failure(1, sub_seed(9, 1, 1)).unwrap();
+        let mut resets = Vec::new();
+        for _ in 0..6 {
+            for (i, s) in venv
+                .step(&vec![hold.clone(); 2])
+                .unwrap()
+                .into_iter()
+                .enumerate()
+            {
+                if let Some(r) = s.reset {
+                    resets.push((i, r, s.skipped));
+                } else {
+                    assert!(s.skipped.is_empty());
+                }
+            }
+        }
+        assert_eq!(resets.len(), 2, "{autoreset:?}");
+        for (i, (obs, observed), skipped) in resets {
+            let episode = if i == 1 { 2 } else { 1 };
+            let expected = Env::new(&cfg)
+                .unwrap()
+                .reset(Some(sub_seed(9, i, episode)), ResetOptions::default())
+                .unwrap();
+            assert_eq!((obs, observed), expected, "{autoreset:?} sub-env {i}");
+            if i == 1 {
+                assert_eq!(skipped.len(), 1);
+                assert_eq!(skipped[0].0, sub_seed(9, 1, 1));
+                assert!(skipped[0].1.contains("injected"), "{}", skipped[0].1);
+            } else {
+                assert!(skipped.is_empty());
+            }
+        }
+    }
+    // Every attempt failing: the error, after AUTORESET_ATTEMPTS seeds.
+    let mut venv = VecEnv::with_threads(&cfg, 1, 1).unwrap();
+    venv.reset(4, ResetOptions::default()).unwrap();
+    for e in 1..=AUTORESET_ATTEMPTS {
+        venv.inject_reset_failure(0, sub_seed(4, 0, e)).unwrap();
+    }
+    let mut failed = false;
+    for _ in 0..5 {
+        match venv.step(std::slice::from_ref(&hold)) {
+            Ok(_) => {}
+            Err(e) => {
+                assert!(e.to_string().contains("injected"), "{e}");
+                failed = true;
+                break;
+            }
+        }
+    }
+    assert!(failed);
+}

@@ -78,7 +78,8 @@ impl PyVecEnv {
     /// rewards, terminated, truncated, diverged, events)`. `events` lists only the sub-envs
     /// with more to say, as `(i, info)`: an episode's end (`info` has `score` and
     /// `reproduction`; or `panicked`, its step's panic message), or a reset in this step (its episode ended in the previous one; its
-    /// action was ignored), `{"observed": ...}`, the new episode's observed view.
+    /// action was ignored), `{"observed": ...}`, the new episode's observed view (and
+    /// `"skipped_seeds"`, `[(seed, error)]`, when seeds before it could not be reset).
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
@@ -130,6 +131,10 @@ impl PyVecEnv {
                 if let Some((_, observed)) = &s.reset {
                     let d = PyDict::new(py);
                     d.set_item("observed", convert::observed(py, observed)?)?;
+                    if !s.skipped.is_empty() {
+                        // Seeds whose reset failed, skipped for the next (`AUTORESET_ATTEMPTS`).
+                        d.set_item("skipped_seeds", s.skipped.clone())?;
+                    }
                     events.append((i, d))?;
                 } else if s.step.info.score.is_some() || s.step.info.panicked.is_some() {
                     events.append((i, convert::step_info(py, &s.step.info)?))?;
