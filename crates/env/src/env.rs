@@ -25,6 +25,7 @@ use crate::relocation::{
 use crate::score::{Score, score_manipulation};
 use crate::spaces::{Action, ActionMode, BoxSpace, DictSpace, Observation};
 use crate::task::{ReproductionLayout, TaskSpec};
+use crate::vec_env::sub_seed;
 
 /// Demonstration sets kept in memory per env, by seed, when it has no on-disk cache
 /// (resetting with a seed seen before skips the demonstrator); the oldest goes first.
@@ -651,14 +652,23 @@ impl Env {
     }
 
     /// Starts an episode: runs (or reuses) the five demonstrations of `seed`, then sets up the
-    /// reproduction scene. With `seed = None`, the next seed of the env's own sequence. Returns
-    /// the first observation and what the imitator may see of the episode.
+    /// reproduction scene. With `seed = None`, the next seed of the env's own sequence, which
+    /// starts from 0 and is seeded anew by every `Some(seed)` (as gymnasium's `reset(seed=)`
+    /// seeds its generator: the unseeded episodes after a seeded one follow from its seed).
+    /// Returns the first observation and what the imitator may see of the episode.
     pub fn reset(
         &mut self,
         seed: Option<u64>,
         options: ResetOptions,
     ) -> Result<(Observation, Observed), EnvError> {
-        let seed = seed.unwrap_or_else(|| self.seed_source.random());
+        let seed = match seed {
+            Some(s) => {
+                // Its own stream (the episode's seed itself is the demonstrations').
+                self.seed_source = ChaCha8Rng::seed_from_u64(sub_seed(s, usize::MAX, 0));
+                s
+            }
+            None => self.seed_source.random(),
+        };
         #[cfg(feature = "testing")]
         if self.failing_seeds.contains(&seed) {
             self.episode = None;

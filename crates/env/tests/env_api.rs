@@ -679,3 +679,20 @@ fn vec_env_skips_a_seed_whose_reset_fails() {
     }
     assert!(failed);
 }
+
+/// `reset(None)` continues a sequence that the last `reset(Some(seed))` seeded, as gymnasium's
+/// `reset(seed=)` seeds its generator: the same seed, the same unseeded episodes after it.
+#[test]
+fn unseeded_resets_follow_the_last_seed() {
+    let cfg = EnvConfig::new("box-goal");
+    let unseeded_after = |seed: u64| {
+        let mut env = Env::new(&cfg).unwrap();
+        env.reset(Some(seed), ResetOptions::default()).unwrap();
+        env.reset(None, ResetOptions::default()).unwrap();
+        env.ground_truth().unwrap().seed
+    };
+    let after_5 = unseeded_after(5);
+    assert_eq!(unseeded_after(5), after_5);
+    assert_ne!(unseeded_after(6), after_5);
+    assert_ne!(after_5, 5);
+}
