@@ -284,43 +284,36 @@ mod tests {
         )]);
         assert!(refused(overflow).1.contains("too large"));
         // ndarray-npy keeps the last of repeated keys: a first shape of nothing does not let a
-        // second of petabytes through, nor does a shape hidden in the descriptor's text.
-        let repeated = npz(&[(
-            "a.npy",
-            npy(
+        // second of petabytes through, nor does a shape hidden in the descriptor's text; an
+        // unknown key is refused; one-byte items claim their data's bytes but allocate eight
+        // each before the type check: counted at eight.
+        for (header, data, says) in [
+            (
                 "{'descr': '<f8', 'fortran_order': False, 'shape': (0, 8), \
                  'shape': (100000000000000, 8), }",
-                &[],
+                &[][..],
+                "`shape` twice",
             ),
-        )]);
-        assert!(refused(repeated).1.contains("`shape` twice"));
-        let hidden = npz(&[(
-            "a.npy",
-            npy(
+            (
                 "{'descr': \"'shape': (1,)\", 'fortran_order': False, \
                  'shape': (100000000000000, 8), }",
                 &[],
+                "more than the",
             ),
-        )]);
-        assert!(refused(hidden).1.contains("more than the"));
-        let unknown = npz(&[(
-            "a.npy",
-            npy(
+            (
                 "{'descr': '<f8', 'fortran_order': False, 'shape': (2,), 'x': 1, }",
                 &[0; 16],
+                "unknown key `x`",
             ),
-        )]);
-        assert!(refused(unknown).1.contains("unknown key `x`"));
-        // One-byte items claim their data's bytes but allocate eight each before the type
-        // check: counted at eight.
-        let bytes = npz(&[(
-            "a.npy",
-            npy(
+            (
                 "{'descr': '|u1', 'fortran_order': False, 'shape': (268435456,), }",
                 &[],
+                "claims 2147483648 bytes",
             ),
-        )]);
-        assert!(refused(bytes).1.contains("claims 2147483648 bytes"));
+        ] {
+            let why = refused(npz(&[("a.npy", npy(header, data))])).1;
+            assert!(why.contains(says), "{header}: {why}");
+        }
         assert!(open_npz(Cursor::new(b"not a zip".to_vec())).is_err());
     }
 }
