@@ -59,6 +59,31 @@ def test_trajectories_equal_single_envs_with_the_same_seeds_across_autoresets(sh
     assert min(episode) == 2
 
 
+def test_a_seed_whose_reset_fails_is_skipped_and_reported(short_task):
+    # The extension of the tests has the Rust side's fault injection: sub-env 1's first
+    # autoreset (episode 1) fails as a seed whose demonstrations cannot be made; it plays
+    # episode 2's seed instead, the skipped seed in infos, and sub-env 0 goes on as always.
+    from imitgym import _core
+
+    if not hasattr(_core, "_inject_reset_failure"):
+        pytest.skip("the extension was built without test-build")
+    n, base = 2, 5
+    venv = ImitgymVectorEnv(short_task, num_envs=n, threads=2)
+    venv.reset(seed=base)
+    _core._inject_reset_failure(venv._vec(), 1, imitgym.sub_seed(base, 1, 1))
+    hold = np.zeros((n, 30))
+    for _ in range(10):
+        *_, infos = venv.step(hold)
+    obs, _, _, _, infos = venv.step(hold)  # the reset step
+    assert infos["_demonstrations"].all()
+    assert list(infos["_skipped_seeds"]) == [False, True]
+    [(seed, error)] = infos["skipped_seeds"][1]
+    assert seed == imitgym.sub_seed(base, 1, 1) and "injected" in error
+    for i, episode in ((0, 1), (1, 2)):
+        o, _ = imitgym.make_from_file(short_task).reset(seed=imitgym.sub_seed(base, i, episode))
+        assert all(np.array_equal(obs[k][i], o[k]) for k in obs), i
+
+
 def _counting(work) -> int:
     """How far a Python thread counts while ``work()`` runs in this one."""
     counter = [0]

@@ -76,6 +76,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add_class::<env::PyEnv>()?;
     m.add_class::<vec_env::PyVecEnv>()?;
+    // Set, not added: kept out of `__all__` (and the stubs), as the tests' alone.
+    #[cfg(feature = "test-build")]
+    m.setattr(
+        "_inject_reset_failure",
+        wrap_pyfunction!(vec_env::_inject_reset_failure, m)?,
+    )?;
     m.add_class::<agent::PyRustAgent>()?;
     m.add_function(wrap_pyfunction!(task_ids, m)?)?;
     m.add_function(wrap_pyfunction!(io::read_events, m)?)?;

@@ -151,3 +151,13 @@ impl PyVecEnv {
         })
     }
 }
+
+/// Fault injection for the Python tests (the extension built with `test-build`): sub-env
+/// `index`'s resets with `seed` fail, as a seed whose demonstrations cannot be made does.
+#[cfg(feature = "test-build")]
+#[pyfunction]
+pub fn _inject_reset_failure(venv: &mut PyVecEnv, index: usize, seed: u64) -> PyResult<()> {
+    venv.venv
+        .inject_reset_failure(index, seed)
+        .map_err(crate::errors::env_err)
+}
