@@ -79,12 +79,10 @@ pub fn remove_temporary_files_on_signals() -> io::Result<()> {
 }
 
 /// Removes temporary files of `path` left by processes that no longer run (killed while
-/// writing): `.NAME.PID.tmp` beside it whose PID has no `/proc` entry. Only where `/proc`
-/// exists (Linux); elsewhere nothing is removed.
+/// writing): `.NAME.PID.N.tmp` (or `.NAME.PID.tmp`, from versions before the writer's number)
+/// beside it whose PID has no `/proc` entry. Only where `/proc` exists (Linux); elsewhere
+/// nothing is removed.
 fn sweep_stale(path: &Path) {
-    if !Path::new("/proc/self").exists() {
-        return;
-    }
     let Some(name) = path.file_name().map(|n| n.to_string_lossy().into_owned()) else {
         return;
     };
@@ -93,24 +91,37 @@ fn sweep_stale(path: &Path) {
         _ => PathBuf::from("."),
     };
     let prefix = format!(".{name}.");
-    let Ok(entries) = std::fs::read_dir(&dir) else {
-        return;
+    remove_dead_writers(&dir, |file| {
+        file.strip_prefix(&prefix)?
+            .strip_suffix(".tmp")?
+            .split('.')
+            .next()?
+            .parse()
+            .ok()
+    });
+}
+
+/// Removes the files of `dir` whose name `pid_of` reads a writer's PID from, when that
+/// process has ended (not this one, whose files are its own to finish); returns how many.
+/// Nothing where there is no `/proc` to ask.
+fn remove_dead_writers(dir: &Path, pid_of: impl Fn(&str) -> Option<u32>) -> usize {
+    if !Path::new("/proc/self").exists() {
+        return 0;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
     };
+    let mut removed = 0;
     for entry in entries.flatten() {
-        let file = entry.file_name().to_string_lossy().into_owned();
-        let Some(pid) = file
-            .strip_prefix(&prefix)
-            .and_then(|rest| rest.strip_suffix(".tmp"))
-            // `PID.N` (`PID` alone from versions before the writer's number).
-            .and_then(|rest| rest.split('.').next())
-            .and_then(|pid| pid.parse::<u32>().ok())
-        else {
-            continue;
-        };
-        if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
-            let _ = std::fs::remove_file(entry.path());
+        if let Some(pid) = pid_of(&entry.file_name().to_string_lossy())
+            && pid != std::process::id()
+            && !Path::new(&format!("/proc/{pid}")).exists()
+            && std::fs::remove_file(entry.path()).is_ok()
+        {
+            removed += 1;
         }
     }
+    removed
 }
 
 impl AtomicFile {
@@ -194,32 +205,14 @@ impl AtomicFile {
 /// directory of many targets (the demonstration cache), where [`AtomicFile::create`]'s sweep
 /// of its own target's leftovers would miss the others'.
 pub fn sweep_stale_in(dir: &Path) -> usize {
-    if !Path::new("/proc/self").exists() {
-        return 0;
-    }
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return 0;
-    };
-    let mut removed = 0;
-    for entry in entries.flatten() {
-        let file = entry.file_name().to_string_lossy().into_owned();
-        let pid = file
-            .strip_prefix('.')
-            .and_then(|f| f.strip_suffix(".tmp"))
-            .and_then(|f| {
-                let mut parts = f.rsplitn(3, '.');
-                let (_n, pid, _name) = (parts.next()?, parts.next()?, parts.next()?);
-                pid.parse::<u32>().ok()
-            });
-        if let Some(pid) = pid
-            && pid != std::process::id()
-            && !Path::new(&format!("/proc/{pid}")).exists()
-            && std::fs::remove_file(entry.path()).is_ok()
-        {
-            removed += 1;
-        }
-    }
-    removed
+    remove_dead_writers(dir, |file| {
+        let mut parts = file
+            .strip_prefix('.')?
+            .strip_suffix(".tmp")?
+            .rsplitn(3, '.');
+        let (_n, pid, _name) = (parts.next()?, parts.next()?, parts.next()?);
+        pid.parse().ok()
+    })
 }
 
 /// Takes `tmp` off the list of live temporary files.
