@@ -83,7 +83,6 @@ fn box_name(b: usize) -> std::borrow::Cow<'static, str> {
 impl std::fmt::Display for Invariant {
     /// In words: `move the pink box`, `move the boxes in the order blue, green, pink`, ...
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let name = box_name;
         match self {
             Invariant::Box(b) => match imitgym_sim::BOX_NAMES.get(*b) {
                 Some(n) => write!(f, "move the {n} box"),
@@ -92,9 +91,9 @@ impl std::fmt::Display for Invariant {
             Invariant::Sequence(o) => write!(
                 f,
                 "move the boxes in the order {}, {}, {}",
-                name(o[0]),
-                name(o[1]),
-                name(o[2])
+                box_name(o[0]),
+                box_name(o[1]),
+                box_name(o[2])
             ),
             Invariant::Direction(d) => write!(f, "move the boxes in direction {d}"),
             Invariant::Hand(h) => write!(f, "use the {} hand", hand_name(*h)),

@@ -10,7 +10,7 @@ use imitgym_env::{
 use numpy::PyArrayMethods;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::PyList;
 
 use crate::convert;
 use crate::env::reset_options;
@@ -48,15 +48,6 @@ fn python_shapes(py: Python<'_>) -> PyResult<&'static PythonShapes> {
     })
 }
 
-/// `dict` in the Python layer's shape, by `shape` (one of [`PythonShapes`]' functions).
-fn shaped<'py>(
-    py: Python<'py>,
-    shape: &Py<PyAny>,
-    dict: Bound<'py, PyDict>,
-) -> PyResult<Bound<'py, PyAny>> {
-    shape.bind(py).call1((dict,))
-}
-
 /// A Python exception as an agent error: its type, message and traceback.
 fn agent_error(py: Python<'_>, e: PyErr) -> AgentError {
     let tb = e
@@ -89,7 +80,10 @@ impl Agent for PyAgent {
         self.discovery = None;
         self.call(|py, agent| {
             let shapes = python_shapes(py)?;
-            let observed = shaped(py, &shapes.observed, convert::observed(py, observed)?)?;
+            let observed = shapes
+                .observed
+                .bind(py)
+                .call1((convert::observed(py, observed)?,))?;
             agent.call_method1("observe", (observed,))?;
             Ok(())
         })
@@ -117,11 +111,10 @@ impl Agent for PyAgent {
         let json = self.call(|py, agent| {
             if agent.hasattr("finish")? {
                 let shapes = python_shapes(py)?;
-                let reproduction = shaped(
-                    py,
-                    &shapes.reproduction,
-                    convert::reproduction(py, reproduction)?,
-                )?;
+                let reproduction = shapes
+                    .reproduction
+                    .bind(py)
+                    .call1((convert::reproduction(py, reproduction)?,))?;
                 agent.call_method1("finish", (reproduction,))?;
             }
             let report = agent.call_method0("report")?;
