@@ -64,7 +64,28 @@ def test_a_python_agent_is_scored_like_a_rust_one(local_report):
     assert len(df) == 6 and set(df["agent"]) == {"push-nearest", "oracle"}
 
 
-def test_chunked_and_ray_runs_give_the_same_report(local_report):
+# Ray's start-up has deadlines of its own (`ray._private.node`): 30 s for the GCS server's
+# port, which this variable sets, and 30 s for the raylet to register, fixed in its code. A
+# machine pinned to one core beside a CPU hog can miss the fixed one: such a start is tried
+# again, at most RAY_START_ATTEMPTS times; any other error is raised at once.
+RAY_PORT_WAIT_S = "600"
+RAY_START_ATTEMPTS = 3
+
+
+def start_ray(ray, monkeypatch) -> None:
+    monkeypatch.setenv("RAY_gcs_server_port_wait_time_s", RAY_PORT_WAIT_S)
+    for attempt in range(RAY_START_ATTEMPTS):
+        try:
+            ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+            return
+        except Exception as e:
+            ray.shutdown()
+            if "timed out during startup" not in str(e) or attempt + 1 == RAY_START_ATTEMPTS:
+                raise
+
+
+@pytest.mark.concurrency
+def test_chunked_and_ray_runs_give_the_same_report(local_report, monkeypatch):
     chunked = imitgym.benchmark([PushNearest(), imitgym.agent("oracle")], tasks=["box-goal"],
                                 trials=3, seed=0, progress=False, chunk=1)
     assert strip(chunked) == strip(local_report)
@@ -74,7 +95,7 @@ def test_chunked_and_ray_runs_give_the_same_report(local_report):
     # This test module is not importable in Ray's workers: ship the agent's class by value
     # (as cloudpickle does by itself for a class defined in a script's __main__).
     ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    start_ray(ray, monkeypatch)
     try:
         distributed = imitgym.benchmark([PushNearest(), imitgym.agent("oracle")],
                                         tasks=["box-goal"], trials=3, seed=0,
@@ -140,6 +161,7 @@ def step_by_hand(agent, env, seed):
     return step_info, agent.report()
 
 
+@pytest.mark.concurrency
 def test_the_paper_agent_stepped_from_python_is_the_one_the_harness_runs():
     assert imitgym.PaperAgent(aligned=True, intervals=20, symbols=13).name == imitgym.BEST_PAPER_AGENT
     r = imitgym.benchmark(imitgym.PaperAgent(), tasks=["box-goal"], trials=2, progress=False)
@@ -208,6 +230,7 @@ class SeesWhatTheEnvGives:
         return imitgym.discovery("s11", box=self.box)
 
 
+@pytest.mark.concurrency
 def test_a_python_agent_in_the_benchmark_sees_what_the_env_gives(short_task):
     env = imitgym.make_from_file(short_task)
     seed = imitgym.episode_seed(0, 0)
@@ -225,9 +248,15 @@ def test_a_python_agent_in_the_benchmark_sees_what_the_env_gives(short_task):
     assert episode["discovery"]["strategy"] == report["strategy"] == "s11"
 
 
+@pytest.mark.concurrency
 def test_a_rust_agent_stepped_and_reported_from_two_threads_finishes(short_task):
-    # In a child process: a deadlock would hold the GIL, and no timeout in this process
-    # could then run. The child's threads have their own timeout, the child one more.
+    # `act` in one thread and `report` in another, released together by a barrier at every
+    # step of the episode, so that both are called in every round of the episode, each
+    # while the other may be under way (neither can run the whole episode before the other
+    # starts, whatever the scheduler does); each thread counts its calls. In a child process: a
+    # deadlock would hold the GIL, and no timeout in this process could then run. The
+    # barrier's timeout is a deadlock guard only (a stuck thread breaks it for the other),
+    # the child's own one more.
     code = textwrap.dedent(f"""
         import threading
         import imitgym
@@ -236,34 +265,42 @@ def test_a_rust_agent_stepped_and_reported_from_two_threads_finishes(short_task)
         agent = imitgym.PaperAgent()
         obs, info = env.reset(seed=0)
         agent.observe(info)
-        done = threading.Event()
-        reports = [0]
+        rounds = env.horizon
+        barrier = threading.Barrier(2, timeout=120)
+        calls = {{"act": 0, "report": 0}}
         errors = []
 
         def act():
             global obs
             try:
-                for _ in range(env.horizon):
+                for _ in range(rounds):
+                    barrier.wait()
                     obs, *_ = env.step(agent.act(obs))
+                    calls["act"] += 1
             except BaseException as e:
                 errors.append(repr(e))
-            finally:
-                done.set()
+                barrier.abort()
 
         def report():
-            while not done.is_set():
-                agent.report()
-                reports[0] += 1
+            try:
+                for _ in range(rounds):
+                    barrier.wait()
+                    agent.report()
+                    calls["report"] += 1
+            except BaseException as e:
+                errors.append(repr(e))
+                barrier.abort()
 
         threads = [threading.Thread(target=act, daemon=True),
                    threading.Thread(target=report, daemon=True)]
         for t in threads:
             t.start()
         for t in threads:
-            t.join(timeout=120)
+            t.join(timeout=240)
         assert not any(t.is_alive() for t in threads), "a thread is stuck"
-        assert not errors and reports[0] > 0, errors
-        print("finished")
+        assert not errors, errors
+        assert calls == {{"act": rounds, "report": rounds}} and rounds > 0, calls
+        print("finished", rounds)
     """)
     try:
         out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -273,22 +310,38 @@ def test_a_rust_agent_stepped_and_reported_from_two_threads_finishes(short_task)
     assert out.returncode == 0 and "finished" in out.stdout, out.stderr
 
 
+@pytest.mark.concurrency
 def test_ctrl_c_stops_a_running_benchmark(short_task):
     # A child runs 20 000 episodes (an hour) without a progress bar, in one call into the
     # harness; a SIGINT must end it with KeyboardInterrupt after the episodes under way, not
     # after the last one (the harness ran on the main thread, where Python's signal handler
-    # never got to run).
+    # never got to run). The signal is sent once the harness has begun an episode (a Python
+    # agent beside the Rust one says so from the harness's thread), never after a guessed
+    # delay.
     import os
+    import select
     import signal
 
     code = textwrap.dedent(f"""
         import sys
+        import numpy as np
         import imitgym
 
-        print("running", flush=True)
+        class Announce:
+            name = "announce"
+
+            def observe(self, observed):
+                print("episode", flush=True)
+
+            def act(self, observation):
+                return np.zeros(30)
+
+            def report(self):
+                return imitgym.discovery("s11", box=0)
+
         try:
-            imitgym.benchmark("do-nothing", tasks=[{short_task!r}], trials=20000, seed=424242,
-                              progress=False)
+            imitgym.benchmark(["do-nothing", Announce()], tasks=[{short_task!r}], trials=20000,
+                              seed=424242, progress=False)
         except KeyboardInterrupt:
             print("interrupted", flush=True)
             sys.exit(3)
@@ -298,12 +351,14 @@ def test_ctrl_c_stops_a_running_benchmark(short_task):
     child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True, env=env)
     try:
-        assert child.stdout.readline().strip() == "running"
-        import time
-
-        time.sleep(2.0)
+        # A deadlock guard only: the first episode begins within seconds.
+        ready, _, _ = select.select([child.stdout], [], [], 240)
+        first = child.stdout.readline().strip() if ready else "nothing in 240 s"
+        if first != "episode":
+            child.kill()
+            pytest.fail(f"no episode began: {first!r}; {child.communicate()[1]}")
         child.send_signal(signal.SIGINT)
-        out, err = child.communicate(timeout=120)
+        out, err = child.communicate(timeout=240)
     finally:
         child.kill()
     assert child.returncode == 3 and "interrupted" in out, (child.returncode, out, err)
