@@ -3,6 +3,7 @@ make_vec, the GIL released while it steps, and its errors."""
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 
@@ -16,6 +17,9 @@ if int(gymnasium.__version__.split(".")[0]) < 1:
     pytest.skip("the vector env needs gymnasium >= 1.0", allow_module_level=True)
 
 from imitgym.vector import ImitgymVectorEnv  # noqa: E402
+
+# Every test here steps sub-envs on the vector env's threads.
+pytestmark = pytest.mark.concurrency
 
 
 def test_make_vec_returns_the_rust_vector_env():
@@ -84,37 +88,59 @@ def test_a_seed_whose_reset_fails_is_skipped_and_reported(short_task):
         assert all(np.array_equal(obs[k][i], o[k]) for k in obs), i
 
 
-def _counting(work) -> int:
-    """How far a Python thread counts while ``work()`` runs in this one."""
-    counter = [0]
-    stop = threading.Event()
+def _calls_until_another_thread_ran_inside(call, attempts: int) -> int:
+    """How many calls of ``call`` it took until another Python thread ran while one was under
+    way (0: it never did in ``attempts`` calls).
 
-    def count():
-        while not stop.is_set():
-            counter[0] += 1
+    The interpreter's switch interval is an hour meanwhile, so a thread waiting for the GIL
+    gets it only where its holder gives it up: the other thread can see ``inside`` (set just
+    before each call and cleared just after, with nothing between that gives up the GIL) only
+    if the call itself released the GIL. ``attempts`` bounds the calls, it is not a timing:
+    the other thread is runnable the whole time the GIL is free, so a call that releases it
+    is caught at once or within a few calls whatever the machine's speed or load."""
+    state = {"inside": False, "seen": False, "stop": False}
+    started = threading.Event()
 
-    t = threading.Thread(target=count)
+    def watch() -> None:
+        started.set()
+        while not state["stop"]:
+            if state["inside"]:
+                state["seen"] = True
+            time.sleep(0)  # gives the GIL back to the calling thread
+
+    switch = sys.getswitchinterval()
+    sys.setswitchinterval(3600.0)
+    t = threading.Thread(target=watch)
     t.start()
     try:
-        time.sleep(0.02)
-        before = counter[0]
-        work()
-        return counter[0] - before
+        started.wait()
+        for k in range(attempts):
+            state["inside"] = True
+            call()
+            state["inside"] = False
+            if state["seen"]:
+                return k + 1
+        return 0
     finally:
-        stop.set()
+        state["stop"] = True
+        sys.setswitchinterval(switch)
         t.join()
+
+
+def test_the_probe_of_a_released_gil_tells_a_held_one():
+    # The probe above, on calls whose behaviour is known: pure Python holds the GIL, a
+    # sleep releases it.
+    assert _calls_until_another_thread_ran_inside(lambda: sum(range(20_000)), 50) == 0
+    assert _calls_until_another_thread_ran_inside(lambda: time.sleep(1e-4), 50) > 0
 
 
 def test_the_gil_is_released_while_the_vector_env_resets_and_steps():
     venv = ImitgymVectorEnv("box-goal", num_envs=2, threads=2, cache="off")
-    # One call of about a second in Rust (the demonstrator performs both sub-envs' episodes):
-    # a thread that needed the GIL could not count at all during it.
-    start = time.perf_counter()
-    during_reset = _counting(lambda: venv.reset(seed=3))
-    elapsed = time.perf_counter() - start
-    assert elapsed > 0.2 and during_reset > 10_000, (elapsed, during_reset)
-    actions = np.zeros((2, 30))
-    assert _counting(lambda: [venv.step(actions) for _ in range(200)]) > 0
+    core = venv._vec()  # the Rust calls themselves, not the Python around them
+    # A reset (the demonstrator performs both sub-envs' episodes) and the steps.
+    assert _calls_until_another_thread_ran_inside(lambda: core.reset(3, None), 3) > 0
+    actions = np.zeros(venv._flat_shape)
+    assert _calls_until_another_thread_ran_inside(lambda: core.step(actions), 200) > 0
 
 
 def test_a_numpy_integer_seed_is_the_same_seed(short_task):
