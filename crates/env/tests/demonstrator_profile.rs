@@ -9,9 +9,19 @@ use std::time::Duration;
 #[test]
 fn the_physics_floor_counts_the_delivered_pushes_only() {
     // box-direction seed 48: the first set of demonstrations finds no way around its
-    // reserved reproduction layout and is thrown away; the second is delivered.
+    // reserved reproduction layout and is thrown away; the second is delivered. On a pool of
+    // one thread: when one demonstration of a set fails, the others stop at their next
+    // layout, so what a thrown-away set counts depends on how far they had got, which on
+    // several threads is the scheduler's doing (the demonstrations delivered are the same
+    // on any number of threads: tests/parallel_demonstrations.rs).
     let mut env = Env::new(&EnvConfig::new("box-direction").with_cache(CacheSetting::Off)).unwrap();
-    env.reset(Some(48), ResetOptions::default()).unwrap();
+    let one_thread = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    one_thread
+        .install(|| env.reset(Some(48), ResetOptions::default()))
+        .unwrap();
     let p = env.demonstrator_profile().clone();
     let truth = env.ground_truth().unwrap();
     let delivered: usize = truth.demonstrations.iter().map(|d| d.pushes.len()).sum();

@@ -6,13 +6,21 @@ use imitgym_env::direction::Direction;
 use imitgym_env::{CacheSetting, Env, EnvConfig, ResetOptions};
 use imitgym_sim::Hand;
 
-/// The pushes the demonstrator simulated over the resets of `task` at `seeds`.
+/// The pushes the demonstrator simulated over the resets of `task` at `seeds`, each reset's
+/// first set of demonstrations delivered (the pushes of a set thrown away would depend on how
+/// far its other demonstrations had got when one failed: on the threads' scheduling).
 fn pushes(task: &str, seeds: impl IntoIterator<Item = u64>) -> Vec<PushDrift> {
     let mut env = Env::new(&EnvConfig::new(task).with_cache(CacheSetting::Off)).unwrap();
     let mut all = Vec::new();
     for seed in seeds {
         env.reset(Some(seed), ResetOptions::default()).unwrap();
-        all.extend_from_slice(&env.demonstrator_profile().drifts);
+        let profile = env.demonstrator_profile();
+        assert!(
+            profile.discarded_sets.is_empty(),
+            "{task} seed {seed}: {:?}",
+            profile.discarded_sets
+        );
+        all.extend_from_slice(&profile.drifts);
     }
     all
 }

@@ -282,11 +282,28 @@ fn sequence_impossible_under_the_start_is_an_error() {
     assert_eq!(result, Err(HmmError::ZeroLikelihood { sequence: 1 }));
 }
 
+/// The process-wide switches of the forms (`use_sequential_e_step`, `use_portable_kernels`),
+/// held by one test at a time: the tests of this binary run in parallel, and another test's
+/// switch set back during a "sequential" fit would make it compare a form with itself.
+static SWITCHES: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn switches() -> std::sync::MutexGuard<'static, ()> {
+    SWITCHES
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
 /// A sequence impossible under the start is named, whichever it is of several, in the
 /// general form (more than 8 states, two sequences' forward passes at once) and in the
-/// parallel form.
+/// parallel form (on a pool of 3 threads, so that it runs on a machine of any number of
+/// cores).
 #[test]
 fn an_impossible_sequence_among_many_is_named() {
+    let _switches = switches();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(3)
+        .build()
+        .unwrap();
     let n = 12;
     let row = |k: usize, i: usize| -> Vec<f64> {
         let v: Vec<f64> = (0..k).map(|j| 1.0 + ((i * 7 + j * 3) % 5) as f64).collect();
@@ -311,7 +328,7 @@ fn an_impossible_sequence_among_many_is_named() {
         for bad in 0..5 {
             let mut seqs = random_sequences(9 + bad as u64, 5, 3000, 3);
             seqs[bad][1777] = 3;
-            let result = BaumWelch::default().fit_from(&start, &seqs);
+            let result = pool.install(|| BaumWelch::default().fit_from(&start, &seqs));
             assert_eq!(
                 result,
                 Err(HmmError::ZeroLikelihood { sequence: bad }),
@@ -327,6 +344,7 @@ fn an_impossible_sequence_among_many_is_named() {
 /// every inner loop runs whole groups of four and a remainder (21 states), with pseudo-counts.
 #[test]
 fn portable_and_avx2_kernels_give_the_same_bits() {
+    let _switches = switches();
     #[cfg(target_arch = "x86_64")]
     eprintln!(
         "AVX2 {}",
@@ -360,6 +378,7 @@ fn portable_and_avx2_kernels_give_the_same_bits() {
 
 #[test]
 fn the_parallel_e_step_gives_the_sequential_bits() {
+    let _switches = switches();
     // On a pool of 3 threads (so that the parallel form runs even on a one-core machine, and
     // the states split into uneven blocks), every fit above PARALLEL_E_STEP_WORK equals the
     // sequential one bit for bit: parameters, log-likelihoods, and the impossible sequence's
