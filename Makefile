@@ -13,7 +13,8 @@ export LD_LIBRARY_PATH := $(CURDIR)/.mujoco/lib$(if $(LD_LIBRARY_PATH),:$(LD_LIB
 export IMITGYM_CACHE ?= $(CURDIR)/target/imitgym-cache
 
 .PHONY: setup demo test test-50 build fmt-check clippy doc cargo-test lint-and-test clean-mujoco fuzz \
-	python python-venv python-venv-min python-venvs test-python test-ecosystem
+	python python-venv python-venv-min python-venvs test-python test-ecosystem \
+	test-stress test-repeat
 
 setup:
 	@./scripts/setup.sh
@@ -90,7 +91,7 @@ python: setup python-venv
 # the cache the first run filled; every id's checker runs under the newest).
 test-python: python
 	cd $(PY_DIR) && $(PY_VENV)/bin/python -m pytest $(CURDIR)/python/tests -q -p no:cacheprovider \
-		-n 2 --dist worksteal
+		-p no:randomly -n 2 --dist worksteal
 	$(MAKE) python-venv-min
 	$(PY_VENV_MIN)/bin/pip install -q --disable-pip-version-check --force-reinstall --no-deps \
 		$(PY_DIR)/wheels/imitgym-*.whl
@@ -117,6 +118,26 @@ test: setup fmt-check
 	$(MAKE) test-python PY_BUILD_ENV="$(LINT_ENV)"
 	$(MAKE) fuzz FUZZ_SECONDS=30 FUZZ_DEV=1
 	@echo "make test: all checks passed"
+
+# The suite does not depend on the machine's speed or its scheduling: `make test` pinned to one
+# core, then `make test` with every core kept busy by a CPU hog beside it, then `test-repeat`.
+# By hand after a change to anything concurrent (on the 2-core machine: about an hour).
+test-stress:
+	taskset -c 0 $(MAKE) test
+	./scripts/with_cpu_hog.sh $(MAKE) test
+	$(MAKE) test-repeat
+
+# The concurrency tests (threads, child processes, signals, the vector env, Ray, the harness's
+# cancel) STRESS_REPEAT times each in a random order, two at a time: the Rust ones one test a
+# process (scripts/stress_rust.py, on the binaries `make test` built), the Python ones marked
+# `concurrency` (pytest-repeat and pytest-randomly; the order's seed is printed).
+STRESS_REPEAT ?= 20
+test-repeat: setup
+	$(MAKE) python PY_BUILD_ENV="$(LINT_ENV)"
+	$(LINT_ENV) ./scripts/stress_rust.py --repeat $(STRESS_REPEAT)
+	$(PY_VENV)/bin/pip install -q --disable-pip-version-check -r python/requirements-stress.txt
+	cd $(PY_DIR) && $(PY_VENV)/bin/python -m pytest $(CURDIR)/python/tests -q -p no:cacheprovider \
+		-m concurrency --count $(STRESS_REPEAT) -p randomly -n 2 --dist worksteal
 
 # The shared harness run of crates/agents/tests/benchmark.rs over 50 seeds per task instead
 # of CI's 3 (release build, 2 cores: about 45 minutes, 21 once the demonstrations are in

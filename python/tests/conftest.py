@@ -10,6 +10,14 @@ import pytest
 DATA = Path(__file__).parent / "data"
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line(
+        "markers",
+        "concurrency: uses threads, child processes, signals or Ray; `make test-stress` runs "
+        "these many times in a random order",
+    )
+
+
 @pytest.fixture(scope="session")
 def short_task() -> str:
     """A task file of ten-step box-goal episodes."""

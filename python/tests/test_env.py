@@ -169,6 +169,7 @@ def _reset_in_child(payload: bytes, queue) -> None:
     queue.put(obs["box_pose"].tobytes())
 
 
+@pytest.mark.concurrency
 def test_an_env_pickles_and_remakes_itself_in_another_process():
     env = gymnasium.make("imitgym/BoxGoal-v0", layout="shuffled")
     payload = pickle.dumps(env.unwrapped)
