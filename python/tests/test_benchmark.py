@@ -324,14 +324,21 @@ def test_ctrl_c_stops_a_running_benchmark(short_task):
 
     code = textwrap.dedent(f"""
         import sys
+        import threading
         import numpy as np
         import imitgym
 
         class Announce:
+            # Once, though the harness's threads observe at once (two prints could mix).
             name = "announce"
+            lock = threading.Lock()
+            said = False
 
             def observe(self, observed):
-                print("episode", flush=True)
+                with Announce.lock:
+                    if not Announce.said:
+                        print("episode", flush=True)
+                        Announce.said = True
 
             def act(self, observation):
                 return np.zeros(30)
