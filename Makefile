@@ -136,8 +136,10 @@ test-repeat: setup
 	$(MAKE) python PY_BUILD_ENV="$(LINT_ENV)"
 	$(LINT_ENV) ./scripts/stress_rust.py --repeat $(STRESS_REPEAT)
 	$(PY_VENV)/bin/pip install -q --disable-pip-version-check -r python/requirements-stress.txt
+	seed=$$(od -An -N4 -tu4 /dev/urandom | tr -d ' '); \
+	echo "pytest: the order's seed $$seed (--randomly-seed=$$seed repeats it)"; \
 	cd $(PY_DIR) && $(PY_VENV)/bin/python -m pytest $(CURDIR)/python/tests -q -p no:cacheprovider \
-		-m concurrency --count $(STRESS_REPEAT) -p randomly -n 2 --dist worksteal
+		-m concurrency --count $(STRESS_REPEAT) -p randomly --randomly-seed=$$seed -n 2 --dist worksteal
 
 # The shared harness run of crates/agents/tests/benchmark.rs over 50 seeds per task instead
 # of CI's 3 (release build, 2 cores: about 45 minutes, 21 once the demonstrations are in
