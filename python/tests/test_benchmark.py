@@ -323,10 +323,16 @@ def test_ctrl_c_stops_a_running_benchmark(short_task):
     import signal
 
     code = textwrap.dedent(f"""
+        import signal
         import sys
         import threading
         import numpy as np
         import imitgym
+
+        # Python keeps SIGINT ignored when it starts so (as every child of a test run started
+        # in the background by a non-interactive shell does): Ctrl-C's handler, whatever the
+        # suite was started from.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
         class Announce:
             # Once, though the harness's threads observe at once (two prints could mix).
