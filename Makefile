@@ -121,7 +121,7 @@ test: setup fmt-check
 
 # The suite does not depend on the machine's speed or its scheduling: `make test` pinned to one
 # core, then `make test` with every core kept busy by a CPU hog beside it, then `test-repeat`.
-# By hand after a change to anything concurrent (on the 2-core machine: about an hour).
+# By hand after a change to anything concurrent (on the 2-core machine, built: about 20 min).
 test-stress:
 	taskset -c 0 $(MAKE) test
 	./scripts/with_cpu_hog.sh $(MAKE) test
