@@ -97,7 +97,8 @@ def _calls_until_another_thread_ran_inside(call, attempts: int) -> int:
     before each call and cleared just after, with nothing between that gives up the GIL) only
     if the call itself released the GIL. ``attempts`` bounds the calls, it is not a timing:
     the other thread is runnable the whole time the GIL is free, so a call that releases it
-    is caught at once or within a few calls whatever the machine's speed or load."""
+    is caught within a few calls, pinned to one core or beside a CPU hog too (`make
+    test-stress`)."""
     state = {"inside": False, "seen": False, "stop": False}
     started = threading.Event()
 
