@@ -11,6 +11,12 @@ export LD_LIBRARY_PATH := $(CURDIR)/.mujoco/lib$(if $(LD_LIBRARY_PATH),:$(LD_LIB
 # The on-disk demonstration cache of the tests and the demo: inside the build tree, not the
 # user's cache directory (set IMITGYM_CACHE=off to compute every demonstration).
 export IMITGYM_CACHE ?= $(CURDIR)/target/imitgym-cache
+# proptest draws its cases from this fixed seed, as the Python tests' hypothesis does
+# (derandomize=True): every run of the checks tries the same cases, so a result does not
+# depend on the day. New cases come from another seed (`make test PROPTEST_RNG_SEED=$RANDOM`);
+# a failing case found so is kept in the test's committed .proptest-regressions file, which
+# every seed runs first. A plain `cargo test` still draws a new seed each run.
+export PROPTEST_RNG_SEED ?= 2004
 
 .PHONY: setup demo test test-50 build fmt-check clippy doc cargo-test lint-and-test clean-mujoco fuzz \
 	python python-venv python-venv-min python-venvs test-python test-ecosystem \

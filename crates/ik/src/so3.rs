@@ -27,18 +27,28 @@ pub(crate) fn log(r: &Matrix3<f64>) -> Vector3<f64> {
     }
 }
 
+/// Angle (rad) above which the Jacobian's coefficient uses its half-angle form: within 1e-3
+/// rad of π, `(1 + cos θ)/sin θ` loses digits to cancellation (both vanish at π). Below it the
+/// first form is kept, so the solver's steps are bit-identical to the ones recorded in the
+/// golden digests. `jacobian_fd::task_jacobians_equal_finite_differences` and
+/// `left_jacobian_inverse_inverts_left_jacobian` measure both forms.
+const HALF_ANGLE_FORM_ABOVE: f64 = std::f64::consts::PI - 1e-3;
+
 /// Inverse of the left Jacobian of SO(3) at the rotation vector `phi`: the map from the
 /// world-frame angular velocity to `d/dt log(R R_targetᵀ)`.
 pub(crate) fn left_jacobian_inverse(phi: &Vector3<f64>) -> Matrix3<f64> {
     let theta = phi.norm();
     let k = phi.cross_matrix();
-    // Coefficient of [φ]×²: 1/θ² − (1 + cos θ)/(2 θ sin θ), which tends to 1/12 at 0. Near π
-    // it grows without bound (the log map is singular there); cap θ a little below π.
+    // Coefficient of [φ]×²: 1/θ² − (1 + cos θ)/(2 θ sin θ), which tends to 1/12 at 0 and to
+    // 1/π² at π (the angles `log` returns). Near π that form is 0/0, so there it is computed
+    // as 1/θ² − cot(θ/2)/(2 θ), the same function by the half-angle identity.
     let coeff = if theta < 1e-4 {
         1.0 / 12.0 + theta * theta / 720.0
+    } else if theta < HALF_ANGLE_FORM_ABOVE {
+        1.0 / (theta * theta) - (1.0 + theta.cos()) / (2.0 * theta * theta.sin())
     } else {
-        let t = theta.min(std::f64::consts::PI - 1e-3);
-        1.0 / (t * t) - (1.0 + t.cos()) / (2.0 * t * t.sin())
+        let half = 0.5 * theta;
+        1.0 / (theta * theta) - half.cos() / (2.0 * theta * half.sin())
     };
     Matrix3::identity() - 0.5 * k + coeff * k * k
 }
@@ -70,14 +80,23 @@ mod tests {
         }
     }
 
-    /// `J_l⁻¹(φ) · J_l(φ) = I`, with the closed-form left Jacobian.
+    /// `J_l⁻¹(φ) · J_l(φ) = I`, with the closed-form left Jacobian, from 0 to π: both sides of
+    /// `HALF_ANGLE_FORM_ABOVE` and π itself (θ was once capped at π − 1e-3, which left an
+    /// error of 1e-4 in the orientation task's Jacobian there).
     #[test]
     fn left_jacobian_inverse_inverts_left_jacobian() {
+        let axis = Vector3::new(0.3, -0.5, 0.8).normalize();
+        let pi = std::f64::consts::PI;
         for phi in [
             Vector3::new(0.0, 0.0, 0.0),
             Vector3::new(1e-6, -2e-6, 0.5e-6),
             Vector3::new(0.3, -0.2, 0.1),
             Vector3::new(1.5, 1.0, -0.5),
+            axis * (HALF_ANGLE_FORM_ABOVE - 1e-9),
+            axis * (HALF_ANGLE_FORM_ABOVE + 1e-9),
+            axis * (pi - 2e-4),
+            axis * (pi - 1e-7),
+            axis * pi,
         ] {
             let theta: f64 = phi.norm();
             let k = phi.cross_matrix();

@@ -14,6 +14,13 @@ use rand_chacha::ChaCha8Rng;
 /// Central differences with ε = 1e-6 rad are exact to ~1e-10 on these metre-sized chains.
 const FD_EPS: f64 = 1e-6;
 const FD_TOL: f64 = 1e-7;
+/// Angles (rad) this close to π are left out of the orientation task's check. There the
+/// rotation vector comes from a vanishing antisymmetric part, so its rounding error grows as
+/// 1/(π − θ), and the central difference divides it by 2ε: at π − 5.3e-5 rad the difference
+/// is off by 3.5e-6 while the analytic Jacobian is right (the seed in the regressions file);
+/// beyond 1e-3 rad it is within the 1e-6 tolerance. A step of ±ε may also cross π itself,
+/// where the rotation vector flips. `so3`'s own tests check the Jacobian up to π.
+const BRANCH_CUT_MARGIN: f64 = 1e-3;
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
@@ -42,8 +49,13 @@ proptest! {
         let orientation = OrientationTask::new(0, Rotation3::from_matrix(&target.rotation));
         let err = check_task_jacobian_fd(&mut chain, &position, &q, FD_EPS).expect("fd");
         prop_assert!(err < FD_TOL, "position task: {err:e}");
+        // The rotation vector flips at an angle of π: differences across it are meaningless.
+        let angle = Rotation3::from_matrix(&(chain.frame(&q, 0).expect("frame").rotation
+            * target.rotation.transpose()))
+        .angle();
+        prop_assume!(std::f64::consts::PI - angle > BRANCH_CUT_MARGIN);
         let err = check_task_jacobian_fd(&mut chain, &orientation, &q, FD_EPS).expect("fd");
-        prop_assert!(err < 1e-6, "orientation task: {err:e}");
+        prop_assert!(err < 1e-6, "orientation task at {angle} rad: {err:e}");
     }
 }
 
