@@ -22,11 +22,19 @@ pub enum RobotError {
         /// The parser's message.
         message: String,
     },
-    /// Xacro files must be expanded first (`xacro robot.urdf.xacro > robot.urdf`).
-    #[error("{file}: a xacro file; expand it first (`xacro {file} > robot.urdf`)")]
+    /// Unexpanded xacro (an element of the xacro namespace or a `${…}`/`$(…)` substitution):
+    /// it must be expanded first (`xacro robot.urdf.xacro > robot.urdf`). An expanded file's
+    /// `xmlns:xacro` declaration and comments are not xacro.
+    #[error(
+        "{file}:{line}: unexpanded xacro: {construct}; expand it first (`xacro {file} > robot.urdf`)"
+    )]
     Xacro {
         /// The file.
         file: String,
+        /// The line of the first unexpanded construct (1-based).
+        line: u32,
+        /// What it is.
+        construct: String,
     },
     /// Two links or two joints share a name.
     #[error("two {kind}s are named \"{name}\"")]
@@ -146,6 +154,16 @@ pub enum RobotError {
         package: String,
         /// The directories searched.
         searched: Vec<PathBuf>,
+    },
+    /// A `package://` URI whose path leaves its package's directory (`..`, a symbolic link).
+    #[error("link \"{link}\": mesh \"{uri}\" leaves its package directory {}", package.display())]
+    MeshOutsidePackage {
+        /// The link.
+        link: String,
+        /// The URI.
+        uri: String,
+        /// The package's directory.
+        package: PathBuf,
     },
     /// A mesh file that does not exist.
     #[error("link \"{link}\": mesh \"{uri}\" resolves to {path}, which does not exist")]

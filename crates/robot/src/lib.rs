@@ -5,6 +5,7 @@ mod hands;
 mod mesh;
 mod mjcf;
 mod model;
+mod preflight;
 mod warning;
 
 use std::path::{Path, PathBuf};

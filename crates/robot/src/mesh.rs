@@ -50,18 +50,24 @@ impl MeshResolver {
 
     /// The file `uri` (of a mesh of `link`) names; an error when it does not exist.
     pub fn resolve(&self, link: &str, uri: &str) -> Result<MeshFile, RobotError> {
+        let mut package_root = None;
         let path = if let Some(rest) = uri.strip_prefix("package://") {
+            // `package:///name/…` (three slashes) is published too and means the same.
+            let rest = rest.trim_start_matches('/');
             let (package, rel) = rest.split_once('/').unwrap_or((rest, ""));
-            self.package_dir(package)
-                .map(|d| d.join(rel))
+            let dir = self
+                .package_dir(package)
                 .ok_or_else(|| RobotError::PackageNotFound {
                     link: link.into(),
                     uri: uri.into(),
                     package: package.into(),
                     searched: self.packages.clone(),
-                })?
-        } else if let Some(abs) = uri.strip_prefix("file://") {
-            PathBuf::from(abs)
+                })?;
+            package_root = Some(dir.clone());
+            dir.join(rel)
+        } else if let Some(file) = uri.strip_prefix("file://") {
+            // Absolute, or (as some generators write) relative to the URDF's directory.
+            self.base.join(file)
         } else {
             self.base.join(uri)
         };
@@ -71,6 +77,17 @@ impl MeshResolver {
                 uri: uri.into(),
                 path,
             });
+        }
+        if let Some(root) = package_root {
+            let root = std::fs::canonicalize(&root).unwrap_or(root);
+            let inside = std::fs::canonicalize(&path).is_ok_and(|p| p.starts_with(&root));
+            if !inside {
+                return Err(RobotError::MeshOutsidePackage {
+                    link: link.into(),
+                    uri: uri.into(),
+                    package: root,
+                });
+            }
         }
         let loadable = extension(&path).is_some_and(|e| LOADABLE.contains(&e.as_str()));
         Ok(MeshFile {

@@ -36,6 +36,13 @@ pub enum Warning {
         /// The joint.
         joint: String,
     },
+    /// An element was left out of the conversion.
+    Ignored {
+        /// The element and where it is.
+        element: String,
+        /// Why.
+        reason: &'static str,
+    },
 }
 
 impl fmt::Display for Warning {
@@ -60,6 +67,7 @@ impl fmt::Display for Warning {
                 "link \"{link}\": moves but has no mass; given {} kg",
                 crate::DEFAULT_MASS
             ),
+            Warning::Ignored { element, reason } => write!(f, "{element}: ignored: {reason}"),
             Warning::DefaultEffort { joint } => write!(
                 f,
                 "joint \"{joint}\": no positive <limit effort>; its motor gets ±{}",
