@@ -36,6 +36,7 @@ fn torso2_at(xyz: [f64; 3]) -> ImitatorSetting {
             ],
             packages: vec![fixtures()],
             base: imitgym_robot::Pose { xyz, rpy: [0.0; 3] },
+            ..Default::default()
         },
     }
 }

@@ -6,6 +6,7 @@ use anyhow::Context;
 use imitgym_agents::write_atomically;
 use imitgym_env::ImitatorSetting;
 use imitgym_env::base_pose::{BaseChoice, choose_base};
+use imitgym_env::cache::{CacheSetting, mesh_cache_dir};
 use imitgym_robot::{HandSpec, Imitator, ImitatorOptions, JointKind, Pose};
 use imitgym_sim::render::{Camera, save_png};
 use imitgym_sim::{HOLD_SETTLE_S, hold_rest, render_rest};
@@ -156,6 +157,8 @@ fn options_with_base(
         hands,
         base: Pose::default(),
         packages: packages.to_vec(),
+        mesh_cache: mesh_cache_dir(&CacheSetting::Default),
+        ..ImitatorOptions::default()
     };
     if base_text.map(str::trim) != Some("auto") {
         options.base = base(base_text)?;

@@ -70,7 +70,7 @@ pub fn choose_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseChoice,
     let points = reach_points();
     let mut best: Option<(usize, Pose)> = None;
     // The URDF read once; each pose only writes its MJCF anew.
-    let model = RobotModel::from_file(urdf, &options.packages)?;
+    let model = RobotModel::from_file(urdf, &options.packages, options.mesh_cache.as_deref())?;
     let name = model.name.clone();
     for (tried, (i, k)) in shifts.into_iter().enumerate() {
         let mut base = options.base;

@@ -34,6 +34,7 @@ pub fn imitator_setting(
     hand_offsets: Option<Vec<[f64; 3]>>,
     package_paths: Option<Vec<PathBuf>>,
     base: Option<Vec<f64>>,
+    cache: &CacheSetting,
 ) -> PyResult<ImitatorSetting> {
     let bad = |name: &str, why: &str| raise("OptionError", format!("bad option `{name}`: {why}"));
     let Some(path) = imitator else {
@@ -81,6 +82,8 @@ pub fn imitator_setting(
             hands,
             base,
             packages: package_paths.unwrap_or_default(),
+            mesh_cache: imitgym_env::cache::mesh_cache_dir(cache),
+            ..ImitatorOptions::default()
         },
     })
 }
@@ -168,9 +171,11 @@ impl PyEnv {
         base: Option<Vec<f64>>,
     ) -> PyResult<Self> {
         guard("Env()", || {
-            let mut config = EnvConfig::new(task).with_cache(cache_setting(cache));
+            let cache = cache_setting(cache);
+            let mut config = EnvConfig::new(task).with_cache(cache.clone());
             config.action_mode = ActionMode::parse(action_mode).map_err(env_err)?;
-            config.imitator = imitator_setting(imitator, hands, hand_offsets, package_paths, base)?;
+            config.imitator =
+                imitator_setting(imitator, hands, hand_offsets, package_paths, base, &cache)?;
             let env = py.detach(|| Env::new(&config)).map_err(env_err)?;
             Ok(PyEnv { env })
         })

@@ -165,6 +165,42 @@ pub enum RobotError {
         /// The package's directory.
         package: PathBuf,
     },
+    /// A mesh file of a format imitgym reads (STL, OBJ, COLLADA) that does not read as one.
+    #[error("link \"{link}\": mesh \"{uri}\" ({}) is not a readable mesh: {reason}", path.display())]
+    BadMesh {
+        /// The link.
+        link: String,
+        /// The URI.
+        uri: String,
+        /// The file.
+        path: PathBuf,
+        /// The mesh reader's message.
+        reason: String,
+    },
+    /// A mesh of more triangles than imitgym reads ([`crate::MAX_MESH_TRIANGLES`]).
+    #[error(
+        "link \"{link}\": mesh \"{uri}\" has {triangles} triangles, more than the {max} imitgym reads (simplify it)"
+    )]
+    MeshTooLarge {
+        /// The link.
+        link: String,
+        /// The URI.
+        uri: String,
+        /// Its triangles.
+        triangles: usize,
+        /// The most allowed.
+        max: usize,
+    },
+    /// A body whose inertia is not physical, with [`crate::InertiaRepair::Refuse`].
+    #[error(
+        "link \"{link}\": its body's principal moments {moments:?} kg m² are not physical (a moment not positive, or one larger than the other two together)"
+    )]
+    BadInertia {
+        /// The body (named by its first link).
+        link: String,
+        /// Its principal moments (kg m²).
+        moments: [f64; 3],
+    },
     /// A mesh file that does not exist.
     #[error("link \"{link}\": mesh \"{uri}\" resolves to {path}, which does not exist")]
     MeshNotFound {

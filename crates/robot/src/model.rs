@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use crate::mesh::{MeshFile, MeshResolver};
+use crate::mesh::{MeshContent, MeshFile, MeshResolver};
 use crate::{RobotError, Warning};
 
 /// The most links a URDF may have: 1 000, ten times a large humanoid's. The conversion walks
@@ -176,8 +176,13 @@ pub struct RobotModel {
 
 impl RobotModel {
     /// Reads and checks a URDF file; meshes resolve against its directory and `packages`
-    /// (then `ROS_PACKAGE_PATH`).
-    pub fn from_file(path: impl AsRef<Path>, packages: &[PathBuf]) -> Result<Self, RobotError> {
+    /// (then `ROS_PACKAGE_PATH`), and those MuJoCo cannot load are converted into
+    /// `mesh_cache` (default [`crate::default_mesh_cache`]).
+    pub fn from_file(
+        path: impl AsRef<Path>,
+        packages: &[PathBuf],
+        mesh_cache: Option<&Path>,
+    ) -> Result<Self, RobotError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| RobotError::Io {
             path: path.to_path_buf(),
@@ -185,7 +190,11 @@ impl RobotModel {
         })?;
         let base = path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
         let file = path.display().to_string();
-        Self::parse(&text, &file, &MeshResolver::new(base, packages))
+        let mut meshes = MeshResolver::new(base, packages);
+        if let Some(dir) = mesh_cache {
+            meshes = meshes.with_cache(dir);
+        }
+        Self::parse(&text, &file, &meshes)
     }
 
     /// Parses and checks URDF text; `file` names it in errors.
@@ -235,7 +244,7 @@ impl RobotModel {
         let links = urdf
             .links
             .iter()
-            .map(|l| link(l, meshes))
+            .map(|l| link(l, meshes, &mut warnings))
             .collect::<Result<Vec<_>, _>>()?;
         let joints: Vec<Joint> = urdf
             .joints
@@ -458,13 +467,15 @@ fn positive(
     }
 }
 
+/// The shape of `g`; `None` for a mesh without a triangle (with a warning).
 fn geometry(
     g: &urdf_rs::Geometry,
     link: &str,
     meshes: &MeshResolver,
-) -> Result<Geometry, RobotError> {
+    warnings: &mut Vec<Warning>,
+) -> Result<Option<Geometry>, RobotError> {
     let p = |field, v| positive("link", link, field, v);
-    Ok(match g {
+    Ok(Some(match g {
         urdf_rs::Geometry::Box { size } => Geometry::Box([
             p("box size", size.0[0])?,
             p("box size", size.0[1])?,
@@ -496,15 +507,24 @@ fn geometry(
                     });
                 }
             }
-            Geometry::Mesh {
-                file: meshes.resolve(link, filename)?,
-                scale,
+            let file = meshes.resolve(link, filename)?;
+            if file.content == MeshContent::Empty {
+                warnings.push(Warning::Ignored {
+                    element: format!("link \"{link}\": mesh \"{filename}\""),
+                    reason: "it has no triangle",
+                });
+                return Ok(None);
             }
+            Geometry::Mesh { file, scale }
         }
-    })
+    }))
 }
 
-fn link(l: &urdf_rs::Link, meshes: &MeshResolver) -> Result<Link, RobotError> {
+fn link(
+    l: &urdf_rs::Link,
+    meshes: &MeshResolver,
+    warnings: &mut Vec<Warning>,
+) -> Result<Link, RobotError> {
     let i = &l.inertial;
     let inertial = if i.mass.value > 0.0 {
         let t = &i.inertia;
@@ -534,30 +554,29 @@ fn link(l: &urdf_rs::Link, meshes: &MeshResolver) -> Result<Link, RobotError> {
             expected: "finite and not negative",
         });
     };
-    let shape = |origin: &urdf_rs::Pose, g: &urdf_rs::Geometry, rgba| {
-        Ok::<_, RobotError>(Shape {
-            origin: pose(origin, "link", &l.name)?,
-            geometry: geometry(g, &l.name, meshes)?,
-            rgba,
-        })
+    let mut shape = |origin: &urdf_rs::Pose, g: &urdf_rs::Geometry, rgba| {
+        let origin = pose(origin, "link", &l.name)?;
+        Ok::<_, RobotError>(
+            geometry(g, &l.name, meshes, warnings)?.map(|geometry| Shape {
+                origin,
+                geometry,
+                rgba,
+            }),
+        )
     };
-    let visuals = l
-        .visual
-        .iter()
-        .map(|v| {
-            let rgba = v
-                .material
-                .as_ref()
-                .and_then(|m| m.color.as_ref())
-                .map(|c| c.rgba.0);
-            shape(&v.origin, &v.geometry, rgba)
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let collisions = l
-        .collision
-        .iter()
-        .map(|c| shape(&c.origin, &c.geometry, None))
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut visuals = Vec::new();
+    for v in &l.visual {
+        let rgba = v
+            .material
+            .as_ref()
+            .and_then(|m| m.color.as_ref())
+            .map(|c| c.rgba.0);
+        visuals.extend(shape(&v.origin, &v.geometry, rgba)?);
+    }
+    let mut collisions = Vec::new();
+    for c in &l.collision {
+        collisions.extend(shape(&c.origin, &c.geometry, None)?);
+    }
     Ok(Link {
         name: l.name.clone(),
         inertial,
