@@ -20,8 +20,10 @@ pub const MAX_MESH_TRIANGLES: usize = 2_000_000;
 /// and 200000"); a larger one is converted.
 const MUJOCO_STL_MAX_FACES: usize = 200_000;
 
-/// The version of the conversion: entries of another are stale (part of the key).
-const CONVERTER_VERSION: u32 = 1;
+/// The version of the conversion, part of the key: entries of another are never read. Raised
+/// whenever the output changes for the same input: this code, or the mesh-loader it reads
+/// with (2: mesh-loader's COLLADA transforms composed parent after child).
+const CONVERTER_VERSION: u32 = 2;
 
 /// A piece of a mesh as MuJoCo loads it.
 #[derive(Debug, Clone, PartialEq)]
