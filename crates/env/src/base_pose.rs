@@ -56,22 +56,57 @@ pub struct BaseChoice {
     pub tried: usize,
 }
 
-/// The base pose nearest `options.base` (shifted along x and z by up to
+/// What [`search_base`] found: the best pose, and whether a hand reaches every place there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BaseSearch {
+    /// The robot's name.
+    pub name: String,
+    /// The pose from which a hand reaches every place, or, when none does, the one from which
+    /// the most are reached (the nearest of those).
+    pub best: BaseChoice,
+    /// Whether a hand reaches every place of [`reach_points`] from `best`.
+    pub complete: bool,
+}
+
+/// The base pose nearest `options.base` (shifted along x, either way, and up by up to
 /// [`BASE_SEARCH_RANGE`] in steps of [`BASE_SEARCH_STEP`], the nearest first) from which at
 /// least one hand reaches every place of [`reach_points`] at the boxes' height and no link of
 /// the robot at rest touches the table. Its orientation is kept. No such pose is an
 /// [`EnvError::NotApplicable`] saying how many places the best one reached.
 pub fn choose_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseChoice, EnvError> {
+    let search = search_base(urdf, options)?;
+    if search.complete {
+        return Ok(search.best);
+    }
+    let (n, at) = (search.best.reached.len(), search.best.base);
+    Err(EnvError::NotApplicable {
+        task: "any manipulation".into(),
+        imitator: search.name,
+        reason: format!(
+            "no base pose within {BASE_SEARCH_RANGE} m of {:?} lets a hand reach every place \
+             a box can be put at (the best, {:?}, reaches {n} of {})",
+            options.base.xyz,
+            at.xyz,
+            reach_points().len()
+        ),
+    })
+}
+
+/// The search of [`choose_base`], which keeps the best pose when no pose is complete. Every
+/// pose touching the table at rest is an [`EnvError::NotApplicable`].
+pub fn search_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseSearch, EnvError> {
     let steps = (BASE_SEARCH_RANGE / BASE_SEARCH_STEP).round() as i32;
+    // Up, never down: a robot is not sunk into the floor it stands on to reach further.
     let mut shifts: Vec<(i32, i32)> = (-steps..=steps)
-        .flat_map(|i| (-steps..=steps).map(move |k| (i, k)))
+        .flat_map(|i| (0..=steps).map(move |k| (i, k)))
         .collect();
     shifts.sort_by_key(|&(i, k)| (i * i + k * k, -k, -i));
     let points = reach_points();
-    let mut best: Option<(usize, Pose)> = None;
+    let mut best: Option<BaseChoice> = None;
     // The URDF read once; each pose only writes its MJCF anew.
     let model = RobotModel::from_file(urdf, &options.packages, options.mesh_cache.as_deref())?;
     let name = model.name.clone();
+    let total = shifts.len();
     for (tried, (i, k)) in shifts.into_iter().enumerate() {
         let mut base = options.base;
         base.xyz[0] += f64::from(i) * BASE_SEARCH_STEP;
@@ -83,28 +118,59 @@ pub fn choose_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseChoice,
         }
         let chains: Vec<Vec<String>> = robot.hands().iter().map(|h| h.joints.clone()).collect();
         let reached = reached_points(&scene, &chains, &points)?;
-        if reached.len() == points.len() {
-            return Ok(BaseChoice {
-                base,
-                reached,
-                tried: tried + 1,
+        let complete = reached.len() == points.len();
+        let choice = BaseChoice {
+            base,
+            reached,
+            tried: tried + 1,
+        };
+        if complete {
+            return Ok(BaseSearch {
+                best: choice,
+                complete,
+                name,
             });
         }
-        if best.as_ref().is_none_or(|(n, _)| reached.len() > *n) {
-            best = Some((reached.len(), base));
+        if best
+            .as_ref()
+            .is_none_or(|b| choice.reached.len() > b.reached.len())
+        {
+            best = Some(choice);
         }
     }
-    let (n, at) = best.unwrap_or((0, options.base));
-    Err(EnvError::NotApplicable {
-        task: "any manipulation".into(),
-        imitator: name,
-        reason: format!(
-            "no base pose within {BASE_SEARCH_RANGE} m of {:?} lets a hand reach every place \
-             a box can be put at (the best, {:?}, reaches {n} of {})",
-            options.base.xyz,
-            at.xyz,
-            points.len()
-        ),
+    match best {
+        Some(mut best) => {
+            best.tried = total;
+            Ok(BaseSearch {
+                best,
+                complete: false,
+                name,
+            })
+        }
+        None => Err(EnvError::NotApplicable {
+            task: "any task".into(),
+            imitator: name,
+            reason: format!(
+                "every base pose within {BASE_SEARCH_RANGE} m of {:?} puts a link of the robot \
+                 at rest into the table",
+                options.base.xyz
+            ),
+        }),
+    }
+}
+
+/// The base pose at which the robot, at rest, stands on the floor: its root at the origin,
+/// raised by the depth of its lowest point (the bottom of its geoms). A humanoid stands on its
+/// feet (its root, the pelvis, at its legs' height, as the DB humanoid's at the table), an arm
+/// on its base, an arm whose root is its shoulder hangs from it at its length. The search of
+/// `imitgym robot check --base auto` starts here.
+pub fn standing_base(urdf: &Path, options: &ImitatorOptions) -> Result<Pose, EnvError> {
+    let model = RobotModel::from_file(urdf, &options.packages, options.mesh_cache.as_deref())?;
+    let robot = Imitator::new(model, &options.hands, Pose::default())?;
+    let lowest = imitgym_sim::rest_lowest_point(robot.mjcf())?;
+    Ok(Pose {
+        xyz: [0.0, 0.0, (-lowest).max(0.0)],
+        rpy: [0.0; 3],
     })
 }
 

@@ -29,6 +29,7 @@ pub use error::SimError;
 pub use imitator::render_rest;
 pub use imitator::{
     HOLD_PERTURBATION, HOLD_SETTLE_S, HoldReport, ServoedJoint, compile_world_with, hold_rest,
+    rest_lowest_point,
 };
 pub use inline_vec::{HandContacts, HandValues, InlineVec, JointValues, MAX_JOINTS};
 pub use kinematics::{MjKinematics, TRUNK_JOINTS};
@@ -49,4 +50,4 @@ pub use simulation::{
     BoxPose, Checkpoint, Command, Divergence, FRAME_SKIP, Simulation, StepOutcome,
 };
 pub use state::SimState;
-pub use tracker::{JointReference, KD, KP, TrajectoryTracker};
+pub use tracker::{FRICTION_BAND, JointReference, KD, KP, TrajectoryTracker};
