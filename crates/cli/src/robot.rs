@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use imitgym_agents::write_atomically;
 use imitgym_env::ImitatorSetting;
-use imitgym_env::base_pose::{BaseSearch, reach_points, search_base, standing_base};
+use imitgym_env::base_pose::{BaseSearch, auto_base, reach_points};
 use imitgym_env::cache::{CacheSetting, mesh_cache_dir};
 use imitgym_robot::{HandSpec, Imitator, ImitatorOptions, JointKind, Pose};
 use imitgym_sim::render::{Camera, save_png};
@@ -169,8 +169,7 @@ fn options_with_base(
         options.base = base(Some(text))?;
         return Ok((options, None));
     }
-    options.base = standing_base(urdf, &options).map_err(|e| crate::in_file(urdf, e))?;
-    let search = search_base(urdf, &options).map_err(|e| crate::in_file(urdf, e))?;
+    let search = auto_base(urdf, &options).map_err(|e| crate::in_file(urdf, e))?;
     let c = &search.best;
     if search.complete {
         eprintln!(

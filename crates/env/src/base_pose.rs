@@ -159,6 +159,32 @@ pub fn search_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseSearch,
     }
 }
 
+/// The base of `--base auto` (the default of every front: `robot check`, `demo`, `table1`,
+/// Python): [`search_base`] from [`standing_base`], whatever `options.base` says. Computed once
+/// a process for the same file (its path, length and modification time) and options: a
+/// vector env or a benchmark makes many envs of one robot.
+pub fn auto_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseSearch, EnvError> {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static SEARCHED: OnceLock<Mutex<HashMap<String, BaseSearch>>> = OnceLock::new();
+    let stamp = std::fs::metadata(urdf)
+        .map(|m| format!("{} {:?}", m.len(), m.modified().ok()))
+        .unwrap_or_default();
+    let mut seed = options.clone();
+    seed.base = Pose::default();
+    let key = format!("{urdf:?} {stamp} {seed:?}");
+    let memo = SEARCHED.get_or_init(|| Mutex::new(HashMap::new()));
+    if let Some(found) = memo.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
+        return Ok(found.clone());
+    }
+    seed.base = standing_base(urdf, &seed)?;
+    let found = search_base(urdf, &seed)?;
+    memo.lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .insert(key, found.clone());
+    Ok(found)
+}
+
 /// The base pose at which the robot, at rest, stands on the floor: its root at the origin,
 /// raised by the depth of its lowest point (the bottom of its geoms). A humanoid stands on its
 /// feet (its root, the pelvis, at its legs' height, as the DB humanoid's at the table), an arm
