@@ -480,3 +480,34 @@ fn another_imitators_letter_is_told_from_the_other_letters() {
         }
     }
 }
+
+/// A robot mounted where no hand reaches every place a box can be put at is refused the tasks
+/// with boxes (it could not be scored fairly), by name and with how far it came; its gestures
+/// need no table and are run.
+#[test]
+fn a_robot_that_cannot_reach_the_boxes_is_refused_the_box_tasks() {
+    let far = ImitatorSetting::Urdf {
+        path: fixtures().join("robots/arm7.urdf"),
+        options: ImitatorOptions {
+            hands: vec![hand("tool", [0.0, 0.0, 0.08])],
+            base: imitgym_robot::Pose {
+                xyz: [-0.8, 0.0, 0.0],
+                rpy: [0.0; 3],
+            },
+            ..Default::default()
+        },
+    };
+    match env("box-goal", ActionMode::HandTargets, far.clone()) {
+        Err(e @ EnvError::NotApplicable { .. }) => {
+            let m = e.to_string();
+            assert!(
+                m.contains("box-goal")
+                    && m.contains("arm7")
+                    && m.contains("reaches only 0 of the 13"),
+                "{m}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(env("gesture-letters", ActionMode::JointPosition, far).is_ok());
+}

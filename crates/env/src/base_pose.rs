@@ -200,6 +200,31 @@ pub fn standing_base(urdf: &Path, options: &ImitatorOptions) -> Result<Pose, Env
     })
 }
 
+/// How many of [`reach_points`] a hand of `scene`'s robot (moving `chains`) reaches, in order
+/// up to the first it does not, and how many there are: what an env checks before it runs a
+/// task with boxes. Computed once a process for the same robot (`robot`, a digest of its MJCF)
+/// and chains.
+pub(crate) fn places_reached(
+    scene: &Scene,
+    robot: u128,
+    chains: &[Vec<String>],
+) -> Result<(usize, usize), EnvError> {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static REACHED: OnceLock<Mutex<HashMap<(u128, String), usize>>> = OnceLock::new();
+    let points = reach_points();
+    let key = (robot, format!("{chains:?}"));
+    let memo = REACHED.get_or_init(|| Mutex::new(HashMap::new()));
+    if let Some(&n) = memo.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
+        return Ok((n, points.len()));
+    }
+    let n = reached_points(scene, chains, &points)?.len();
+    memo.lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .insert(key, n);
+    Ok((n, points.len()))
+}
+
 /// The places of `points` that a hand of `scene`'s robot reaches, each with the first hand
 /// that does, in order, stopping at the first place no hand reaches.
 fn reached_points(
