@@ -147,8 +147,8 @@ fn hands(text: &str) -> anyhow::Result<Vec<HandSpec>> {
 }
 
 /// The imitator options of `urdf` with `hands`, `packages` and the `--base` text: a pose, or
-/// `auto` (the default): the pose [`search_base`] finds from where the robot stands on the
-/// floor ([`standing_base`]), printed on stderr. When no pose lets a hand reach every place a
+/// `auto` (the default): the pose [`auto_base`] finds from where the robot stands on the
+/// floor, printed on stderr. When no pose lets a hand reach every place a
 /// box can be put at, the best is used and said so: the manipulation tasks refuse the robot.
 fn options_with_base(
     urdf: &Path,
