@@ -9,6 +9,7 @@ use imitgym_robot::{Imitator, ImitatorOptions, Pose, RobotModel};
 use imitgym_sim::{Hand, Scene, Simulation};
 
 use crate::EnvError;
+use crate::demonstrator::HAND_OBJECT_DISTANCE;
 use crate::hand_ik::HandTargetIk;
 use crate::layout::{RELOCATION_MAX_Y, RELOCATION_X, slot_centres};
 
@@ -16,6 +17,10 @@ use crate::layout::{RELOCATION_MAX_Y, RELOCATION_X, slot_centres};
 /// and z (up), in each direction: 40 cm covers a robot on a stand of the wrong height or a
 /// metre-long arm mounted at the humanoid's pelvis.
 pub const BASE_SEARCH_RANGE: f64 = 0.4;
+
+/// The most the search raises a robot above the pose asked for (m): the table top's height
+/// and [`BASE_SEARCH_RANGE`] above it, for an arm whose base stands on the floor.
+pub const MAX_RAISE: f64 = 1.4;
 
 /// The search's step (m): 5 cm, a quarter of a box slot's spacing.
 pub const BASE_SEARCH_STEP: f64 = 0.05;
@@ -28,17 +33,22 @@ pub const REACH_TOLERANCE: f64 = 0.02;
 /// enough for any reachable place.
 pub const REACH_TICKS: usize = 400;
 
-/// The places a box can be put at by a reproduction layout (x, y; m): the demonstrations'
-/// slots (the same, jittered and shuffled layouts) and the corners, edge midpoints and centre
-/// of the region relocated layouts are drawn in.
+/// The places a hand must reach to push a box anywhere a reproduction layout can put one
+/// (x, y; m): the demonstrations' slots (the same, jittered and shuffled layouts), and the
+/// corners, edge midpoints and centre of the region relocated layouts are drawn in, each
+/// moved out of the region by the hand's run-up distance |C| ([`HAND_OBJECT_DISTANCE`]): a
+/// push starts |C| behind the box and ends |C| past it, in any of the eight directions. (Only
+/// the box places themselves, a published 7-DOF arm was mounted where the boxes at the far
+/// corners were at the end of its reach, and pushed none of them.)
 pub fn reach_points() -> Vec<[f64; 2]> {
     let [x0, x1] = RELOCATION_X;
     let y = RELOCATION_MAX_Y;
+    let c = HAND_OBJECT_DISTANCE;
     let mut points: Vec<[f64; 2]> = Vec::new();
     // The far corners first: where a robot falls short first.
-    for x in [x1, 0.5 * (x0 + x1), x0] {
-        for yy in [y, -y, 0.0] {
-            points.push([x, yy]);
+    for (x, dx) in [(x1, c), (0.5 * (x0 + x1), 0.0), (x0, -c)] {
+        for (yy, dy) in [(y, c), (-y, -c), (0.0, 0.0)] {
+            points.push([x + dx, yy + dy]);
         }
     }
     points.extend(slot_centres());
@@ -68,8 +78,9 @@ pub struct BaseSearch {
     pub complete: bool,
 }
 
-/// The base pose nearest `options.base` (shifted along x, either way, and up by up to
-/// [`BASE_SEARCH_RANGE`] in steps of [`BASE_SEARCH_STEP`], the nearest first) from which at
+/// The base pose nearest `options.base` (shifted along x, either way, by up to
+/// [`BASE_SEARCH_RANGE`], and up by as much or to that above the table top, in steps of
+/// [`BASE_SEARCH_STEP`], the nearest first) from which at
 /// least one hand reaches every place of [`reach_points`] at the boxes' height and no link of
 /// the robot at rest touches the table. Its orientation is kept. No such pose is an
 /// [`EnvError::NotApplicable`] saying how many places the best one reached.
@@ -96,9 +107,15 @@ pub fn choose_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseChoice,
 /// pose touching the table at rest is an [`EnvError::NotApplicable`].
 pub fn search_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseSearch, EnvError> {
     let steps = (BASE_SEARCH_RANGE / BASE_SEARCH_STEP).round() as i32;
-    // Up, never down: a robot is not sunk into the floor it stands on to reach further.
+    // Up, never down: a robot is not sunk into the floor it stands on to reach further. Up to
+    // the search range above the pose asked for, or above the table top if that is higher:
+    // an arm standing on the floor may have to be raised to the table's height (as on a
+    // pedestal) to reach over it.
+    let table_top = imitgym_sim::Scene::builtin()?.layout().table_height;
+    let up = (BASE_SEARCH_RANGE + (table_top - options.base.xyz[2]).max(0.0)).min(MAX_RAISE);
+    let steps_up = (up / BASE_SEARCH_STEP).round() as i32;
     let mut shifts: Vec<(i32, i32)> = (-steps..=steps)
-        .flat_map(|i| (0..=steps).map(move |k| (i, k)))
+        .flat_map(|i| (0..=steps_up).map(move |k| (i, k)))
         .collect();
     shifts.sort_by_key(|&(i, k)| (i * i + k * k, -k, -i));
     let points = reach_points();
@@ -234,7 +251,7 @@ fn reached_points(
 ) -> Result<Vec<([f64; 2], Hand)>, EnvError> {
     let layout = scene.layout();
     let z = layout.table_height + layout.boxes[0].half_size;
-    let sim = Simulation::new(scene);
+    let mut sim = Simulation::new(scene);
     let rest_hands: Vec<[f64; 3]> = layout
         .hands()
         .iter()
@@ -258,7 +275,11 @@ fn reached_points(
                 .map(|i| (at[i] - target[i]).powi(2))
                 .sum::<f64>()
                 .sqrt();
-            if miss <= REACH_TOLERANCE {
+            // Reached by the kinematics, and without a link (but the hand) in the table: the
+            // IK does not see the table, the physics does (an arm mounted below the table top
+            // would push its elbow into the table's edge and stop there).
+            sim.set_joint_positions(&q)?;
+            if miss <= REACH_TOLERANCE && sim.table_contacts() == 0 {
                 reached = Some(hand);
                 break;
             }

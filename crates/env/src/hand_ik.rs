@@ -4,8 +4,8 @@
 //! reachable this way with imitators other than the DB humanoid).
 
 use imitgym_ik::{
-    DampingTask, IkProblem, IkStep, JointPositionLimit, PositionTask, PostureTask, QpIk,
-    QpIkOptions, SiteHalfSpace, VelocityLimit,
+    DampingTask, IkProblem, IkStep, JointPositionLimit, OrientationTask, PositionTask, PostureTask,
+    QpIk, QpIkOptions, SiteHalfSpace, VelocityLimit,
 };
 use imitgym_sim::{JointValues, MjKinematics, REST_POSTURE, Scene, Simulation};
 use nalgebra::Vector3;
@@ -78,14 +78,18 @@ impl HandTargetIk {
                 half_spaces.push(limit);
             }
         }
+        let orientations = match chains {
+            None => Vec::new(),
+            Some(_) => tool_down(scene, &mut kin, &rest)?,
+        };
         let problem = IkProblem {
             positions: (0..hands.len()).map(PositionTask::new).collect(),
+            orientations,
             posture: Some(PostureTask::new(rest)),
             damping: Some(DampingTask::default()),
             joint_limits: Some(JointPositionLimit::default()),
             velocity_limits: Some(VelocityLimit::uniform(dof, HAND_TARGET_MAX_JOINT_VELOCITY)),
             half_spaces,
-            ..IkProblem::default()
         };
         let qp = QpIk::new(&mut kin, problem, QpIkOptions::default())?;
         Ok(HandTargetIk {
@@ -164,4 +168,52 @@ impl HandTargetIk {
         self.kin.write_chain_q(&self.chain_q, &mut out);
         Ok(out)
     }
+}
+
+/// Weight of 1 rad of a URDF robot's tool axis off the vertical (its orientation task; the
+/// position task's is 1 a metre): 0.03, so that the tool turns down where it can and yields
+/// to reaching where it cannot. Measured on a published 7-DOF arm (the Panda of
+/// `tests/robot_corpus`, `imitgym table1 --imitator … --trials 5`, levels 1 / 2 / 4 reproduction
+/// error): 0.3 → 100 / 100 / 70 %, 0.1 → 60 / 80 / 11 %, 0.03 → 0 / 0 / 4.2 %, 0.01 → 0 / 0 / 4.0 %;
+/// without the task the gripper reached the boxes sideways and stopped on the table
+/// (100 / 100 / 82 %).
+pub const TOOL_DOWN_WEIGHT: f64 = 0.03;
+
+/// The orientation tasks of another imitator's hands: each hand's tool axis turned to point
+/// down, by the shortest turn from its orientation at rest, with [`TOOL_DOWN_WEIGHT`]. The tool axis is the
+/// direction from the hand link's body to the hand point (`--hands LINK@x,y,z`, or a tool
+/// frame merged into it, as `panda_hand_tcp`), else the link's z axis (ROS's tool frames
+/// point z out of the tool).
+fn tool_down(
+    scene: &Scene,
+    kin: &mut MjKinematics,
+    rest: &[f64],
+) -> Result<Vec<OrientationTask>, EnvError> {
+    use imitgym_ik::Kinematics;
+    use nalgebra::{Quaternion, Rotation3, UnitQuaternion};
+    let model = scene.model();
+    let (site_pos, site_quat) = (model.site_pos(), model.site_quat());
+    let mut tasks = Vec::new();
+    for (h, &site) in scene.layout().hand_sites.iter().enumerate() {
+        let local = Vector3::from(site_pos[site]);
+        let q = site_quat[site];
+        let in_body = UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]));
+        // The axis in the site's own frame: the body-frame offset turned into it.
+        let axis = if local.norm() > 0.01 {
+            in_body.inverse() * local.normalize()
+        } else {
+            Vector3::z()
+        };
+        let frame = kin.frame(rest, h)?;
+        let world_axis = frame.rotation * axis;
+        let down = -Vector3::z();
+        let turn = UnitQuaternion::rotation_between(&world_axis, &down).unwrap_or_else(|| {
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+        });
+        let target = turn.to_rotation_matrix() * Rotation3::from_matrix(&frame.rotation);
+        let mut task = OrientationTask::new(h, target);
+        task.weight = TOOL_DOWN_WEIGHT;
+        tasks.push(task);
+    }
+    Ok(tasks)
 }

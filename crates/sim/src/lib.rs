@@ -35,7 +35,7 @@ pub use inline_vec::{HandContacts, HandValues, InlineVec, JointValues, MAX_JOINT
 pub use kinematics::{MjKinematics, TRUNK_JOINTS};
 pub use layout::{
     ARM_JOINTS, BOX_NAMES, BoxIndex, GeomRole, Hand, JOINT_NAMES, JointIndex, Layout, N_BOXES,
-    N_JOINTS, UNLIMITED_HINGE_RANGE,
+    N_JOINTS, REST_LIMIT_MARGIN, UNLIMITED_HINGE_RANGE,
 };
 pub use mujoco_log::{defer_to_host, init};
 pub use reach::{
