@@ -269,10 +269,15 @@ fn the_generic_layout_of_the_db_humanoid_is_its_own() {
     assert_eq!(a.joints, b.joints);
     assert_eq!(a.hand_geoms, b.hand_geoms);
     assert_eq!(a.hand_sites, b.hand_sites);
+    // Another imitator's rest: every joint at 0, kept a tenth of its range inside its limits.
+    let m = imitgym_sim::REST_LIMIT_MARGIN;
     let zeros: Vec<f64> = b
         .joints
         .iter()
-        .map(|j| 0.0f64.clamp(j.range[0], j.range[1]))
+        .map(|j| {
+            let span = j.range[1] - j.range[0];
+            0.0f64.clamp(j.range[0] + m * span, j.range[1] - m * span)
+        })
         .collect();
     assert_eq!(b.rest, zeros);
 }
@@ -372,7 +377,7 @@ fn the_paper_agent_reproduces_every_manipulation_task_with_a_two_armed_imitator(
 /// close it came.
 #[test]
 fn the_base_pose_is_chosen_so_that_a_hand_reaches_every_box_place() {
-    use imitgym_env::base_pose::{BASE_SEARCH_RANGE, choose_base, reach_points};
+    use imitgym_env::base_pose::{MAX_RAISE, choose_base, reach_points};
     let path = fixtures().join("robots/arm7.urdf");
     let at = |xyz: [f64; 3]| ImitatorOptions {
         hands: vec![hand("tool", [0.0, 0.0, 0.08])],
@@ -399,8 +404,9 @@ fn the_base_pose_is_chosen_so_that_a_hand_reaches_every_box_place() {
             .iter()
             .all(|(_, h)| *h == imitgym_sim::Hand::Right)
     );
-    // A metre under the floor, beyond the search's reach.
-    match choose_base(&path, &at([0.0, 0.0, -1.0 - BASE_SEARCH_RANGE])) {
+    // A metre under the floor, beyond the search's reach (which may raise an arm to the
+    // table's height).
+    match choose_base(&path, &at([0.0, 0.0, -1.0 - MAX_RAISE])) {
         Err(e @ EnvError::NotApplicable { .. }) => {
             let m = e.to_string();
             assert!(m.contains("arm7") && m.contains("reaches 0 of"), "{m}");

@@ -185,10 +185,9 @@ pub(crate) fn actuator_joints(model: &MjModel) -> Vec<usize> {
 
 /// How far inside its range (a share of the range) the rest angle of another imitator's joint
 /// is kept: a tenth. A joint resting at a limit rests on the limit's constraint, and an elbow
-/// at its straight limit is at a singularity from which the hand IK does not fold it: a
-/// published 7-DOF arm (the Panda, its elbow's range -3.07..-0.07 rad) at its zero posture
-/// kept its hand 14 cm short of a place on the table, and missed every box (measured with
-/// `imitgym table1 --imitator`, `crates/cli/tests/robot_corpus.rs` has the robot).
+/// at its straight limit is at a singularity from which the hand IK does not fold it: the
+/// two-armed test torso (`tests/fixtures/robots/torso2.urdf`, elbows 0..2.4 rad) resting with
+/// straight elbows reached none of the places a box can be put at (`tests/tests/env_imitators.rs`).
 pub const REST_LIMIT_MARGIN: f64 = 0.1;
 
 /// The rest angle of a joint of another imitator than the DB humanoid: 0, kept
