@@ -296,10 +296,10 @@ impl Env {
         let sim = Simulation::new(&imitator.scene);
         let demonstrator = Demonstrator::new(&scene)?;
         let hand_ik = if action_mode == ActionMode::HandTargets {
-            let mut ik = HandTargetIk::new(&imitator.scene, imitator.chains.as_deref())?;
-            // A gesture draws in the air; the tasks with boxes push with the tool's tip.
-            ik.set_tool_down(spec.strategy != crate::task::StrategyKind::S4);
-            Some(ik)
+            Some(HandTargetIk::new(
+                &imitator.scene,
+                imitator.chains.as_deref(),
+            )?)
         } else {
             None
         };

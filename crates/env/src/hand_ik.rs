@@ -33,8 +33,6 @@ pub struct HandTargetIk {
     tool_axes: Vec<Vector3<f64>>,
     tool_sites: Vec<usize>,
     tool_frames: Vec<imitgym_ik::SiteFrame>,
-    /// Whether the tools are turned down (see [`HandTargetIk::set_tool_down`]).
-    tool_down: bool,
 }
 
 impl std::fmt::Debug for HandTargetIk {
@@ -110,7 +108,6 @@ impl HandTargetIk {
             tool_sites: (0..tool_axes.len()).collect(),
             tool_frames: vec![imitgym_ik::SiteFrame::zeros(dof); tool_axes.len()],
             tool_axes,
-            tool_down: true,
         })
     }
 
@@ -127,14 +124,6 @@ impl HandTargetIk {
                 Ok([p[0], p[1], p[2]])
             })
             .collect()
-    }
-
-    /// Whether another imitator's tools are turned to point down (the default: a hand pushes
-    /// a box with its tip, its body above the table) or left as they are (a gesture draws in
-    /// the air: the orientation task then only holds the tool's orientation, with its low
-    /// weight). No effect on the DB humanoid, whose IK has no orientation task.
-    pub fn set_tool_down(&mut self, down: bool) {
-        self.tool_down = down;
     }
 
     /// Forgets what earlier ticks left behind (the QP's Clarabel solver, whose in-place
@@ -180,12 +169,8 @@ impl HandTargetIk {
             self.kin
                 .frames_into(&self.chain_q, &self.tool_sites, &mut self.tool_frames)?;
             for (h, (frame, axis)) in self.tool_frames.iter().zip(&self.tool_axes).enumerate() {
-                let target = if self.tool_down {
-                    tool_down_target(&frame.rotation, axis)
-                } else {
-                    nalgebra::Rotation3::from_matrix_unchecked(frame.rotation)
-                };
-                self.qp.set_orientation_target(h, target)?;
+                self.qp
+                    .set_orientation_target(h, tool_down_target(&frame.rotation, axis))?;
             }
         }
         let step = self.qp.step_into(
@@ -209,7 +194,7 @@ impl HandTargetIk {
 /// position task's is 1 a metre): 0.03, so that the tool turns down where it can and yields
 /// to reaching where it cannot. Measured on a published 7-DOF arm (the Panda of
 /// `tests/robot_corpus`, `imitgym table1 --imitator … --trials 5`, levels 1 / 2 / 4 reproduction
-/// error; the base found by `--base auto` with each weight): 0.3 → 60 / 80 / 4.0 %,
+/// error; the base found by `--base auto` with each weight, the rest at 0 clamped into range): 0.3 → 60 / 80 / 4.0 %,
 /// 0.1 → 100 / 100 / 6.2 %, 0.03 → 0 / 0 / 3.9 %, 0.01 → 0 / 23 / 5.9 %; without the task
 /// (0) the gripper reached the boxes sideways, its body on the table, and no base let it
 /// reach more than 5 of the 13 places. The response is not monotonic: a weight is only

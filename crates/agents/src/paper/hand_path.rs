@@ -76,8 +76,6 @@ impl HandPusher {
         if h >= self.hands || from.len() != self.hands {
             return Ok(None);
         }
-        // As the env's IK of a task with boxes: the tool turned down.
-        self.ik.set_tool_down(true);
         let legs = Demonstrator::push_legs(p, d);
         let above = p[2] + APPROACH_HEIGHT;
         let mut points: Vec<([f64; 3], f64, f64)> = Vec::new();
@@ -129,8 +127,6 @@ impl HandPusher {
         else {
             return Ok(None);
         };
-        // As the env's IK of a gesture: the tool left as it is.
-        self.ik.set_tool_down(false);
         let mut out = Vec::new();
         push_leg(
             &mut out,
