@@ -30,8 +30,9 @@ pub(crate) fn log(r: &Matrix3<f64>) -> Vector3<f64> {
 /// Angle (rad) above which the Jacobian's coefficient uses its half-angle form: within 1e-3
 /// rad of π, `(1 + cos θ)/sin θ` loses digits to cancellation (both vanish at π). Below it the
 /// first form is kept, so the solver's steps are bit-identical to the ones recorded in the
-/// golden digests. `jacobian_fd::task_jacobians_equal_finite_differences` and
-/// `left_jacobian_inverse_inverts_left_jacobian` measure both forms.
+/// golden digests. `left_jacobian_inverse_inverts_left_jacobian` measures both forms and π
+/// itself; `jacobian_fd::task_jacobians_equal_finite_differences` measures the first only (it
+/// leaves out angles within 1e-3 rad of π, where finite differences cannot).
 const HALF_ANGLE_FORM_ABOVE: f64 = std::f64::consts::PI - 1e-3;
 
 /// Inverse of the left Jacobian of SO(3) at the rotation vector `phi`: the map from the
