@@ -80,6 +80,11 @@ class VecEnv:
         action_mode: str = "joint_position",
         threads: int = 0,
         cache: Optional[str] = None,
+        imitator: Optional[str] = None,
+        hands: Optional[Sequence[str]] = None,
+        hand_offsets: Optional[Sequence[Sequence[float]]] = None,
+        package_paths: Optional[Sequence[str]] = None,
+        base: Optional[Sequence[float]] = None,
     ) -> VecEnv: ...
     @property
     def num_envs(self) -> int: ...
@@ -122,6 +127,12 @@ def benchmark(
     workers: int = 0,
     layout: Optional[str] = None,
     progress: bool = False,
+    imitator: Optional[str] = None,
+    hands: Optional[Sequence[str]] = None,
+    hand_offsets: Optional[Sequence[Sequence[float]]] = None,
+    package_paths: Optional[Sequence[str]] = None,
+    base: Optional[Sequence[float]] = None,
+    action_mode: Optional[str] = None,
 ) -> str: ...
 def merge_reports(parts: List[str], workers: int, wall_time_s: float) -> str: ...
 def table1(report: str, agents: List[str]) -> Tuple[str, str]: ...

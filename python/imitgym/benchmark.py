@@ -15,6 +15,7 @@ gives, the events as a structured array of :data:`EVENT_DTYPE`. Each episode get
 from __future__ import annotations
 
 import json
+import os
 import time
 from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
 
@@ -256,6 +257,12 @@ def benchmark(
     progress: bool = True,
     ray_address: Optional[str] = None,
     chunk: Optional[int] = None,
+    imitator: Optional[str] = None,
+    hands: Optional[Sequence[str]] = None,
+    hand_offsets: Optional[Sequence[Sequence[float]]] = None,
+    package_paths: Optional[Sequence[str]] = None,
+    base: Optional[Sequence[float]] = None,
+    action_mode: Optional[str] = None,
 ) -> Report:
     """Runs ``agent`` (one agent, a list, or ``{name: agent}``) on ``trials`` seeded episodes of
     each of ``tasks`` (every built-in task by default) and returns the report of
@@ -268,6 +275,11 @@ def benchmark(
     that makes its env by id in its own worker (``ray.init(address=ray_address)`` unless Ray
     is initialised already). Progress goes to a tqdm bar when tqdm is installed. Ctrl-C stops
     a local run after the episodes under way and raises ``KeyboardInterrupt``.
+
+    Another robot than the DB humanoid reproduces with ``imitator`` (a URDF file) and its
+    ``hands``, ``hand_offsets``, ``package_paths`` and ``base``, as for ``ImitgymEnv`` (the base
+    by default where ``imitgym robot check`` puts it); the envs' ``action_mode`` is then
+    ``hand_targets`` unless given (the paper's agent drives such a robot by its hands).
     """
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
         raise OptionError(f"bad option `trials` = {trials!r}: at least 1")
@@ -277,11 +289,16 @@ def benchmark(
         raise OptionError(f"bad option `backend` = {backend!r}: 'local' or 'ray'")
     task_list = list(ALL_TASKS) if tasks is None else [tasks] if isinstance(tasks, str) else list(tasks)
     pairs = _payload(_named(agent))
+    robot = _robot(imitator, hands, hand_offsets, package_paths, base, action_mode)
     t0 = time.monotonic()
     if backend == "ray":
-        parts, used = _run_ray(pairs, task_list, trials, seed, layout, progress, ray_address, chunk or 1)
+        parts, used = _run_ray(
+            pairs, task_list, trials, seed, layout, progress, ray_address, chunk or 1, robot
+        )
     else:
-        parts, used = _run_local(pairs, task_list, trials, seed, workers, layout, progress, chunk)
+        parts, used = _run_local(
+            pairs, task_list, trials, seed, workers, layout, progress, chunk, robot
+        )
     merged = parts[0] if len(parts) == 1 else _core.merge_reports(parts, used, time.monotonic() - t0)
     table, markdown = _core.table1(merged, [n for n, _ in pairs])
     report = Report(json.loads(table))
@@ -290,9 +307,24 @@ def benchmark(
     return report
 
 
+def _robot(
+    imitator: Optional[str], hands: Any, hand_offsets: Any, package_paths: Any, base: Any,
+    action_mode: Optional[str],
+) -> Dict[str, Any]:
+    """The imitator keywords of ``_core.benchmark``, as ``ImitgymEnv`` takes them."""
+    return dict(
+        imitator=None if imitator is None else os.fspath(imitator),
+        hands=None if hands is None else [hands] if isinstance(hands, str) else list(hands),
+        hand_offsets=None if hand_offsets is None else [list(o) for o in hand_offsets],
+        package_paths=None if package_paths is None else [os.fspath(p) for p in package_paths],
+        base=None if base is None else list(base),
+        action_mode=action_mode,
+    )
+
+
 def _run_local(
     pairs: List[Tuple[str, Any]], tasks: List[str], trials: int, seed: int, workers: int,
-    layout: Optional[str], progress: bool, chunk: Optional[int],
+    layout: Optional[str], progress: bool, chunk: Optional[int], robot: Dict[str, Any],
 ) -> Tuple[List[str], int]:
     import os
 
@@ -300,12 +332,16 @@ def _run_local(
     bar = _progress(len(tasks) * trials, progress)
     if bar is None and chunk is None:
         # One run, with the Rust harness's own progress bar on stderr.
-        return [_core.benchmark(pairs, tasks, trials, seed, 0, workers, layout, progress)], threads
+        return [
+            _core.benchmark(pairs, tasks, trials, seed, 0, workers, layout, progress, **robot)
+        ], threads
     size = chunk or max(1, 2 * threads)
     parts = []
     try:
         for task, first, n in _chunks(tasks, trials, size):
-            parts.append(_core.benchmark(pairs, [task], n, seed, first, workers, layout, False))
+            parts.append(
+                _core.benchmark(pairs, [task], n, seed, first, workers, layout, False, **robot)
+            )
             if bar is not None:
                 bar.update(n)
     finally:
@@ -317,6 +353,7 @@ def _run_local(
 def _run_ray(
     pairs: List[Tuple[str, Any]], tasks: List[str], trials: int, seed: int,
     layout: Optional[str], progress: bool, address: Optional[str], chunk: int,
+    robot: Dict[str, Any],
 ) -> Tuple[List[str], int]:
     try:
         import ray
@@ -326,7 +363,7 @@ def _run_ray(
         ray.init(address=address)
     run = ray.remote(_ray_part)
     parts = _chunks(tasks, trials, chunk)
-    futures = [run.remote(pairs, task, first, n, seed, layout) for task, first, n in parts]
+    futures = [run.remote(pairs, task, first, n, seed, layout, robot) for task, first, n in parts]
     bar = _progress(len(tasks) * trials, progress)
     index = {f: i for i, f in enumerate(futures)}
     results: List[Optional[str]] = [None] * len(futures)
@@ -347,12 +384,13 @@ def _run_ray(
 
 
 def _ray_part(
-    pairs: List[Tuple[str, Any]], task: str, first: int, n: int, seed: int, layout: Optional[str]
+    pairs: List[Tuple[str, Any]], task: str, first: int, n: int, seed: int, layout: Optional[str],
+    robot: Dict[str, Any],
 ) -> str:
     """One part of a Ray benchmark, in a Ray worker: its own env, one thread."""
     from imitgym import _core as core
 
-    return core.benchmark(pairs, [task], n, seed, first, 1, layout, False)
+    return core.benchmark(pairs, [task], n, seed, first, 1, layout, False, **robot)
 
 
 def discovery(

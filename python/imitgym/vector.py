@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Optional, Tuple
+import os
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import gymnasium
 import numpy as np
@@ -37,6 +38,9 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
     and the next step ignores that sub-env's action and returns the new episode's first
     observation (reward 0); its ``infos["demonstrations"]`` then holds the new episode's
     demonstrations. ``threads=0`` uses one thread per core (at most ``num_envs``).
+
+    Another robot than the DB humanoid reproduces with ``imitator`` (a URDF file) and its
+    ``hands``, ``hand_offsets``, ``package_paths`` and ``base``, as for ``ImitgymEnv``.
     """
 
     metadata: Dict[str, Any] = {"autoreset_mode": _NEXT_STEP, "render_modes": []}
@@ -51,6 +55,11 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
         cache: Optional[str] = None,
         max_episode_steps: Optional[int] = None,
         render_mode: Optional[str] = None,
+        imitator: Optional[str] = None,
+        hands: Optional[Sequence[str]] = None,
+        hand_offsets: Optional[Sequence[Sequence[float]]] = None,
+        package_paths: Optional[Sequence[str]] = None,
+        base: Optional[Sequence[float]] = None,
     ) -> None:
         if render_mode is not None:
             raise OptionError(
@@ -60,12 +69,19 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise OptionError(f"bad option `num_envs` = {num_envs!r}: at least 1")
         check_layout(layout)
+        robot = dict(
+            imitator=None if imitator is None else os.fspath(imitator),
+            hands=None if hands is None else [hands] if isinstance(hands, str) else list(hands),
+            hand_offsets=None if hand_offsets is None else [list(o) for o in hand_offsets],
+            package_paths=None if package_paths is None else [os.fspath(p) for p in package_paths],
+            base=None if base is None else list(base),
+        )
         self._args = dict(
             task=task, num_envs=int(num_envs), action_mode=action_mode, layout=layout,
-            threads=threads, cache=cache, max_episode_steps=max_episode_steps,
+            threads=threads, cache=cache, max_episode_steps=max_episode_steps, **robot,
         )
-        self._core = _core.VecEnv(task, int(num_envs), action_mode, threads, cache)
-        one = _core.Env(task, action_mode, cache)
+        self._core = _core.VecEnv(task, int(num_envs), action_mode, threads, cache, **robot)
+        one = _core.Env(task, action_mode, cache, **robot)
         if max_episode_steps is not None and max_episode_steps != one.horizon:
             raise OptionError(
                 f"bad option `max_episode_steps` = {max_episode_steps}: episodes of {task} "

@@ -298,3 +298,36 @@ def test_an_imitator_from_urdf_has_spaces_of_its_own_and_passes_the_checker():
         imitgym.ImitgymEnv("box-goal", hands=["tool"])
     with pytest.raises(imitgym.OptionError, match="one hand"):
         imitgym.ImitgymEnv("hand-choice", **kwargs)
+
+
+def test_make_vec_and_the_benchmark_take_an_imitator():
+    kwargs = dict(imitator=str(ARM7), hands=["tool"], hand_offsets=[[0, 0, 0.08]])
+    venv = gymnasium.make_vec("imitgym/BoxGoal-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                              action_mode="hand_targets", cache="off", **kwargs)
+    assert venv.single_observation_space["joint_pos"].shape == (7,)
+    assert venv.single_action_space.shape == (1, 3)
+    obs, infos = venv.reset(seed=3)
+    assert obs["joint_pos"].shape == (2, 7)
+    target = np.array([[[0.35, 0.0, 1.1]]] * 2)
+    for _ in range(5):
+        obs, reward, terminated, truncated, infos = venv.step(target)
+    assert obs["hand_pos"].shape == (2, 1, 3)
+    venv.close()
+    # The paper's agent on the arm, by its hands: the same report twice (seeded), and a task
+    # the arm cannot be scored on is refused by name.
+    report = imitgym.benchmark(imitgym.agent("paper"), tasks=["box-goal"], trials=1, seed=0,
+                               progress=False, **kwargs)
+    row = report["tasks"]["box-goal"]["agents"]["paper"]
+    assert row["scored_episodes"] == 1 and row["env_failures"] == 0, row
+    assert row["reproduction_error_percent"] <= 5.0, row
+    again = imitgym.benchmark(imitgym.agent("paper"), tasks=["box-goal"], trials=1, seed=0,
+                              progress=False, **kwargs)
+    def untimed(x):
+        if isinstance(x, dict):
+            return {k: untimed(v) for k, v in x.items() if k != "wall_time_s"}
+        return [untimed(v) for v in x] if isinstance(x, list) else x
+
+    assert untimed(again["tasks"]) == untimed(report["tasks"])
+    with pytest.raises(Exception, match="one hand"):
+        imitgym.benchmark(imitgym.agent("paper"), tasks=["hand-choice"], trials=1,
+                          progress=False, **kwargs)

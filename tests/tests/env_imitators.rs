@@ -36,6 +36,7 @@ fn torso2_at(xyz: [f64; 3]) -> ImitatorSetting {
             ],
             packages: vec![fixtures()],
             base: imitgym_robot::Pose { xyz, rpy: [0.0; 3] },
+            ..Default::default()
         },
     }
 }
@@ -268,10 +269,15 @@ fn the_generic_layout_of_the_db_humanoid_is_its_own() {
     assert_eq!(a.joints, b.joints);
     assert_eq!(a.hand_geoms, b.hand_geoms);
     assert_eq!(a.hand_sites, b.hand_sites);
+    // Another imitator's rest: every joint at 0, kept a tenth of its range inside its limits.
+    let m = imitgym_sim::REST_LIMIT_MARGIN;
     let zeros: Vec<f64> = b
         .joints
         .iter()
-        .map(|j| 0.0f64.clamp(j.range[0], j.range[1]))
+        .map(|j| {
+            let span = j.range[1] - j.range[0];
+            0.0f64.clamp(j.range[0] + m * span, j.range[1] - m * span)
+        })
         .collect();
     assert_eq!(b.rest, zeros);
 }
@@ -371,7 +377,7 @@ fn the_paper_agent_reproduces_every_manipulation_task_with_a_two_armed_imitator(
 /// close it came.
 #[test]
 fn the_base_pose_is_chosen_so_that_a_hand_reaches_every_box_place() {
-    use imitgym_env::base_pose::{BASE_SEARCH_RANGE, choose_base, reach_points};
+    use imitgym_env::base_pose::{MAX_RAISE, choose_base, reach_points};
     let path = fixtures().join("robots/arm7.urdf");
     let at = |xyz: [f64; 3]| ImitatorOptions {
         hands: vec![hand("tool", [0.0, 0.0, 0.08])],
@@ -398,8 +404,9 @@ fn the_base_pose_is_chosen_so_that_a_hand_reaches_every_box_place() {
             .iter()
             .all(|(_, h)| *h == imitgym_sim::Hand::Right)
     );
-    // A metre under the floor, beyond the search's reach.
-    match choose_base(&path, &at([0.0, 0.0, -1.0 - BASE_SEARCH_RANGE])) {
+    // A metre under the floor, beyond the search's reach (which may raise an arm to the
+    // table's height).
+    match choose_base(&path, &at([0.0, 0.0, -1.0 - MAX_RAISE])) {
         Err(e @ EnvError::NotApplicable { .. }) => {
             let m = e.to_string();
             assert!(m.contains("arm7") && m.contains("reaches 0 of"), "{m}");
@@ -478,4 +485,35 @@ fn another_imitators_letter_is_told_from_the_other_letters() {
             );
         }
     }
+}
+
+/// A robot mounted where no hand reaches every place a box can be put at is refused the tasks
+/// with boxes (it could not be scored fairly), by name and with how far it came; its gestures
+/// need no table and are run.
+#[test]
+fn a_robot_that_cannot_reach_the_boxes_is_refused_the_box_tasks() {
+    let far = ImitatorSetting::Urdf {
+        path: fixtures().join("robots/arm7.urdf"),
+        options: ImitatorOptions {
+            hands: vec![hand("tool", [0.0, 0.0, 0.08])],
+            base: imitgym_robot::Pose {
+                xyz: [-0.8, 0.0, 0.0],
+                rpy: [0.0; 3],
+            },
+            ..Default::default()
+        },
+    };
+    match env("box-goal", ActionMode::HandTargets, far.clone()) {
+        Err(e @ EnvError::NotApplicable { .. }) => {
+            let m = e.to_string();
+            assert!(
+                m.contains("box-goal")
+                    && m.contains("arm7")
+                    && m.contains("reaches only 0 of the 13"),
+                "{m}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(env("gesture-letters", ActionMode::JointPosition, far).is_ok());
 }

@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use imitgym_robot::{HandSpec, Imitator, ImitatorOptions, RobotError, Warning};
+use imitgym_robot::{Geometry, HandSpec, Imitator, ImitatorOptions, MeshContent, RobotError};
 use imitgym_sim::{Hand, Scene, Simulation, hold_rest};
 use imitgym_tests::{fixtures, hand, uniform};
 
@@ -138,15 +138,42 @@ fn test_robots_chains_mimics_and_replaced_meshes() {
     assert!(torso.mjcf().contains(
         r#"<joint name="mimic_right_finger_b" joint1="right_finger_b" joint2="right_finger_a""#
     ));
-    // The COLLADA chest cover, named, replaced by the chest's collision box.
-    assert!(
-        torso.warnings().iter().any(|w| matches!(w,
-        Warning::MeshReplaced { link, file, by, .. }
-            if link == "chest" && file.ends_with("chest_cover.dae")
-                && by.contains("collision"))),
-        "{:?}",
-        torso.warnings()
-    );
+    // The COLLADA chest cover, converted: a .msh in metres (the file is in centimetres, its
+    // node moved 1 cm up by a matrix) drawn in the material's colour.
+    assert!(torso.warnings().is_empty(), "{:?}", torso.warnings());
+    let chest = torso.model().link("chest").unwrap();
+    let Geometry::Mesh { file, .. } = &chest.visuals[0].geometry else {
+        panic!("{:?}", chest.visuals)
+    };
+    let MeshContent::Parts { parts, triangles } = &file.content else {
+        panic!("{:?}", file.content)
+    };
+    assert_eq!((parts.len(), *triangles), (1, 12));
+    assert_eq!(parts[0].rgba, Some([0.2, 0.3, 0.8, 1.0]));
+    let msh = std::fs::read(&parts[0].path).unwrap();
+    let int = |k: usize| i32::from_le_bytes(msh[4 * k..4 * k + 4].try_into().unwrap()) as usize;
+    let float = |k: usize| f32::from_le_bytes(msh[16 + 4 * k..20 + 4 * k].try_into().unwrap());
+    assert_eq!(int(3), 12, "12 faces");
+    let mut lo = [f32::MAX; 3];
+    let mut hi = [f32::MIN; 3];
+    for v in 0..int(0) {
+        for a in 0..3 {
+            lo[a] = lo[a].min(float(3 * v + a));
+            hi[a] = hi[a].max(float(3 * v + a));
+        }
+    }
+    for (a, (l, h)) in [(-0.1, 0.1), (-0.18, 0.18), (-0.19, 0.21)]
+        .into_iter()
+        .enumerate()
+    {
+        assert!(
+            (lo[a] - l).abs() < 1e-6 && (hi[a] - h).abs() < 1e-6,
+            "{lo:?} {hi:?}"
+        );
+    }
+    let path = parts[0].path.display().to_string();
+    assert!(torso.mjcf().contains(&format!("file=\"{path}\"")));
+    assert!(torso.mjcf().contains("rgba=\"0.2 0.3 0.8 1\""));
     // Continuous joints are unlimited hinges; the lift is a slide.
     assert!(
         torso

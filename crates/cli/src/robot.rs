@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use imitgym_agents::write_atomically;
 use imitgym_env::ImitatorSetting;
-use imitgym_env::base_pose::{BaseChoice, choose_base};
+use imitgym_env::base_pose::{BaseSearch, auto_base, reach_points};
+use imitgym_env::cache::{CacheSetting, mesh_cache_dir};
 use imitgym_robot::{HandSpec, Imitator, ImitatorOptions, JointKind, Pose};
 use imitgym_sim::render::{Camera, save_png};
 use imitgym_sim::{HOLD_SETTLE_S, hold_rest, render_rest};
@@ -29,8 +30,9 @@ pub struct ImitatorArgs {
     /// With --imitator: directories holding its `package://` packages (repeatable).
     #[arg(long, requires = "imitator")]
     pub package_path: Vec<PathBuf>,
-    /// With --imitator: its root link's pose, `x,y,z` or `x,y,z,roll,pitch,yaw`, or `auto`:
-    /// the nearest to the origin from which a hand reaches every place a box can be put at.
+    /// With --imitator: its root link's pose, `x,y,z` or `x,y,z,roll,pitch,yaw`, or `auto`
+    /// (the default): the nearest to where it stands on the floor from which a hand reaches
+    /// every place a box can be put at.
     #[arg(long, requires = "imitator", allow_hyphen_values = true)]
     pub base: Option<String>,
 }
@@ -69,9 +71,9 @@ pub struct Args {
     /// `ROS_PACKAGE_PATH`).
     #[arg(long)]
     pub package_path: Vec<PathBuf>,
-    /// The root link's pose in the world: `x,y,z` or `x,y,z,roll,pitch,yaw` (default the
-    /// origin, where the DB humanoid's pelvis is), or `auto`: the nearest to the origin from
-    /// which a hand reaches every place a box can be put at (checked by the env's IK).
+    /// The root link's pose in the world: `x,y,z` or `x,y,z,roll,pitch,yaw`, or `auto` (the
+    /// default): the nearest to where the robot stands on the floor at rest from which a hand
+    /// reaches every place a box can be put at (checked by the env's IK).
     #[arg(long, allow_hyphen_values = true)]
     pub base: Option<String>,
     /// Write the generated MJCF robot here.
@@ -145,31 +147,49 @@ fn hands(text: &str) -> anyhow::Result<Vec<HandSpec>> {
 }
 
 /// The imitator options of `urdf` with `hands`, `packages` and the `--base` text: a pose, or
-/// `auto` (chosen by [`choose_base`], whose choice is printed on stderr).
+/// `auto` (the default): the pose [`auto_base`] finds from where the robot stands on the
+/// floor, printed on stderr. When no pose lets a hand reach every place a
+/// box can be put at, the best is used and said so: the manipulation tasks refuse the robot.
 fn options_with_base(
     urdf: &Path,
     hands: Vec<HandSpec>,
     packages: &[PathBuf],
     base_text: Option<&str>,
-) -> anyhow::Result<(ImitatorOptions, Option<BaseChoice>)> {
+) -> anyhow::Result<(ImitatorOptions, Option<BaseSearch>)> {
     let mut options = ImitatorOptions {
         hands,
         base: Pose::default(),
         packages: packages.to_vec(),
+        mesh_cache: mesh_cache_dir(&CacheSetting::Default),
+        ..ImitatorOptions::default()
     };
-    if base_text.map(str::trim) != Some("auto") {
-        options.base = base(base_text)?;
+    if let Some(text) = base_text.map(str::trim)
+        && text != "auto"
+    {
+        options.base = base(Some(text))?;
         return Ok((options, None));
     }
-    let choice = choose_base(urdf, &options).map_err(|e| crate::in_file(urdf, e))?;
-    eprintln!(
-        "--base auto: {:?} (every one of the {} places a box can be put at reached; {} poses tried)",
-        choice.base.xyz,
-        choice.reached.len(),
-        choice.tried
-    );
-    options.base = choice.base;
-    Ok((options, Some(choice)))
+    let search = auto_base(urdf, &options).map_err(|e| crate::in_file(urdf, e))?;
+    let c = &search.best;
+    if search.complete {
+        eprintln!(
+            "--base auto: {:?} (every one of the {} places a box can be put at reached; {} poses tried)",
+            c.base.xyz,
+            c.reached.len(),
+            c.tried
+        );
+    } else {
+        eprintln!(
+            "--base auto: {:?}, where a hand reaches {} of the {} places a box can be put at, the \
+             most of the {} poses tried: the manipulation tasks will refuse this robot",
+            c.base.xyz,
+            c.reached.len(),
+            reach_points().len(),
+            c.tried
+        );
+    }
+    options.base = c.base;
+    Ok((options, Some(search)))
 }
 
 fn no_hands(urdf: &Path) -> anyhow::Error {
@@ -235,31 +255,59 @@ pub fn check(args: &Args) -> anyhow::Result<()> {
     for w in imitator.warnings() {
         println!("warning: {w}");
     }
-    if let Some(c) = &choice {
-        println!(
-            "base (--base auto): {:?}, the nearest of {} poses tried from which a hand reaches \
-             every place a box can be put at (checked by the env's IK):",
-            c.base.xyz, c.tried
-        );
+    if let Some(search) = &choice {
+        let c = &search.best;
+        if search.complete {
+            println!(
+                "base (--base auto): {:?}, the nearest of {} poses tried from which a hand \
+                 reaches every place a box can be put at (checked by the env's IK):",
+                c.base.xyz, c.tried
+            );
+        } else {
+            println!(
+                "base (--base auto): {:?}; from none of the {} poses tried does a hand reach \
+                 every place a box can be put at (checked by the env's IK); from this one, the \
+                 first {} of {}:",
+                c.base.xyz,
+                c.tried,
+                c.reached.len(),
+                reach_points().len()
+            );
+            println!(
+                "warning: the manipulation tasks will refuse this robot; the gestures do not \
+                 need the table"
+            );
+        }
         for (p, h) in &c.reached {
             println!("  ({:.3}, {:.3}): the {} hand", p[0], p[1], h.name());
         }
     }
     let hold = hold_rest(imitator.mjcf(), HOLD_S)?;
-    let (worst, at) =
+    // The hands' chains must hold; other joints (grippers, heads, legs, wheels) only move the
+    // robot's look, and are reported apart.
+    let on_chain = |name: &str| {
+        imitator
+            .hands()
+            .iter()
+            .any(|h| h.joints.iter().any(|j| j == name))
+    };
+    let worst = |chain: bool| {
         hold.max_error
             .iter()
             .zip(&hold.joints)
+            .filter(|(_, j)| on_chain(&j.name) == chain)
             .fold((0.0f64, ""), |(w, n), (e, j)| {
                 if *e > w {
                     (*e, j.name.as_str())
                 } else {
                     (w, n)
                 }
-            });
+            })
+    };
+    let (worst_chain, at) = worst(true);
     println!(
         "compiles in the imitgym world; rest posture held for {HOLD_S} s after {HOLD_SETTLE_S} s of \
-         settling: largest error {worst:.2e}{} ({})",
+         settling: largest error on the hands' chains {worst_chain:.2e}{} ({})",
         if at.is_empty() {
             String::new()
         } else {
@@ -267,12 +315,23 @@ pub fn check(args: &Args) -> anyhow::Result<()> {
         },
         if hold.diverged {
             "DIVERGED"
-        } else if worst < HOLD_TOLERANCE {
+        } else if worst_chain < HOLD_TOLERANCE {
             "ok"
         } else {
             "too large: motors too weak, or the robot rests on the table?"
         }
     );
+    let (worst_off, off_at) = worst(false);
+    if !off_at.is_empty() {
+        println!(
+            "off the hands' chains: largest error {worst_off:.2e} at {off_at}{}",
+            if worst_off < HOLD_TOLERANCE {
+                ""
+            } else {
+                " (not used to imitate)"
+            }
+        );
+    }
     if let Some(path) = &args.mjcf {
         write_atomically(path, imitator.mjcf())?;
         println!("wrote {}", path.display());

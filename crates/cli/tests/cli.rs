@@ -607,10 +607,7 @@ fn robot_check_prints_the_chains_writes_the_mjcf_and_renders_the_robot_at_the_ta
         text.contains("chain: torso_lift, right_shoulder_pitch"),
         "{text}"
     );
-    assert!(
-        text.contains("warning: link \"chest\": visual mesh"),
-        "{text}"
-    );
+    assert!(!text.contains("warning:"), "{text}");
     assert!(text.contains("(ok)"), "{text}");
     assert!(
         std::fs::read_to_string(&mjcf)

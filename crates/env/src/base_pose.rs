@@ -9,6 +9,7 @@ use imitgym_robot::{Imitator, ImitatorOptions, Pose, RobotModel};
 use imitgym_sim::{Hand, Scene, Simulation};
 
 use crate::EnvError;
+use crate::demonstrator::HAND_OBJECT_DISTANCE;
 use crate::hand_ik::HandTargetIk;
 use crate::layout::{RELOCATION_MAX_Y, RELOCATION_X, slot_centres};
 
@@ -16,6 +17,10 @@ use crate::layout::{RELOCATION_MAX_Y, RELOCATION_X, slot_centres};
 /// and z (up), in each direction: 40 cm covers a robot on a stand of the wrong height or a
 /// metre-long arm mounted at the humanoid's pelvis.
 pub const BASE_SEARCH_RANGE: f64 = 0.4;
+
+/// The most the search raises a robot above the pose asked for (m): the table top's height
+/// and [`BASE_SEARCH_RANGE`] above it, for an arm whose base stands on the floor.
+pub const MAX_RAISE: f64 = 1.4;
 
 /// The search's step (m): 5 cm, a quarter of a box slot's spacing.
 pub const BASE_SEARCH_STEP: f64 = 0.05;
@@ -28,17 +33,22 @@ pub const REACH_TOLERANCE: f64 = 0.02;
 /// enough for any reachable place.
 pub const REACH_TICKS: usize = 400;
 
-/// The places a box can be put at by a reproduction layout (x, y; m): the demonstrations'
-/// slots (the same, jittered and shuffled layouts) and the corners, edge midpoints and centre
-/// of the region relocated layouts are drawn in.
+/// The places a hand must reach to push a box anywhere a reproduction layout can put one
+/// (x, y; m): the demonstrations' slots (the same, jittered and shuffled layouts), and the
+/// corners, edge midpoints and centre of the region relocated layouts are drawn in, each
+/// moved out of the region by the hand's run-up distance |C| ([`HAND_OBJECT_DISTANCE`]): a
+/// push starts |C| behind the box and ends |C| past it, in any of the eight directions. (Only
+/// the box places themselves, a published 7-DOF arm was mounted where the boxes at the far
+/// corners were at the end of its reach, and pushed none of them.)
 pub fn reach_points() -> Vec<[f64; 2]> {
     let [x0, x1] = RELOCATION_X;
     let y = RELOCATION_MAX_Y;
+    let c = HAND_OBJECT_DISTANCE;
     let mut points: Vec<[f64; 2]> = Vec::new();
     // The far corners first: where a robot falls short first.
-    for x in [x1, 0.5 * (x0 + x1), x0] {
-        for yy in [y, -y, 0.0] {
-            points.push([x, yy]);
+    for (x, dx) in [(x1, c), (0.5 * (x0 + x1), 0.0), (x0, -c)] {
+        for (yy, dy) in [(y, c), (-y, -c), (0.0, 0.0)] {
+            points.push([x + dx, yy + dy]);
         }
     }
     points.extend(slot_centres());
@@ -56,22 +66,64 @@ pub struct BaseChoice {
     pub tried: usize,
 }
 
-/// The base pose nearest `options.base` (shifted along x and z by up to
-/// [`BASE_SEARCH_RANGE`] in steps of [`BASE_SEARCH_STEP`], the nearest first) from which at
+/// What [`search_base`] found: the best pose, and whether a hand reaches every place there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BaseSearch {
+    /// The robot's name.
+    pub name: String,
+    /// The pose from which a hand reaches every place, or, when none does, the one from which
+    /// the most are reached (the nearest of those).
+    pub best: BaseChoice,
+    /// Whether a hand reaches every place of [`reach_points`] from `best`.
+    pub complete: bool,
+}
+
+/// The base pose nearest `options.base` (shifted along x, either way, by up to
+/// [`BASE_SEARCH_RANGE`], and up by as much or to that above the table top, in steps of
+/// [`BASE_SEARCH_STEP`], the nearest first) from which at
 /// least one hand reaches every place of [`reach_points`] at the boxes' height and no link of
 /// the robot at rest touches the table. Its orientation is kept. No such pose is an
 /// [`EnvError::NotApplicable`] saying how many places the best one reached.
 pub fn choose_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseChoice, EnvError> {
+    let search = search_base(urdf, options)?;
+    if search.complete {
+        return Ok(search.best);
+    }
+    let (n, at) = (search.best.reached.len(), search.best.base);
+    Err(EnvError::NotApplicable {
+        task: "any manipulation".into(),
+        imitator: search.name,
+        reason: format!(
+            "no base pose within {BASE_SEARCH_RANGE} m of {:?} lets a hand reach every place \
+             a box can be put at (the best, {:?}, reaches {n} of {})",
+            options.base.xyz,
+            at.xyz,
+            reach_points().len()
+        ),
+    })
+}
+
+/// The search of [`choose_base`], which keeps the best pose when no pose is complete. Every
+/// pose touching the table at rest is an [`EnvError::NotApplicable`].
+pub fn search_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseSearch, EnvError> {
     let steps = (BASE_SEARCH_RANGE / BASE_SEARCH_STEP).round() as i32;
+    // Up, never down: a robot is not sunk into the floor it stands on to reach further. Up to
+    // the search range above the pose asked for, or above the table top if that is higher:
+    // an arm standing on the floor may have to be raised to the table's height (as on a
+    // pedestal) to reach over it.
+    let table_top = imitgym_sim::Scene::builtin()?.layout().table_height;
+    let up = (BASE_SEARCH_RANGE + (table_top - options.base.xyz[2]).max(0.0)).min(MAX_RAISE);
+    let steps_up = (up / BASE_SEARCH_STEP).round() as i32;
     let mut shifts: Vec<(i32, i32)> = (-steps..=steps)
-        .flat_map(|i| (-steps..=steps).map(move |k| (i, k)))
+        .flat_map(|i| (0..=steps_up).map(move |k| (i, k)))
         .collect();
     shifts.sort_by_key(|&(i, k)| (i * i + k * k, -k, -i));
     let points = reach_points();
-    let mut best: Option<(usize, Pose)> = None;
+    let mut best: Option<BaseChoice> = None;
     // The URDF read once; each pose only writes its MJCF anew.
-    let model = RobotModel::from_file(urdf, &options.packages)?;
+    let model = RobotModel::from_file(urdf, &options.packages, options.mesh_cache.as_deref())?;
     let name = model.name.clone();
+    let total = shifts.len();
     for (tried, (i, k)) in shifts.into_iter().enumerate() {
         let mut base = options.base;
         base.xyz[0] += f64::from(i) * BASE_SEARCH_STEP;
@@ -83,29 +135,111 @@ pub fn choose_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseChoice,
         }
         let chains: Vec<Vec<String>> = robot.hands().iter().map(|h| h.joints.clone()).collect();
         let reached = reached_points(&scene, &chains, &points)?;
-        if reached.len() == points.len() {
-            return Ok(BaseChoice {
-                base,
-                reached,
-                tried: tried + 1,
+        let complete = reached.len() == points.len();
+        let choice = BaseChoice {
+            base,
+            reached,
+            tried: tried + 1,
+        };
+        if complete {
+            return Ok(BaseSearch {
+                best: choice,
+                complete,
+                name,
             });
         }
-        if best.as_ref().is_none_or(|(n, _)| reached.len() > *n) {
-            best = Some((reached.len(), base));
+        if best
+            .as_ref()
+            .is_none_or(|b| choice.reached.len() > b.reached.len())
+        {
+            best = Some(choice);
         }
     }
-    let (n, at) = best.unwrap_or((0, options.base));
-    Err(EnvError::NotApplicable {
-        task: "any manipulation".into(),
-        imitator: name,
-        reason: format!(
-            "no base pose within {BASE_SEARCH_RANGE} m of {:?} lets a hand reach every place \
-             a box can be put at (the best, {:?}, reaches {n} of {})",
-            options.base.xyz,
-            at.xyz,
-            points.len()
-        ),
+    match best {
+        Some(mut best) => {
+            best.tried = total;
+            Ok(BaseSearch {
+                best,
+                complete: false,
+                name,
+            })
+        }
+        None => Err(EnvError::NotApplicable {
+            task: "any task".into(),
+            imitator: name,
+            reason: format!(
+                "every base pose within {BASE_SEARCH_RANGE} m of {:?} puts a link of the robot \
+                 at rest into the table",
+                options.base.xyz
+            ),
+        }),
+    }
+}
+
+/// The base of `--base auto` (the default of every front: `robot check`, `demo`, `table1`,
+/// Python): [`search_base`] from [`standing_base`], whatever `options.base` says. Computed once
+/// a process for the same file (its path, length and modification time) and options: a
+/// vector env or a benchmark makes many envs of one robot.
+pub fn auto_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseSearch, EnvError> {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static SEARCHED: OnceLock<Mutex<HashMap<String, BaseSearch>>> = OnceLock::new();
+    let stamp = std::fs::metadata(urdf)
+        .map(|m| format!("{} {:?}", m.len(), m.modified().ok()))
+        .unwrap_or_default();
+    let mut seed = options.clone();
+    seed.base = Pose::default();
+    let key = format!("{urdf:?} {stamp} {seed:?}");
+    let memo = SEARCHED.get_or_init(|| Mutex::new(HashMap::new()));
+    if let Some(found) = memo.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
+        return Ok(found.clone());
+    }
+    seed.base = standing_base(urdf, &seed)?;
+    let found = search_base(urdf, &seed)?;
+    memo.lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .insert(key, found.clone());
+    Ok(found)
+}
+
+/// The base pose at which the robot, at rest, stands on the floor: its root at the origin,
+/// raised by the depth of its lowest point (the bottom of its geoms). A humanoid stands on its
+/// feet (its root, the pelvis, at its legs' height, as the DB humanoid's at the table), an arm
+/// on its base, an arm whose root is its shoulder hangs from it at its length. The search of
+/// `imitgym robot check --base auto` starts here.
+pub fn standing_base(urdf: &Path, options: &ImitatorOptions) -> Result<Pose, EnvError> {
+    let model = RobotModel::from_file(urdf, &options.packages, options.mesh_cache.as_deref())?;
+    let robot = Imitator::new(model, &options.hands, Pose::default())?;
+    let lowest = imitgym_sim::rest_lowest_point(robot.mjcf())?;
+    Ok(Pose {
+        xyz: [0.0, 0.0, (-lowest).max(0.0)],
+        rpy: [0.0; 3],
     })
+}
+
+/// How many of [`reach_points`] a hand of `scene`'s robot (moving `chains`) reaches, in order
+/// up to the first it does not, and how many there are: what an env checks before it runs a
+/// task with boxes. Computed once a process for the same robot (`robot`, a digest of its MJCF)
+/// and chains.
+pub(crate) fn places_reached(
+    scene: &Scene,
+    robot: u128,
+    chains: &[Vec<String>],
+) -> Result<(usize, usize), EnvError> {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static REACHED: OnceLock<Mutex<HashMap<(u128, String), usize>>> = OnceLock::new();
+    let points = reach_points();
+    let key = (robot, format!("{chains:?}"));
+    let memo = REACHED.get_or_init(|| Mutex::new(HashMap::new()));
+    if let Some(&n) = memo.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
+        return Ok((n, points.len()));
+    }
+    let n = reached_points(scene, chains, &points)?.len();
+    memo.lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .insert(key, n);
+    Ok((n, points.len()))
 }
 
 /// The places of `points` that a hand of `scene`'s robot reaches, each with the first hand
@@ -117,7 +251,7 @@ fn reached_points(
 ) -> Result<Vec<([f64; 2], Hand)>, EnvError> {
     let layout = scene.layout();
     let z = layout.table_height + layout.boxes[0].half_size;
-    let sim = Simulation::new(scene);
+    let mut sim = Simulation::new(scene);
     let rest_hands: Vec<[f64; 3]> = layout
         .hands()
         .iter()
@@ -141,7 +275,11 @@ fn reached_points(
                 .map(|i| (at[i] - target[i]).powi(2))
                 .sum::<f64>()
                 .sqrt();
-            if miss <= REACH_TOLERANCE {
+            // Reached by the kinematics, and without a link (but the hand) in the table: the
+            // IK does not see the table, the physics does (an arm mounted below the table top
+            // would push its elbow into the table's edge and stop there).
+            sim.set_joint_positions(&q)?;
+            if miss <= REACH_TOLERANCE && sim.table_contacts() == 0 {
                 reached = Some(hand);
                 break;
             }

@@ -4,8 +4,8 @@
 //! reachable this way with imitators other than the DB humanoid).
 
 use imitgym_ik::{
-    DampingTask, IkProblem, IkStep, JointPositionLimit, PositionTask, PostureTask, QpIk,
-    QpIkOptions, SiteHalfSpace, VelocityLimit,
+    DampingTask, IkProblem, IkStep, JointPositionLimit, OrientationTask, PositionTask, PostureTask,
+    QpIk, QpIkOptions, SiteHalfSpace, VelocityLimit,
 };
 use imitgym_sim::{JointValues, MjKinematics, REST_POSTURE, Scene, Simulation};
 use nalgebra::Vector3;
@@ -28,6 +28,11 @@ pub struct HandTargetIk {
     dq: Vec<f64>,
     /// What the last tick's QP did (its `dq` empty: the step is in `dq`).
     last: Option<IkStep>,
+    /// Each hand's tool axis in its site's frame (another imitator's; none for the DB
+    /// humanoid), the sites' indices and their frames, kept for the tick.
+    tool_axes: Vec<Vector3<f64>>,
+    tool_sites: Vec<usize>,
+    tool_frames: Vec<imitgym_ik::SiteFrame>,
 }
 
 impl std::fmt::Debug for HandTargetIk {
@@ -78,14 +83,18 @@ impl HandTargetIk {
                 half_spaces.push(limit);
             }
         }
+        let (orientations, tool_axes) = match chains {
+            None => (Vec::new(), Vec::new()),
+            Some(_) => tool_down(scene, &mut kin, &rest)?,
+        };
         let problem = IkProblem {
             positions: (0..hands.len()).map(PositionTask::new).collect(),
+            orientations,
             posture: Some(PostureTask::new(rest)),
             damping: Some(DampingTask::default()),
             joint_limits: Some(JointPositionLimit::default()),
             velocity_limits: Some(VelocityLimit::uniform(dof, HAND_TARGET_MAX_JOINT_VELOCITY)),
             half_spaces,
-            ..IkProblem::default()
         };
         let qp = QpIk::new(&mut kin, problem, QpIkOptions::default())?;
         Ok(HandTargetIk {
@@ -96,6 +105,9 @@ impl HandTargetIk {
             targets: Vec::with_capacity(hands.len()),
             dq: vec![0.0; dof],
             last: None,
+            tool_sites: (0..tool_axes.len()).collect(),
+            tool_frames: vec![imitgym_ik::SiteFrame::zeros(dof); tool_axes.len()],
+            tool_axes,
         })
     }
 
@@ -149,6 +161,18 @@ impl HandTargetIk {
             }))
         }));
         self.last = None;
+        if !self.tool_axes.is_empty() {
+            // The tool's tilt off the vertical, from where it is now: the target is the
+            // frame turned by the shortest turn that points the axis down, so that only the
+            // tilt is an error and the tool keeps the heading it has.
+            use imitgym_ik::Kinematics;
+            self.kin
+                .frames_into(&self.chain_q, &self.tool_sites, &mut self.tool_frames)?;
+            for (h, (frame, axis)) in self.tool_frames.iter().zip(&self.tool_axes).enumerate() {
+                self.qp
+                    .set_orientation_target(h, tool_down_target(&frame.rotation, axis))?;
+            }
+        }
         let step = self.qp.step_into(
             &mut self.kin,
             &self.chain_q,
@@ -164,4 +188,65 @@ impl HandTargetIk {
         self.kin.write_chain_q(&self.chain_q, &mut out);
         Ok(out)
     }
+}
+
+/// Weight of 1 rad of a URDF robot's tool axis off the vertical (its orientation task; the
+/// position task's is 1 a metre): 0.03, so that the tool turns down where it can and yields
+/// to reaching where it cannot. Measured on a published 7-DOF arm (the Panda of
+/// `tests/robot_corpus`, `imitgym table1 --imitator … --trials 5`, levels 1 / 2 / 4 reproduction
+/// error; the base found by `--base auto` with each weight, the rest at 0 clamped into range): 0.3 → 60 / 80 / 4.0 %,
+/// 0.1 → 100 / 100 / 6.2 %, 0.03 → 0 / 0 / 3.9 %, 0.01 → 0 / 23 / 5.9 %; without the task
+/// (0) the gripper reached the boxes sideways, its body on the table, and no base let it
+/// reach more than 5 of the 13 places. The response is not monotonic: a weight is only
+/// trusted where it was measured.
+pub const TOOL_DOWN_WEIGHT: f64 = 0.03;
+
+/// The orientation tasks of another imitator's hands, and their tool axes: each tool axis is
+/// turned to point down, by the shortest turn from where it is (updated every tick, so that
+/// only its tilt counts), with [`TOOL_DOWN_WEIGHT`]. The tool axis is the
+/// direction from the hand link's body to the hand point (`--hands LINK@x,y,z`, or a tool
+/// frame merged into it, as `panda_hand_tcp`), else the link's z axis (ROS's tool frames
+/// point z out of the tool).
+fn tool_down(
+    scene: &Scene,
+    kin: &mut MjKinematics,
+    rest: &[f64],
+) -> Result<(Vec<OrientationTask>, Vec<Vector3<f64>>), EnvError> {
+    use imitgym_ik::Kinematics;
+    use nalgebra::{Quaternion, UnitQuaternion};
+    let model = scene.model();
+    let (site_pos, site_quat) = (model.site_pos(), model.site_quat());
+    let mut tasks = Vec::new();
+    let mut axes = Vec::new();
+    for (h, &site) in scene.layout().hand_sites.iter().enumerate() {
+        let local = Vector3::from(site_pos[site]);
+        let q = site_quat[site];
+        let in_body = UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]));
+        // The axis in the site's own frame: the body-frame offset turned into it.
+        let axis = if local.norm() > 0.01 {
+            in_body.inverse() * local.normalize()
+        } else {
+            Vector3::z()
+        };
+        let frame = kin.frame(rest, h)?;
+        let mut task = OrientationTask::new(h, tool_down_target(&frame.rotation, &axis));
+        task.weight = TOOL_DOWN_WEIGHT;
+        tasks.push(task);
+        axes.push(axis);
+    }
+    Ok((tasks, axes))
+}
+
+/// The orientation `rotation` (a site's) takes when turned the shortest way that points its
+/// `axis` (in the site's frame) straight down.
+fn tool_down_target(
+    rotation: &nalgebra::Matrix3<f64>,
+    axis: &Vector3<f64>,
+) -> nalgebra::Rotation3<f64> {
+    use nalgebra::{Rotation3, UnitQuaternion};
+    let world_axis = rotation * axis;
+    let turn = UnitQuaternion::rotation_between(&world_axis, &-Vector3::z()).unwrap_or_else(|| {
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+    });
+    turn.to_rotation_matrix() * Rotation3::from_matrix_unchecked(*rotation)
 }

@@ -38,6 +38,8 @@ pub(crate) struct ImitatorBody {
     /// For a URDF robot, the joints of each hand's chain (robot joint names); `None` for the
     /// DB humanoid, whose chains are its trunk and arms.
     pub(crate) chains: Option<Vec<Vec<String>>>,
+    /// For a URDF robot, a digest of its MJCF (what its reach is remembered by).
+    pub(crate) digest: u128,
 }
 
 impl ImitatorBody {
@@ -48,6 +50,7 @@ impl ImitatorBody {
                 name: "db".into(),
                 scene: db_scene.clone(),
                 chains: None,
+                digest: 0,
             }),
             ImitatorSetting::Urdf { path, options } => {
                 let robot = Imitator::from_file(path, options)?;
@@ -55,6 +58,7 @@ impl ImitatorBody {
                     name: robot.model().name.clone(),
                     scene: Scene::imitator(robot.mjcf())?,
                     chains: Some(robot.hands().iter().map(|h| h.joints.clone()).collect()),
+                    digest: xxhash_rust::xxh3::xxh3_128(robot.mjcf().as_bytes()),
                 })
             }
         }
@@ -70,13 +74,29 @@ impl ImitatorBody {
         self.scene.layout().hand_sites.len()
     }
 
-    /// Refuses a task this imitator cannot be scored on ([`task_applicable`]).
+    /// Refuses a task this imitator cannot be scored on ([`task_applicable`]), and a task with
+    /// boxes when no hand of a URDF robot reaches every place a box can be put at from its
+    /// base ([`crate::base_pose::reach_points`], checked by the env's hand IK).
     pub(crate) fn check_task(&self, spec: &TaskSpec) -> Result<(), EnvError> {
-        task_applicable(spec.strategy, self.hands()).map_err(|reason| EnvError::NotApplicable {
+        let refuse = |reason: String| EnvError::NotApplicable {
             task: spec.id.clone(),
             imitator: self.name.clone(),
-            reason: reason.into(),
-        })
+            reason,
+        };
+        task_applicable(spec.strategy, self.hands()).map_err(|r| refuse(r.into()))?;
+        if let Some(chains) = &self.chains
+            && spec.strategy != StrategyKind::S4
+        {
+            let (reached, of) = crate::base_pose::places_reached(&self.scene, self.digest, chains)?;
+            if reached < of {
+                return Err(refuse(format!(
+                    "from its base a hand reaches only {reached} of the {of} places a box can be \
+                     put at (mount it elsewhere: `imitgym robot check --base auto` looks for a \
+                     pose)"
+                )));
+            }
+        }
+        Ok(())
     }
 }
 

@@ -1,6 +1,7 @@
 //! `imitgym._core.benchmark` and `merge_reports`: the Rust harness over Rust agents (by name)
 //! and Python agents (through [`PyAgent`]), reports as JSON text.
 
+use imitgym_agents::paper::PaperAgent;
 use imitgym_agents::{
     AgentSpec, AnyAgent, BenchmarkOptions, Report, Table1, benchmark as run, reference_agent,
 };
@@ -13,8 +14,10 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::PyList;
 
 use crate::convert;
-use crate::env::reset_options;
-use crate::errors::{guard, harness_err, raise};
+use crate::env::{imitator_setting, reset_options};
+use crate::errors::{env_err, guard, harness_err, raise};
+use imitgym_env::CacheSetting;
+use std::path::PathBuf;
 
 /// A Python object with `observe(observed)`, `act(observation)`, `report()` (and optionally
 /// `finish(reproduction)`) as an [`Agent`]: each call takes the GIL, converts (the observed
@@ -141,7 +144,22 @@ impl Agent for PyAgent {
 /// agent of that name and otherwise a Python object, copied (`copy.deepcopy`) for each
 /// episode. Returns the report's JSON.
 #[pyfunction]
-#[pyo3(signature = (agents, tasks, trials, seed = 0, first_trial = 0, workers = 0, layout = None, progress = false))]
+#[pyo3(signature = (
+    agents,
+    tasks,
+    trials,
+    seed = 0,
+    first_trial = 0,
+    workers = 0,
+    layout = None,
+    progress = false,
+    imitator = None,
+    hands = None,
+    hand_offsets = None,
+    package_paths = None,
+    base = None,
+    action_mode = None,
+))]
 #[allow(clippy::too_many_arguments)]
 pub fn benchmark(
     py: Python<'_>,
@@ -153,8 +171,28 @@ pub fn benchmark(
     workers: usize,
     layout: Option<&str>,
     progress: bool,
+    imitator: Option<PathBuf>,
+    hands: Option<Vec<String>>,
+    hand_offsets: Option<Vec<[f64; 3]>>,
+    package_paths: Option<Vec<PathBuf>>,
+    base: Option<Vec<f64>>,
+    action_mode: Option<&str>,
 ) -> PyResult<String> {
     guard("benchmark", || {
+        let imitator = imitator_setting(
+            py,
+            imitator,
+            hands,
+            hand_offsets,
+            package_paths,
+            base,
+            &CacheSetting::Default,
+        )?;
+        // The paper's agent drives another robot by its hands (`imitgym table1 --imitator`).
+        let action_mode = match action_mode {
+            Some(m) => ActionMode::parse(m).map_err(env_err)?,
+            None => PaperAgent::action_mode_for(&imitator),
+        };
         let deepcopy: Py<PyAny> = py.import("copy")?.getattr("deepcopy")?.unbind();
         let mut specs = Vec::with_capacity(agents.len());
         for (name, object) in agents {
@@ -185,6 +223,8 @@ pub fn benchmark(
             workers,
             reset: reset_options(layout)?,
             progress,
+            imitator,
+            action_mode,
             ..BenchmarkOptions::default()
         };
         let report = run_interruptibly(py, &specs, &tasks, &options)?;

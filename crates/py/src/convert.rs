@@ -48,20 +48,25 @@ pub fn observations<'py>(py: Python<'py>, obs: &[&Observation]) -> PyResult<Boun
             .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
         d.set_item(name, a.into_pyarray(py))
     };
+    // The imitator's joints and hands (the DB humanoid's 30 and 2, or a URDF robot's): the
+    // same in every sub-env.
+    let (joints, hands) = obs
+        .first()
+        .map_or((N_JOINTS, 2), |o| (o.joint_pos.len(), o.hand_pos.len()));
     put(
         "joint_pos",
-        vec![n, N_JOINTS],
-        stack(N_JOINTS, &|o| &o.joint_pos),
+        vec![n, joints],
+        stack(joints, &|o| &o.joint_pos),
     )?;
     put(
         "joint_vel",
-        vec![n, N_JOINTS],
-        stack(N_JOINTS, &|o| &o.joint_vel),
+        vec![n, joints],
+        stack(joints, &|o| &o.joint_vel),
     )?;
     put(
         "hand_pos",
-        vec![n, 2, 3],
-        stack(6, &|o| o.hand_pos.as_flattened()),
+        vec![n, hands, 3],
+        stack(3 * hands, &|o| o.hand_pos.as_flattened()),
     )?;
     put(
         "box_pose",

@@ -27,13 +27,15 @@ pub fn cache_setting(cache: Option<&str>) -> CacheSetting {
 /// The imitator of Python's keywords: none for the DB humanoid; else the URDF file `imitator`,
 /// its hand links `hands` (one or two), their `hand_offsets` (m, in each link's frame; zero by
 /// default), the directories of its `package://` packages, and its `base` pose (`x, y, z` or
-/// `x, y, z, roll, pitch, yaw`; the origin by default).
+/// `x, y, z, roll, pitch, yaw`; by default the pose `imitgym robot check --base auto` finds).
 pub fn imitator_setting(
+    py: Python<'_>,
     imitator: Option<PathBuf>,
     hands: Option<Vec<String>>,
     hand_offsets: Option<Vec<[f64; 3]>>,
     package_paths: Option<Vec<PathBuf>>,
     base: Option<Vec<f64>>,
+    cache: &CacheSetting,
 ) -> PyResult<ImitatorSetting> {
     let bad = |name: &str, why: &str| raise("OptionError", format!("bad option `{name}`: {why}"));
     let Some(path) = imitator else {
@@ -64,25 +66,33 @@ pub fn imitator_setting(
         })
         .collect();
     let base = match base.as_deref() {
-        None => Pose::default(),
-        Some(&[x, y, z]) => Pose {
+        None => None,
+        Some(&[x, y, z]) => Some(Pose {
             xyz: [x, y, z],
             rpy: [0.0; 3],
-        },
-        Some(&[x, y, z, r, p, w]) => Pose {
+        }),
+        Some(&[x, y, z, r, p, w]) => Some(Pose {
             xyz: [x, y, z],
             rpy: [r, p, w],
-        },
+        }),
         Some(_) => return Err(bad("base", "[x, y, z] or [x, y, z, roll, pitch, yaw]")),
     };
-    Ok(ImitatorSetting::Urdf {
-        path,
-        options: ImitatorOptions {
-            hands,
-            base,
-            packages: package_paths.unwrap_or_default(),
-        },
-    })
+    let mut options = ImitatorOptions {
+        hands,
+        base: base.unwrap_or_default(),
+        packages: package_paths.unwrap_or_default(),
+        mesh_cache: imitgym_env::cache::mesh_cache_dir(cache),
+        ..ImitatorOptions::default()
+    };
+    if base.is_none() {
+        // `base=None` is `--base auto`: where a hand reaches every place a box can be put at,
+        // else (the manipulation tasks then refuse the robot) the best place found.
+        let search = py
+            .detach(|| imitgym_env::base_pose::auto_base(&path, &options))
+            .map_err(env_err)?;
+        options.base = search.best.base;
+    }
+    Ok(ImitatorSetting::Urdf { path, options })
 }
 
 /// The options of one reset, from Python's (`layout`: a reproduction layout's name).
@@ -168,9 +178,18 @@ impl PyEnv {
         base: Option<Vec<f64>>,
     ) -> PyResult<Self> {
         guard("Env()", || {
-            let mut config = EnvConfig::new(task).with_cache(cache_setting(cache));
+            let cache = cache_setting(cache);
+            let mut config = EnvConfig::new(task).with_cache(cache.clone());
             config.action_mode = ActionMode::parse(action_mode).map_err(env_err)?;
-            config.imitator = imitator_setting(imitator, hands, hand_offsets, package_paths, base)?;
+            config.imitator = imitator_setting(
+                py,
+                imitator,
+                hands,
+                hand_offsets,
+                package_paths,
+                base,
+                &cache,
+            )?;
             let env = py.detach(|| Env::new(&config)).map_err(env_err)?;
             Ok(PyEnv { env })
         })

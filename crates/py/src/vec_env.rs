@@ -1,28 +1,44 @@
 //! `imitgym._core.VecEnv`: `imitgym_env::VecEnv` with gymnasium's `NEXT_STEP` autoreset, the
 //! GIL released while its threads step.
 
-use imitgym_env::{Action, ActionMode, AutoReset, EnvConfig, VecEnv};
-use imitgym_sim::N_JOINTS;
+use imitgym_env::{Action, ActionMode, AutoReset, Env, EnvConfig, VecEnv};
 use numpy::{PyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::convert;
-use crate::env::{cache_setting, reset_options};
+use crate::env::{cache_setting, imitator_setting, reset_options};
 use crate::errors::{env_err, guard, raise};
+use std::path::PathBuf;
 
 /// N envs of one task stepped in parallel on threads.
 #[pyclass(module = "imitgym._core", name = "VecEnv")]
 pub struct PyVecEnv {
     venv: VecEnv,
     mode: ActionMode,
+    /// The imitator's actuated joints and hands (the action's shape).
+    dims: (usize, usize),
 }
 
 #[pymethods]
 impl PyVecEnv {
-    /// `num_envs` envs of `task` on `threads` threads (0: one per core, at most `num_envs`).
+    /// `num_envs` envs of `task` on `threads` threads (0: one per core, at most `num_envs`),
+    /// reproduced by the DB humanoid or by the URDF robot `imitator` (as `Env`'s keywords,
+    /// [`crate::env::imitator_setting`]).
     #[new]
-    #[pyo3(signature = (task, num_envs, action_mode = "joint_position", threads = 0, cache = None))]
+    #[pyo3(signature = (
+        task,
+        num_envs,
+        action_mode = "joint_position",
+        threads = 0,
+        cache = None,
+        imitator = None,
+        hands = None,
+        hand_offsets = None,
+        package_paths = None,
+        base = None,
+    ))]
+    #[allow(clippy::too_many_arguments)] // Python's keyword arguments
     fn new(
         py: Python<'_>,
         task: &str,
@@ -30,19 +46,40 @@ impl PyVecEnv {
         action_mode: &str,
         threads: usize,
         cache: Option<&str>,
+        imitator: Option<PathBuf>,
+        hands: Option<Vec<String>>,
+        hand_offsets: Option<Vec<[f64; 3]>>,
+        package_paths: Option<Vec<PathBuf>>,
+        base: Option<Vec<f64>>,
     ) -> PyResult<Self> {
         guard("VecEnv()", || {
-            let mut config = EnvConfig::new(task).with_cache(cache_setting(cache));
+            let cache = cache_setting(cache);
+            let mut config = EnvConfig::new(task).with_cache(cache.clone());
+            config.imitator = imitator_setting(
+                py,
+                imitator,
+                hands,
+                hand_offsets,
+                package_paths,
+                base,
+                &cache,
+            )?;
             let mode = ActionMode::parse(action_mode).map_err(env_err)?;
             config.action_mode = mode;
             let threads = match threads {
                 0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
                 t => t,
             };
-            let venv = py
-                .detach(|| VecEnv::with_autoreset(&config, num_envs, threads, AutoReset::NextStep))
+            let (venv, dims) = py
+                .detach(|| {
+                    let one = Env::new(&config)?;
+                    let dims = (one.imitator().joint_names.len(), one.imitator().hands());
+                    let venv =
+                        VecEnv::with_autoreset(&config, num_envs, threads, AutoReset::NextStep)?;
+                    Ok::<_, imitgym_env::EnvError>((venv, dims))
+                })
                 .map_err(env_err)?;
-            Ok(PyVecEnv { venv, mode })
+            Ok(PyVecEnv { venv, mode, dims })
         })
     }
 
@@ -95,8 +132,7 @@ impl PyVecEnv {
     )> {
         guard("VecEnv.step", || {
             let shape = actions.shape();
-            // The vector env's imitator is the DB humanoid (Python has no other yet).
-            let (n, len) = (self.venv.len(), self.mode.len(N_JOINTS, 2));
+            let (n, len) = (self.venv.len(), self.mode.len(self.dims.0, self.dims.1));
             if shape != [n, len] {
                 return Err(raise(
                     "ActionError",
@@ -116,7 +152,7 @@ impl PyVecEnv {
             })?;
             let batch: Vec<Action> = flat
                 .chunks(len)
-                .map(|row| Action::from_flat(self.mode, row, N_JOINTS, 2))
+                .map(|row| Action::from_flat(self.mode, row, self.dims.0, self.dims.1))
                 .collect::<Result<_, _>>()
                 .map_err(env_err)?;
             let venv = &mut self.venv;

@@ -22,11 +22,19 @@ pub enum RobotError {
         /// The parser's message.
         message: String,
     },
-    /// Xacro files must be expanded first (`xacro robot.urdf.xacro > robot.urdf`).
-    #[error("{file}: a xacro file; expand it first (`xacro {file} > robot.urdf`)")]
+    /// Unexpanded xacro (an element of the xacro namespace or a `${…}`/`$(…)` substitution):
+    /// it must be expanded first (`xacro robot.urdf.xacro > robot.urdf`). An expanded file's
+    /// `xmlns:xacro` declaration and comments are not xacro.
+    #[error(
+        "{file}:{line}: unexpanded xacro: {construct}; expand it first (`xacro {file} > robot.urdf`)"
+    )]
     Xacro {
         /// The file.
         file: String,
+        /// The line of the first unexpanded construct (1-based).
+        line: u32,
+        /// What it is.
+        construct: String,
     },
     /// Two links or two joints share a name.
     #[error("two {kind}s are named \"{name}\"")]
@@ -146,6 +154,52 @@ pub enum RobotError {
         package: String,
         /// The directories searched.
         searched: Vec<PathBuf>,
+    },
+    /// A `package://` URI whose path leaves its package's directory (`..`, a symbolic link).
+    #[error("link \"{link}\": mesh \"{uri}\" leaves its package directory {}", package.display())]
+    MeshOutsidePackage {
+        /// The link.
+        link: String,
+        /// The URI.
+        uri: String,
+        /// The package's directory.
+        package: PathBuf,
+    },
+    /// A mesh file of a format imitgym reads (STL, OBJ, COLLADA) that does not read as one.
+    #[error("link \"{link}\": mesh \"{uri}\" ({}) is not a readable mesh: {reason}", path.display())]
+    BadMesh {
+        /// The link.
+        link: String,
+        /// The URI.
+        uri: String,
+        /// The file.
+        path: PathBuf,
+        /// The mesh reader's message.
+        reason: String,
+    },
+    /// A mesh of more triangles than imitgym reads ([`crate::MAX_MESH_TRIANGLES`]).
+    #[error(
+        "link \"{link}\": mesh \"{uri}\" has {triangles} triangles, more than the {max} imitgym reads (simplify it)"
+    )]
+    MeshTooLarge {
+        /// The link.
+        link: String,
+        /// The URI.
+        uri: String,
+        /// Its triangles.
+        triangles: usize,
+        /// The most allowed.
+        max: usize,
+    },
+    /// A body whose inertia is not physical, with [`crate::InertiaRepair::Refuse`].
+    #[error(
+        "link \"{link}\": its body's principal moments {moments:?} kg m² are not physical (a moment not positive, or one larger than the other two together)"
+    )]
+    BadInertia {
+        /// The body (named by its first link).
+        link: String,
+        /// Its principal moments (kg m²).
+        moments: [f64; 3],
     },
     /// A mesh file that does not exist.
     #[error("link \"{link}\": mesh \"{uri}\" resolves to {path}, which does not exist")]

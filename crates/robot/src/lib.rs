@@ -3,15 +3,18 @@
 mod error;
 mod hands;
 mod mesh;
+mod mesh_convert;
 mod mjcf;
 mod model;
+mod preflight;
 mod warning;
 
 use std::path::{Path, PathBuf};
 
 pub use error::RobotError;
 pub use hands::{HAND_SITES, HandChain, HandSpec, SHOULDER_SITES, resolve_hands};
-pub use mesh::{MeshFile, MeshResolver};
+pub use mesh::{MeshContent, MeshFile, MeshResolver, default_mesh_cache};
+pub use mesh_convert::{MAX_MESH_TRIANGLES, MeshPart};
 pub use model::{
     Geometry, Inertial, Joint, JointKind, Link, MAX_LINKS, Mimic, Pose, RobotModel, Shape,
 };
@@ -34,6 +37,25 @@ pub const DEFAULT_EFFORT: f64 = 100.0;
 /// like the DB humanoid's own 0.05 on the arms; the tracking controller compensates it (it
 /// reads the mass matrix). Measured with [`DEFAULT_MASS`].
 pub const ARMATURE: f64 = 0.01;
+
+/// The least spread of a body's mass along each principal axis (m) when its inertia is
+/// repaired ([`InertiaRepair::Spread`]): 1 mm, below any real link's and enough for MuJoCo
+/// (its moments then are at least 2 · mass · 1e-6 kg m², well above its 1e-15 floor, and
+/// the joints' [`ARMATURE`] dominates them). Measured by the corpus test, whose iCub has
+/// moving bodies of zero inertia (`tests/tests/robot_corpus.rs`).
+pub const MIN_SPREAD: f64 = 1e-3;
+
+/// What to do with a body whose inertia is not physical: a principal moment not positive
+/// or the triangle inequality broken (published URDFs have all three; MuJoCo refuses them).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum InertiaRepair {
+    /// Raise each second moment of mass to at least `mass · MIN_SPREAD²` on the same axes,
+    /// with a [`Warning::InertiaRepaired`] naming the link (the default).
+    #[default]
+    Spread,
+    /// Refuse the robot ([`RobotError::BadInertia`]).
+    Refuse,
+}
 
 /// Names the imitgym scene (`mjcf/scene.xml`) already uses for bodies, joints, geoms, lights
 /// and cameras: a URDF link or joint of one of these names would clash with it.
@@ -61,6 +83,10 @@ pub struct ImitatorOptions {
     pub base: Pose,
     /// Directories holding the URDF's `package://` packages (then `ROS_PACKAGE_PATH`).
     pub packages: Vec<PathBuf>,
+    /// Where meshes MuJoCo cannot load are converted to (default [`default_mesh_cache`]).
+    pub mesh_cache: Option<PathBuf>,
+    /// What to do with a non-physical inertia.
+    pub inertia: InertiaRepair,
 }
 
 /// A URDF robot made ready for the scene: checked, its hands' chains found, its MJCF written.
@@ -79,8 +105,20 @@ impl Imitator {
         urdf: impl AsRef<Path>,
         options: &ImitatorOptions,
     ) -> Result<Self, RobotError> {
-        let model = RobotModel::from_file(urdf, &options.packages)?;
-        Self::new(model, &options.hands, options.base)
+        let model = RobotModel::from_file(urdf, &options.packages, options.mesh_cache.as_deref())?;
+        let imitator = Self::new(model, &options.hands, options.base)?;
+        if options.inertia == InertiaRepair::Refuse
+            && let Some(Warning::InertiaRepaired { link, moments }) = imitator
+                .warnings
+                .iter()
+                .find(|w| matches!(w, Warning::InertiaRepaired { .. }))
+        {
+            return Err(RobotError::BadInertia {
+                link: link.clone(),
+                moments: *moments,
+            });
+        }
+        Ok(imitator)
     }
 
     /// The imitator of a checked `model` with `hands`, its root at `base`.

@@ -1,17 +1,34 @@
 //! Where a URDF's mesh URIs point: `package://`, `file://` and relative paths.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use crate::RobotError;
 
-/// Mesh formats MuJoCo 3.17 loads itself.
-const LOADABLE: [&str; 3] = ["stl", "obj", "msh"];
+use crate::mesh_convert::{MeshPart, Prepared, prepare};
 
-/// Resolves mesh URIs against the URDF's directory and a list of package directories.
+/// Resolves mesh URIs against the URDF's directory and a list of package directories, and
+/// makes the files loadable for MuJoCo (converted into a cache directory when they are not).
 #[derive(Debug, Clone, Default)]
 pub struct MeshResolver {
     base: PathBuf,
     packages: Vec<PathBuf>,
+    cache: PathBuf,
+}
+
+/// What a mesh file holds, as imitgym reads it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MeshContent {
+    /// The files MuJoCo loads (the source itself, or its conversion), and the triangles.
+    Parts {
+        /// One per material of the source.
+        parts: Vec<MeshPart>,
+        /// The source's triangle count (0 when not counted: MuJoCo's own `.msh`).
+        triangles: usize,
+    },
+    /// A mesh without a triangle: its shape is left out, with a warning.
+    Empty,
+    /// A format imitgym does not read: replaced when the MJCF is written, with a warning.
+    Unsupported,
 }
 
 /// A resolved mesh file.
@@ -21,9 +38,21 @@ pub struct MeshFile {
     pub uri: String,
     /// The file (absolute when the URDF's directory was).
     pub path: PathBuf,
-    /// Whether MuJoCo can load it (STL, OBJ, MSH); other formats (COLLADA `.dae`) are
-    /// replaced when the MJCF is written.
-    pub loadable: bool,
+    /// What MuJoCo is given of it.
+    pub content: MeshContent,
+}
+
+impl MeshFile {
+    /// Whether MuJoCo loads it (as it is, or converted).
+    pub fn loadable(&self) -> bool {
+        matches!(self.content, MeshContent::Parts { .. })
+    }
+}
+
+/// Where converted meshes go when no directory is given: `imitgym-meshes` in the system's
+/// temporary directory (entries are keyed by content, so processes share it safely).
+pub fn default_mesh_cache() -> PathBuf {
+    std::env::temp_dir().join("imitgym-meshes")
 }
 
 impl MeshResolver {
@@ -40,7 +69,14 @@ impl MeshResolver {
         MeshResolver {
             base: absolute(base.into()),
             packages: packages.into_iter().map(absolute).collect(),
+            cache: default_mesh_cache(),
         }
+    }
+
+    /// The same resolver, converting meshes into `dir` (see [`default_mesh_cache`]).
+    pub fn with_cache(mut self, dir: impl Into<PathBuf>) -> Self {
+        self.cache = dir.into();
+        self
     }
 
     /// The package directories searched, in order.
@@ -50,18 +86,24 @@ impl MeshResolver {
 
     /// The file `uri` (of a mesh of `link`) names; an error when it does not exist.
     pub fn resolve(&self, link: &str, uri: &str) -> Result<MeshFile, RobotError> {
+        let mut package_root = None;
         let path = if let Some(rest) = uri.strip_prefix("package://") {
+            // `package:///name/…` (three slashes) is published too and means the same.
+            let rest = rest.trim_start_matches('/');
             let (package, rel) = rest.split_once('/').unwrap_or((rest, ""));
-            self.package_dir(package)
-                .map(|d| d.join(rel))
+            let dir = self
+                .package_dir(package)
                 .ok_or_else(|| RobotError::PackageNotFound {
                     link: link.into(),
                     uri: uri.into(),
                     package: package.into(),
                     searched: self.packages.clone(),
-                })?
-        } else if let Some(abs) = uri.strip_prefix("file://") {
-            PathBuf::from(abs)
+                })?;
+            package_root = Some(dir.clone());
+            dir.join(rel)
+        } else if let Some(file) = uri.strip_prefix("file://") {
+            // Absolute, or (as some generators write) relative to the URDF's directory.
+            self.base.join(file)
         } else {
             self.base.join(uri)
         };
@@ -72,11 +114,26 @@ impl MeshResolver {
                 path,
             });
         }
-        let loadable = extension(&path).is_some_and(|e| LOADABLE.contains(&e.as_str()));
+        if let Some(root) = package_root {
+            let root = std::fs::canonicalize(&root).unwrap_or(root);
+            let inside = std::fs::canonicalize(&path).is_ok_and(|p| p.starts_with(&root));
+            if !inside {
+                return Err(RobotError::MeshOutsidePackage {
+                    link: link.into(),
+                    uri: uri.into(),
+                    package: root,
+                });
+            }
+        }
+        let content = match prepare(link, uri, &path, &self.cache)? {
+            Prepared::Parts(parts, triangles) => MeshContent::Parts { parts, triangles },
+            Prepared::Empty => MeshContent::Empty,
+            Prepared::Unsupported => MeshContent::Unsupported,
+        };
         Ok(MeshFile {
             uri: uri.into(),
             path,
-            loadable,
+            content,
         })
     }
 
@@ -92,11 +149,6 @@ impl MeshResolver {
     }
 }
 
-fn extension(path: &Path) -> Option<String> {
-    path.extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -106,19 +158,39 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("imitgym-mesh-{}", std::process::id()));
         let pkg = dir.join("my_robot").join("meshes");
         std::fs::create_dir_all(&pkg).unwrap();
-        std::fs::write(pkg.join("a.stl"), b"solid a\nendsolid a\n").unwrap();
-        std::fs::write(pkg.join("b.DAE"), b"<COLLADA/>").unwrap();
+        // A binary STL of one triangle, and a file of a format imitgym does not read.
+        let mut stl = vec![0u8; 80];
+        stl.extend_from_slice(&1u32.to_le_bytes());
+        stl.extend_from_slice(&[0u8; 50]);
+        std::fs::write(pkg.join("a.stl"), &stl).unwrap();
+        std::fs::write(pkg.join("b.PLY"), b"ply\n").unwrap();
         let r = MeshResolver {
             base: dir.join("my_robot"),
             packages: vec![dir.clone()],
+            cache: dir.join("cache"),
         };
         let m = r.resolve("l", "package://my_robot/meshes/a.stl").unwrap();
         assert_eq!(m.path, pkg.join("a.stl"));
-        assert!(m.loadable);
-        assert!(!r.resolve("l", "meshes/b.DAE").unwrap().loadable);
+        assert!(m.loadable());
+        assert_eq!(
+            r.resolve("l", "package:///my_robot/meshes/a.stl")
+                .unwrap()
+                .path,
+            pkg.join("a.stl"),
+            "three slashes"
+        );
+        assert!(!r.resolve("l", "meshes/b.PLY").unwrap().loadable());
+        std::fs::write(dir.join("secret.stl"), &stl).unwrap();
+        match r.resolve("l", "package://my_robot/../secret.stl") {
+            Err(e @ RobotError::MeshOutsidePackage { .. }) => {
+                assert!(e.to_string().contains("leaves its package"), "{e}")
+            }
+            other => panic!("{other:?}"),
+        }
         let by_name = MeshResolver {
             base: dir.clone(),
             packages: vec![dir.join("my_robot")],
+            cache: dir.join("cache"),
         };
         assert!(
             by_name

@@ -14,8 +14,11 @@ use std::fmt::Write;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
+use crate::mesh::MeshContent;
 use crate::model::{Geometry, Inertial, Joint, JointKind, Pose, RobotModel, Shape};
-use crate::{ARMATURE, DEFAULT_EFFORT, DEFAULT_INERTIA, DEFAULT_MASS, HandChain, Warning};
+use crate::{
+    ARMATURE, DEFAULT_EFFORT, DEFAULT_INERTIA, DEFAULT_MASS, HandChain, MIN_SPREAD, Warning,
+};
 
 /// The frame of a URDF pose.
 pub(crate) fn iso(p: &Pose) -> Isometry3<f64> {
@@ -141,7 +144,7 @@ impl<'a> Builder<'a> {
         for (shapes, collision) in [(&l.visuals, false), (&l.collisions, true)] {
             for s in shapes {
                 match &s.geometry {
-                    Geometry::Mesh { file, .. } if !file.loadable => {
+                    Geometry::Mesh { file, .. } if !file.loadable() => {
                         self.stand_in(body, link, &at, file.path.clone(), collision)
                     }
                     _ => body.geoms.push(Geom {
@@ -198,7 +201,7 @@ impl<'a> Builder<'a> {
     ) {
         let l = self.model.link(link).expect("links were checked");
         let loadable =
-            |s: &&Shape| !matches!(&s.geometry, Geometry::Mesh { file, .. } if !file.loadable);
+            |s: &&Shape| !matches!(&s.geometry, Geometry::Mesh { file, .. } if !file.loadable());
         let role = if collision { "collision" } else { "visual" };
         if !collision && l.collisions.iter().any(|s| loadable(&s)) {
             for s in l.collisions.iter().filter(loadable) {
@@ -243,6 +246,32 @@ impl<'a> Builder<'a> {
             });
         }
     }
+}
+
+/// The nearest physical inertia to `i` (about the centre of mass of `mass`) when `i` is not
+/// one, else `None`. A body's principal moments are sums of its second moments of mass along
+/// the principal axes, `λ₁ = s₂ + s₃` and so on, and a physical body has every `s ≥ 0`
+/// (which is the triangle inequality) and every `λ > 0`; published URDFs have zero, negative
+/// and triangle-breaking moments. The repair raises each `s` to at least
+/// `mass · MIN_SPREAD²` on the same axes, so that a physical inertia is kept bit for bit.
+fn repaired_inertia(i: &Matrix3<f64>, mass: f64) -> Option<Matrix3<f64>> {
+    let eig = i.symmetric_eigen();
+    let l = eig.eigenvalues;
+    let s = [
+        0.5 * (l[1] + l[2] - l[0]),
+        0.5 * (l[2] + l[0] - l[1]),
+        0.5 * (l[0] + l[1] - l[2]),
+    ];
+    let floor = mass * MIN_SPREAD * MIN_SPREAD;
+    // MuJoCo refuses a moment ≤ its mjMINVAL (1e-15) and a triangle broken by more than
+    // rounding; both are far below the floor.
+    if l.min() > floor && s.iter().all(|&x| x >= -1e-9 * l.max()) {
+        return None;
+    }
+    let s = s.map(|x| x.max(floor));
+    let moments = Vector3::new(s[1] + s[2], s[2] + s[0], s[0] + s[1]);
+    let v = eig.eigenvectors;
+    Some(v * Matrix3::from_diagonal(&moments) * v.transpose())
 }
 
 fn num(x: f64) -> String {
@@ -378,7 +407,14 @@ fn emit_body(
     );
     let moving = !body.joints.is_empty();
     if body.mass.mass > 0.0 {
-        let (com, i) = body.mass.at_com();
+        let (com, mut i) = body.mass.at_com();
+        if let Some(repaired) = repaired_inertia(&i, body.mass.mass) {
+            b.warnings.push(Warning::InertiaRepaired {
+                link: body.name.clone(),
+                moments: i.symmetric_eigen().eigenvalues.into(),
+            });
+            i = repaired;
+        }
         let _ = writeln!(
             out,
             "{pad}  <inertial pos=\"{}\" mass=\"{}\" fullinertia=\"{}\"/>",
@@ -430,52 +466,48 @@ fn emit_body(
         let _ = writeln!(out, "{pad}  <joint {attrs}/>");
     }
     for g in &body.geoms {
-        let (kind, size, extra) = match &g.shape.geometry {
-            Geometry::Box(s) => (
-                "box",
-                nums(&[s[0] / 2.0, s[1] / 2.0, s[2] / 2.0]),
-                String::new(),
-            ),
-            Geometry::Cylinder { radius, length } => {
-                ("cylinder", nums(&[*radius, length / 2.0]), String::new())
+        let class = |rgba: Option<[f64; 4]>| {
+            if g.collision {
+                " class=\"imitator_collision\"".to_string()
+            } else {
+                rgba.map(|c| format!(" rgba=\"{}\"", nums(&c)))
+                    .unwrap_or_default()
             }
-            Geometry::Capsule { radius, length } => {
-                ("capsule", nums(&[*radius, length / 2.0]), String::new())
-            }
-            Geometry::Sphere { radius } => ("sphere", num(*radius), String::new()),
+        };
+        let (kind, size) = match &g.shape.geometry {
+            Geometry::Box(s) => ("box", nums(&[s[0] / 2.0, s[1] / 2.0, s[2] / 2.0])),
+            Geometry::Cylinder { radius, length } => ("cylinder", nums(&[*radius, length / 2.0])),
+            Geometry::Capsule { radius, length } => ("capsule", nums(&[*radius, length / 2.0])),
+            Geometry::Sphere { radius } => ("sphere", num(*radius)),
             Geometry::Mesh { file, scale } => {
-                let path = file.path.display().to_string();
-                let k = match meshes.iter().position(|(f, s)| *f == path && s == scale) {
-                    Some(k) => k,
-                    None => {
-                        meshes.push((path, *scale));
-                        meshes.len() - 1
-                    }
+                let MeshContent::Parts { parts, .. } = &file.content else {
+                    unreachable!("unloadable meshes are stand-ins")
                 };
-                (
-                    "mesh",
-                    String::new(),
-                    format!(" mesh=\"imitator_mesh_{k}\""),
-                )
+                // A part per material of the mesh file; the URDF's own colour wins.
+                for part in parts {
+                    let path = part.path.display().to_string();
+                    let k = match meshes.iter().position(|(f, s)| *f == path && s == scale) {
+                        Some(k) => k,
+                        None => {
+                            meshes.push((path, *scale));
+                            meshes.len() - 1
+                        }
+                    };
+                    let _ = writeln!(
+                        out,
+                        "{pad}  <geom type=\"mesh\" mesh=\"imitator_mesh_{k}\"{}{}/>",
+                        pos_quat(&g.at),
+                        class(g.shape.rgba.or(part.rgba))
+                    );
+                }
+                continue;
             }
-        };
-        let size = if size.is_empty() {
-            String::new()
-        } else {
-            format!(" size=\"{size}\"")
-        };
-        let class = if g.collision {
-            " class=\"imitator_collision\"".to_string()
-        } else {
-            g.shape
-                .rgba
-                .map(|c| format!(" rgba=\"{}\"", nums(&c)))
-                .unwrap_or_default()
         };
         let _ = writeln!(
             out,
-            "{pad}  <geom type=\"{kind}\"{size}{extra}{}{class}/>",
-            pos_quat(&g.at)
+            "{pad}  <geom type=\"{kind}\" size=\"{size}\"{}{}/>",
+            pos_quat(&g.at),
+            class(g.shape.rgba)
         );
     }
     for s in &body.stand_ins {
@@ -512,6 +544,40 @@ pub(crate) fn xml_escape(s: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn unphysical_inertias_are_repaired_and_physical_ones_kept() {
+        let floor = 2.0 * MIN_SPREAD * MIN_SPREAD;
+        let physical = Matrix3::new(0.02, 0.001, 0.0, 0.001, 0.03, 0.0, 0.0, 0.0, 0.04);
+        assert_eq!(repaired_inertia(&physical, 1.0), None);
+        // Zero (a link given mass but no inertia), a negative moment (a sign error) and a
+        // broken triangle inequality (0.0035 + 0.0043 < 4.77, published).
+        for bad in [
+            Matrix3::zeros(),
+            Matrix3::from_diagonal(&Vector3::new(-0.00355, 0.042, 0.0428)),
+            Matrix3::from_diagonal(&Vector3::new(0.0035, 0.0043, 4.77)),
+        ] {
+            let fixed = repaired_inertia(&bad, 2.0).expect("repaired");
+            let l = fixed.symmetric_eigen().eigenvalues;
+            assert!(l.min() >= floor * (1.0 - 1e-9), "{l}");
+            for k in 0..3 {
+                assert!(l[k] <= l[(k + 1) % 3] + l[(k + 2) % 3] + 1e-15, "{l}");
+            }
+            assert!((fixed - fixed.transpose()).amax() < 1e-15);
+            assert_eq!(
+                repaired_inertia(&fixed, 2.0),
+                None,
+                "a repaired inertia is physical"
+            );
+        }
+        // The large moments of a negative-eigenvalue body are kept to within the floor.
+        let fixed = repaired_inertia(
+            &Matrix3::from_diagonal(&Vector3::new(-0.00355, 0.042, 0.0428)),
+            2.0,
+        )
+        .unwrap();
+        assert!((fixed[(2, 2)] - 0.0428).abs() < 0.01, "{fixed}");
+    }
 
     #[test]
     fn merged_mass_keeps_the_total_and_the_parallel_axis_terms() {

@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use crate::mesh::{MeshFile, MeshResolver};
+use crate::mesh::{MeshContent, MeshFile, MeshResolver};
 use crate::{RobotError, Warning};
 
 /// The most links a URDF may have: 1 000, ten times a large humanoid's. The conversion walks
@@ -176,8 +176,13 @@ pub struct RobotModel {
 
 impl RobotModel {
     /// Reads and checks a URDF file; meshes resolve against its directory and `packages`
-    /// (then `ROS_PACKAGE_PATH`).
-    pub fn from_file(path: impl AsRef<Path>, packages: &[PathBuf]) -> Result<Self, RobotError> {
+    /// (then `ROS_PACKAGE_PATH`), and those MuJoCo cannot load are converted into
+    /// `mesh_cache` (default [`crate::default_mesh_cache`]).
+    pub fn from_file(
+        path: impl AsRef<Path>,
+        packages: &[PathBuf],
+        mesh_cache: Option<&Path>,
+    ) -> Result<Self, RobotError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| RobotError::Io {
             path: path.to_path_buf(),
@@ -185,19 +190,25 @@ impl RobotModel {
         })?;
         let base = path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
         let file = path.display().to_string();
-        if file.ends_with(".xacro") || text.contains("xmlns:xacro") {
-            return Err(RobotError::Xacro { file });
+        let mut meshes = MeshResolver::new(base, packages);
+        if let Some(dir) = mesh_cache {
+            meshes = meshes.with_cache(dir);
         }
-        Self::parse(&text, &file, &MeshResolver::new(base, packages))
+        Self::parse(&text, &file, &meshes)
     }
 
     /// Parses and checks URDF text; `file` names it in errors.
     pub fn parse(text: &str, file: &str, meshes: &MeshResolver) -> Result<Self, RobotError> {
-        let urdf = urdf_rs::read_from_string(text).map_err(|e| RobotError::Parse {
+        let checked = crate::preflight::check(text, file)?;
+        let urdf = urdf_rs::read_from_string(&checked.text).map_err(|e| RobotError::Parse {
             file: file.into(),
             message: e.to_string(),
         })?;
-        Self::from_urdf(&urdf, meshes)
+        let mut model = Self::from_urdf(&urdf, meshes)?;
+        let mut warnings = checked.warnings;
+        warnings.append(&mut model.warnings);
+        model.warnings = warnings;
+        Ok(model)
     }
 
     /// The conversion from urdf-rs' structs, with every check.
@@ -233,9 +244,9 @@ impl RobotModel {
         let links = urdf
             .links
             .iter()
-            .map(|l| link(l, meshes))
+            .map(|l| link(l, meshes, &mut warnings))
             .collect::<Result<Vec<_>, _>>()?;
-        let joints = urdf
+        let joints: Vec<Joint> = urdf
             .joints
             .iter()
             .map(|j| joint(j, &mut warnings))
@@ -297,27 +308,7 @@ impl RobotModel {
                 link: links[l].name.clone(),
             });
         }
-        for j in &joints {
-            if let Some(m) = &j.mimic {
-                match joints.iter().find(|k| k.name == m.joint) {
-                    None => {
-                        return Err(RobotError::BadMimic {
-                            joint: j.name.clone(),
-                            leader: m.joint.clone(),
-                            reason: "names no joint of the robot",
-                        });
-                    }
-                    Some(k) if !k.kind.is_movable() || k.mimic.is_some() || k.name == j.name => {
-                        return Err(RobotError::BadMimic {
-                            joint: j.name.clone(),
-                            leader: m.joint.clone(),
-                            reason: "must name a movable joint that mimics no other",
-                        });
-                    }
-                    Some(_) => {}
-                }
-            }
-        }
+        let joints = resolve_mimics(joints, &mut warnings)?;
         Ok(RobotModel {
             name: urdf.name.clone(),
             links,
@@ -362,6 +353,82 @@ impl RobotModel {
     }
 }
 
+/// Each mimic joint made to follow the joint that drives it: a chain of mimics (a follower
+/// of a follower) is composed into one relation to its first joint that is not a mimic. A
+/// `<mimic>` on a fixed joint is dropped (nothing moves), and so is one whose chain ends at a
+/// joint that does not exist or is fixed (merged away): the joint then gets its own motor.
+/// Both are warned of. A chain that comes back to itself is an error.
+fn resolve_mimics(
+    mut joints: Vec<Joint>,
+    warnings: &mut Vec<Warning>,
+) -> Result<Vec<Joint>, RobotError> {
+    let index: HashMap<&str, usize> = joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| (j.name.as_str(), i))
+        .collect();
+    // The leader of a usable mimic relation, by joint (None: no mimic, or one to drop).
+    let leader_of = |k: usize| -> Option<usize> {
+        let j = &joints[k];
+        let m = j.mimic.as_ref()?;
+        if !j.kind.is_movable() {
+            return None;
+        }
+        index
+            .get(m.joint.as_str())
+            .copied()
+            .filter(|&l| joints[l].kind.is_movable())
+    };
+    let mut resolved: Vec<Option<Mimic>> = Vec::with_capacity(joints.len());
+    for (i, j) in joints.iter().enumerate() {
+        let Some(m) = &j.mimic else {
+            resolved.push(None);
+            continue;
+        };
+        if leader_of(i).is_none() {
+            warnings.push(Warning::Ignored {
+                element: format!("<mimic joint=\"{}\"> of joint \"{}\"", m.joint, j.name),
+                reason: if !j.kind.is_movable() {
+                    "the joint is fixed"
+                } else if index.contains_key(m.joint.as_str()) {
+                    "it names a fixed joint, merged away; the joint gets its own motor"
+                } else {
+                    "it names no joint of the robot; the joint gets its own motor"
+                },
+            });
+            resolved.push(None);
+            continue;
+        }
+        let (mut multiplier, mut offset) = (1.0, 0.0);
+        let mut at = i;
+        let mut seen = vec![i];
+        while let Some(l) = leader_of(at) {
+            let m = joints[at].mimic.as_ref().expect("leader_of needs a mimic");
+            // q_at = m · q_l + o, so q_i = multiplier · q_at + offset composes to q_l.
+            offset += multiplier * m.offset;
+            multiplier *= m.multiplier;
+            if seen.contains(&l) {
+                return Err(RobotError::BadMimic {
+                    joint: j.name.clone(),
+                    leader: m.joint.clone(),
+                    reason: "closes a cycle of mimic joints",
+                });
+            }
+            seen.push(l);
+            at = l;
+        }
+        resolved.push(Some(Mimic {
+            joint: joints[at].name.clone(),
+            multiplier,
+            offset,
+        }));
+    }
+    for (j, m) in joints.iter_mut().zip(resolved) {
+        j.mimic = m;
+    }
+    Ok(joints)
+}
+
 fn pose(p: &urdf_rs::Pose, element: &'static str, name: &str) -> Result<Pose, RobotError> {
     let out = Pose {
         xyz: p.xyz.0,
@@ -400,13 +467,15 @@ fn positive(
     }
 }
 
+/// The shape of `g`; `None` for a mesh without a triangle (with a warning).
 fn geometry(
     g: &urdf_rs::Geometry,
     link: &str,
     meshes: &MeshResolver,
-) -> Result<Geometry, RobotError> {
+    warnings: &mut Vec<Warning>,
+) -> Result<Option<Geometry>, RobotError> {
     let p = |field, v| positive("link", link, field, v);
-    Ok(match g {
+    Ok(Some(match g {
         urdf_rs::Geometry::Box { size } => Geometry::Box([
             p("box size", size.0[0])?,
             p("box size", size.0[1])?,
@@ -425,18 +494,37 @@ fn geometry(
         },
         urdf_rs::Geometry::Mesh { filename, scale } => {
             let scale = scale.map_or([1.0; 3], |s| s.0);
+            // A negative factor mirrors the mesh (published robots mirror one side's meshes
+            // for the other); MuJoCo accepts it. Zero flattens it.
             for s in scale {
-                p("mesh scale", s)?;
+                if !s.is_finite() || s == 0.0 {
+                    return Err(RobotError::BadNumber {
+                        element: "link",
+                        name: link.into(),
+                        field: "mesh scale",
+                        value: s,
+                        expected: "finite and not zero",
+                    });
+                }
             }
-            Geometry::Mesh {
-                file: meshes.resolve(link, filename)?,
-                scale,
+            let file = meshes.resolve(link, filename)?;
+            if file.content == MeshContent::Empty {
+                warnings.push(Warning::Ignored {
+                    element: format!("link \"{link}\": mesh \"{filename}\""),
+                    reason: "it has no triangle",
+                });
+                return Ok(None);
             }
+            Geometry::Mesh { file, scale }
         }
-    })
+    }))
 }
 
-fn link(l: &urdf_rs::Link, meshes: &MeshResolver) -> Result<Link, RobotError> {
+fn link(
+    l: &urdf_rs::Link,
+    meshes: &MeshResolver,
+    warnings: &mut Vec<Warning>,
+) -> Result<Link, RobotError> {
     let i = &l.inertial;
     let inertial = if i.mass.value > 0.0 {
         let t = &i.inertia;
@@ -466,30 +554,29 @@ fn link(l: &urdf_rs::Link, meshes: &MeshResolver) -> Result<Link, RobotError> {
             expected: "finite and not negative",
         });
     };
-    let shape = |origin: &urdf_rs::Pose, g: &urdf_rs::Geometry, rgba| {
-        Ok::<_, RobotError>(Shape {
-            origin: pose(origin, "link", &l.name)?,
-            geometry: geometry(g, &l.name, meshes)?,
-            rgba,
-        })
+    let mut shape = |origin: &urdf_rs::Pose, g: &urdf_rs::Geometry, rgba| {
+        let origin = pose(origin, "link", &l.name)?;
+        Ok::<_, RobotError>(
+            geometry(g, &l.name, meshes, warnings)?.map(|geometry| Shape {
+                origin,
+                geometry,
+                rgba,
+            }),
+        )
     };
-    let visuals = l
-        .visual
-        .iter()
-        .map(|v| {
-            let rgba = v
-                .material
-                .as_ref()
-                .and_then(|m| m.color.as_ref())
-                .map(|c| c.rgba.0);
-            shape(&v.origin, &v.geometry, rgba)
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let collisions = l
-        .collision
-        .iter()
-        .map(|c| shape(&c.origin, &c.geometry, None))
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut visuals = Vec::new();
+    for v in &l.visual {
+        let rgba = v
+            .material
+            .as_ref()
+            .and_then(|m| m.color.as_ref())
+            .map(|c| c.rgba.0);
+        visuals.extend(shape(&v.origin, &v.geometry, rgba)?);
+    }
+    let mut collisions = Vec::new();
+    for c in &l.collision {
+        collisions.extend(shape(&c.origin, &c.geometry, None)?);
+    }
     Ok(Link {
         name: l.name.clone(),
         inertial,

@@ -36,6 +36,21 @@ pub enum Warning {
         /// The joint.
         joint: String,
     },
+    /// A body's inertia was not physical (a moment not positive, or the triangle inequality
+    /// broken) and was repaired ([`crate::InertiaRepair`]).
+    InertiaRepaired {
+        /// The body (named by its first link).
+        link: String,
+        /// Its principal moments as given (kg m²).
+        moments: [f64; 3],
+    },
+    /// An element was left out of the conversion.
+    Ignored {
+        /// The element and where it is.
+        element: String,
+        /// Why.
+        reason: &'static str,
+    },
 }
 
 impl fmt::Display for Warning {
@@ -60,6 +75,13 @@ impl fmt::Display for Warning {
                 "link \"{link}\": moves but has no mass; given {} kg",
                 crate::DEFAULT_MASS
             ),
+            Warning::InertiaRepaired { link, moments } => write!(
+                f,
+                "link \"{link}\": its body's principal moments {moments:?} kg m² are not \
+                 physical; each second moment raised to at least mass · ({} m)²",
+                crate::MIN_SPREAD
+            ),
+            Warning::Ignored { element, reason } => write!(f, "{element}: ignored: {reason}"),
             Warning::DefaultEffort { joint } => write!(
                 f,
                 "joint \"{joint}\": no positive <limit effort>; its motor gets ±{}",

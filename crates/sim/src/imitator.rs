@@ -195,6 +195,36 @@ fn servoed_joints(model: &MjModel) -> (Vec<Servo>, Vec<ServoedJoint>) {
     (servos, joints)
 }
 
+/// The height of `robot`'s lowest point at its rest posture with its root at the origin (m;
+/// negative below it): the bottom of its geoms' bounding boxes. A robot mounted this much
+/// higher stands on the floor (`imitgym_env::base_pose`).
+pub fn rest_lowest_point(robot: &str) -> Result<f64, SimError> {
+    crate::init();
+    let model = Arc::new(
+        MjModel::from_xml_string(robot).map_err(|e| SimError::ModelCompile {
+            path: None,
+            message: model_error(e),
+        })?,
+    );
+    let (servos, joints) = servoed_joints(&model);
+    let mut data = MjData::new(Arc::clone(&model));
+    for (s, q) in servos.iter().zip(rest_posture(&joints)) {
+        data.qpos_mut()[s.qpos] = q;
+    }
+    data.forward();
+    let (aabb, xpos, xmat) = (model.geom_aabb(), data.geom_xpos(), data.geom_xmat());
+    let mut lowest = f64::INFINITY;
+    for g in 0..aabb.len() {
+        // The box (centre c, half sizes h, in the geom's frame) reaches down to
+        // z + (R c)_z − Σ |R_zk| h_k.
+        let (c, h, r) = (&aabb[g][..3], &aabb[g][3..], &xmat[g][6..9]);
+        let centre = xpos[g][2] + r[0] * c[0] + r[1] * c[1] + r[2] * c[2];
+        let reach: f64 = (0..3).map(|k| r[k].abs() * h[k]).sum();
+        lowest = lowest.min(centre - reach);
+    }
+    Ok(if lowest.is_finite() { lowest } else { 0.0 })
+}
+
 /// Every joint at 0, clamped into its range.
 fn rest_posture(joints: &[ServoedJoint]) -> Vec<f64> {
     joints

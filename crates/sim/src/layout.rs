@@ -183,10 +183,20 @@ pub(crate) fn actuator_joints(model: &MjModel) -> Vec<usize> {
     (0..nu).map(|a| trnid[2 * a] as usize).collect()
 }
 
-/// The rest angle of a joint of another imitator than the DB humanoid: 0, clamped into its
-/// range if it has one.
+/// How far inside its range (a share of the range) the rest angle of another imitator's joint
+/// is kept: a tenth. A joint resting at a limit rests on the limit's constraint, and an elbow
+/// at its straight limit is at a singularity from which the hand IK does not fold it: the
+/// two-armed test torso (`tests/fixtures/robots/torso2.urdf`, elbows 0..2.4 rad) resting with
+/// straight elbows reached none of the places a box can be put at (`tests/tests/env_imitators.rs`).
+pub const REST_LIMIT_MARGIN: f64 = 0.1;
+
+/// The rest angle of a joint of another imitator than the DB humanoid: 0, kept
+/// [`REST_LIMIT_MARGIN`] of its range inside its limits if it has them.
 pub(crate) fn zero_rest(range: Option<[f64; 2]>) -> f64 {
-    range.map_or(0.0, |[lo, hi]| 0.0f64.clamp(lo, hi))
+    range.map_or(0.0, |[lo, hi]| {
+        let margin = REST_LIMIT_MARGIN * (hi - lo);
+        0.0f64.clamp(lo + margin, hi - margin)
+    })
 }
 
 /// Where joint `j`, driven by actuator `a`, lives.

@@ -29,12 +29,13 @@ pub use error::SimError;
 pub use imitator::render_rest;
 pub use imitator::{
     HOLD_PERTURBATION, HOLD_SETTLE_S, HoldReport, ServoedJoint, compile_world_with, hold_rest,
+    rest_lowest_point,
 };
 pub use inline_vec::{HandContacts, HandValues, InlineVec, JointValues, MAX_JOINTS};
 pub use kinematics::{MjKinematics, TRUNK_JOINTS};
 pub use layout::{
     ARM_JOINTS, BOX_NAMES, BoxIndex, GeomRole, Hand, JOINT_NAMES, JointIndex, Layout, N_BOXES,
-    N_JOINTS, UNLIMITED_HINGE_RANGE,
+    N_JOINTS, REST_LIMIT_MARGIN, UNLIMITED_HINGE_RANGE,
 };
 pub use mujoco_log::{defer_to_host, init};
 pub use reach::{
@@ -49,4 +50,4 @@ pub use simulation::{
     BoxPose, Checkpoint, Command, Divergence, FRAME_SKIP, Simulation, StepOutcome,
 };
 pub use state::SimState;
-pub use tracker::{JointReference, KD, KP, TrajectoryTracker};
+pub use tracker::{FRICTION_BAND, JointReference, KD, KP, TrajectoryTracker};

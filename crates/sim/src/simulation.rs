@@ -468,6 +468,30 @@ impl Simulation {
             .count()
     }
 
+    /// How many contacts the table has now with the robot's links other than its hands (and
+    /// not the boxes): an arm that would have to go through the table to put its hand where
+    /// it is shows here (`imitgym_env::base_pose` checks the postures of its reach with it).
+    pub fn table_contacts_off_the_hands(&self) -> usize {
+        let layout = self.scene.layout();
+        let table = layout.table_geom;
+        self.data
+            .contact()
+            .iter()
+            .filter(|c| {
+                let (g1, g2) = (c.geom1 as usize, c.geom2 as usize);
+                let other = if g1 == table {
+                    g2
+                } else if g2 == table {
+                    g1
+                } else {
+                    return false;
+                };
+                let role = &layout.geom_roles[other];
+                role.r#box.is_none() && !role.hand.iter().any(|&h| h)
+            })
+            .count()
+    }
+
     /// Starts recording the paper's observations from now on (see [`Recorder`]).
     pub fn start_recording(&mut self, recorder: Recorder) {
         let mut recorder = recorder;

@@ -13,6 +13,14 @@ pub const KP: f64 = 900.0;
 /// Derivative gain (1/s): 2 ζ ω_n with ζ = 1, critically damped (no overshoot into a box).
 pub const KD: f64 = 60.0;
 
+/// The commanded acceleration, as a position error under [`KP`] (rad or m), at which a joint's
+/// dry friction (MuJoCo's `frictionloss`, from a URDF's `<dynamics friction>`) is compensated
+/// by 76 % (tanh 1): a tenth of the 1e-2 rad a robot's rest posture must be held to
+/// (`imitgym robot check`). Without it, a light wrist with 1 N m of friction stalls where the
+/// inertia-scaled servo torque falls below it, 3.5e-2 rad away on published arms. Measured by
+/// `crates/sim/tests/tracking.rs` (`dry_friction_is_compensated`). The DB humanoid has none.
+pub const FRICTION_BAND: f64 = 1e-3;
+
 /// A desired joint trajectory sample: position, velocity, acceleration of the 30 joints.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointReference<'a> {
@@ -114,8 +122,14 @@ impl TrajectoryTracker {
         }
         let bias = data.qfrc_bias();
         let passive = data.qfrc_passive();
+        let friction = data.model().dof_frictionloss();
         for (i, j) in servos.enumerate() {
-            let t = self.mass_times_accel[j.dof] + bias[j.dof] - passive[j.dof];
+            let mut t = self.mass_times_accel[j.dof] + bias[j.dof] - passive[j.dof];
+            let f = friction[j.dof];
+            if f > 0.0 {
+                // Dry friction opposes the motion commanded: push through it, smoothly.
+                t += f * (self.accel[j.dof] / (self.kp * FRICTION_BAND)).tanh();
+            }
             tau[i] = t.clamp(-j.torque_limit, j.torque_limit);
         }
     }

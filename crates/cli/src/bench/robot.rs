@@ -1,10 +1,14 @@
-//! `imitgym bench robot`: URDF → MJCF → compiled model for the project's robots, each
-//! imitator's physics step rate under the tracker against the DB humanoid's own MJCF, and the
-//! env's control step rate with each imitator reproducing against the DB humanoid's.
+//! `imitgym bench robot`: URDF → MJCF → compiled model for the project's robots (and, with the
+//! robot corpus fetched, two published 7-DOF arms with meshes, loaded a second time from the
+//! mesh cache), each imitator's physics step rate under the tracker against the DB humanoid's
+//! own MJCF, and the env's control step rate with each imitator reproducing against the DB
+//! humanoid's.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use imitgym_env::base_pose::auto_base;
+use imitgym_env::cache::{CacheSetting, mesh_cache_dir};
 use imitgym_env::{Action, Env, EnvConfig, ImitatorSetting, ResetOptions};
 use imitgym_robot::{HandSpec, Imitator, ImitatorOptions};
 use imitgym_sim::{BUILTIN_MJCF, Scene, compile_world_with, hold_rest};
@@ -84,6 +88,31 @@ pub fn run() -> anyhow::Result<Value> {
             vec![fixtures.clone()],
         ),
     ];
+    // Published 7-DOF arms with meshes of their own (COLLADA, OBJ), when the robot corpus is
+    // fetched (`make robot-corpus`, `IMITGYM_ROBOT_CORPUS`): each load after the first finds
+    // its converted meshes in the mesh cache.
+    let corpus: Vec<(&str, PathBuf, Vec<HandSpec>, Vec<PathBuf>)> =
+        match std::env::var_os("IMITGYM_ROBOT_CORPUS").map(PathBuf::from) {
+            Some(dir) if dir.is_dir() => {
+                let erd = dir.join("example-robot-data/cmeel.prefix/share");
+                let pyb = dir.join("pybullet/pybullet_data");
+                vec![
+                    (
+                        "panda (COLLADA meshes)",
+                        erd.join("example-robot-data/robots/panda_description/urdf/panda.urdf"),
+                        vec![HandSpec::at("panda_hand_tcp")],
+                        vec![erd.clone()],
+                    ),
+                    (
+                        "iiwa (OBJ meshes)",
+                        pyb.join("kuka_iiwa/model.urdf"),
+                        vec![HandSpec::at("lbr_iiwa_link_7")],
+                        vec![pyb.clone()],
+                    ),
+                ]
+            }
+            _ => Vec::new(),
+        };
     let db_mjcf = BUILTIN_MJCF[1].1;
     let timestep = Scene::builtin()?.timestep();
     let (db_compile, _) = best(|| Ok(compile_world_with(db_mjcf)?))?;
@@ -95,24 +124,41 @@ pub fn run() -> anyhow::Result<Value> {
         control: 0.0,
     }];
     let mut rows = Vec::new();
-    for (name, urdf, hands, packages) in robots {
+    for (name, urdf, hands, packages) in robots.into_iter().chain(corpus) {
         anyhow::ensure!(
             urdf.is_file(),
             "{} is missing: run `imitgym bench robot` from a checkout of the repository",
             urdf.display()
         );
-        let options = ImitatorOptions {
+        let mut options = ImitatorOptions {
             hands,
             packages,
+            mesh_cache: mesh_cache_dir(&CacheSetting::Default),
             ..Default::default()
         };
+        // Mounted where `--base auto` puts it, so that the env runs its box task.
+        options.base = auto_base(&urdf, &options)?.best.base;
         let (import_s, imitator) = best(|| Ok(Imitator::from_file(&urdf, &options)?))?;
         let (compile_s, _) = best(|| Ok(compile_world_with(imitator.mjcf())?))?;
+        // A second load, the meshes converted: the URDF read and written again, and compiled.
+        let (load_s, _) = best(|| {
+            let again = Imitator::from_file(&urdf, &options)?;
+            Ok(compile_world_with(again.mjcf())?)
+        })?;
+        let meshes = imitator
+            .model()
+            .links
+            .iter()
+            .flat_map(|l| l.visuals.iter().chain(&l.collisions))
+            .filter(|s| matches!(s.geometry, imitgym_robot::Geometry::Mesh { .. }))
+            .count();
         rows.push(json!({
             "robot": name,
             "actuated_joints": imitator.actuated_joints().len(),
+            "meshes": meshes,
             "urdf_to_mjcf_ms": import_s * 1e3,
             "compile_world_ms": compile_s * 1e3,
+            "second_load_ms": load_s * 1e3,
         }));
         subjects.push(Subject {
             mjcf: imitator.mjcf().to_string(),

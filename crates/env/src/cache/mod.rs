@@ -111,6 +111,13 @@ impl CacheSetting {
     }
 }
 
+/// Where imitators' converted meshes are kept (`imitgym_robot::ImitatorOptions::mesh_cache`):
+/// `meshes` in the directory `setting` means (the entries' clean-up leaves it alone), `None`
+/// when it means none (the robot crate then uses its temporary directory).
+pub fn mesh_cache_dir(setting: &CacheSetting) -> Option<PathBuf> {
+    setting.resolve().map(|d| d.join("meshes"))
+}
+
 /// The platform's cache directory for imitgym, if the platform has one.
 pub fn default_cache_dir() -> Option<PathBuf> {
     let var = |k: &str| {
