@@ -14,7 +14,10 @@
 //! [`APPROACH_HEIGHT`] above the box centres until it comes down behind the box it pushes.
 
 use imitgym_env::demonstrator::APPROACH_HEIGHT;
-use imitgym_env::{AgentError, Demonstrator, Direction, HandTargetIk, Observation};
+use imitgym_env::{
+    AgentError, Demonstrator, Direction, HAND_TARGET_HIGH, HAND_TARGET_LOW, HandTargetIk,
+    Observation,
+};
 use imitgym_sim::{BoxPose, Hand, HandValues, N_BOXES, Scene, minimum_jerk};
 
 use super::manipulation::{PushPlanner, PushTargets};
@@ -127,12 +130,20 @@ impl HandPusher {
         else {
             return Ok(None);
         };
+        // The approach starts where the env puts the hand: a target is clipped into the
+        // hand-target box, so for a hand resting above it (an arm standing straight up) the
+        // line from the rest would be drawn, clipped, as a pause at the box's face before the
+        // letter (the one-armed test arm's own letter: 2.1 % from the rest, 1.1 % from the
+        // clipped rest; `tests/tests/env_imitators.rs`,
+        // `another_imitators_letter_is_told_from_the_other_letters`).
+        let start: [f64; 3] =
+            std::array::from_fn(|k| from[h][k].clamp(HAND_TARGET_LOW[k], HAND_TARGET_HIGH[k]));
         let mut out = Vec::new();
         push_leg(
             &mut out,
             from,
             h,
-            (from[h], first),
+            (start, first),
             (approach_s, RUN_UP_HOLD_S),
             dt,
         );
