@@ -71,7 +71,8 @@ pub const HOLD_SETTLE_S: f64 = 0.5;
 pub struct HoldReport {
     /// The actuated joints, in actuator order.
     pub joints: Vec<ServoedJoint>,
-    /// The posture held: every joint at 0, clamped into its range.
+    /// The posture held: the rest of the env's layout (every joint at 0, kept off its limits,
+    /// and moved where its motors could not hold it against gravity).
     pub rest: Vec<f64>,
     /// Largest |q − rest| of each joint after [`HOLD_SETTLE_S`] (rad or m).
     pub max_error: Vec<f64>,
@@ -99,7 +100,7 @@ pub fn hold_rest(robot: &str, seconds: f64) -> Result<HoldReport, SimError> {
     let model = Arc::new(compile_world_with(robot)?);
     let nu = model.ffi().nu as usize;
     let (servos, joints) = servoed_joints(&model);
-    let rest = rest_posture(&joints);
+    let rest = rest_posture(&model, &servos, &joints);
     let mut data = MjData::new(Arc::clone(&model));
     for (k, (s, (&q, j))) in servos.iter().zip(rest.iter().zip(&joints)).enumerate() {
         let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
@@ -208,7 +209,7 @@ pub fn rest_lowest_point(robot: &str) -> Result<f64, SimError> {
     );
     let (servos, joints) = servoed_joints(&model);
     let mut data = MjData::new(Arc::clone(&model));
-    for (s, q) in servos.iter().zip(rest_posture(&joints)) {
+    for (s, q) in servos.iter().zip(rest_posture(&model, &servos, &joints)) {
         data.qpos_mut()[s.qpos] = q;
     }
     data.forward();
@@ -225,12 +226,23 @@ pub fn rest_lowest_point(robot: &str) -> Result<f64, SimError> {
     Ok(if lowest.is_finite() { lowest } else { 0.0 })
 }
 
-/// Every joint at 0, clamped into its range.
-fn rest_posture(joints: &[ServoedJoint]) -> Vec<f64> {
-    joints
+/// The rest posture of the robot (`crate::rest::imitator_rest`), as the env's layout has it.
+fn rest_posture(model: &MjModel, servos: &[Servo], joints: &[ServoedJoint]) -> Vec<f64> {
+    let jnt_type = model.jnt_type();
+    let trnid = crate::layout::actuator_joints(model);
+    let rest: Vec<crate::rest::RestJoint> = servos
         .iter()
-        .map(|j| crate::layout::zero_rest(j.range))
-        .collect()
+        .zip(joints)
+        .zip(&trnid)
+        .map(|((s, j), &id)| crate::rest::RestJoint {
+            qpos: s.qpos,
+            dof: s.dof,
+            range: j.range,
+            slide: jnt_type[id] == MjtJoint::mjJNT_SLIDE,
+            torque_limit: s.torque_limit,
+        })
+        .collect();
+    crate::rest::imitator_rest(model, &rest)
 }
 
 /// The imitgym world with `robot` at its rest posture, rendered from `camera` (OSMesa).
@@ -244,7 +256,7 @@ pub fn render_rest(
     let model = Arc::new(compile_world_with(robot)?);
     let (servos, joints) = servoed_joints(&model);
     let mut data = MjData::new(Arc::clone(&model));
-    for (s, q) in servos.iter().zip(rest_posture(&joints)) {
+    for (s, q) in servos.iter().zip(rest_posture(&model, &servos, &joints)) {
         data.qpos_mut()[s.qpos] = q;
     }
     data.forward();

@@ -183,32 +183,6 @@ pub(crate) fn actuator_joints(model: &MjModel) -> Vec<usize> {
     (0..nu).map(|a| trnid[2 * a] as usize).collect()
 }
 
-/// How far inside its range (a share of the range) the rest angle of another imitator's joint
-/// whose range does not hold 0 strictly inside is put: a tenth. A joint resting at a limit
-/// rests on the limit's constraint, and an elbow at its straight limit is at a singularity
-/// from which the hand IK does not fold it: the two-armed test torso
-/// (`tests/fixtures/robots/torso2.urdf`, elbows 0..2.4 rad) resting with straight elbows
-/// reached none of the places a box can be put at (`tests/tests/env_imitators.rs`). A joint
-/// whose range holds 0 rests at 0: moving it too (the one-armed test arm's elbow, 0.1 rad
-/// inside its limit, to 0.2) bent the arm that stands straight up, its hand above the
-/// hand-target box, and the env's first hand target then dropped the hand into the box at
-/// the IK's full speed (the letter drawn from there scored 31 % instead of 1 %:
-/// `another_imitators_letter_is_told_from_the_other_letters`).
-pub const REST_LIMIT_MARGIN: f64 = 0.1;
-
-/// The rest angle of a joint of another imitator than the DB humanoid: 0 if it has no limits
-/// or its range holds 0 strictly inside, else the nearest angle [`REST_LIMIT_MARGIN`] of its
-/// range inside its limits.
-pub(crate) fn zero_rest(range: Option<[f64; 2]>) -> f64 {
-    range.map_or(0.0, |[lo, hi]| {
-        if lo < 0.0 && 0.0 < hi {
-            return 0.0;
-        }
-        let margin = REST_LIMIT_MARGIN * (hi - lo);
-        0.0f64.clamp(lo + margin, hi - margin)
-    })
-}
-
 /// Where joint `j`, driven by actuator `a`, lives.
 fn joint_index(model: &MjModel, name: &str, j: usize, a: usize) -> JointIndex {
     let limited = model.jnt_limited()[j];
@@ -323,10 +297,19 @@ impl Layout {
         } else {
             1
         };
-        let rest = joints
-            .iter()
-            .map(|j| zero_rest(j.limited.then_some(j.range)))
-            .collect();
+        let rest = crate::rest::imitator_rest(
+            model,
+            &joints
+                .iter()
+                .map(|j| crate::rest::RestJoint {
+                    qpos: j.qpos,
+                    dof: j.dof,
+                    range: j.limited.then_some(j.range),
+                    slide: j.slide,
+                    torque_limit: j.torque_limit,
+                })
+                .collect::<Vec<_>>(),
+        );
         Self::with_joints(model, joints, rest, n_hands)
     }
 

@@ -14,6 +14,7 @@ mod reach;
 mod recorder;
 #[cfg(feature = "render")]
 pub mod render;
+mod rest;
 mod scene;
 mod simulation;
 mod state;
@@ -35,7 +36,7 @@ pub use inline_vec::{HandContacts, HandValues, InlineVec, JointValues, MAX_JOINT
 pub use kinematics::{MjKinematics, TRUNK_JOINTS};
 pub use layout::{
     ARM_JOINTS, BOX_NAMES, BoxIndex, GeomRole, Hand, JOINT_NAMES, JointIndex, Layout, N_BOXES,
-    N_JOINTS, REST_LIMIT_MARGIN, UNLIMITED_HINGE_RANGE,
+    N_JOINTS, UNLIMITED_HINGE_RANGE,
 };
 pub use mujoco_log::{defer_to_host, init};
 pub use reach::{
@@ -45,6 +46,7 @@ pub use reach::{
 pub use recorder::{
     BOX_RATE_HZ, Frame, JOINT_RATE_HZ, Recorder, Recording, derivative, derivatives,
 };
+pub use rest::{REST_GRAVITY_SHARE, REST_LIMIT_MARGIN};
 pub use scene::{BUILTIN_MJCF, REST_POSTURE, Scene};
 pub use simulation::{
     BoxPose, Checkpoint, Command, Divergence, FRAME_SKIP, Simulation, StepOutcome,
