@@ -228,3 +228,45 @@ fn the_checked_in_db_humanoid_files_are_what_the_generator_writes() {
         );
     }
 }
+
+/// The one-armed arm with its hand point `offset` from its tool link, mounted at `xyz`.
+fn arm7_at(offset: [f64; 3], xyz: [f64; 3]) -> Scene {
+    let options = ImitatorOptions {
+        hands: vec![hand("tool", offset)],
+        base: imitgym_robot::Pose { xyz, rpy: [0.0; 3] },
+        ..Default::default()
+    };
+    let arm = Imitator::from_file(fixtures().join("robots/arm7.urdf"), &options).unwrap();
+    Scene::imitator(arm.mjcf()).unwrap()
+}
+
+/// A base welded to the world never collides with the table (MuJoCo skips pairs of static
+/// bodies), so a robot mounted with its stand through the table top is seen by the boxes
+/// around their geoms: the arm's stand (16 cm square, 1.1 m tall) at the table's middle is in
+/// it, beside the table's front edge (15 cm in front of the origin) it is not.
+#[test]
+fn a_base_standing_in_the_table_is_seen() {
+    let inside = Simulation::new(&arm7_at([0.0, 0.0, 0.08], [0.45, 0.0, 0.0]));
+    assert!(inside.mounted_into_table());
+    assert_eq!(inside.table_contacts(), 0, "static bodies do not collide");
+    let beside = Simulation::new(&arm7_at([0.0, 0.0, 0.08], [0.0, 0.0, 0.0]));
+    assert!(!beside.mounted_into_table());
+    // Under the table top (a leg's height below it) it is not in it either.
+    let under = Simulation::new(&arm7_at([0.0, 0.0, 0.08], [0.45, 0.0, -1.2]));
+    assert!(!under.mounted_into_table());
+}
+
+/// How far a hand's geometry reaches past its hand point along the tool axis: the arm's tool
+/// (a box 8 cm long from the tool link's origin, along its z) reaches 8 cm past a point at
+/// the link's origin (tool axis z) and nothing past its tip (tool axis the offset's
+/// direction); a point 3 cm short of the tip along the offset leaves those 3 cm.
+#[test]
+fn a_hands_overhang_is_what_reaches_past_its_point() {
+    let overhang = |offset| imitgym_env::tool_overhangs(&arm7_at(offset, [0.0; 3])).unwrap()[0];
+    let at_origin = overhang([0.0, 0.0, 0.0]);
+    assert!((at_origin - 0.08).abs() < 1e-6, "{at_origin}");
+    let at_tip = overhang([0.0, 0.0, 0.08]);
+    assert!(at_tip.abs() < 1e-6, "{at_tip}");
+    let short = overhang([0.0, 0.0, 0.05]);
+    assert!((short - 0.03).abs() < 1e-6, "{short}");
+}

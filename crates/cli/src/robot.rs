@@ -255,6 +255,25 @@ pub fn check(args: &Args) -> anyhow::Result<()> {
     for w in imitator.warnings() {
         println!("warning: {w}");
     }
+    // A push puts the hand point at a box's mid-height with the tool turned down: geometry
+    // reaching further beyond the point along the tool axis goes into the table.
+    let scene = imitgym_sim::Scene::imitator(imitator.mjcf())?;
+    let half_box = scene.layout().boxes[0].half_size;
+    for (h, overhang) in imitator
+        .hands()
+        .iter()
+        .zip(imitgym_env::tool_overhangs(&scene)?)
+    {
+        if overhang > half_box {
+            println!(
+                "warning: hand {}: the geometry of \"{}\" and the links below it reaches {overhang:.3} m \
+                 beyond the hand point along its tool axis, more than half a box's height \
+                 ({half_box:.3} m): pushing a box it would be in the table; put the hand point \
+                 at the tip (--hands {}@x,y,z, in the link's frame)",
+                h.site, h.link, h.link
+            );
+        }
+    }
     if let Some(search) = &choice {
         let c = &search.best;
         if search.complete {

@@ -106,13 +106,26 @@ pub fn choose_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseChoice,
 /// The search of [`choose_base`], which keeps the best pose when no pose is complete. Every
 /// pose touching the table at rest is an [`EnvError::NotApplicable`].
 pub fn search_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseSearch, EnvError> {
+    search_from(urdf, options, true)
+}
+
+/// [`search_base`], the robot raised (`raise`) or kept at the height asked for.
+fn search_from(
+    urdf: &Path,
+    options: &ImitatorOptions,
+    raise: bool,
+) -> Result<BaseSearch, EnvError> {
     let steps = (BASE_SEARCH_RANGE / BASE_SEARCH_STEP).round() as i32;
     // Up, never down: a robot is not sunk into the floor it stands on to reach further. Up to
     // the search range above the pose asked for, or above the table top if that is higher:
     // an arm standing on the floor may have to be raised to the table's height (as on a
     // pedestal) to reach over it.
     let table_top = imitgym_sim::Scene::builtin()?.layout().table_height;
-    let up = (BASE_SEARCH_RANGE + (table_top - options.base.xyz[2]).max(0.0)).min(MAX_RAISE);
+    let up = if raise {
+        (BASE_SEARCH_RANGE + (table_top - options.base.xyz[2]).max(0.0)).min(MAX_RAISE)
+    } else {
+        0.0
+    };
     let steps_up = (up / BASE_SEARCH_STEP).round() as i32;
     let mut shifts: Vec<(i32, i32)> = (-steps..=steps)
         .flat_map(|i| (0..=steps_up).map(move |k| (i, k)))
@@ -130,7 +143,8 @@ pub fn search_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseSearch,
         base.xyz[2] += f64::from(k) * BASE_SEARCH_STEP;
         let robot = Imitator::new(model.clone(), &options.hands, base)?;
         let scene = Scene::imitator(robot.mjcf())?;
-        if Simulation::new(&scene).table_contacts() > 0 {
+        let at_rest = Simulation::new(&scene);
+        if at_rest.table_contacts() > 0 || at_rest.mounted_into_table() {
             continue;
         }
         let chains: Vec<Vec<String>> = robot.hands().iter().map(|h| h.joints.clone()).collect();
@@ -177,7 +191,9 @@ pub fn search_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseSearch,
 }
 
 /// The base of `--base auto` (the default of every front: `robot check`, `demo`, `table1`,
-/// Python): [`search_base`] from [`standing_base`], whatever `options.base` says. Computed once
+/// Python): [`search_base`] from [`standing_base`], whatever `options.base` says, but a robot
+/// that stands on links its joints move (feet, wheels) is not raised off the floor, only
+/// moved along it. Computed once
 /// a process for the same file (its path, length and modification time) and options: a
 /// vector env or a benchmark makes many envs of one robot.
 pub fn auto_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseSearch, EnvError> {
@@ -194,27 +210,58 @@ pub fn auto_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseSearch, E
     if let Some(found) = memo.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
         return Ok(found.clone());
     }
-    seed.base = standing_base(urdf, &seed)?;
-    let found = search_base(urdf, &seed)?;
+    let footing;
+    (seed.base, footing) = standing(urdf, &seed)?;
+    // A robot on its feet or wheels stays on the floor; an arm's base may be raised.
+    let found = search_from(urdf, &seed, !footing.on_joints)?;
     memo.lock()
         .unwrap_or_else(|e| e.into_inner())
         .insert(key, found.clone());
     Ok(found)
 }
 
-/// The base pose at which the robot, at rest, stands on the floor: its root at the origin,
-/// raised by the depth of its lowest point (the bottom of its geoms). A humanoid stands on its
-/// feet (its root, the pelvis, at its legs' height, as the DB humanoid's at the table), an arm
-/// on its base, an arm whose root is its shoulder hangs from it at its length. The search of
-/// `imitgym robot check --base auto` starts here.
+/// The base pose at which the robot, at rest, stands on the floor before the table: its root
+/// at the origin but sideways, where its shoulders' middle is on the table's mid-line (to
+/// [`BASE_SEARCH_STEP`]), raised by the depth of its lowest point off the hands' chains (the bottom of its geoms but
+/// the arms'). A humanoid stands on its feet (its root, the pelvis, at its legs' height, as the
+/// DB humanoid's at the table), a mobile robot on its wheels, an arm on its base, whatever
+/// its hands hang down to; an arm that is nothing but its chain stays at the origin. The
+/// search of `imitgym robot check --base auto` starts here.
 pub fn standing_base(urdf: &Path, options: &ImitatorOptions) -> Result<Pose, EnvError> {
+    Ok(standing(urdf, options)?.0)
+}
+
+/// [`standing_base`], and what the robot stands on there.
+fn standing(
+    urdf: &Path,
+    options: &ImitatorOptions,
+) -> Result<(Pose, imitgym_sim::RestFooting), EnvError> {
     let model = RobotModel::from_file(urdf, &options.packages, options.mesh_cache.as_deref())?;
     let robot = Imitator::new(model, &options.hands, Pose::default())?;
-    let lowest = imitgym_sim::rest_lowest_point(robot.mjcf())?;
-    Ok(Pose {
-        xyz: [0.0, 0.0, (-lowest).max(0.0)],
+    let chains: Vec<String> = robot
+        .hands()
+        .iter()
+        .flat_map(|h| h.joints.clone())
+        .collect();
+    let footing = imitgym_sim::rest_footing(robot.mjcf(), &chains)?;
+    let lowest = footing.lowest;
+    // Sideways, the shoulders' middle on the table's mid-line (to the search's step): a
+    // robot's one arm mounted on its side (TIAGo's, a humanoid's arm alone) reaches across
+    // the table from its shoulder, not from its root.
+    let scene = Scene::imitator(robot.mjcf())?;
+    let sim = Simulation::new(&scene);
+    let hands = scene.layout().hands();
+    let mut y = 0.0;
+    for &h in hands {
+        y += sim.shoulder_position(h)?[1] / hands.len() as f64;
+    }
+    // (+ 0.0: a centred robot's -0.0 is 0.)
+    let y = -(y / BASE_SEARCH_STEP).round() * BASE_SEARCH_STEP + 0.0;
+    let pose = Pose {
+        xyz: [0.0, y, (-lowest).max(0.0)],
         rpy: [0.0; 3],
-    })
+    };
+    Ok((pose, footing))
 }
 
 /// How many of [`reach_points`] a hand of `scene`'s robot (moving `chains`) reaches, in order

@@ -213,21 +213,10 @@ fn tool_down(
     rest: &[f64],
 ) -> Result<(Vec<OrientationTask>, Vec<Vector3<f64>>), EnvError> {
     use imitgym_ik::Kinematics;
-    use nalgebra::{Quaternion, UnitQuaternion};
-    let model = scene.model();
-    let (site_pos, site_quat) = (model.site_pos(), model.site_quat());
     let mut tasks = Vec::new();
     let mut axes = Vec::new();
     for (h, &site) in scene.layout().hand_sites.iter().enumerate() {
-        let local = Vector3::from(site_pos[site]);
-        let q = site_quat[site];
-        let in_body = UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]));
-        // The axis in the site's own frame: the body-frame offset turned into it.
-        let axis = if local.norm() > 0.01 {
-            in_body.inverse() * local.normalize()
-        } else {
-            Vector3::z()
-        };
+        let axis = tool_axis(scene, site);
         let frame = kin.frame(rest, h)?;
         let mut task = OrientationTask::new(h, tool_down_target(&frame.rotation, &axis));
         task.weight = TOOL_DOWN_WEIGHT;
@@ -235,6 +224,43 @@ fn tool_down(
         axes.push(axis);
     }
     Ok((tasks, axes))
+}
+
+/// The tool axis of hand site `site`, in the site's frame: the direction from the hand link's
+/// body to the hand point if it is over a centimetre off the body's origin, else z (see
+/// [`TOOL_DOWN_WEIGHT`]'s task).
+fn tool_axis(scene: &Scene, site: usize) -> Vector3<f64> {
+    use nalgebra::{Quaternion, UnitQuaternion};
+    let model = scene.model();
+    let local = Vector3::from(model.site_pos()[site]);
+    let q = model.site_quat()[site];
+    let in_body = UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]));
+    // The axis in the site's own frame: the body-frame offset turned into it.
+    if local.norm() > 0.01 {
+        in_body.inverse() * local.normalize()
+    } else {
+        Vector3::z()
+    }
+}
+
+/// How far (m) each hand's geometry (its link's and the links below it: fingers, a gripper)
+/// reaches beyond the hand point along its tool axis, at rest
+/// ([`imitgym_sim::Simulation::hand_overhang`]), for another imitator than the DB humanoid:
+/// the tool turns down to push, and what reaches further than half a box's height below the
+/// hand point is in the table when it pushes a box at mid-height (`imitgym robot check`
+/// warns, with the hand point that would not be).
+pub fn tool_overhangs(scene: &Scene) -> Result<Vec<f64>, EnvError> {
+    let sim = Simulation::new(scene);
+    let layout = scene.layout();
+    layout
+        .hands()
+        .iter()
+        .zip(&layout.hand_sites)
+        .map(|(&hand, &site)| {
+            let a = tool_axis(scene, site);
+            Ok(sim.hand_overhang(hand, [a[0], a[1], a[2]])?)
+        })
+        .collect()
 }
 
 /// The orientation `rotation` (a site's) takes when turned the shortest way that points its

@@ -196,10 +196,24 @@ fn servoed_joints(model: &MjModel) -> (Vec<Servo>, Vec<ServoedJoint>) {
     (servos, joints)
 }
 
-/// The height of `robot`'s lowest point at its rest posture with its root at the origin (m;
-/// negative below it): the bottom of its geoms' bounding boxes. A robot mounted this much
-/// higher stands on the floor (`imitgym_env::base_pose`).
-pub fn rest_lowest_point(robot: &str) -> Result<f64, SimError> {
+/// What a robot stands on at rest (see [`rest_footing`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RestFooting {
+    /// The height of its lowest point with its root at the origin (m; negative below it): the
+    /// bottom of its geoms' bounding boxes. A robot mounted this much lower than the floor's
+    /// height is on the floor, nothing of it in it (`imitgym_env::base_pose`). No geom: 0.
+    pub lowest: f64,
+    /// Whether the lowest point off the hands' chains is on a link a joint moves (a foot, a
+    /// wheel) rather than on the robot's base, welded to its root: a robot on legs or wheels
+    /// stands on the floor, an arm's base may stand on a pedestal.
+    pub on_joints: bool,
+}
+
+/// What `robot`, at its rest posture with its root at the origin, stands on: its lowest
+/// point, and whether its lowest point off the links the joints `leave_out` move (the hands'
+/// chains: what a robot stands on is its feet, its wheels or its base, not its hands, which
+/// may hang as low) is on a moving link.
+pub fn rest_footing(robot: &str, leave_out: &[String]) -> Result<RestFooting, SimError> {
     crate::init();
     let model = Arc::new(
         MjModel::from_xml_string(robot).map_err(|e| SimError::ModelCompile {
@@ -213,17 +227,97 @@ pub fn rest_lowest_point(robot: &str) -> Result<f64, SimError> {
         data.qpos_mut()[s.qpos] = q;
     }
     data.forward();
-    let (aabb, xpos, xmat) = (model.geom_aabb(), data.geom_xpos(), data.geom_xmat());
-    let mut lowest = f64::INFINITY;
-    for g in 0..aabb.len() {
-        // The box (centre c, half sizes h, in the geom's frame) reaches down to
-        // z + (R c)_z − Σ |R_zk| h_k.
-        let (c, h, r) = (&aabb[g][..3], &aabb[g][3..], &xmat[g][6..9]);
-        let centre = xpos[g][2] + r[0] * c[0] + r[1] * c[1] + r[2] * c[2];
-        let reach: f64 = (0..3).map(|k| r[k].abs() * h[k]).sum();
-        lowest = lowest.min(centre - reach);
+    // Bodies are numbered parents first: a body is left out with its parent, or for a joint
+    // of its own that is left out.
+    let (parents, jntadr, jntnum) = (
+        model.body_parentid(),
+        model.body_jntadr(),
+        model.body_jntnum(),
+    );
+    let mut moved = vec![false; parents.len()];
+    for b in 1..parents.len() {
+        let own = (0..jntnum[b].max(0) as usize).any(|k| {
+            let name = model.id_to_name(MjtObjBase::mjOBJ_JOINT, jntadr[b] as usize + k);
+            name.is_some_and(|n| leave_out.iter().any(|l| l == n))
+        });
+        moved[b] = moved[parents[b] as usize] || own;
     }
-    Ok(if lowest.is_finite() { lowest } else { 0.0 })
+    let (bodies, weld) = (model.geom_bodyid(), model.body_weldid());
+    let mut lowest = f64::INFINITY;
+    let mut footing_z = f64::INFINITY;
+    let mut on_joints = false;
+    for g in 0..bodies.len() {
+        let z = geom_world_extent(&model, &data, g)[0][2];
+        lowest = lowest.min(z);
+        if !moved[bodies[g] as usize] && z < footing_z {
+            footing_z = z;
+            // Welded to the world (the root is fixed in the robot's own model) or not.
+            on_joints = weld[bodies[g] as usize] != 0;
+        }
+    }
+    Ok(RestFooting {
+        lowest: if lowest.is_finite() { lowest } else { 0.0 },
+        on_joints,
+    })
+}
+
+/// The world-aligned box (lowest corner, highest corner; m) around geom `g` of `data` (after
+/// `mj_forward`): its bounding box, centre c and half sizes h in the geom's frame, turned by
+/// the geom's orientation R: the centre x + R c, the half sizes Σ_k |R_ik| h_k. Loose for a
+/// mesh turned off its principal axes (MuJoCo's geom frame); see [`geom_world_extent`].
+pub(crate) fn geom_world_box<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
+    model: &MjModel,
+    data: &MjData<M>,
+    g: usize,
+) -> [[f64; 3]; 2] {
+    let (aabb, xpos, xmat) = (
+        &model.geom_aabb()[g],
+        &data.geom_xpos()[g],
+        &data.geom_xmat()[g],
+    );
+    let (c, h) = (&aabb[..3], &aabb[3..]);
+    let mut out = [[0.0; 3]; 2];
+    for i in 0..3 {
+        let r = &xmat[3 * i..3 * i + 3];
+        let centre = xpos[i] + r[0] * c[0] + r[1] * c[1] + r[2] * c[2];
+        let half: f64 = (0..3).map(|k| r[k].abs() * h[k]).sum();
+        out[0][i] = centre - half;
+        out[1][i] = centre + half;
+    }
+    out
+}
+
+/// [`geom_world_box`], exact for a mesh: the box around its vertices where they are (the
+/// bounding box of a mesh's own box, turned, stood a PR2's base 24 cm too high).
+pub(crate) fn geom_world_extent<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
+    model: &MjModel,
+    data: &MjData<M>,
+    g: usize,
+) -> [[f64; 3]; 2] {
+    let mesh = model.geom_dataid()[g];
+    if model.geom_type()[g] != MjtGeomBase::mjGEOM_MESH || mesh < 0 {
+        return geom_world_box(model, data, g);
+    }
+    let (adr, num) = (
+        model.mesh_vertadr()[mesh as usize] as usize,
+        model.mesh_vertnum()[mesh as usize] as usize,
+    );
+    let (xpos, xmat) = (&data.geom_xpos()[g], &data.geom_xmat()[g]);
+    let mut out = [[f64::INFINITY; 3], [f64::NEG_INFINITY; 3]];
+    for v in &model.mesh_vert()[adr..adr + num] {
+        for i in 0..3 {
+            let r = &xmat[3 * i..3 * i + 3];
+            let w =
+                xpos[i] + r[0] * f64::from(v[0]) + r[1] * f64::from(v[1]) + r[2] * f64::from(v[2]);
+            out[0][i] = out[0][i].min(w);
+            out[1][i] = out[1][i].max(w);
+        }
+    }
+    if out[0][0].is_finite() {
+        out
+    } else {
+        geom_world_box(model, data, g)
+    }
 }
 
 /// The rest posture of the robot (`crate::rest::imitator_rest`), as the env's layout has it.

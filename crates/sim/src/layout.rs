@@ -154,7 +154,9 @@ pub struct Layout {
     /// ([`Layout::resolve_imitator`]).
     pub joints: Vec<JointIndex>,
     /// The rest posture, in joint order: [`crate::REST_POSTURE`] on the DB humanoid; on another
-    /// imitator every joint at 0, clamped into its range.
+    /// imitator every joint at 0, kept off its limits and let down where its motors could not
+    /// hold it against gravity (`crate::rest`: [`crate::REST_LIMIT_MARGIN`],
+    /// [`crate::REST_GRAVITY_SHARE`]).
     pub rest: Vec<f64>,
     /// The three boxes, in [`BOX_NAMES`] order.
     pub boxes: Vec<BoxIndex>,
@@ -255,8 +257,8 @@ impl Layout {
     /// writes it from a URDF): its joints are every motor's joint, in actuator order (each a
     /// hinge or a slide, at most [`MAX_JOINTS`]); its hands the sites `r_hand` and, for a
     /// second hand, `l_hand`, with the shoulder sites `r_shoulder` (and `l_shoulder`); its rest
-    /// posture every joint at 0, clamped into its range. The DB humanoid resolves this way
-    /// too, to the same joints as [`Layout::resolve`] but with the rest posture at 0.
+    /// posture [`Layout::rest`]'s for another imitator. The DB humanoid resolves this way
+    /// too, to the same joints as [`Layout::resolve`] but with that rest posture.
     pub fn resolve_imitator(model: &MjModel) -> Result<Self, SimError> {
         use mujoco_rs::mujoco_c::_mjtObjBase::*;
         let jnt_type = model.jnt_type();

@@ -29,8 +29,8 @@ pub use error::SimError;
 #[cfg(feature = "render")]
 pub use imitator::render_rest;
 pub use imitator::{
-    HOLD_PERTURBATION, HOLD_SETTLE_S, HoldReport, ServoedJoint, compile_world_with, hold_rest,
-    rest_lowest_point,
+    HOLD_PERTURBATION, HOLD_SETTLE_S, HoldReport, RestFooting, ServoedJoint, compile_world_with,
+    hold_rest, rest_footing,
 };
 pub use inline_vec::{HandContacts, HandValues, InlineVec, JointValues, MAX_JOINTS};
 pub use kinematics::{MjKinematics, TRUNK_JOINTS};

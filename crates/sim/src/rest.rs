@@ -62,8 +62,9 @@ pub(crate) struct RestJoint {
 /// [`zero_rest`]; if gravity then takes more than [`REST_GRAVITY_SHARE`] of a motor's limit,
 /// the robot is let down: its hinges turned, one a step (a compass search, steps of 0.2 rad
 /// halved down to 0.01, within [`REST_LIMIT_MARGIN`] of their limits), each move the one that
-/// lowers its centre of mass most, until no motor carries more than that share or nothing
-/// goes lower (arms that hang as far as their limits let them). A descent, not a search for
+/// lowers its centre of mass most and puts no part of the robot lower than the zero posture's
+/// lowest point (the floor it stands on), until no motor carries more than that share or
+/// nothing goes lower (arms that hang as far as their limits and the floor let them). A descent, not a search for
 /// the least torques: those have local minima (a PR2 folding its forearms up to its face).
 /// Deterministic; a robot whose motors hold the zero posture keeps it.
 pub(crate) fn imitator_rest(model: &MjModel, joints: &[RestJoint]) -> Vec<f64> {
@@ -72,9 +73,18 @@ pub(crate) fn imitator_rest(model: &MjModel, joints: &[RestJoint]) -> Vec<f64> {
         return rest;
     };
     let mass = model.body_mass().to_vec();
-    // Whether every motor holds `q` with the share to spare, and the robot's potential
-    // energy there (per unit gravity).
-    let mut judge = |q: &[f64]| -> (bool, f64) {
+    // The robot's geoms: those of the bodies under the same root as its joints' (not the
+    // floor's, the table's or the boxes' in the world's model).
+    let (roots, geom_body) = (model.body_rootid(), model.geom_bodyid());
+    let root = joints
+        .first()
+        .map(|j| roots[model.dof_bodyid()[j.dof] as usize]);
+    let geoms: Vec<usize> = (0..geom_body.len())
+        .filter(|&g| Some(roots[geom_body[g] as usize]) == root)
+        .collect();
+    // Whether every motor holds `q` with the share to spare, the robot's potential energy
+    // there (per unit gravity), and its lowest point.
+    let mut judge = |q: &[f64]| -> (bool, f64, f64) {
         for (j, &a) in joints.iter().zip(q) {
             data.qpos_mut()[j.qpos] = a;
         }
@@ -86,9 +96,13 @@ pub(crate) fn imitator_rest(model: &MjModel, joints: &[RestJoint]) -> Vec<f64> {
             .iter()
             .all(|j| bias[j.dof].abs() <= REST_GRAVITY_SHARE * j.torque_limit);
         let height = mass.iter().zip(data.xipos()).map(|(m, p)| m * p[2]).sum();
-        (held, height)
+        let lowest = geoms
+            .iter()
+            .map(|&g| crate::imitator::geom_world_box(model, &data, g)[0][2])
+            .fold(f64::INFINITY, f64::min);
+        (held, height, lowest)
     };
-    let (mut held, mut height) = judge(&rest);
+    let (mut held, mut height, floor) = judge(&rest);
     if held {
         return rest;
     }
@@ -119,9 +133,11 @@ pub(crate) fn imitator_rest(model: &MjModel, joints: &[RestJoint]) -> Vec<f64> {
                     continue;
                 }
                 let from = std::mem::replace(&mut rest[k], to);
-                let (h, e) = judge(&rest);
+                let (h, e, low) = judge(&rest);
                 rest[k] = from;
-                if e < best.map_or(height, |b| b.1) {
+                // Nothing lower than the zero posture's lowest point: a robot standing on
+                // its wheels does not hang its hands through the floor.
+                if low >= floor - 1e-9 && e < best.map_or(height, |b| b.1) {
                     best = Some((h, e, k, to));
                 }
             }
@@ -142,24 +158,28 @@ mod tests {
     use super::*;
 
     /// A level arm of 1 kg at 0.5 m on a hinge (4.9 N m of gravity at 0) with a motor of
-    /// `effort` N m.
-    fn arm(effort: f64) -> MjModel {
+    /// `effort` N m, on a base whose pedestal reaches `depth` m below the hinge.
+    fn arm(effort: f64, depth: f64) -> MjModel {
         crate::init();
         MjModel::from_xml_string(&format!(
-            r#"<mujoco><worldbody><body name="arm">
-                 <joint name="shoulder" axis="0 1 0" range="-1.5 1.5"/>
-                 <geom type="capsule" fromto="0 0 0 0.5 0 0" size="0.02" mass="0"/>
-                 <inertial pos="0.5 0 0" mass="1" diaginertia="0.01 0.01 0.01"/>
+            r#"<mujoco><worldbody><body name="base">
+                 <geom type="box" pos="0 0 -{h}" size="0.05 0.05 {h}" mass="1"/>
+                 <body name="arm">
+                   <joint name="shoulder" axis="0 1 0" range="-1.5 1.5"/>
+                   <geom type="capsule" fromto="0 0 0 0.5 0 0" size="0.02" mass="0"/>
+                   <inertial pos="0.5 0 0" mass="1" diaginertia="0.01 0.01 0.01"/>
+                 </body>
                </body></worldbody>
                <actuator><motor joint="shoulder" ctrlrange="-{effort} {effort}"/></actuator>
-             </mujoco>"#
+             </mujoco>"#,
+            h = depth / 2.0
         ))
         .unwrap()
     }
 
-    fn rest_of(model: &MjModel, effort: f64) -> f64 {
+    fn rest_of(effort: f64, depth: f64) -> f64 {
         imitator_rest(
-            model,
+            &arm(effort, depth),
             &[RestJoint {
                 qpos: 0,
                 dof: 0,
@@ -173,10 +193,10 @@ mod tests {
     #[test]
     fn an_arm_its_motor_holds_rests_at_zero_and_a_weak_one_is_let_down() {
         // 4.9 N m of 20: held, kept at 0.
-        assert_eq!(rest_of(&arm(20.0), 20.0), 0.0);
+        assert_eq!(rest_of(20.0, 1.0), 0.0);
         // 4.9 N m of 6: let down (about y, positive turns the arm's tip down) until gravity
         // takes at most half of the motor: cos q <= 3 / 4.9.
-        let q = rest_of(&arm(6.0), 6.0);
+        let q = rest_of(6.0, 1.0);
         let torque = 9.81 * 0.5 * q.cos();
         assert!(q > 0.0 && torque <= REST_GRAVITY_SHARE * 6.0, "{q}");
         // Not further than a step past where it holds.
@@ -185,7 +205,21 @@ mod tests {
             "{q}"
         );
         // A motor too weak anywhere: as far down as the margin lets it.
-        let q = rest_of(&arm(1.0), 1.0);
+        let q = rest_of(1.0, 1.0);
         assert!((q - (1.5 - REST_LIMIT_MARGIN * 3.0)).abs() < 1e-9, "{q}");
+    }
+
+    #[test]
+    fn an_arm_is_not_let_down_through_the_floor_its_base_stands_on() {
+        // The pedestal reaches 0.2 m down: the arm's tip (0.52 m out, with the capsule's
+        // radius) may go down no further, sin q <= 0.18 / 0.5 or so, short of where it holds.
+        let q = rest_of(1.0, 0.2);
+        assert!(q > 0.0, "{q}");
+        let tip = 0.52 * q.sin() + 0.02 * q.cos();
+        assert!(tip <= 0.2 + 1e-9, "{q}: tip {tip}");
+        assert!(
+            0.52 * (q + SEARCH_STEP[1]).sin() + 0.02 > 0.2 - 0.01,
+            "{q}: stopped early"
+        );
     }
 }

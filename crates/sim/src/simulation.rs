@@ -346,6 +346,78 @@ impl Simulation {
         Ok((self.data.xpos()[path[top]], reach))
     }
 
+    /// How far (m) the colliding geoms of a hand's body and of every body below it (fingers,
+    /// a gripper) reach beyond the hand's site along `axis`, a direction in the site's frame
+    /// (normalised here): the largest (point − site) · axis over a mesh's vertices and the
+    /// corners of another geom's bounding box, or 0 if none reaches past the site. A hand pushing with its site at a
+    /// box's mid-height, its axis down, puts whatever reaches further than half the box's
+    /// height into the table (`imitgym robot check` warns).
+    pub fn hand_overhang(&self, hand: Hand, axis: [f64; 3]) -> Result<f64, SimError> {
+        let site = self.hand_site(&self.scene.layout().hand_sites, hand)?;
+        let m = self.scene.model();
+        let r = &self.data.site_xmat()[site];
+        let norm = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+        if !norm.is_finite() || norm == 0.0 {
+            return Err(SimError::OutOfRange {
+                what: "tool axis",
+                value: format!("{axis:?}"),
+                allowed: "a nonzero direction".into(),
+            });
+        }
+        let a: [f64; 3] =
+            std::array::from_fn(|i| (0..3).map(|k| r[3 * i + k] * axis[k]).sum::<f64>() / norm);
+        let p = self.data.site_xpos()[site];
+        let parents = m.body_parentid();
+        let hand_body = m.site_bodyid()[site] as usize;
+        let below = |mut b: usize| loop {
+            if b == hand_body {
+                return true;
+            }
+            if b == 0 {
+                return false;
+            }
+            b = parents[b] as usize;
+        };
+        let (bodies, contype, aabb) = (m.geom_bodyid(), m.geom_contype(), m.geom_aabb());
+        let (gpos, gmat) = (self.data.geom_xpos(), self.data.geom_xmat());
+        let mut out = 0.0f64;
+        for g in 0..bodies.len() {
+            if contype[g] & 2 == 0 || !below(bodies[g] as usize) {
+                continue;
+            }
+            let mesh = m.geom_dataid()[g];
+            if m.geom_type()[g] == MjtGeomBase::mjGEOM_MESH && mesh >= 0 {
+                // A mesh's vertices, where they are.
+                let (adr, num) = (
+                    m.mesh_vertadr()[mesh as usize] as usize,
+                    m.mesh_vertnum()[mesh as usize] as usize,
+                );
+                let rg = &gmat[g];
+                for v in &m.mesh_vert()[adr..adr + num] {
+                    let reach: f64 = (0..3)
+                        .map(|i| {
+                            let w = gpos[g][i]
+                                + (0..3).map(|k| rg[3 * i + k] * f64::from(v[k])).sum::<f64>();
+                            (w - p[i]) * a[i]
+                        })
+                        .sum();
+                    out = out.max(reach);
+                }
+                continue;
+            }
+            // The box's corners c ± h in the geom's frame, projected: the centre's projection
+            // plus Σ_k |(Rᵀa)_k| h_k.
+            let (c, h, rg) = (&aabb[g][..3], &aabb[g][3..], &gmat[g]);
+            let local: [f64; 3] =
+                std::array::from_fn(|k| (0..3).map(|i| rg[3 * i + k] * a[i]).sum());
+            let centre: f64 = (0..3).map(|i| (gpos[g][i] - p[i]) * a[i]).sum::<f64>()
+                + (0..3).map(|k| local[k] * c[k]).sum::<f64>();
+            let half: f64 = (0..3).map(|k| local[k].abs() * h[k]).sum();
+            out = out.max(centre + half);
+        }
+        Ok(out)
+    }
+
     fn hand_site(&self, sites: &[usize], hand: Hand) -> Result<usize, SimError> {
         sites
             .get(hand.index())
@@ -468,28 +540,29 @@ impl Simulation {
             .count()
     }
 
-    /// How many contacts the table has now with the robot's links other than its hands (and
-    /// not the boxes): an arm that would have to go through the table to put its hand where
-    /// it is shows here (`imitgym_env::base_pose` checks the postures of its reach with it).
-    pub fn table_contacts_off_the_hands(&self) -> usize {
+    /// Whether a geom of the robot that does not move (its base, welded to the world, as the
+    /// table is) overlaps the table top, by their bounding boxes: MuJoCo never collides two
+    /// static bodies, so [`Simulation::table_contacts`] cannot see a robot mounted with its
+    /// base in the table. The robot's geoms are every geom (seen or colliding) but the
+    /// world's (the floor), the table's and the boxes'.
+    pub fn mounted_into_table(&self) -> bool {
+        let m = self.scene.model();
         let layout = self.scene.layout();
         let table = layout.table_geom;
-        self.data
-            .contact()
-            .iter()
-            .filter(|c| {
-                let (g1, g2) = (c.geom1 as usize, c.geom2 as usize);
-                let other = if g1 == table {
-                    g2
-                } else if g2 == table {
-                    g1
-                } else {
-                    return false;
-                };
-                let role = &layout.geom_roles[other];
-                role.r#box.is_none() && !role.hand.iter().any(|&h| h)
-            })
-            .count()
+        let [lo, hi] = crate::imitator::geom_world_box(m, &self.data, table);
+        let (bodies, weld) = (m.geom_bodyid(), m.body_weldid());
+        let table_body = bodies[table];
+        (0..bodies.len()).any(|g| {
+            let b = bodies[g];
+            b != 0
+                && b != table_body
+                && layout.geom_roles[g].r#box.is_none()
+                && weld[b as usize] == 0
+                && {
+                    let [a, b] = crate::imitator::geom_world_extent(m, &self.data, g);
+                    (0..3).all(|i| a[i] < hi[i] && lo[i] < b[i])
+                }
+        })
     }
 
     /// Starts recording the paper's observations from now on (see [`Recorder`]).
