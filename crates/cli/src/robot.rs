@@ -132,7 +132,7 @@ fn base(text: Option<&str>) -> anyhow::Result<Pose> {
 }
 
 /// `LINK[@x,y,z][,LINK[@x,y,z]]`: the commas of an offset belong to the hand before them.
-fn hands(text: &str) -> anyhow::Result<Vec<HandSpec>> {
+pub(crate) fn hands(text: &str) -> anyhow::Result<Vec<HandSpec>> {
     let mut specs: Vec<String> = Vec::new();
     for token in text.split(',') {
         match specs.last_mut() {

@@ -171,6 +171,42 @@ fn bench_agents_prints_the_report_json() {
     }
 }
 
+/// `bench robot` runs its robots through the env (it broke once unseen: the test arm with its
+/// hand point at the tool's root reached no box place and the env refused its task): every
+/// robot, the corpus' two meshed arms when the corpus is there (`make test` fetches it), with
+/// finite figures. What the figures are is the benchmark's business, not a test's.
+#[test]
+fn bench_robot_measures_every_robot() {
+    let out = imitgym()
+        .args(["bench", "robot", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let robots = v["robots"].as_array().unwrap();
+    let names: Vec<&str> = robots
+        .iter()
+        .map(|r| r["robot"].as_str().unwrap())
+        .collect();
+    let corpus =
+        std::env::var_os("IMITGYM_ROBOT_CORPUS").is_some_and(|d| std::path::Path::new(&d).is_dir());
+    assert_eq!(robots.len(), if corpus { 5 } else { 3 }, "{names:?}");
+    for r in robots {
+        for k in [
+            "second_load_ms",
+            "env_steps_per_s",
+            "env_ratio_to_db_humanoid",
+        ] {
+            let x = r[k].as_f64().unwrap_or(f64::NAN);
+            assert!(x.is_finite() && x > 0.0, "{}: {k} = {x}", r["robot"]);
+        }
+    }
+}
+
 #[test]
 fn discover_finds_the_strategy_of_demonstrate_and_names_what_is_wrong_with_bad_files() {
     let dir = tempfile::tempdir().unwrap();

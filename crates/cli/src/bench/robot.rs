@@ -78,38 +78,63 @@ pub fn run() -> anyhow::Result<Value> {
         (
             "arm7",
             fixtures.join("robots/arm7.urdf"),
-            vec![HandSpec::at("tool")],
+            // The hand points of the tests and the README: the tool's tip, below the palms.
+            vec![HandSpec {
+                offset: [0.0, 0.0, 0.08],
+                ..HandSpec::at("tool")
+            }],
             vec![],
         ),
         (
             "torso2",
             fixtures.join("robots/torso2.urdf"),
-            vec![HandSpec::at("right_palm"), HandSpec::at("left_palm")],
+            vec![
+                HandSpec {
+                    offset: [0.0, 0.0, -0.1],
+                    ..HandSpec::at("right_palm")
+                },
+                HandSpec {
+                    offset: [0.0, 0.0, -0.1],
+                    ..HandSpec::at("left_palm")
+                },
+            ],
             vec![fixtures.clone()],
         ),
     ];
     // Published 7-DOF arms with meshes of their own (COLLADA, OBJ), when the robot corpus is
     // fetched (`make robot-corpus`, `IMITGYM_ROBOT_CORPUS`): each load after the first finds
-    // its converted meshes in the mesh cache.
+    // its converted meshes in the mesh cache. Their files and hand points are the corpus'
+    // (`tests/robot_corpus/corpus.toml`).
     let corpus: Vec<(&str, PathBuf, Vec<HandSpec>, Vec<PathBuf>)> =
         match std::env::var_os("IMITGYM_ROBOT_CORPUS").map(PathBuf::from) {
             Some(dir) if dir.is_dir() => {
-                let erd = dir.join("example-robot-data/cmeel.prefix/share");
-                let pyb = dir.join("pybullet/pybullet_data");
-                vec![
-                    (
-                        "panda (COLLADA meshes)",
-                        erd.join("example-robot-data/robots/panda_description/urdf/panda.urdf"),
-                        vec![HandSpec::at("panda_hand_tcp")],
-                        vec![erd.clone()],
-                    ),
-                    (
-                        "iiwa (OBJ meshes)",
-                        pyb.join("kuka_iiwa/model.urdf"),
-                        vec![HandSpec::at("lbr_iiwa_link_7")],
-                        vec![pyb.clone()],
-                    ),
-                ]
+                let manifest: toml::Table =
+                    std::fs::read_to_string(root.join("tests/robot_corpus/corpus.toml"))?
+                        .parse()?;
+                let robots = manifest["robots"].as_array().cloned().unwrap_or_default();
+                let mut out = Vec::new();
+                for (name, label) in [
+                    ("panda", "panda (COLLADA meshes)"),
+                    ("iiwa", "iiwa (OBJ meshes)"),
+                ] {
+                    let r = robots
+                        .iter()
+                        .find(|r| r.get("name").and_then(|n| n.as_str()) == Some(name))
+                        .ok_or_else(|| anyhow::anyhow!("corpus.toml has no robot {name}"))?;
+                    let field = |k: &str| {
+                        r.get(k)
+                            .and_then(|v| v.as_str())
+                            .ok_or_else(|| anyhow::anyhow!("corpus.toml: {name} has no {k}"))
+                    };
+                    let package = dir.join(field("package")?);
+                    out.push((
+                        label,
+                        package.join(field("urdf")?),
+                        crate::robot::hands(field("hands")?)?,
+                        vec![package.join(field("package_path")?)],
+                    ));
+                }
+                out
             }
             _ => Vec::new(),
         };
