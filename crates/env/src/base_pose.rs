@@ -106,12 +106,21 @@ pub fn choose_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseChoice,
 /// The search of [`choose_base`], which keeps the best pose when no pose is complete. Every
 /// pose touching the table at rest is an [`EnvError::NotApplicable`].
 pub fn search_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseSearch, EnvError> {
-    search_from(urdf, options, true)
+    search_from(&read_model(urdf, options)?, options, true)
 }
 
-/// [`search_base`], the robot raised (`raise`) or kept at the height asked for.
+/// The robot of `urdf` as `options` read it.
+fn read_model(urdf: &Path, options: &ImitatorOptions) -> Result<RobotModel, EnvError> {
+    Ok(RobotModel::from_file(
+        urdf,
+        &options.packages,
+        options.mesh_cache.as_deref(),
+    )?)
+}
+
+/// [`search_base`] for the robot `model`, raised (`raise`) or kept at the height asked for.
 fn search_from(
-    urdf: &Path,
+    model: &RobotModel,
     options: &ImitatorOptions,
     raise: bool,
 ) -> Result<BaseSearch, EnvError> {
@@ -134,7 +143,6 @@ fn search_from(
     let points = reach_points();
     let mut best: Option<BaseChoice> = None;
     // The URDF read once; each pose only writes its MJCF anew.
-    let model = RobotModel::from_file(urdf, &options.packages, options.mesh_cache.as_deref())?;
     let name = model.name.clone();
     let total = shifts.len();
     for (tried, (i, k)) in shifts.into_iter().enumerate() {
@@ -192,10 +200,10 @@ fn search_from(
 
 /// The base of `--base auto` (the default of every front: `robot check`, `demo`, `table1`,
 /// Python): [`search_base`] from [`standing_base`], whatever `options.base` says, but a robot
-/// that stands on links its joints move (feet, wheels) is not raised off the floor, only
-/// moved along it. Computed once
-/// a process for the same file (its path, length and modification time) and options: a
-/// vector env or a benchmark makes many envs of one robot.
+/// that stands on links its joints move (feet, wheels: what is lowest off its hands' chains)
+/// is not raised off the floor, only moved along it. Computed once a process for the same file
+/// (its path, length and modification time) and options: a vector env or a benchmark makes
+/// many envs of one robot.
 pub fn auto_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseSearch, EnvError> {
     use std::collections::HashMap;
     use std::sync::{Mutex, OnceLock};
@@ -210,10 +218,11 @@ pub fn auto_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseSearch, E
     if let Some(found) = memo.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
         return Ok(found.clone());
     }
+    let model = read_model(urdf, &seed)?;
     let footing;
-    (seed.base, footing) = standing(urdf, &seed)?;
+    (seed.base, footing) = standing(&model, &seed)?;
     // A robot on its feet or wheels stays on the floor; an arm's base may be raised.
-    let found = search_from(urdf, &seed, !footing.on_joints)?;
+    let found = search_from(&model, &seed, !footing.on_joints)?;
     memo.lock()
         .unwrap_or_else(|e| e.into_inner())
         .insert(key, found.clone());
@@ -222,22 +231,21 @@ pub fn auto_base(urdf: &Path, options: &ImitatorOptions) -> Result<BaseSearch, E
 
 /// The base pose at which the robot, at rest, stands on the floor before the table: its root
 /// at the origin but sideways, where its shoulders' middle is on the table's mid-line (to
-/// [`BASE_SEARCH_STEP`]), raised by the depth of its lowest point off the hands' chains (the bottom of its geoms but
-/// the arms'). A humanoid stands on its feet (its root, the pelvis, at its legs' height, as the
-/// DB humanoid's at the table), a mobile robot on its wheels, an arm on its base, whatever
-/// its hands hang down to; an arm that is nothing but its chain stays at the origin. The
-/// search of `imitgym robot check --base auto` starts here.
+/// [`BASE_SEARCH_STEP`]), raised by the depth of its lowest point
+/// ([`imitgym_sim::rest_footing`]: the bottom of its geometry, nothing of it in the floor). A
+/// humanoid stands on its feet (its root, the pelvis, at its legs' height, as the DB
+/// humanoid's at the table), a mobile robot on its wheels, an arm on its base; an arm whose
+/// root is its shoulder hangs from it at its length. The search of `--base auto` starts here.
 pub fn standing_base(urdf: &Path, options: &ImitatorOptions) -> Result<Pose, EnvError> {
-    Ok(standing(urdf, options)?.0)
+    Ok(standing(&read_model(urdf, options)?, options)?.0)
 }
 
-/// [`standing_base`], and what the robot stands on there.
+/// [`standing_base`] of the robot `model`, and what the robot stands on there.
 fn standing(
-    urdf: &Path,
+    model: &RobotModel,
     options: &ImitatorOptions,
 ) -> Result<(Pose, imitgym_sim::RestFooting), EnvError> {
-    let model = RobotModel::from_file(urdf, &options.packages, options.mesh_cache.as_deref())?;
-    let robot = Imitator::new(model, &options.hands, Pose::default())?;
+    let robot = Imitator::new(model.clone(), &options.hands, Pose::default())?;
     let chains: Vec<String> = robot
         .hands()
         .iter()

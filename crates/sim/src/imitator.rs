@@ -247,7 +247,7 @@ pub fn rest_footing(robot: &str, leave_out: &[String]) -> Result<RestFooting, Si
     let mut footing_z = f64::INFINITY;
     let mut on_joints = false;
     for g in 0..bodies.len() {
-        let z = geom_world_extent(&model, &data, g)[0][2];
+        let z = crate::geom_extent::geom_world_extent(&model, &data, g)[0][2];
         lowest = lowest.min(z);
         if !moved[bodies[g] as usize] && z < footing_z {
             footing_z = z;
@@ -259,65 +259,6 @@ pub fn rest_footing(robot: &str, leave_out: &[String]) -> Result<RestFooting, Si
         lowest: if lowest.is_finite() { lowest } else { 0.0 },
         on_joints,
     })
-}
-
-/// The world-aligned box (lowest corner, highest corner; m) around geom `g` of `data` (after
-/// `mj_forward`): its bounding box, centre c and half sizes h in the geom's frame, turned by
-/// the geom's orientation R: the centre x + R c, the half sizes Σ_k |R_ik| h_k. Loose for a
-/// mesh turned off its principal axes (MuJoCo's geom frame); see [`geom_world_extent`].
-pub(crate) fn geom_world_box<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
-    model: &MjModel,
-    data: &MjData<M>,
-    g: usize,
-) -> [[f64; 3]; 2] {
-    let (aabb, xpos, xmat) = (
-        &model.geom_aabb()[g],
-        &data.geom_xpos()[g],
-        &data.geom_xmat()[g],
-    );
-    let (c, h) = (&aabb[..3], &aabb[3..]);
-    let mut out = [[0.0; 3]; 2];
-    for i in 0..3 {
-        let r = &xmat[3 * i..3 * i + 3];
-        let centre = xpos[i] + r[0] * c[0] + r[1] * c[1] + r[2] * c[2];
-        let half: f64 = (0..3).map(|k| r[k].abs() * h[k]).sum();
-        out[0][i] = centre - half;
-        out[1][i] = centre + half;
-    }
-    out
-}
-
-/// [`geom_world_box`], exact for a mesh: the box around its vertices where they are (the
-/// bounding box of a mesh's own box, turned, stood a PR2's base 24 cm too high).
-pub(crate) fn geom_world_extent<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
-    model: &MjModel,
-    data: &MjData<M>,
-    g: usize,
-) -> [[f64; 3]; 2] {
-    let mesh = model.geom_dataid()[g];
-    if model.geom_type()[g] != MjtGeomBase::mjGEOM_MESH || mesh < 0 {
-        return geom_world_box(model, data, g);
-    }
-    let (adr, num) = (
-        model.mesh_vertadr()[mesh as usize] as usize,
-        model.mesh_vertnum()[mesh as usize] as usize,
-    );
-    let (xpos, xmat) = (&data.geom_xpos()[g], &data.geom_xmat()[g]);
-    let mut out = [[f64::INFINITY; 3], [f64::NEG_INFINITY; 3]];
-    for v in &model.mesh_vert()[adr..adr + num] {
-        for i in 0..3 {
-            let r = &xmat[3 * i..3 * i + 3];
-            let w =
-                xpos[i] + r[0] * f64::from(v[0]) + r[1] * f64::from(v[1]) + r[2] * f64::from(v[2]);
-            out[0][i] = out[0][i].min(w);
-            out[1][i] = out[1][i].max(w);
-        }
-    }
-    if out[0][0].is_finite() {
-        out
-    } else {
-        geom_world_box(model, data, g)
-    }
 }
 
 /// The rest posture of the robot (`crate::rest::imitator_rest`), as the env's layout has it.

@@ -5,6 +5,7 @@ mod atomic_file;
 pub mod bench;
 mod clearance;
 mod error;
+mod geom_extent;
 mod imitator;
 mod inline_vec;
 mod kinematics;

@@ -72,7 +72,7 @@ pub(crate) fn imitator_rest(model: &MjModel, joints: &[RestJoint]) -> Vec<f64> {
     let Ok(mut data) = MjData::try_new(model) else {
         return rest;
     };
-    let mass = model.body_mass().to_vec();
+    let mass = model.body_mass();
     // The robot's geoms: those of the bodies under the same root as its joints' (not the
     // floor's, the table's or the boxes' in the world's model).
     let (roots, geom_body) = (model.body_rootid(), model.geom_bodyid());
@@ -98,7 +98,7 @@ pub(crate) fn imitator_rest(model: &MjModel, joints: &[RestJoint]) -> Vec<f64> {
         let height = mass.iter().zip(data.xipos()).map(|(m, p)| m * p[2]).sum();
         let lowest = geoms
             .iter()
-            .map(|&g| crate::imitator::geom_world_box(model, &data, g)[0][2])
+            .map(|&g| crate::geom_extent::geom_world_box(model, &data, g)[0][2])
             .fold(f64::INFINITY, f64::min);
         (held, height, lowest)
     };

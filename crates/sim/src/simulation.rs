@@ -349,9 +349,9 @@ impl Simulation {
     /// How far (m) the colliding geoms of a hand's body and of every body below it (fingers,
     /// a gripper) reach beyond the hand's site along `axis`, a direction in the site's frame
     /// (normalised here): the largest (point − site) · axis over a mesh's vertices and the
-    /// corners of another geom's bounding box, or 0 if none reaches past the site. A hand pushing with its site at a
-    /// box's mid-height, its axis down, puts whatever reaches further than half the box's
-    /// height into the table (`imitgym robot check` warns).
+    /// corners of another geom's bounding box, or 0 if none reaches past the site. A hand
+    /// pushing with its site at a box's mid-height, its axis down, puts whatever reaches
+    /// further than half the box's height into the table (`imitgym robot check` warns).
     pub fn hand_overhang(&self, hand: Hand, axis: [f64; 3]) -> Result<f64, SimError> {
         let site = self.hand_site(&self.scene.layout().hand_sites, hand)?;
         let m = self.scene.model();
@@ -378,42 +378,12 @@ impl Simulation {
             }
             b = parents[b] as usize;
         };
-        let (bodies, contype, aabb) = (m.geom_bodyid(), m.geom_contype(), m.geom_aabb());
-        let (gpos, gmat) = (self.data.geom_xpos(), self.data.geom_xmat());
+        let (bodies, contype) = (m.geom_bodyid(), m.geom_contype());
         let mut out = 0.0f64;
         for g in 0..bodies.len() {
-            if contype[g] & 2 == 0 || !below(bodies[g] as usize) {
-                continue;
+            if contype[g] & 2 != 0 && below(bodies[g] as usize) {
+                out = out.max(crate::geom_extent::geom_reach(m, &self.data, g, p, a));
             }
-            let mesh = m.geom_dataid()[g];
-            if m.geom_type()[g] == MjtGeomBase::mjGEOM_MESH && mesh >= 0 {
-                // A mesh's vertices, where they are.
-                let (adr, num) = (
-                    m.mesh_vertadr()[mesh as usize] as usize,
-                    m.mesh_vertnum()[mesh as usize] as usize,
-                );
-                let rg = &gmat[g];
-                for v in &m.mesh_vert()[adr..adr + num] {
-                    let reach: f64 = (0..3)
-                        .map(|i| {
-                            let w = gpos[g][i]
-                                + (0..3).map(|k| rg[3 * i + k] * f64::from(v[k])).sum::<f64>();
-                            (w - p[i]) * a[i]
-                        })
-                        .sum();
-                    out = out.max(reach);
-                }
-                continue;
-            }
-            // The box's corners c ± h in the geom's frame, projected: the centre's projection
-            // plus Σ_k |(Rᵀa)_k| h_k.
-            let (c, h, rg) = (&aabb[g][..3], &aabb[g][3..], &gmat[g]);
-            let local: [f64; 3] =
-                std::array::from_fn(|k| (0..3).map(|i| rg[3 * i + k] * a[i]).sum());
-            let centre: f64 = (0..3).map(|i| (gpos[g][i] - p[i]) * a[i]).sum::<f64>()
-                + (0..3).map(|k| local[k] * c[k]).sum::<f64>();
-            let half: f64 = (0..3).map(|k| local[k].abs() * h[k]).sum();
-            out = out.max(centre + half);
         }
         Ok(out)
     }
@@ -549,7 +519,7 @@ impl Simulation {
         let m = self.scene.model();
         let layout = self.scene.layout();
         let table = layout.table_geom;
-        let [lo, hi] = crate::imitator::geom_world_box(m, &self.data, table);
+        let [lo, hi] = crate::geom_extent::geom_world_box(m, &self.data, table);
         let (bodies, weld) = (m.geom_bodyid(), m.body_weldid());
         let table_body = bodies[table];
         (0..bodies.len()).any(|g| {
@@ -559,7 +529,7 @@ impl Simulation {
                 && layout.geom_roles[g].r#box.is_none()
                 && weld[b as usize] == 0
                 && {
-                    let [a, b] = crate::imitator::geom_world_extent(m, &self.data, g);
+                    let [a, b] = crate::geom_extent::geom_world_extent(m, &self.data, g);
                     (0..3).all(|i| a[i] < hi[i] && lo[i] < b[i])
                 }
         })
