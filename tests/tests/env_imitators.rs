@@ -193,6 +193,55 @@ fn a_two_armed_torso_has_both_hands_and_moves_each_to_its_target() {
 }
 
 #[test]
+fn the_hand_target_box_holds_where_a_hanging_hand_rests() {
+    // The torso's hands hang beside the table, below its top (z = 0.66 m): the action space
+    // grows down to them, so that holding the rest is an action, and sending the rest as hand
+    // targets leaves the hands there instead of lifting them to the table top's height (a
+    // humanoid's forearm went into the table's edge so, and every push of Talos failed).
+    let mut env = env("hand-choice", ActionMode::HandTargets, torso2()).unwrap();
+    let (first, _) = env.reset(Some(2), ResetOptions::default()).unwrap();
+    let space = env.action_space();
+    let at_rest = imitgym_sim::Simulation::new(env.scene());
+    let hands = [imitgym_sim::Hand::Right, imitgym_sim::Hand::Left]
+        .map(|h| at_rest.hand_position(h).unwrap());
+    let rest: Vec<f64> = hands.iter().flatten().copied().collect();
+    assert!(space.contains(&rest), "{rest:?} outside {space:?}");
+    for p in &hands {
+        assert!(p[2] < imitgym_env::HAND_TARGET_LOW[2] - 0.2, "{p:?}");
+    }
+    // Only what the rest needs: the lower corner is the lower hand's height.
+    let lowest = hands.iter().map(|p| p[2]).fold(f64::INFINITY, f64::min);
+    assert_eq!(space.low[2], lowest);
+    // The DB humanoid's box is unchanged.
+    let db = env_db_hand_space();
+    assert_eq!(db.low[..3], imitgym_env::HAND_TARGET_LOW);
+    assert_eq!(db.high[..3], imitgym_env::HAND_TARGET_HIGH);
+    let action = Action::HandTargets(hands.into());
+    let mut last = first;
+    for _ in 0..200 {
+        last = env.step(&action).unwrap().observation;
+    }
+    for (h, p) in hands.iter().enumerate() {
+        let d = (0..3)
+            .map(|k| (last.hand_pos[h][k] - p[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(
+            d < 0.02,
+            "hand {h} moved {d} m from its rest, to {:?}",
+            last.hand_pos[h]
+        );
+    }
+}
+
+/// The DB humanoid's `hand_targets` action space.
+fn env_db_hand_space() -> imitgym_env::BoxSpace {
+    let mut config = EnvConfig::new("hand-choice").with_cache(CacheSetting::Off);
+    config.action_mode = ActionMode::HandTargets;
+    Env::new(&config).unwrap().action_space()
+}
+
+#[test]
 fn tasks_an_imitator_cannot_be_scored_on_are_refused_with_the_reason() {
     for task in ["hand-choice", "hand-closest", "discover"] {
         match env(task, ActionMode::JointPosition, arm7()) {
@@ -490,6 +539,55 @@ fn another_imitators_letter_is_told_from_the_other_letters() {
 /// A robot mounted where no hand reaches every place a box can be put at is refused the tasks
 /// with boxes (it could not be scored fairly), by name and with how far it came; its gestures
 /// need no table and are run.
+#[test]
+fn a_hand_without_collision_geometry_is_refused_the_box_tasks() {
+    // The test arm with the `<collision>` of its last link and tool left out (as a published
+    // humanoid's hands are, commented out): the hand would pass through the boxes.
+    let text = std::fs::read_to_string(fixtures().join("robots/arm7.urdf")).unwrap();
+    let stripped: String = text
+        .lines()
+        .map(|l| {
+            if l.contains("<link name=\"link7\"") || l.contains("<link name=\"tool\"") {
+                let (a, rest) = l.split_once("<collision>").unwrap();
+                let (_, b) = rest.split_once("</collision>").unwrap();
+                format!("{a}{b}\n")
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    assert!(stripped.len() < text.len());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("arm7.urdf");
+    std::fs::write(&path, stripped).unwrap();
+    let bare = ImitatorSetting::Urdf {
+        path,
+        options: ImitatorOptions {
+            hands: vec![hand("tool", [0.0, 0.0, 0.08])],
+            ..Default::default()
+        },
+    };
+    match env("box-goal", ActionMode::HandTargets, bare.clone()) {
+        Err(e @ EnvError::NotApplicable { .. }) => {
+            let m = e.to_string();
+            assert!(
+                m.contains("box-goal") && m.contains("right hand has no colliding geometry"),
+                "{m}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    // The gestures need no contact.
+    assert!(env("gesture-letters", ActionMode::HandTargets, bare).is_ok());
+    // The arm as published has it.
+    let sim = imitgym_sim::Simulation::new(
+        env("box-goal", ActionMode::HandTargets, arm7())
+            .unwrap()
+            .scene(),
+    );
+    assert!(sim.hand_contact_gap(imitgym_sim::Hand::Right).unwrap() < 0.035);
+}
+
 #[test]
 fn a_robot_that_cannot_reach_the_boxes_is_refused_the_box_tasks() {
     let far = ImitatorSetting::Urdf {

@@ -90,7 +90,7 @@ impl Adversary {
 
     /// The action of step `t` of an episode.
     fn act(self, t: usize, rng: &mut ChaCha8Rng) -> Action {
-        let n = self.mode().space(N_JOINTS, 2).low.len();
+        let n = self.mode().len(N_JOINTS, 2);
         match self {
             Adversary::RandomTargets => {
                 Action::JointPosition((0..n).map(|_| rng.random_range(-1.0..=1.0)).collect())

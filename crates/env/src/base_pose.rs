@@ -12,6 +12,7 @@ use crate::EnvError;
 use crate::demonstrator::HAND_OBJECT_DISTANCE;
 use crate::hand_ik::HandTargetIk;
 use crate::layout::{RELOCATION_MAX_Y, RELOCATION_X, slot_centres};
+use crate::spaces::HandTargetBox;
 
 /// How far (m) the search moves the base from the pose asked for, along x (toward the table)
 /// and z (up), in each direction: 40 cm covers a robot on a stand of the wrong height or a
@@ -307,11 +308,15 @@ fn reached_points(
     let layout = scene.layout();
     let z = layout.table_height + layout.boxes[0].half_size;
     let mut sim = Simulation::new(scene);
+    // The other hands wait where an agent would keep them (`HandTargetBox::waiting`): held at
+    // the table's edge at its rest, the two-armed test torso's other hand kept the trunk the
+    // two chains share from leaning, and the hand reached 2 of the 13 places.
+    let table = sim.table_top_box();
     let rest_hands: Vec<[f64; 3]> = layout
         .hands()
         .iter()
-        .map(|&h| sim.hand_position(h))
-        .collect::<Result<_, _>>()?;
+        .map(|&h| Ok(HandTargetBox::waiting(sim.hand_position(h)?, &table)))
+        .collect::<Result<_, EnvError>>()?;
     let dt = sim.control_dt();
     let mut out = Vec::with_capacity(points.len());
     for &p in points {
@@ -330,11 +335,18 @@ fn reached_points(
                 .map(|i| (at[i] - target[i]).powi(2))
                 .sum::<f64>()
                 .sqrt();
-            // Reached by the kinematics, and without a link (but the hand) in the table: the
-            // IK does not see the table, the physics does (an arm mounted below the table top
-            // would push its elbow into the table's edge and stop there).
+            // Reached by the kinematics, and without a link in the table but the other arms'
+            // (they are not what reaches, and wait here where an agent need not hold them):
+            // the IK does not see the table, the physics does (an arm mounted below the table
+            // top would push its elbow into the table's edge and stop there).
             sim.set_joint_positions(&q)?;
-            if miss <= REACH_TOLERANCE && sim.table_contacts() == 0 {
+            let others: Vec<Hand> = layout
+                .hands()
+                .iter()
+                .copied()
+                .filter(|&o| o != hand)
+                .collect();
+            if miss <= REACH_TOLERANCE && sim.table_contacts_without(&others) == 0 {
                 reached = Some(hand);
                 break;
             }

@@ -1122,7 +1122,7 @@ impl Demonstrator {
     }
 
     /// [`Demonstrator::push_legs`] along the planar unit vector `u`.
-    fn aimed_legs(p: [f64; 3], u: [f64; 2]) -> [([f64; 3], f64); 4] {
+    pub fn aimed_legs(p: [f64; 3], u: [f64; 2]) -> [([f64; 3], f64); 4] {
         let at = |s: f64, up: f64| [p[0] + s * u[0], p[1] + s * u[1], p[2] + up];
         let c = HAND_OBJECT_DISTANCE;
         [

@@ -23,7 +23,7 @@ use crate::relocation::{
     DEMONSTRATION_ATTEMPTS, RESERVED_LAYOUT_ATTEMPTS, relocated_layout, reserved_layout,
 };
 use crate::score::{Score, score_manipulation};
-use crate::spaces::{Action, ActionMode, BoxSpace, DictSpace, Observation};
+use crate::spaces::{Action, ActionMode, BoxSpace, DictSpace, HandTargetBox, Observation};
 use crate::task::{ReproductionLayout, TaskSpec};
 use crate::vec_env::sub_seed;
 
@@ -193,6 +193,8 @@ pub struct Env {
     /// Where the last computed demonstrations' time went, over every set tried.
     profile: DemonstratorProfile,
     hand_ik: Option<HandTargetIk>,
+    /// What hand targets are clipped into (the `hand_targets` action space).
+    hand_box: HandTargetBox,
     seed_source: ChaCha8Rng,
     /// The demonstrations of the last seeds, oldest first, and whether each is on disk too
     /// ([`DEMONSTRATION_CACHE`], [`DEMONSTRATION_CACHE_WITH_DISK`]).
@@ -303,6 +305,7 @@ impl Env {
         } else {
             None
         };
+        let hand_box = HandTargetBox::at_rest(&sim)?;
         let horizon = (spec.horizon_s / sim.control_dt()).round() as usize;
         let layout = imitator.scene.layout();
         let joint_ranges: Vec<[f64; 2]> = layout.joints.iter().map(|j| j.range).collect();
@@ -339,6 +342,7 @@ impl Env {
             demonstrator,
             profile: DemonstratorProfile::default(),
             hand_ik,
+            hand_box,
             seed_source: ChaCha8Rng::seed_from_u64(0),
             cache: Vec::new(),
             disk: None,
@@ -400,7 +404,7 @@ impl Env {
     /// The action space.
     pub fn action_space(&self) -> BoxSpace {
         self.action_mode
-            .space(self.sim.n_joints(), self.imitator.hands())
+            .space(self.sim.n_joints(), self.imitator.hands(), &self.hand_box)
     }
 
     /// The observation space: a dict of named boxes ([`Observation::space`]); its

@@ -11,7 +11,7 @@ use imitgym_sim::{JointValues, MjKinematics, REST_POSTURE, Scene, Simulation};
 use nalgebra::Vector3;
 
 use crate::EnvError;
-use crate::spaces::{HAND_TARGET_HIGH, HAND_TARGET_LOW};
+use crate::spaces::HandTargetBox;
 
 /// Joint speed limit (rad/s) of the `hand_targets` mode's IK tick: a brisk human arm, and slow
 /// enough for the tracker to follow within a control step.
@@ -22,6 +22,8 @@ pub struct HandTargetIk {
     kin: MjKinematics,
     qp: QpIk,
     hands: usize,
+    /// What targets are clipped into.
+    hand_box: HandTargetBox,
     /// A tick's chain angles, targets and step, kept so that a tick allocates nothing.
     chain_q: Vec<f64>,
     targets: Vec<Vector3<f64>>,
@@ -75,6 +77,7 @@ impl HandTargetIk {
         let dof = rest.len();
         let table = scene.layout().table_height;
         let at_rest = Simulation::new(scene);
+        let hand_box = HandTargetBox::at_rest(&at_rest)?;
         let mut half_spaces = Vec::with_capacity(hands.len());
         for (h, &hand) in hands.iter().enumerate() {
             let limit = SiteHalfSpace::above(h, table);
@@ -101,6 +104,7 @@ impl HandTargetIk {
             kin,
             qp,
             hands: hands.len(),
+            hand_box,
             chain_q: vec![0.0; dof],
             targets: Vec::with_capacity(hands.len()),
             dq: vec![0.0; dof],
@@ -109,6 +113,12 @@ impl HandTargetIk {
             tool_frames: vec![imitgym_ik::SiteFrame::zeros(dof); tool_axes.len()],
             tool_axes,
         })
+    }
+
+    /// The box the targets of [`HandTargetIk::tick`] are clipped into (the env's action
+    /// space's).
+    pub fn hand_box(&self) -> &HandTargetBox {
+        &self.hand_box
     }
 
     /// The hands' positions (m) at the robot's joint targets `q` (one per joint), by the
@@ -142,7 +152,7 @@ impl HandTargetIk {
     }
 
     /// One tick of `dt` from the robot's joint targets `q` (one per joint) toward `targets`
-    /// (one per hand, each clipped into the hand-target box): the next joint targets, the
+    /// (one per hand, each clipped into [`HandTargetIk::hand_box`]): the next joint targets, the
     /// joints outside the chains unchanged.
     pub fn tick(
         &mut self,
@@ -155,11 +165,9 @@ impl HandTargetIk {
             *c = q[i];
         }
         self.targets.clear();
-        self.targets.extend(targets.iter().map(|p| {
-            Vector3::from(std::array::from_fn::<f64, 3, _>(|k| {
-                p[k].clamp(HAND_TARGET_LOW[k], HAND_TARGET_HIGH[k])
-            }))
-        }));
+        let hand_box = self.hand_box;
+        self.targets
+            .extend(targets.iter().map(|&p| Vector3::from(hand_box.clip(p))));
         self.last = None;
         if !self.tool_axes.is_empty() {
             // The tool's tilt off the vertical, from where it is now: the target is the

@@ -75,8 +75,10 @@ impl ImitatorBody {
     }
 
     /// Refuses a task this imitator cannot be scored on ([`task_applicable`]), and a task with
-    /// boxes when no hand of a URDF robot reaches every place a box can be put at from its
-    /// base ([`crate::base_pose::reach_points`], checked by the env's hand IK).
+    /// boxes when a hand of a URDF robot has no colliding geometry near its point
+    /// ([`imitgym_sim::Simulation::hand_contact_gap`] over half a box) or no hand reaches
+    /// every place a box can be put at from its base ([`crate::base_pose::reach_points`],
+    /// checked by the env's hand IK).
     pub(crate) fn check_task(&self, spec: &TaskSpec) -> Result<(), EnvError> {
         let refuse = |reason: String| EnvError::NotApplicable {
             task: spec.id.clone(),
@@ -87,6 +89,22 @@ impl ImitatorBody {
         if let Some(chains) = &self.chains
             && spec.strategy != StrategyKind::S4
         {
+            // A hand that has nothing to touch a box with passes through it.
+            let layout = self.scene.layout();
+            let half_box = layout.boxes[0].half_size;
+            let at_rest = imitgym_sim::Simulation::new(&self.scene);
+            for &hand in layout.hands() {
+                let gap = at_rest.hand_contact_gap(hand)?;
+                if gap > half_box {
+                    return Err(refuse(format!(
+                        "its {} hand has no colliding geometry within half a box \
+                         ({half_box:.3} m) of its hand point (nearest: {}; a link whose URDF \
+                         has no <collision>): it would pass through the boxes",
+                        hand.name(),
+                        imitgym_sim::gap_text(gap)
+                    )));
+                }
+            }
             let (reached, of) = crate::base_pose::places_reached(&self.scene, self.digest, chains)?;
             if reached < of {
                 return Err(refuse(format!(

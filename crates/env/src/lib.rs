@@ -53,7 +53,8 @@ pub use relocation::{
 };
 pub use score::Score;
 pub use spaces::{
-    Action, ActionMode, BoxSpace, DictSpace, HAND_TARGET_HIGH, HAND_TARGET_LOW, Observation,
+    Action, ActionMode, BoxSpace, DictSpace, HAND_TARGET_HIGH, HAND_TARGET_LOW, HandTargetBox,
+    Observation,
 };
 pub use task::{MAX_HORIZON_S, MIN_HORIZON_S, ReproductionLayout, StrategyKind, TaskSpec};
 pub use vec_env::{AUTORESET_ATTEMPTS, AutoReset, VecEnv, VecStep, sub_seed};

@@ -1,6 +1,6 @@
 //! Observation and action spaces, described so that the Python layer builds gymnasium spaces.
 
-use imitgym_sim::{Hand, HandValues, JointValues, N_BOXES};
+use imitgym_sim::{Hand, HandValues, JointValues, N_BOXES, Simulation};
 
 use serde::Serialize;
 
@@ -134,9 +134,9 @@ impl ActionMode {
         }
     }
 
-    /// The action space for a robot with `joints` joints and `hands` hands: one box named
-    /// after the mode.
-    pub fn space(self, joints: usize, hands: usize) -> BoxSpace {
+    /// The action space for a robot with `joints` joints and `hands` hands whose hand targets
+    /// are clipped into `hand_box`: one box named after the mode.
+    pub fn space(self, joints: usize, hands: usize, hand_box: &HandTargetBox) -> BoxSpace {
         match self {
             Self::JointPosition | Self::JointTorque => BoxSpace::new(
                 self.name(),
@@ -147,15 +147,74 @@ impl ActionMode {
             Self::HandTargets => BoxSpace::new(
                 self.name(),
                 vec![hands, 3],
-                HAND_TARGET_LOW.repeat(hands),
-                HAND_TARGET_HIGH.repeat(hands),
+                hand_box.low.repeat(hands),
+                hand_box.high.repeat(hands),
             ),
         }
     }
 }
 
-/// Lower corner of the hand-target box (m): behind the shoulders to the table's far half, both
-/// sides of the table, from the table top up.
+/// The box (m) a robot's hand targets are clipped into: from [`HAND_TARGET_LOW`] to
+/// [`HAND_TARGET_HIGH`], grown to hold where its hands rest, so that holding the rest is an
+/// action. The DB humanoid's hands rest inside the box; a humanoid's that hang beside the
+/// table, below its top, would otherwise be lifted to the top's height at the table's side, the
+/// forearm into its edge (Talos of `tests/robot_corpus`: every push was refused for that).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandTargetBox {
+    /// Lower corner.
+    pub low: [f64; 3],
+    /// Upper corner.
+    pub high: [f64; 3],
+}
+
+impl Default for HandTargetBox {
+    /// [`HAND_TARGET_LOW`] to [`HAND_TARGET_HIGH`] (the DB humanoid's).
+    fn default() -> Self {
+        HandTargetBox {
+            low: HAND_TARGET_LOW,
+            high: HAND_TARGET_HIGH,
+        }
+    }
+}
+
+impl HandTargetBox {
+    /// The box of the robot of `sim`, which is at its rest posture.
+    pub fn at_rest(sim: &Simulation) -> Result<Self, EnvError> {
+        let mut b = HandTargetBox::default();
+        for &hand in sim.layout().hands() {
+            let p = sim.hand_position(hand)?;
+            b.low = std::array::from_fn(|k| b.low[k].min(p[k]));
+            b.high = std::array::from_fn(|k| b.high[k].max(p[k]));
+        }
+        Ok(b)
+    }
+
+    /// `p` clipped into the box.
+    pub fn clip(&self, p: [f64; 3]) -> [f64; 3] {
+        std::array::from_fn(|k| p[k].clamp(self.low[k], self.high[k]))
+    }
+
+    /// Where a hand resting at `rest` waits while another works (its target), the table top
+    /// being `table` (its box, [`Simulation::table_top_box`]): its rest, unless that is below
+    /// the top and within the table's width, in front of or under its edge: then its rest
+    /// clipped into the DB humanoid's box ([`HandTargetBox::default`]), above the top. A hand
+    /// hanging in front of the table's edge is in the way when the trunk leans to reach (the
+    /// two-armed test torso's, held at its rest: its other hand reached 2 of the 13 places a
+    /// box can be put at and its level 2 was 9.5 %; lifted, 13 and 0.1 %, `imitgym table1
+    /// --trials 20`); one hanging beside the table is not, and lifted there puts its forearm
+    /// into the table's side (Talos' letters: 32 % lifted, 5.2 % at rest).
+    pub fn waiting(rest: [f64; 3], table: &[[f64; 3]; 2]) -> [f64; 3] {
+        let [lo, hi] = table;
+        if rest[2] < hi[2] && lo[1] <= rest[1] && rest[1] <= hi[1] && rest[0] <= hi[0] {
+            HandTargetBox::default().clip(rest)
+        } else {
+            rest
+        }
+    }
+}
+
+/// Lower corner of the DB humanoid's hand-target box (m): behind the shoulders to the table's
+/// far half, both sides of the table, from the table top up ([`HandTargetBox`]).
 pub const HAND_TARGET_LOW: [f64; 3] = [-0.1, -0.5, 0.95];
 /// Upper corner of the hand-target box (m).
 pub const HAND_TARGET_HIGH: [f64; 3] = [0.8, 0.5, 1.6];
@@ -413,5 +472,19 @@ impl Observation {
     /// Hand position of `hand`; `None` for a hand the imitator does not have.
     pub fn hand(&self, hand: Hand) -> Option<[f64; 3]> {
         self.hand_pos.get(hand.index()).copied()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_db_humanoids_hand_target_box_is_the_constants_and_a_box_clips() {
+        let scene = imitgym_sim::Scene::builtin().unwrap();
+        let b = HandTargetBox::at_rest(&Simulation::new(&scene)).unwrap();
+        assert_eq!(b, HandTargetBox::default());
+        assert_eq!((b.low, b.high), (HAND_TARGET_LOW, HAND_TARGET_HIGH));
+        assert_eq!(b.clip([-1.0, 0.2, 2.0]), [-0.1, 0.2, 1.6]);
     }
 }

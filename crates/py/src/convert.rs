@@ -510,7 +510,7 @@ pub fn observed_from<'py>(d: &Bound<'py, PyDict>) -> PyResult<Observed> {
         dt,
         horizon,
         action_mode: mode,
-        action_space: mode.space(N_JOINTS, 2),
+        action_space: mode.space(N_JOINTS, 2, &imitgym_env::HandTargetBox::default()),
         observation_space,
     })
 }

@@ -90,6 +90,16 @@ pub struct Simulation {
     physics_time: Duration,
 }
 
+/// A distance of [`Simulation::hand_contact_gap`] for a message: `0.123 m away`, or `none`
+/// when there is no geometry at all.
+pub fn gap_text(gap: f64) -> String {
+    if gap.is_finite() {
+        format!("{gap:.3} m away")
+    } else {
+        "none".into()
+    }
+}
+
 impl Simulation {
     /// A simulation of `scene`, reset to the rest posture.
     pub fn new(scene: &Scene) -> Self {
@@ -367,9 +377,40 @@ impl Simulation {
         let a: [f64; 3] =
             std::array::from_fn(|i| (0..3).map(|k| r[3 * i + k] * axis[k]).sum::<f64>() / norm);
         let p = self.data.site_xpos()[site];
+        Ok(self
+            .hand_geoms(site)
+            .map(|g| crate::geom_extent::geom_reach(m, &self.data, g, p, a))
+            .fold(0.0f64, f64::max))
+    }
+
+    /// How far (m) a hand's site is from the colliding geoms of the hand's body and of every
+    /// body below it (what moves with the hand and touches a box it pushes), by their
+    /// world-aligned boxes (a mesh's around its vertices; never smaller than the geoms): 0
+    /// inside one, infinite when there is none (a hand link whose URDF has no `<collision>`: the hand
+    /// passes through what it pushes).
+    pub fn hand_contact_gap(&self, hand: Hand) -> Result<f64, SimError> {
+        let site = self.hand_site(&self.scene.layout().hand_sites, hand)?;
+        let m = self.scene.model();
+        let p = self.data.site_xpos()[site];
+        Ok(self
+            .hand_geoms(site)
+            .map(|g| {
+                let [lo, hi] = crate::geom_extent::geom_world_extent(m, &self.data, g);
+                (0..3)
+                    .map(|k| (lo[k] - p[k]).max(p[k] - hi[k]).max(0.0).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(f64::INFINITY, f64::min))
+    }
+
+    /// The colliding geoms (with the boxes: `contype` bit 2) of the body of hand site `site`
+    /// and of every body below it.
+    fn hand_geoms(&self, site: usize) -> impl Iterator<Item = usize> + '_ {
+        let m = self.scene.model();
         let parents = m.body_parentid();
         let hand_body = m.site_bodyid()[site] as usize;
-        let below = |mut b: usize| loop {
+        let below = move |mut b: usize| loop {
             if b == hand_body {
                 return true;
             }
@@ -379,13 +420,7 @@ impl Simulation {
             b = parents[b] as usize;
         };
         let (bodies, contype) = (m.geom_bodyid(), m.geom_contype());
-        let mut out = 0.0f64;
-        for g in 0..bodies.len() {
-            if contype[g] & 2 != 0 && below(bodies[g] as usize) {
-                out = out.max(crate::geom_extent::geom_reach(m, &self.data, g, p, a));
-            }
-        }
-        Ok(out)
+        (0..bodies.len()).filter(move |&g| contype[g] & 2 != 0 && below(bodies[g] as usize))
     }
 
     fn hand_site(&self, sites: &[usize], hand: Hand) -> Result<usize, SimError> {
@@ -491,6 +526,12 @@ impl Simulation {
     /// moving links (static bodies never collide), so that a robot mounted into the table is
     /// seen.
     pub fn table_contacts(&self) -> usize {
+        self.table_contacts_without(&[])
+    }
+
+    /// [`Simulation::table_contacts`] but those of the arms of `arms` (their geoms of
+    /// [`crate::Layout::hand_geoms`]).
+    pub fn table_contacts_without(&self, arms: &[Hand]) -> usize {
         let layout = self.scene.layout();
         let table = layout.table_geom;
         self.data
@@ -505,7 +546,8 @@ impl Simulation {
                 } else {
                     return false;
                 };
-                layout.geom_roles[other].r#box.is_none()
+                let role = &layout.geom_roles[other];
+                role.r#box.is_none() && !arms.iter().any(|h| role.hand[h.index()])
             })
             .count()
     }
@@ -533,6 +575,13 @@ impl Simulation {
                     (0..3).all(|i| a[i] < hi[i] && lo[i] < b[i])
                 }
         })
+    }
+
+    /// The table top's world-aligned box (lowest corner, highest corner; m), from the scene's
+    /// `table_top` geom.
+    pub fn table_top_box(&self) -> [[f64; 3]; 2] {
+        let table = self.scene.layout().table_geom;
+        crate::geom_extent::geom_world_box(self.scene.model(), &self.data, table)
     }
 
     /// Starts recording the paper's observations from now on (see [`Recorder`]).
