@@ -27,9 +27,10 @@
 use imitgym_env::demonstrator::{PUSH_TRAVEL, predicted_after};
 use imitgym_env::events::is_closer;
 use imitgym_env::{AgentError, Demonstrator, Direction, Invariant, Observation, Observed};
-use imitgym_sim::{BoxPose, Hand, HandValues, N_BOXES, N_JOINTS};
+use imitgym_sim::{BoxPose, Hand, N_BOXES, N_JOINTS};
 use rand::Rng;
 
+use super::hand_path::HandPush;
 use super::strategy::Determination;
 
 /// The table's centre in the plane (m): the middle of `imitgym_env::demonstrator::TABLE_X` and
@@ -151,7 +152,7 @@ pub enum PushTargets {
     Joints(Vec<[f64; N_JOINTS]>),
     /// Hand targets (another imitator's hand path, [`super::hand_path`]), sent as
     /// `hand_targets` actions.
-    Hands(Vec<HandValues>),
+    Hands(HandPush),
 }
 
 /// How the imitator's body makes a chosen push into targets: the DB humanoid's joint-space

@@ -328,7 +328,11 @@ impl PaperAgent {
     /// [`hand_path::LETTER_SCALE`]) where the humanoid draws it, and drawn by the imitator's
     /// first hand in `hand_targets` mode; smaller ([`hand_path::LETTER_SHRINK`]) while its IK
     /// cannot follow it within [`hand_path::HAND_PATH_TOLERANCE`] on average (the correspondence
-    /// problem of the paper's reference 1, solved in the hand's space).
+    /// problem of the paper's reference 1, solved in the hand's space). If it cannot at any
+    /// size there, the letter is placed as far from the imitator's right shoulder as the
+    /// humanoid's is from its own, scaled, and shrunk the same way; if that cannot be followed
+    /// either, the size and place followed most closely is drawn (the score is free of where
+    /// and how large the letter is).
     fn draw_with_hand(
         &mut self,
         observed: &Observed,
@@ -345,31 +349,52 @@ impl PaperAgent {
             Ok(Simulation::new(scene).hand_reach(Hand::Right)?.1)
         };
         let [lo, hi] = hand_path::LETTER_SCALE;
-        let mut scale = (reach(&self.scene)? / reach(&Scene::builtin()?)?).clamp(lo, hi);
+        let first_scale = (reach(&self.scene)? / reach(&Scene::builtin()?)?).clamp(lo, hi);
+        // Where the humanoid draws it first; then, for a robot whose hand cannot follow it
+        // there (too short for the table, its shoulders lower), as far from its own right
+        // shoulder as the humanoid's letter is from the humanoid's, scaled.
+        let centre = hand_path::centre(&letter);
+        let own_shoulder = observed.imitator.shoulders.first().copied();
+        let db_shoulder = observed.shoulders[Hand::Right.index()];
         let body = self.hands.as_mut().ok_or("no hand paths")?;
-        let mut chosen = None;
-        for _ in 0..=hand_path::LETTER_SHRINKS {
-            let path = hand_path::scaled_letter(&letter, scale);
-            let Some((targets, miss)) = body.pusher.follow(
-                &first.joint_pos,
-                &first.hand_pos,
-                Hand::Right,
-                &path,
-                APPROACH_TIME,
-                dt,
-            )?
-            else {
-                break;
-            };
-            // The smallest is drawn if none can be followed.
-            let followed = miss <= hand_path::HAND_PATH_TOLERANCE;
-            chosen = Some(targets);
-            if followed {
-                break;
+        let mut best: Option<(Vec<imitgym_sim::HandValues>, f64)> = None;
+        'placed: for p in 0..2 {
+            let mut scale = first_scale;
+            for _ in 0..=hand_path::LETTER_SHRINKS {
+                let shift: [f64; 3] = match (p, own_shoulder) {
+                    (0, _) => [0.0; 3],
+                    (_, Some(s)) => std::array::from_fn(|k| {
+                        s[k] + scale * (centre[k] - db_shoulder[k]) - centre[k]
+                    }),
+                    (_, None) => break 'placed,
+                };
+                let path: Vec<[f64; 3]> = hand_path::scaled_letter(&letter, scale)
+                    .into_iter()
+                    .map(|q| std::array::from_fn(|k| q[k] + shift[k]))
+                    .collect();
+                let Some((targets, miss)) = body.pusher.follow(
+                    &first.joint_pos,
+                    &first.hand_pos,
+                    Hand::Right,
+                    &path,
+                    APPROACH_TIME,
+                    dt,
+                )?
+                else {
+                    break 'placed;
+                };
+                // If none can be followed, the one followed most closely is drawn.
+                let followed = miss <= hand_path::HAND_PATH_TOLERANCE;
+                if best.as_ref().is_none_or(|(_, m)| miss < *m) || followed {
+                    best = Some((targets, miss));
+                }
+                if followed {
+                    break 'placed;
+                }
+                scale *= hand_path::LETTER_SHRINK;
             }
-            scale *= hand_path::LETTER_SHRINK;
         }
-        body.stream = HandStream::new(chosen.unwrap_or_default(), first.hand_pos);
+        body.stream = HandStream::new(best.map(|b| b.0).unwrap_or_default(), first.hand_pos);
         Ok(())
     }
 }
@@ -412,10 +437,20 @@ impl PaperAgent {
                 });
                 self.stream = TargetStream::new(targets);
             }
-            PushTargets::Hands(targets) => {
+            PushTargets::Hands(push) => {
                 if let Some(body) = self.hands.as_mut() {
+                    self.steering = matches!(invariant, Some(Invariant::Direction(_))).then(|| {
+                        let b = now.box_pose[p.box_index];
+                        Steering::of_hand_push(
+                            p.box_index,
+                            [b[0], b[1], b[2]],
+                            (p.direction, p.hand, body.pusher.aim(p.hand, p.direction)),
+                            push.stroke_end,
+                            push.stroke_steps,
+                        )
+                    });
                     let held = body.stream.last_sent();
-                    body.stream = HandStream::new(targets, held);
+                    body.stream = HandStream::new(push.targets, held);
                 }
             }
         }
@@ -474,7 +509,14 @@ impl Agent for PaperAgent {
             self.observe_hands(observed, first)?;
             let mut queue = PushQueue::new(&determination, observed, &mut self.rng);
             if let Some(body) = self.hands.as_mut() {
-                body.pusher.start_from(first.hand_pos);
+                // As the DB humanoid's plans below: aims depend on this episode only.
+                body.pusher.forget_aims();
+                // The hands wait where they are out of the way of the trunk
+                // (`HandTargetBox::waiting`) while another pushes; a letter is drawn with the
+                // other hand at its rest.
+                let waiting = body.pusher.waiting(&first.hand_pos);
+                body.stream = HandStream::new(Vec::new(), waiting);
+                body.pusher.start_from(waiting);
                 if let Some(p) = queue.next(&mut body.pusher, observed, first)? {
                     self.start_push(p, first, determination.invariant, observed.dt);
                 }
@@ -524,6 +566,25 @@ impl Agent for PaperAgent {
                 }
             }
             let body = self.hands.as_mut().ok_or("no hand paths")?;
+            // A directed push whose box heads off the direction is turned.
+            if let Some(st) = self.steering.as_mut() {
+                let p = observation.box_pose[st.box_index];
+                if let Some(aim) = st.judge(body.stream.sent(), [p[0], p[1], p[2]]) {
+                    let turned = hand_path::turned_stroke(
+                        &body.stream.last_sent(),
+                        st.hand,
+                        st.stroke_end,
+                        st.direction,
+                        (st.aim, aim),
+                        dt,
+                    );
+                    if let Some(targets) = turned {
+                        let held = body.stream.last_sent();
+                        body.stream = HandStream::new(targets, held);
+                    }
+                    body.pusher.set_aim(st.hand, st.direction, aim);
+                }
+            }
             return Ok(Action::HandTargets(body.stream.next_target()));
         }
         // Back at rest after a push: plan the next one (s12, or s21 when the path fell

@@ -12,7 +12,8 @@
 //! heading more than [`STEER_TOLERANCE`] off the direction turns the stroke's remainder
 //! against the error (and the hand's aim for any further push in that direction). The
 //! remainder starts from the posture last commanded, at rest in velocity: the hand pauses for
-//! a moment and pushes on in the new direction.
+//! a moment and pushes on in the new direction. Another imitator's push is steered the same
+//! way, its stroke's remainder sent as hand targets ([`super::hand_path::turned_stroke`]).
 
 use imitgym_env::Direction;
 use imitgym_env::demonstrator::{
@@ -77,14 +78,34 @@ impl Steering {
         // run-up point and the descent to it), two legs long.
         let step = |t: f64| (t / dt).round() as usize;
         let t0 = APPROACH_TIME_S + LEG_TIME_S;
+        Self::of_hand_push(
+            box_index,
+            box_pos,
+            (direction, hand, aim),
+            [box_pos[0] + c * u[0], box_pos[1] + c * u[1], box_pos[2]],
+            (step(t0), step(t0 + 2.0 * LEG_TIME_S)),
+        )
+    }
+
+    /// The steering of a push of the box at `box_pos` in `direction` by `hand`, planned with
+    /// `aim`, whose stroke ends at `stroke_end` and is sent as the targets `stroke_steps`
+    /// (half-open indices): another imitator's ([`super::hand_path::HandPush`]), or the DB
+    /// humanoid's ([`Steering::new`]).
+    pub fn of_hand_push(
+        box_index: usize,
+        box_pos: [f64; 3],
+        (direction, hand, aim): (Direction, Hand, f64),
+        stroke_end: [f64; 3],
+        stroke_steps: (usize, usize),
+    ) -> Self {
         Steering {
             box_index,
             start: [box_pos[0], box_pos[1]],
             direction,
             hand,
             aim,
-            stroke_end: [box_pos[0] + c * u[0], box_pos[1] + c * u[1], box_pos[2]],
-            stroke_steps: (step(t0), step(t0 + 2.0 * LEG_TIME_S)),
+            stroke_end,
+            stroke_steps,
             judged: false,
         }
     }
@@ -151,7 +172,7 @@ impl Steering {
 }
 
 /// The planar unit vector of `direction` turned by `aim` (rad, counter-clockwise).
-fn aimed(direction: Direction, aim: f64) -> [f64; 2] {
+pub(crate) fn aimed(direction: Direction, aim: f64) -> [f64; 2] {
     let u = direction.unit();
     let (sin, cos) = aim.sin_cos();
     [u[0] * cos - u[1] * sin, u[0] * sin + u[1] * cos]
@@ -189,5 +210,19 @@ mod tests {
         // Far off: the aim is clamped.
         let mut w = Steering::new(0, [0.4, 0.0, 0.8], d, Hand::Right, -0.3, 0.01);
         assert_eq!(w.judge(120, at(0.03, 1.0)), Some(-MAX_AIM));
+        // Another imitator's push: judged within the stroke's steps it was given.
+        let mut h = Steering::of_hand_push(
+            0,
+            [0.4, 0.0, 0.8],
+            (d, Hand::Right, 0.3),
+            [0.5, 0.0, 0.8],
+            (300, 380),
+        );
+        assert_eq!(h.judge(299, at(0.03, off)), None);
+        assert_eq!(h.judge(380, at(0.03, off)), None);
+        assert!(!h.judged);
+        let aim = h.judge(300, at(0.03, off)).unwrap();
+        assert!((aim - (0.3 - off)).abs() < 1e-9, "{aim}");
+        assert_eq!(h.stroke_end, [0.5, 0.0, 0.8]);
     }
 }
