@@ -274,20 +274,12 @@ pub fn check(args: &Args) -> anyhow::Result<()> {
             );
         }
     }
-    let at_rest = imitgym_sim::Simulation::new(&scene);
-    for (h, &hand) in imitator.hands().iter().zip(scene.layout().hands()) {
-        let gap = at_rest.hand_contact_gap(hand)?;
-        if gap > half_box {
-            println!(
-                "warning: hand {}: neither \"{}\" nor a link below it has colliding geometry within \
-                 half a box ({half_box:.3} m) of the hand point (nearest: {}; a link \
-                 without <collision>): the hand would pass through the boxes, and the \
-                 manipulation tasks will refuse this robot",
-                h.site,
-                h.link,
-                imitgym_sim::gap_text(gap)
-            );
-        }
+    for (hand, why) in imitgym_env::hands_that_cannot_push(&scene)? {
+        let h = &imitator.hands()[hand.index()];
+        println!(
+            "warning: hand {} (link \"{}\"): {why}; the manipulation tasks will refuse this robot",
+            h.site, h.link
+        );
     }
     if let Some(search) = &choice {
         let c = &search.best;

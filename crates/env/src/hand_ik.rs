@@ -115,12 +115,6 @@ impl HandTargetIk {
         })
     }
 
-    /// The box the targets of [`HandTargetIk::tick`] are clipped into (the env's action
-    /// space's).
-    pub fn hand_box(&self) -> &HandTargetBox {
-        &self.hand_box
-    }
-
     /// The hands' positions (m) at the robot's joint targets `q` (one per joint), by the
     /// IK's own forward kinematics.
     pub fn hand_positions(&mut self, q: &[f64]) -> Result<Vec<[f64; 3]>, EnvError> {
@@ -152,8 +146,8 @@ impl HandTargetIk {
     }
 
     /// One tick of `dt` from the robot's joint targets `q` (one per joint) toward `targets`
-    /// (one per hand, each clipped into [`HandTargetIk::hand_box`]): the next joint targets, the
-    /// joints outside the chains unchanged.
+    /// (one per hand, each clipped into the robot's [`HandTargetBox`], the env's action
+    /// space's): the next joint targets, the joints outside the chains unchanged.
     pub fn tick(
         &mut self,
         q: &[f64],

@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 
 use imitgym_robot::{Imitator, ImitatorOptions};
-use imitgym_sim::Scene;
+use imitgym_sim::{Hand, Scene};
 
 use crate::EnvError;
 use crate::task::{StrategyKind, TaskSpec};
@@ -89,21 +89,8 @@ impl ImitatorBody {
         if let Some(chains) = &self.chains
             && spec.strategy != StrategyKind::S4
         {
-            // A hand that has nothing to touch a box with passes through it.
-            let layout = self.scene.layout();
-            let half_box = layout.boxes[0].half_size;
-            let at_rest = imitgym_sim::Simulation::new(&self.scene);
-            for &hand in layout.hands() {
-                let gap = at_rest.hand_contact_gap(hand)?;
-                if gap > half_box {
-                    return Err(refuse(format!(
-                        "its {} hand has no colliding geometry within half a box \
-                         ({half_box:.3} m) of its hand point (nearest: {}; a link whose URDF \
-                         has no <collision>): it would pass through the boxes",
-                        hand.name(),
-                        imitgym_sim::gap_text(gap)
-                    )));
-                }
+            if let Some((_, why)) = hands_that_cannot_push(&self.scene)?.into_iter().next() {
+                return Err(refuse(why));
             }
             let (reached, of) = crate::base_pose::places_reached(&self.scene, self.digest, chains)?;
             if reached < of {
@@ -116,6 +103,37 @@ impl ImitatorBody {
         }
         Ok(())
     }
+}
+
+/// The hands of `scene`'s robot that have nothing to touch a box with: no colliding geometry
+/// within half a box of their point ([`imitgym_sim::Simulation::hand_contact_gap`] at rest),
+/// each with why in a sentence; such a hand passes through what it pushes, and the tasks with
+/// boxes refuse the robot (`imitgym robot check` warns).
+pub fn hands_that_cannot_push(scene: &Scene) -> Result<Vec<(Hand, String)>, EnvError> {
+    let layout = scene.layout();
+    let half_box = layout.boxes[0].half_size;
+    let at_rest = imitgym_sim::Simulation::new(scene);
+    let mut out = Vec::new();
+    for &hand in layout.hands() {
+        let gap = at_rest.hand_contact_gap(hand)?;
+        if gap > half_box {
+            let nearest = if gap.is_finite() {
+                format!("{gap:.3} m away")
+            } else {
+                "none".into()
+            };
+            out.push((
+                hand,
+                format!(
+                    "its {} hand has no colliding geometry within half a box ({half_box:.3} m) \
+                     of its hand point (nearest: {nearest}; a link whose URDF has no \
+                     <collision>): it would pass through the boxes",
+                    hand.name()
+                ),
+            ));
+        }
+    }
+    Ok(out)
 }
 
 /// Whether a task of `strategy` can be scored with an imitator of `hands` hands, and if not,

@@ -50,7 +50,7 @@ pub use recorder::{
 pub use rest::{REST_GRAVITY_SHARE, REST_LIMIT_MARGIN};
 pub use scene::{BUILTIN_MJCF, REST_POSTURE, Scene};
 pub use simulation::{
-    BoxPose, Checkpoint, Command, Divergence, FRAME_SKIP, Simulation, StepOutcome, gap_text,
+    BoxPose, Checkpoint, Command, Divergence, FRAME_SKIP, Simulation, StepOutcome,
 };
 pub use state::SimState;
 pub use tracker::{FRICTION_BAND, JointReference, KD, KP, TrajectoryTracker};

@@ -90,16 +90,6 @@ pub struct Simulation {
     physics_time: Duration,
 }
 
-/// A distance of [`Simulation::hand_contact_gap`] for a message: `0.123 m away`, or `none`
-/// when there is no geometry at all.
-pub fn gap_text(gap: f64) -> String {
-    if gap.is_finite() {
-        format!("{gap:.3} m away")
-    } else {
-        "none".into()
-    }
-}
-
 impl Simulation {
     /// A simulation of `scene`, reset to the rest posture.
     pub fn new(scene: &Scene) -> Self {
@@ -386,8 +376,8 @@ impl Simulation {
     /// How far (m) a hand's site is from the colliding geoms of the hand's body and of every
     /// body below it (what moves with the hand and touches a box it pushes), by their
     /// world-aligned boxes (a mesh's around its vertices; never smaller than the geoms): 0
-    /// inside one, infinite when there is none (a hand link whose URDF has no `<collision>`: the hand
-    /// passes through what it pushes).
+    /// inside one, infinite when there is none (a hand link whose URDF has no `<collision>`:
+    /// the hand passes through what it pushes).
     pub fn hand_contact_gap(&self, hand: Hand) -> Result<f64, SimError> {
         let site = self.hand_site(&self.scene.layout().hand_sites, hand)?;
         let m = self.scene.model();
@@ -561,7 +551,7 @@ impl Simulation {
         let m = self.scene.model();
         let layout = self.scene.layout();
         let table = layout.table_geom;
-        let [lo, hi] = crate::geom_extent::geom_world_box(m, &self.data, table);
+        let [lo, hi] = self.table_top_box();
         let (bodies, weld) = (m.geom_bodyid(), m.body_weldid());
         let table_body = bodies[table];
         (0..bodies.len()).any(|g| {

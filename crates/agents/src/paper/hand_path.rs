@@ -115,7 +115,7 @@ impl HandPusher {
     }
 
     /// The aim of `hand`'s pushes in `d` (rad).
-    pub fn aim(&self, hand: Hand, d: Direction) -> f64 {
+    fn aim(&self, hand: Hand, d: Direction) -> f64 {
         self.aims.get(hand.index()).map_or(0.0, |a| a[d.index()])
     }
 
@@ -130,7 +130,7 @@ impl HandPusher {
     }
 
     /// `hand`'s push of box `b` of the boxes at `boxes` in direction `d` (aimed by
-    /// [`HandPusher::aim`]), one hand target per control step of `dt`, starting from the hand
+    /// [`HandPusher::set_aim`]), one hand target per control step of `dt`, starting from the hand
     /// targets `from` (one per hand; the other hands keep theirs) with the robot at joint
     /// targets `q`; `Ok(None)` when the IK cannot follow it, or when the arms would touch a
     /// box on the way (the other boxes all the way, the pushed one until the hand comes down
@@ -222,9 +222,9 @@ impl HandPusher {
         // The approach starts from the hand's target clipped into the DB humanoid's
         // hand-target box, where the demonstrator's letters are: for a hand resting outside it
         // (an arm standing straight up) the line from the rest would pass the arm through
-        // awkward postures (the
-        // one-armed test arm's own letter: 2.1 % from the rest, 1.1 % from the clipped rest;
-        // `tests/tests/env_imitators.rs`, `another_imitators_letter_is_told_from_the_other_letters`).
+        // awkward postures (the one-armed test arm's own letter: 2.1 % from the rest, 1.1 %
+        // from the clipped rest; `tests/tests/env_imitators.rs`,
+        // `another_imitators_letter_is_told_from_the_other_letters`).
         let start = HandTargetBox::default().clip(from[h]);
         let mut out = Vec::new();
         push_leg(

@@ -400,13 +400,18 @@ impl PaperAgent {
 }
 
 impl PaperAgent {
-    /// Aims `hand`'s pushes in `d` by `aim` (the demonstrator's planner and the agent's own
-    /// record of it).
+    /// Aims `hand`'s pushes in `d` by `aim` (the planner of the body, the demonstrator's or
+    /// another imitator's hand paths, and the agent's own record of it).
     fn set_aim(&mut self, hand: Hand, d: Direction, aim: f64) {
-        let Some(db) = self.db.as_mut().filter(|_| aim.is_finite()) else {
+        if !aim.is_finite() {
             return;
-        };
-        db.demonstrator.set_aim(hand, d, aim);
+        }
+        if let Some(db) = self.db.as_mut() {
+            db.demonstrator.set_aim(hand, d, aim);
+        }
+        if let Some(body) = self.hands.as_mut() {
+            body.pusher.set_aim(hand, d, aim);
+        }
         self.aims[hand.index()][d.index()] = aim.clamp(
             -imitgym_env::demonstrator::MAX_AIM,
             imitgym_env::demonstrator::MAX_AIM,
@@ -444,7 +449,11 @@ impl PaperAgent {
                         Steering::of_hand_push(
                             p.box_index,
                             [b[0], b[1], b[2]],
-                            (p.direction, p.hand, body.pusher.aim(p.hand, p.direction)),
+                            (
+                                p.direction,
+                                p.hand,
+                                self.aims[p.hand.index()][p.direction.index()],
+                            ),
                             push.stroke_end,
                             push.stroke_steps,
                         )
@@ -511,6 +520,7 @@ impl Agent for PaperAgent {
             if let Some(body) = self.hands.as_mut() {
                 // As the DB humanoid's plans below: aims depend on this episode only.
                 body.pusher.forget_aims();
+                self.aims = [[0.0; 8]; 2];
                 // The hands wait where they are out of the way of the trunk
                 // (`HandTargetBox::waiting`) while another pushes; a letter is drawn with the
                 // other hand at its rest.
@@ -567,6 +577,7 @@ impl Agent for PaperAgent {
             }
             let body = self.hands.as_mut().ok_or("no hand paths")?;
             // A directed push whose box heads off the direction is turned.
+            let mut found = None;
             if let Some(st) = self.steering.as_mut() {
                 let p = observation.box_pose[st.box_index];
                 if let Some(aim) = st.judge(body.stream.sent(), [p[0], p[1], p[2]]) {
@@ -582,9 +593,15 @@ impl Agent for PaperAgent {
                         let held = body.stream.last_sent();
                         body.stream = HandStream::new(targets, held);
                     }
-                    body.pusher.set_aim(st.hand, st.direction, aim);
+                    // What the box did is worth knowing for a further push even when this
+                    // one could not be turned.
+                    found = Some((st.hand, st.direction, aim));
                 }
             }
+            if let Some((hand, direction, aim)) = found {
+                self.set_aim(hand, direction, aim);
+            }
+            let body = self.hands.as_mut().ok_or("no hand paths")?;
             return Ok(Action::HandTargets(body.stream.next_target()));
         }
         // Back at rest after a push: plan the next one (s12, or s21 when the path fell
