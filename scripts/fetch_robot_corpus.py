@@ -4,7 +4,8 @@
 Each package's wheel is downloaded from PyPI (`pip download`, no dependencies, the pinned
 version for CPython 3.11 on x86-64 Linux), its SHA-256 checked against the manifest, and the
 members the manifest names unpacked into `DEST/<package>/`. A package already unpacked with
-the same SHA-256 is left alone; a wheel already in `DEST/wheels/` (or in a directory given
+the same SHA-256 and the same members is left alone (the stamp records both: a member added to
+the manifest unpacks the package again); a wheel already in `DEST/wheels/` (or in a directory given
 with --wheels) is not downloaded again. Every package is unpacked into a temporary directory
 and renamed into place, so an interrupted run leaves nothing half-written.
 
@@ -63,6 +64,12 @@ def download(name: str, spec: dict, wheels: pathlib.Path) -> pathlib.Path:
     return wheel
 
 
+def stamp_of(spec: dict) -> str:
+    """What an unpacked package records of its manifest entry: the wheel's SHA-256 and the
+    members unpacked."""
+    return "\n".join([spec["sha256"], *sorted(spec["members"])]) + "\n"
+
+
 def unpack(name: str, spec: dict, wheel: pathlib.Path, dest: pathlib.Path) -> None:
     target = dest / name
     tmp = pathlib.Path(tempfile.mkdtemp(prefix=f".{name}-", dir=dest))
@@ -81,7 +88,7 @@ def unpack(name: str, spec: dict, wheel: pathlib.Path, dest: pathlib.Path) -> No
                 if not str(out).startswith(str(tmp.resolve()) + os.sep):
                     sys.exit(f"robot corpus: {wheel.name}: member {m!r} leaves the directory")
                 z.extract(m, tmp)
-        (tmp / STAMP).write_text(spec["sha256"] + "\n")
+        (tmp / STAMP).write_text(stamp_of(spec))
         if target.exists():
             shutil.rmtree(target)
         tmp.rename(target)
@@ -101,7 +108,7 @@ def main() -> None:
     dest.mkdir(parents=True, exist_ok=True)
     for name, spec in manifest["packages"].items():
         stamp = dest / name / STAMP
-        if stamp.is_file() and stamp.read_text().strip() == spec["sha256"]:
+        if stamp.is_file() and stamp.read_text() == stamp_of(spec):
             continue
         wheel = find_wheel(name, spec, [dest / "wheels", *args.wheels])
         if wheel is None:

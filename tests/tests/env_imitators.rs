@@ -615,3 +615,60 @@ fn a_robot_that_cannot_reach_the_boxes_is_refused_the_box_tasks() {
     }
     assert!(env("gesture-letters", ActionMode::JointPosition, far).is_ok());
 }
+
+/// A hand point on a link's origin whose z axis runs back up the arm (a wrist link's, as
+/// JVRC-1's), with the hand's bulk below it: the tool axis points at the bulk
+/// (`imitgym_env::TOOL_AXIS_MASS_OFFSET`), so that the fingers beyond the point are found
+/// (`imitgym robot check` warns) and turned down to push, not up.
+#[test]
+fn a_wrist_hand_point_turns_its_fingers_down() {
+    // The test arm with its last link and tool reaching along −z of the last joint's frame.
+    let text = std::fs::read_to_string(fixtures().join("robots/arm7.urdf")).unwrap();
+    let flipped: String = text
+        .lines()
+        .map(|l| {
+            let l = if l.contains("<link name=\"link7\"") {
+                l.replace(" 0.02\"", " -0.02\"")
+            } else if l.contains("<link name=\"tool\"") || l.contains("<joint name=\"tool_fixed\"")
+            {
+                l.replace(" 0.04\"", " -0.04\"")
+            } else {
+                l.to_string()
+            };
+            format!("{l}\n")
+        })
+        .collect();
+    assert_eq!(flipped.matches("-0.0").count(), 6 + 1, "{flipped}");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("arm7.urdf");
+    std::fs::write(&path, flipped).unwrap();
+    let at_link7 = |path: std::path::PathBuf| ImitatorSetting::Urdf {
+        path,
+        options: ImitatorOptions {
+            hands: vec![hand("link7", [0.0; 3])],
+            ..Default::default()
+        },
+    };
+    let bulk_and_overhang = |setting: ImitatorSetting| {
+        let env = env("gesture-letters", ActionMode::HandTargets, setting).unwrap();
+        let sim = imitgym_sim::Simulation::new(env.scene());
+        let c = sim.hand_mass_centre(imitgym_sim::Hand::Right).unwrap();
+        (
+            c,
+            imitgym_env::tool_overhangs(env.scene()).unwrap()[0].overhang,
+        )
+    };
+    // Link7's 0.4 kg 2 cm and the tool's 0.2 kg 8 cm from the joint: 4 cm along the bulk.
+    let (c, overhang) = bulk_and_overhang(at_link7(path));
+    assert!(c[0].abs() < 1e-9 && c[1].abs() < 1e-9, "{c:?}");
+    assert!((c[2] + 0.04).abs() < 1e-9, "{c:?}");
+    // The tool box reaches 12 cm down its bulk, as the arm as published does up its z axis.
+    assert!((overhang - 0.12).abs() < 1e-6, "{overhang}");
+    let (c, published) = bulk_and_overhang(at_link7(fixtures().join("robots/arm7.urdf")));
+    assert!((c[2] - 0.04).abs() < 1e-9, "{c:?}");
+    assert!(
+        (published - overhang).abs() < 1e-9,
+        "{published} {overhang}"
+    );
+    const { assert!(imitgym_env::TOOL_AXIS_MASS_OFFSET < 0.04) };
+}

@@ -262,7 +262,8 @@ fn a_base_standing_in_the_table_is_seen() {
 /// direction); a point 3 cm short of the tip along the offset leaves those 3 cm.
 #[test]
 fn a_hands_overhang_is_what_reaches_past_its_point() {
-    let overhang = |offset| imitgym_env::tool_overhangs(&arm7_at(offset, [0.0; 3])).unwrap()[0];
+    let overhang =
+        |offset| imitgym_env::tool_overhangs(&arm7_at(offset, [0.0; 3])).unwrap()[0].overhang;
     let at_origin = overhang([0.0, 0.0, 0.0]);
     assert!((at_origin - 0.08).abs() < 1e-6, "{at_origin}");
     let at_tip = overhang([0.0, 0.0, 0.08]);

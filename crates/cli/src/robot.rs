@@ -14,6 +14,11 @@ use imitgym_sim::{HOLD_SETTLE_S, hold_rest, render_rest};
 /// Simulated time of the rest-posture check (s): the round-trip test's 5 s.
 const HOLD_S: f64 = 5.0;
 
+/// How far (m) short of its geometry's tip the hand point `robot check` suggests stands, along
+/// the tool axis: 3 cm, inside half a box's height (3.5 cm), so that pushing a box at
+/// mid-height the tip stays above the table.
+const TIP_MARGIN: f64 = 0.03;
+
 /// A hold error above this (rad or m) is flagged: the tests' bound.
 const HOLD_TOLERANCE: f64 = 0.01;
 
@@ -259,18 +264,28 @@ pub fn check(args: &Args) -> anyhow::Result<()> {
     // reaching further beyond the point along the tool axis goes into the table.
     let scene = imitgym_sim::Scene::imitator(imitator.mjcf())?;
     let half_box = scene.layout().boxes[0].half_size;
-    for (h, overhang) in imitator
+    for (h, tool) in imitator
         .hands()
         .iter()
         .zip(imitgym_env::tool_overhangs(&scene)?)
     {
-        if overhang > half_box {
+        if tool.overhang > half_box {
+            // The point moved along the axis to TIP_MARGIN short of the tip.
+            let shift = tool.overhang - TIP_MARGIN;
+            let at: Vec<String> = (0..3)
+                .map(|k| format!("{:.3}", h.offset[k] + shift * tool.axis[k] + 0.0))
+                .collect();
             println!(
-                "warning: hand {}: the geometry of \"{}\" and the links below it reaches {overhang:.3} m \
-                 beyond the hand point along its tool axis, more than half a box's height \
+                "warning: hand {}: the geometry of \"{}\" and the links below it reaches {:.3} m \
+                 beyond the hand point along its tool axis {:.2?}, more than half a box's height \
                  ({half_box:.3} m): pushing a box it would be in the table; put the hand point \
-                 at the tip (--hands {}@x,y,z, in the link's frame)",
-                h.site, h.link, h.link
+                 near the tip: --hands {}@{} (in the link's frame)",
+                h.site,
+                h.link,
+                tool.overhang,
+                tool.axis,
+                h.link,
+                at.join(",")
             );
         }
     }

@@ -3,7 +3,7 @@
 //! `scripts/fetch_robot_corpus.py`, which `make test` runs first and whose directory it passes
 //! as `IMITGYM_ROBOT_CORPUS`). Every robot must load unedited, compile in the imitgym world,
 //! hold its rest posture on the hands' chains, draw its own meshes (no stand-in boxes) and
-//! render at the table; the tuned and held-out robots are reported apart. The pictures are
+//! render at the table; the tuned, held-out and final robots are reported apart. The pictures are
 //! kept in `<corpus>/pictures/` for people to look at.
 
 use std::path::PathBuf;
@@ -102,7 +102,7 @@ fn every_published_robot_of_the_corpus_passes_robot_check() {
             .collect();
         chunks.into_iter().flat_map(|h| h.join().unwrap()).collect()
     });
-    for split in ["tune", "held-out"] {
+    for split in ["tune", "held-out", "final"] {
         let part: Vec<&Checked> = results.iter().filter(|r| r.split == split).collect();
         println!(
             "{split}: {} of {} pass",

@@ -88,7 +88,7 @@ impl HandTargetIk {
         }
         let (orientations, tool_axes) = match chains {
             None => (Vec::new(), Vec::new()),
-            Some(_) => tool_down(scene, &mut kin, &rest)?,
+            Some(_) => tool_down(&at_rest, &mut kin, &rest)?,
         };
         let problem = IkProblem {
             positions: (0..hands.len()).map(PositionTask::new).collect(),
@@ -207,18 +207,19 @@ pub const TOOL_DOWN_WEIGHT: f64 = 0.03;
 /// turned to point down, by the shortest turn from where it is (updated every tick, so that
 /// only its tilt counts), with [`TOOL_DOWN_WEIGHT`]. The tool axis is the
 /// direction from the hand link's body to the hand point (`--hands LINK@x,y,z`, or a tool
-/// frame merged into it, as `panda_hand_tcp`), else the link's z axis (ROS's tool frames
-/// point z out of the tool).
+/// frame merged into it, as `panda_hand_tcp`), else toward the hand's bulk, else the link's
+/// z axis ([`tool_axis`]).
 fn tool_down(
-    scene: &Scene,
+    at_rest: &Simulation,
     kin: &mut MjKinematics,
     rest: &[f64],
 ) -> Result<(Vec<OrientationTask>, Vec<Vector3<f64>>), EnvError> {
     use imitgym_ik::Kinematics;
     let mut tasks = Vec::new();
     let mut axes = Vec::new();
-    for (h, &site) in scene.layout().hand_sites.iter().enumerate() {
-        let axis = tool_axis(scene, site);
+    let layout = at_rest.scene().layout();
+    for (h, (&hand, &site)) in layout.hands().iter().zip(&layout.hand_sites).enumerate() {
+        let axis = tool_axis(at_rest, hand, site)?;
         let frame = kin.frame(rest, h)?;
         let mut task = OrientationTask::new(h, tool_down_target(&frame.rotation, &axis));
         task.weight = TOOL_DOWN_WEIGHT;
@@ -228,21 +229,52 @@ fn tool_down(
     Ok((tasks, axes))
 }
 
-/// The tool axis of hand site `site`, in the site's frame: the direction from the hand link's
-/// body to the hand point if it is over a centimetre off the body's origin, else z (see
-/// [`TOOL_DOWN_WEIGHT`]'s task).
-fn tool_axis(scene: &Scene, site: usize) -> Vector3<f64> {
+/// How far (m) from a hand point the hand's mass centre (its link's and the links' below it,
+/// [`Simulation::hand_mass_centre`]) must lie for the tool axis to point at it rather than
+/// along the link's z axis, for a hand point on its link's origin: 2 cm, past the centre of a
+/// flange (xArm7's `link7`: 1.3 cm, whose z is the tool's) and short of a hand's bulk, which
+/// points where the fingers are (a wrist link whose z runs back up the forearm, JVRC-1's; a
+/// palm along x, the PR2's, iCub's, G1's). `imitgym robot check` reports the overhang along
+/// the axis so found (`tests/tests/env_imitators.rs`,
+/// `a_wrist_hand_point_turns_its_fingers_down`).
+pub const TOOL_AXIS_MASS_OFFSET: f64 = 0.02;
+
+/// The tool axis of hand `hand` (site `site` of `sim`'s scene), in the site's frame: the
+/// direction from the hand link's body to the hand point if it is over a centimetre off the
+/// body's origin; else toward the hand's mass centre if it is over
+/// [`TOOL_AXIS_MASS_OFFSET`] from the point; else z (ROS's tool frames point z out of the
+/// tool; see [`TOOL_DOWN_WEIGHT`]'s task).
+fn tool_axis(
+    sim: &Simulation,
+    hand: imitgym_sim::Hand,
+    site: usize,
+) -> Result<Vector3<f64>, EnvError> {
     use nalgebra::{Quaternion, UnitQuaternion};
-    let model = scene.model();
+    let model = sim.scene().model();
     let local = Vector3::from(model.site_pos()[site]);
     let q = model.site_quat()[site];
     let in_body = UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]));
     // The axis in the site's own frame: the body-frame offset turned into it.
     if local.norm() > 0.01 {
-        in_body.inverse() * local.normalize()
+        return Ok(in_body.inverse() * local.normalize());
+    }
+    let bulk = Vector3::from(sim.hand_mass_centre(hand)?);
+    Ok(if bulk.norm() > TOOL_AXIS_MASS_OFFSET {
+        bulk.normalize()
     } else {
         Vector3::z()
-    }
+    })
+}
+
+/// A hand's tool axis and how far its geometry reaches beyond the hand point along it
+/// ([`tool_overhangs`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ToolOverhang {
+    /// The tool axis (unit), in the hand link's frame ([`tool_axis`]'s rule).
+    pub axis: [f64; 3],
+    /// How far (m) the hand's geometry reaches beyond the hand point along `axis` (0 if
+    /// nothing does).
+    pub overhang: f64,
 }
 
 /// How far (m) each hand's geometry (its link's and the links below it: fingers, a gripper)
@@ -251,7 +283,7 @@ fn tool_axis(scene: &Scene, site: usize) -> Vector3<f64> {
 /// the tool turns down to push, and what reaches further than half a box's height below the
 /// hand point is in the table when it pushes a box at mid-height (`imitgym robot check`
 /// warns, with the hand point that would not be).
-pub fn tool_overhangs(scene: &Scene) -> Result<Vec<f64>, EnvError> {
+pub fn tool_overhangs(scene: &Scene) -> Result<Vec<ToolOverhang>, EnvError> {
     let sim = Simulation::new(scene);
     let layout = scene.layout();
     layout
@@ -259,8 +291,12 @@ pub fn tool_overhangs(scene: &Scene) -> Result<Vec<f64>, EnvError> {
         .iter()
         .zip(&layout.hand_sites)
         .map(|(&hand, &site)| {
-            let a = tool_axis(scene, site);
-            Ok(sim.hand_overhang(hand, [a[0], a[1], a[2]])?)
+            let a = tool_axis(&sim, hand, site)?;
+            let axis = [a[0], a[1], a[2]];
+            Ok(ToolOverhang {
+                axis,
+                overhang: sim.hand_overhang(hand, axis)?,
+            })
         })
         .collect()
 }

@@ -373,6 +373,19 @@ impl Simulation {
             .fold(0.0f64, f64::max))
     }
 
+    /// The centre of mass (m) of a hand's body and of every body below it (the hand, its
+    /// fingers, a gripper), in the hand's site frame: where the hand's bulk lies from its point.
+    pub fn hand_mass_centre(&self, hand: Hand) -> Result<[f64; 3], SimError> {
+        let site = self.hand_site(&self.scene.layout().hand_sites, hand)?;
+        let body = self.scene.model().site_bodyid()[site] as usize;
+        let (c, p) = (self.data.subtree_com()[body], self.data.site_xpos()[site]);
+        let r = &self.data.site_xmat()[site];
+        // World = R · local, R row-major: local = Rᵀ (c − p).
+        Ok(std::array::from_fn(|k| {
+            (0..3).map(|i| r[3 * i + k] * (c[i] - p[i])).sum()
+        }))
+    }
+
     /// How far (m) a hand's site is from the colliding geoms of the hand's body and of every
     /// body below it (what moves with the hand and touches a box it pushes), by their
     /// world-aligned boxes (a mesh's around its vertices; never smaller than the geoms): 0
