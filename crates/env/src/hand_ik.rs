@@ -270,7 +270,7 @@ fn tool_axis(
 /// ([`tool_overhangs`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ToolOverhang {
-    /// The tool axis (unit), in the hand link's frame ([`tool_axis`]'s rule).
+    /// The tool axis (unit), in the hand link's frame: see [`TOOL_AXIS_MASS_OFFSET`].
     pub axis: [f64; 3],
     /// How far (m) the hand's geometry reaches beyond the hand point along `axis` (0 if
     /// nothing does).
