@@ -48,6 +48,7 @@ class Env:
         hand_offsets: Optional[Sequence[Sequence[float]]] = None,
         package_paths: Optional[Sequence[str]] = None,
         base: Optional[Sequence[float]] = None,
+        counterbalanced: bool = False,
     ) -> Env: ...
     def task(self) -> Dict[str, Any]: ...
     @property
@@ -85,6 +86,7 @@ class VecEnv:
         hand_offsets: Optional[Sequence[Sequence[float]]] = None,
         package_paths: Optional[Sequence[str]] = None,
         base: Optional[Sequence[float]] = None,
+        counterbalanced: bool = False,
     ) -> VecEnv: ...
     @property
     def num_envs(self) -> int: ...
@@ -132,6 +134,7 @@ def benchmark(
     hand_offsets: Optional[Sequence[Sequence[float]]] = None,
     package_paths: Optional[Sequence[str]] = None,
     base: Optional[Sequence[float]] = None,
+    counterbalanced: bool = False,
     action_mode: Optional[str] = None,
 ) -> str: ...
 def merge_reports(parts: List[str], workers: int, wall_time_s: float) -> str: ...

@@ -262,6 +262,7 @@ def benchmark(
     hand_offsets: Optional[Sequence[Sequence[float]]] = None,
     package_paths: Optional[Sequence[str]] = None,
     base: Optional[Sequence[float]] = None,
+    counterbalanced: bool = False,
     action_mode: Optional[str] = None,
 ) -> Report:
     """Runs ``agent`` (one agent, a list, or ``{name: agent}``) on ``trials`` seeded episodes of
@@ -277,7 +278,8 @@ def benchmark(
     a local run after the episodes under way and raises ``KeyboardInterrupt``.
 
     Another robot than the DB humanoid reproduces with ``imitator`` (a URDF file) and its
-    ``hands``, ``hand_offsets``, ``package_paths`` and ``base``, as for ``ImitgymEnv`` (the base
+    ``hands``, ``hand_offsets``, ``package_paths``, ``base`` and ``counterbalanced``, as for
+    ``ImitgymEnv`` (the base
     by default where ``imitgym robot check`` puts it); the envs' ``action_mode`` is then
     ``hand_targets`` unless given (the paper's agent drives such a robot by its hands).
     """
@@ -289,7 +291,7 @@ def benchmark(
         raise OptionError(f"bad option `backend` = {backend!r}: 'local' or 'ray'")
     task_list = list(ALL_TASKS) if tasks is None else [tasks] if isinstance(tasks, str) else list(tasks)
     pairs = _payload(_named(agent))
-    robot = _robot(imitator, hands, hand_offsets, package_paths, base, action_mode)
+    robot = _robot(imitator, hands, hand_offsets, package_paths, base, counterbalanced, action_mode)
     t0 = time.monotonic()
     if backend == "ray":
         parts, used = _run_ray(
@@ -309,7 +311,7 @@ def benchmark(
 
 def _robot(
     imitator: Optional[str], hands: Any, hand_offsets: Any, package_paths: Any, base: Any,
-    action_mode: Optional[str],
+    counterbalanced: bool, action_mode: Optional[str],
 ) -> Dict[str, Any]:
     """The imitator keywords of ``_core.benchmark``, as ``ImitgymEnv`` takes them."""
     return dict(
@@ -318,6 +320,7 @@ def _robot(
         hand_offsets=None if hand_offsets is None else [list(o) for o in hand_offsets],
         package_paths=None if package_paths is None else [os.fspath(p) for p in package_paths],
         base=None if base is None else list(base),
+        counterbalanced=bool(counterbalanced),
         action_mode=action_mode,
     )
 

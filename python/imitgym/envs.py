@@ -89,8 +89,10 @@ class ImitgymEnv(gymnasium.Env):
     Another robot than the DB humanoid reproduces (the humanoid still demonstrates) with
     ``imitator`` (a URDF file), ``hands`` (its one or two hand links), ``hand_offsets`` (an
     ``[x, y, z]`` per hand, m, in the link's frame), ``package_paths`` (the directories of its
-    ``package://`` meshes) and ``base`` (its root's ``[x, y, z]`` or ``[x, y, z, roll, pitch,
-    yaw]``): the spaces follow its joints and hands (see ``crates/env/README.md``).
+    ``package://`` meshes), ``base`` (its root's ``[x, y, z]`` or ``[x, y, z, roll, pitch,
+    yaw]``) and ``counterbalanced`` (its weight carried outside its motors, as a counterbalance
+    its URDF does not describe carries it: Baxter's springs, the PR2's counterweights): the
+    spaces follow its joints and hands (see ``crates/env/README.md``).
     """
 
     metadata: Dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 100}
@@ -111,6 +113,7 @@ class ImitgymEnv(gymnasium.Env):
         hand_offsets: Optional[Sequence[Sequence[float]]] = None,
         package_paths: Optional[Sequence[str]] = None,
         base: Optional[Sequence[float]] = None,
+        counterbalanced: bool = False,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise OptionError(
@@ -139,6 +142,7 @@ class ImitgymEnv(gymnasium.Env):
             hand_offsets=None if hand_offsets is None else [list(o) for o in hand_offsets],
             package_paths=None if package_paths is None else list(package_paths),
             base=None if base is None else list(base),
+            counterbalanced=bool(counterbalanced),
         )
         a = self._args
         self._core: Optional[_core.Env] = _core.Env(
@@ -150,6 +154,7 @@ class ImitgymEnv(gymnasium.Env):
             a["hand_offsets"],
             a["package_paths"],
             a["base"],
+            a["counterbalanced"],
         )
         check_frame_size(a["width"], a["height"], self._core.max_frame_size)
         self.render_mode = render_mode

@@ -40,7 +40,8 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
     demonstrations. ``threads=0`` uses one thread per core (at most ``num_envs``).
 
     Another robot than the DB humanoid reproduces with ``imitator`` (a URDF file) and its
-    ``hands``, ``hand_offsets``, ``package_paths`` and ``base``, as for ``ImitgymEnv``.
+    ``hands``, ``hand_offsets``, ``package_paths``, ``base`` and ``counterbalanced``, as for
+    ``ImitgymEnv``.
     """
 
     metadata: Dict[str, Any] = {"autoreset_mode": _NEXT_STEP, "render_modes": []}
@@ -60,6 +61,7 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
         hand_offsets: Optional[Sequence[Sequence[float]]] = None,
         package_paths: Optional[Sequence[str]] = None,
         base: Optional[Sequence[float]] = None,
+        counterbalanced: bool = False,
     ) -> None:
         if render_mode is not None:
             raise OptionError(
@@ -75,6 +77,7 @@ class ImitgymVectorEnv(gymnasium.vector.VectorEnv):
             hand_offsets=None if hand_offsets is None else [list(o) for o in hand_offsets],
             package_paths=None if package_paths is None else [os.fspath(p) for p in package_paths],
             base=None if base is None else list(base),
+            counterbalanced=bool(counterbalanced),
         )
         self._args = dict(
             task=task, num_envs=int(num_envs), action_mode=action_mode, layout=layout,

@@ -300,6 +300,43 @@ def test_an_imitator_from_urdf_has_spaces_of_its_own_and_passes_the_checker():
         imitgym.ImitgymEnv("hand-choice", **kwargs)
 
 
+def test_a_counterbalanced_imitator_carries_its_weight_outside_its_motors(tmp_path):
+    # The test arm with a tenth of its motors' torque cannot hold its arm leaning forward 1 rad
+    # at the shoulder; counterbalanced (a keyword of every front), it holds it.
+    weak = (ARM7.read_text().replace('effort="80"', 'effort="8"')
+            .replace('effort="60"', 'effort="6"').replace('effort="20"', 'effort="2"'))
+    path = tmp_path / "arm7.urdf"
+    path.write_text(weak)
+    kwargs = dict(imitator=str(path), hands=["tool"], hand_offsets=[[0, 0, 0.08]], cache="off")
+
+    def lean_error(counterbalanced):
+        env = imitgym.ImitgymEnv("gesture-letters", counterbalanced=counterbalanced, **kwargs)
+        obs, info = env.reset(seed=1)
+        lo, hi = info["joint_ranges"][:, 0], info["joint_ranges"][:, 1]
+        q = obs["joint_pos"].copy()
+        q[1] = 1.0  # joint2, the shoulder's pitch
+        action = 2.0 * (q - lo) / (hi - lo) - 1.0
+        for _ in range(400):
+            obs, *_ = env.step(action)
+        again = pickle.loads(pickle.dumps(env))  # the keyword survives a pickle
+        assert again._args["counterbalanced"] is counterbalanced
+        return abs(obs["joint_pos"][1] - 1.0)
+
+    assert lean_error(False) > 0.3
+    assert lean_error(True) < 1e-2
+    venv = gymnasium.make_vec("imitgym/GestureLetters-v0", num_envs=1,
+                              vectorization_mode="vector_entry_point", counterbalanced=True,
+                              **kwargs)
+    assert venv.single_observation_space["joint_pos"].shape == (7,)
+    venv.close()
+    report = imitgym.benchmark(imitgym.agent("paper"), tasks=["gesture-letters"], trials=1,
+                               progress=False, counterbalanced=True,
+                               **{k: v for k, v in kwargs.items() if k != "cache"})
+    assert report["tasks"]["gesture-letters"]["agents"]["paper"]["scored_episodes"] == 1
+    with pytest.raises(imitgym.OptionError, match="imitator"):
+        imitgym.ImitgymEnv("box-goal", counterbalanced=True)
+
+
 def test_make_vec_and_the_benchmark_take_an_imitator():
     kwargs = dict(imitator=str(ARM7), hands=["tool"], hand_offsets=[[0, 0, 0.08]])
     venv = gymnasium.make_vec("imitgym/BoxGoal-v0", num_envs=2, vectorization_mode="vector_entry_point",

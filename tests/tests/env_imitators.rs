@@ -218,7 +218,7 @@ fn the_hand_target_box_holds_where_a_hanging_hand_rests() {
     assert_eq!(db.high[..3], imitgym_env::HAND_TARGET_HIGH);
     let action = Action::HandTargets(hands.into());
     let mut last = first;
-    for _ in 0..200 {
+    for _ in 0..400 {
         last = env.step(&action).unwrap().observation;
     }
     for (h, p) in hands.iter().enumerate() {
@@ -614,6 +614,33 @@ fn a_robot_that_cannot_reach_the_boxes_is_refused_the_box_tasks() {
         other => panic!("{other:?}"),
     }
     assert!(env("gesture-letters", ActionMode::JointPosition, far).is_ok());
+    // Nearer, it reaches the near places but not the far corners: the count is of every
+    // place it reaches, not of those before the first it does not (the far corners come
+    // first).
+    let nearer = |x: f64| ImitatorSetting::Urdf {
+        path: fixtures().join("robots/arm7.urdf"),
+        options: ImitatorOptions {
+            hands: vec![hand("tool", [0.0, 0.0, 0.08])],
+            base: imitgym_robot::Pose {
+                xyz: [x, 0.0, 0.0],
+                rpy: [0.0; 3],
+            },
+            ..Default::default()
+        },
+    };
+    match env("box-goal", ActionMode::HandTargets, nearer(-0.3)) {
+        Err(e @ EnvError::NotApplicable { .. }) => {
+            let m = e.to_string();
+            let n: usize = m
+                .split("reaches only ")
+                .nth(1)
+                .and_then(|t| t.split(' ').next())
+                .and_then(|k| k.parse().ok())
+                .unwrap_or_else(|| panic!("{m}"));
+            assert!(0 < n && n < 13, "{m}");
+        }
+        other => panic!("{other:?}"),
+    }
 }
 
 /// A hand point on a link's origin whose z axis runs back up the arm (a wrist link's, as
@@ -671,4 +698,49 @@ fn a_wrist_hand_point_turns_its_fingers_down() {
         "{published} {overhang}"
     );
     const { assert!(imitgym_env::TOOL_AXIS_MASS_OFFSET < 0.04) };
+}
+
+/// `counterbalanced` carries the robot's weight outside its motors (MuJoCo's `gravcomp` on
+/// every link): the test arm with a tenth of its motors' torque cannot hold its arm leaning
+/// forward 1 rad at the shoulder, and holds it counterbalanced.
+#[test]
+fn a_counterbalanced_robot_holds_up_what_its_motors_alone_cannot() {
+    let text = std::fs::read_to_string(fixtures().join("robots/arm7.urdf")).unwrap();
+    let weak = text
+        .replace("effort=\"80\"", "effort=\"8\"")
+        .replace("effort=\"60\"", "effort=\"6\"")
+        .replace("effort=\"20\"", "effort=\"2\"");
+    assert_ne!(weak, text);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("arm7.urdf");
+    std::fs::write(&path, weak).unwrap();
+    let lean_error = |counterbalanced: bool| {
+        let setting = ImitatorSetting::Urdf {
+            path: path.clone(),
+            options: ImitatorOptions {
+                hands: vec![hand("tool", [0.0, 0.0, 0.08])],
+                counterbalanced,
+                ..Default::default()
+            },
+        };
+        let mut env = env("gesture-letters", ActionMode::JointPosition, setting).unwrap();
+        let gravcomp = env.scene().model().body_gravcomp().contains(&1.0);
+        assert_eq!(gravcomp, counterbalanced);
+        env.reset(Some(1), ResetOptions::default()).unwrap();
+        let mut q = env.scene().layout().rest.clone();
+        let shoulder = env.scene().layout().joint_index("joint2").unwrap();
+        q[shoulder] = 1.0;
+        let action = Action::JointPosition(env.normalize_joint_position(&q));
+        let mut last = None;
+        for _ in 0..400 {
+            last = Some(env.step(&action).unwrap().observation);
+        }
+        (last.unwrap().joint_pos[shoulder] - 1.0).abs()
+    };
+    let (alone, counterbalanced) = (lean_error(false), lean_error(true));
+    assert!(alone > 0.3, "the weak motors held the arm: {alone} rad");
+    assert!(
+        counterbalanced < 1e-2,
+        "counterbalanced: {counterbalanced} rad"
+    );
 }

@@ -40,6 +40,12 @@ pub struct ImitatorArgs {
     /// every place a box can be put at.
     #[arg(long, requires = "imitator", allow_hyphen_values = true)]
     pub base: Option<String>,
+    /// With --imitator: the robot's weight is carried outside its motors, as a counterbalance its URDF does not
+    /// describe carries it (Baxter's shoulder springs, the PR2's counterweights): MuJoCo's
+    /// `gravcomp` on every link. Without it the motors hold the robot up within their
+    /// `<limit effort>`.
+    #[arg(long, requires = "imitator")]
+    pub counterbalanced: bool,
 }
 
 impl ImitatorArgs {
@@ -53,8 +59,9 @@ impl ImitatorArgs {
             Some(text) => hands(text)?,
             None => return Err(no_hands(urdf)),
         };
-        let (options, _) =
+        let (mut options, _) =
             options_with_base(urdf, hands, &self.package_path, self.base.as_deref())?;
+        options.counterbalanced = self.counterbalanced;
         Imitator::from_file(urdf, &options).map_err(|e| crate::in_file(urdf, e))?;
         Ok(ImitatorSetting::Urdf {
             path: urdf.clone(),
@@ -81,6 +88,12 @@ pub struct Args {
     /// reaches every place a box can be put at (checked by the env's IK).
     #[arg(long, allow_hyphen_values = true)]
     pub base: Option<String>,
+    /// The robot's weight is carried outside its motors, as a counterbalance its URDF does not
+    /// describe carries it (Baxter's shoulder springs, the PR2's counterweights): MuJoCo's
+    /// `gravcomp` on every link. Without it the motors hold the robot up within their
+    /// `<limit effort>`.
+    #[arg(long)]
+    pub counterbalanced: bool,
     /// Write the generated MJCF robot here.
     #[arg(long)]
     pub mjcf: Option<PathBuf>,
@@ -186,7 +199,7 @@ fn options_with_base(
     } else {
         eprintln!(
             "--base auto: {:?}, where a hand reaches {} of the {} places a box can be put at, the \
-             most of the {} poses tried: the manipulation tasks will refuse this robot",
+             best of the {} poses tried: the manipulation tasks will refuse this robot",
             c.base.xyz,
             c.reached.len(),
             reach_points().len(),
@@ -210,8 +223,9 @@ pub fn check(args: &Args) -> anyhow::Result<()> {
         Some(text) => hands(text)?,
         None => return Err(no_hands(&args.urdf)),
     };
-    let (options, choice) =
+    let (mut options, choice) =
         options_with_base(&args.urdf, hands, &args.package_path, args.base.as_deref())?;
+    options.counterbalanced = args.counterbalanced;
     let imitator =
         Imitator::from_file(&args.urdf, &options).map_err(|e| crate::in_file(&args.urdf, e))?;
     let model = imitator.model();
@@ -307,8 +321,8 @@ pub fn check(args: &Args) -> anyhow::Result<()> {
         } else {
             println!(
                 "base (--base auto): {:?}; from none of the {} poses tried does a hand reach \
-                 every place a box can be put at (checked by the env's IK); from this one, the \
-                 first {} of {}:",
+                 every place a box can be put at (checked by the env's IK); from this one, {} \
+                 of {}:",
                 c.base.xyz,
                 c.tried,
                 c.reached.len(),
@@ -319,8 +333,11 @@ pub fn check(args: &Args) -> anyhow::Result<()> {
                  need the table"
             );
         }
-        for (p, h) in &c.reached {
-            println!("  ({:.3}, {:.3}): the {} hand", p[0], p[1], h.name());
+        for p in reach_points() {
+            match c.reached.iter().find(|(q, _)| *q == p) {
+                Some((_, h)) => println!("  ({:.3}, {:.3}): the {} hand", p[0], p[1], h.name()),
+                None => println!("  ({:.3}, {:.3}): no hand", p[0], p[1]),
+            }
         }
     }
     let hold = hold_rest(imitator.mjcf(), HOLD_S)?;

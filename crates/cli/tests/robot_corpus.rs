@@ -27,6 +27,15 @@ fn corpus_dir() -> PathBuf {
     }
 }
 
+/// Whether the corpus says the robot has a counterbalance its URDF does not describe
+/// (`counterbalanced = true`: `imitgym ... --counterbalanced`).
+fn counterbalanced(robot: &toml::Table) -> bool {
+    robot
+        .get("counterbalanced")
+        .and_then(toml::Value::as_bool)
+        .unwrap_or(false)
+}
+
 fn check(corpus: &std::path::Path, robot: &toml::Table) -> Checked {
     let s = |k: &str| robot[k].as_str().unwrap().to_string();
     let package = corpus.join(s("package"));
@@ -38,6 +47,7 @@ fn check(corpus: &std::path::Path, robot: &toml::Table) -> Checked {
         .arg(package.join(s("package_path")))
         .arg("--out")
         .arg(&picture)
+        .args(counterbalanced(robot).then_some("--counterbalanced"))
         .output()
         .unwrap();
     let text = format!(

@@ -61,7 +61,7 @@ pub fn reach_points() -> Vec<[f64; 2]> {
 pub struct BaseChoice {
     /// The base pose chosen.
     pub base: Pose,
-    /// Each place of [`reach_points`] and the first hand that reaches it there.
+    /// Each place of [`reach_points`] reached there, and the first hand that reaches it.
     pub reached: Vec<([f64; 2], Hand)>,
     /// How many base poses were tried.
     pub tried: usize,
@@ -73,7 +73,8 @@ pub struct BaseSearch {
     /// The robot's name.
     pub name: String,
     /// The pose from which a hand reaches every place, or, when none does, the one from which
-    /// the most are reached (the nearest of those).
+    /// the most are reached in [`reach_points`]' order before the first out of reach (the
+    /// nearest of those), with every place it reaches.
     pub best: BaseChoice,
     /// Whether a hand reaches every place of [`reach_points`] from `best`.
     pub complete: bool,
@@ -157,7 +158,7 @@ fn search_from(
             continue;
         }
         let chains: Vec<Vec<String>> = robot.hands().iter().map(|h| h.joints.clone()).collect();
-        let reached = reached_points(&scene, &chains, &points)?;
+        let reached = reached_points(&scene, &chains, &points, Reach::UpToFirstMiss)?;
         let complete = reached.len() == points.len();
         let choice = BaseChoice {
             base,
@@ -181,6 +182,12 @@ fn search_from(
     match best {
         Some(mut best) => {
             best.tried = total;
+            // The search stops a pose at its first place out of reach; the best is reported
+            // with every place it reaches.
+            let robot = Imitator::new(model.clone(), &options.hands, best.base)?;
+            let scene = Scene::imitator(robot.mjcf())?;
+            let chains: Vec<Vec<String>> = robot.hands().iter().map(|h| h.joints.clone()).collect();
+            best.reached = reached_points(&scene, &chains, &points, Reach::Every)?;
             Ok(BaseSearch {
                 best,
                 complete: false,
@@ -273,9 +280,8 @@ fn standing(
     Ok((pose, footing))
 }
 
-/// How many of [`reach_points`] a hand of `scene`'s robot (moving `chains`) reaches, in order
-/// up to the first it does not, and how many there are: what an env checks before it runs a
-/// task with boxes. Computed once a process for the same robot (`robot`, a digest of its MJCF)
+/// How many of [`reach_points`] a hand of `scene`'s robot (moving `chains`) reaches, and how
+/// many there are: what an env checks before it runs a task with boxes. Computed once a process for the same robot (`robot`, a digest of its MJCF)
 /// and chains.
 pub(crate) fn places_reached(
     scene: &Scene,
@@ -291,19 +297,30 @@ pub(crate) fn places_reached(
     if let Some(&n) = memo.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
         return Ok((n, points.len()));
     }
-    let n = reached_points(scene, chains, &points)?.len();
+    let n = reached_points(scene, chains, &points, Reach::Every)?.len();
     memo.lock()
         .unwrap_or_else(|e| e.into_inner())
         .insert(key, n);
     Ok((n, points.len()))
 }
 
+/// Which places [`reached_points`] tries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Reach {
+    /// Every place.
+    Every,
+    /// The places in order up to the first no hand reaches (the base search's: the far
+    /// corners come first, where a pose falls short first).
+    UpToFirstMiss,
+}
+
 /// The places of `points` that a hand of `scene`'s robot reaches, each with the first hand
-/// that does, in order, stopping at the first place no hand reaches.
+/// that does, in order (`reach`: all of them, or up to the first place no hand reaches).
 fn reached_points(
     scene: &Scene,
     chains: &[Vec<String>],
     points: &[[f64; 2]],
+    reach: Reach,
 ) -> Result<Vec<([f64; 2], Hand)>, EnvError> {
     let layout = scene.layout();
     let z = layout.table_height + layout.boxes[0].half_size;
@@ -353,7 +370,8 @@ fn reached_points(
         }
         match reached {
             Some(hand) => out.push((p, hand)),
-            None => break,
+            None if reach == Reach::UpToFirstMiss => break,
+            None => {}
         }
     }
     Ok(out)

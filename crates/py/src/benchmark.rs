@@ -158,6 +158,7 @@ impl Agent for PyAgent {
     hand_offsets = None,
     package_paths = None,
     base = None,
+    counterbalanced = false,
     action_mode = None,
 ))]
 #[allow(clippy::too_many_arguments)]
@@ -176,6 +177,7 @@ pub fn benchmark(
     hand_offsets: Option<Vec<[f64; 3]>>,
     package_paths: Option<Vec<PathBuf>>,
     base: Option<Vec<f64>>,
+    counterbalanced: bool,
     action_mode: Option<&str>,
 ) -> PyResult<String> {
     guard("benchmark", || {
@@ -186,6 +188,7 @@ pub fn benchmark(
             hand_offsets,
             package_paths,
             base,
+            counterbalanced,
             &CacheSetting::Default,
         )?;
         // The paper's agent drives another robot by its hands (`imitgym table1 --imitator`).

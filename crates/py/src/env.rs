@@ -26,8 +26,10 @@ pub fn cache_setting(cache: Option<&str>) -> CacheSetting {
 
 /// The imitator of Python's keywords: none for the DB humanoid; else the URDF file `imitator`,
 /// its hand links `hands` (one or two), their `hand_offsets` (m, in each link's frame; zero by
-/// default), the directories of its `package://` packages, and its `base` pose (`x, y, z` or
-/// `x, y, z, roll, pitch, yaw`; by default the pose `imitgym robot check --base auto` finds).
+/// default), the directories of its `package://` packages, its `base` pose (`x, y, z` or
+/// `x, y, z, roll, pitch, yaw`; by default the pose `imitgym robot check --base auto` finds),
+/// and whether it is `counterbalanced` (`ImitatorOptions::counterbalanced`).
+#[allow(clippy::too_many_arguments)] // Python's keyword arguments, passed on
 pub fn imitator_setting(
     py: Python<'_>,
     imitator: Option<PathBuf>,
@@ -35,15 +37,21 @@ pub fn imitator_setting(
     hand_offsets: Option<Vec<[f64; 3]>>,
     package_paths: Option<Vec<PathBuf>>,
     base: Option<Vec<f64>>,
+    counterbalanced: bool,
     cache: &CacheSetting,
 ) -> PyResult<ImitatorSetting> {
     let bad = |name: &str, why: &str| raise("OptionError", format!("bad option `{name}`: {why}"));
     let Some(path) = imitator else {
-        if hands.is_some() || hand_offsets.is_some() || package_paths.is_some() || base.is_some() {
+        if hands.is_some()
+            || hand_offsets.is_some()
+            || package_paths.is_some()
+            || base.is_some()
+            || counterbalanced
+        {
             return Err(bad(
                 "hands",
-                "hands, hand_offsets, package_paths and base are options of an imitator: \
-                 give imitator= (a URDF file) too",
+                "hands, hand_offsets, package_paths, base and counterbalanced are options of \
+                 an imitator: give imitator= (a URDF file) too",
             ));
         }
         return Ok(ImitatorSetting::Db);
@@ -82,6 +90,7 @@ pub fn imitator_setting(
         base: base.unwrap_or_default(),
         packages: package_paths.unwrap_or_default(),
         mesh_cache: imitgym_env::cache::mesh_cache_dir(cache),
+        counterbalanced,
         ..ImitatorOptions::default()
     };
     if base.is_none() {
@@ -164,6 +173,7 @@ impl PyEnv {
         hand_offsets = None,
         package_paths = None,
         base = None,
+        counterbalanced = false,
     ))]
     #[allow(clippy::too_many_arguments)] // Python's keyword arguments
     fn new(
@@ -176,6 +186,7 @@ impl PyEnv {
         hand_offsets: Option<Vec<[f64; 3]>>,
         package_paths: Option<Vec<PathBuf>>,
         base: Option<Vec<f64>>,
+        counterbalanced: bool,
     ) -> PyResult<Self> {
         guard("Env()", || {
             let cache = cache_setting(cache);
@@ -188,6 +199,7 @@ impl PyEnv {
                 hand_offsets,
                 package_paths,
                 base,
+                counterbalanced,
                 &cache,
             )?;
             let env = py.detach(|| Env::new(&config)).map_err(env_err)?;

@@ -37,6 +37,7 @@ impl PyVecEnv {
         hand_offsets = None,
         package_paths = None,
         base = None,
+        counterbalanced = false,
     ))]
     #[allow(clippy::too_many_arguments)] // Python's keyword arguments
     fn new(
@@ -51,6 +52,7 @@ impl PyVecEnv {
         hand_offsets: Option<Vec<[f64; 3]>>,
         package_paths: Option<Vec<PathBuf>>,
         base: Option<Vec<f64>>,
+        counterbalanced: bool,
     ) -> PyResult<Self> {
         guard("VecEnv()", || {
             let cache = cache_setting(cache);
@@ -62,6 +64,7 @@ impl PyVecEnv {
                 hand_offsets,
                 package_paths,
                 base,
+                counterbalanced,
                 &cache,
             )?;
             let mode = ActionMode::parse(action_mode).map_err(env_err)?;

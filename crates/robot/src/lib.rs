@@ -87,6 +87,15 @@ pub struct ImitatorOptions {
     pub mesh_cache: Option<PathBuf>,
     /// What to do with a non-physical inertia.
     pub inertia: InertiaRepair,
+    /// Whether the robot's weight is carried outside its motors (MuJoCo's `gravcomp` on every
+    /// link: a passive force, which the motors' torque limits do not bound), as a
+    /// counterbalance its URDF does not describe carries it: Baxter's shoulder springs, the
+    /// PR2's counterweights. Off by default: the motors then hold the robot up within their
+    /// `<limit effort>`, and a robot whose motors cannot hold its arm raised flails (Baxter's
+    /// 50 N m shoulders; the README's corpus table has it both ways). The rest posture is the
+    /// same either way (`imitgym_sim`'s rest: let down where the motors alone could not hold
+    /// it).
+    pub counterbalanced: bool,
 }
 
 /// A URDF robot made ready for the scene: checked, its hands' chains found, its MJCF written.
@@ -106,7 +115,7 @@ impl Imitator {
         options: &ImitatorOptions,
     ) -> Result<Self, RobotError> {
         let model = RobotModel::from_file(urdf, &options.packages, options.mesh_cache.as_deref())?;
-        let imitator = Self::new(model, &options.hands, options.base)?;
+        let imitator = Self::build(model, &options.hands, options.base, options.counterbalanced)?;
         if options.inertia == InertiaRepair::Refuse
             && let Some(Warning::InertiaRepaired { link, moments }) = imitator
                 .warnings
@@ -121,8 +130,18 @@ impl Imitator {
         Ok(imitator)
     }
 
-    /// The imitator of a checked `model` with `hands`, its root at `base`.
+    /// The imitator of a checked `model` with `hands`, its root at `base` (not counterbalanced:
+    /// see [`ImitatorOptions::counterbalanced`]).
     pub fn new(model: RobotModel, hands: &[HandSpec], base: Pose) -> Result<Self, RobotError> {
+        Self::build(model, hands, base, false)
+    }
+
+    fn build(
+        model: RobotModel,
+        hands: &[HandSpec],
+        base: Pose,
+        counterbalanced: bool,
+    ) -> Result<Self, RobotError> {
         for l in &model.links {
             if l.name != "world" && SCENE_NAMES.contains(&l.name.as_str()) {
                 return Err(RobotError::NameClash {
@@ -151,7 +170,7 @@ impl Imitator {
             }
         }
         let hands = resolve_hands(&model, hands)?;
-        let (mjcf, written) = mjcf::write(&model, &hands, &base);
+        let (mjcf, written) = mjcf::write(&model, &hands, &base, counterbalanced);
         let mut warnings = model.warnings.clone();
         warnings.extend(written);
         Ok(Imitator {

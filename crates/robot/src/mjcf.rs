@@ -110,6 +110,8 @@ impl<'a> Body<'a> {
 struct Builder<'a> {
     model: &'a RobotModel,
     hands: &'a [HandChain],
+    /// Every body's weight carried outside the motors ([`crate::ImitatorOptions`]).
+    counterbalanced: bool,
     warnings: Vec<Warning>,
 }
 
@@ -296,15 +298,18 @@ fn pos_quat(at: &Isometry3<f64>) -> String {
     s
 }
 
-/// The MJCF text of the imitator and the warnings of its writing.
+/// The MJCF text of the imitator and the warnings of its writing; `counterbalanced`: every
+/// body's gravity cancelled by MuJoCo (`gravcomp="1"`, a passive force, not the motors').
 pub(crate) fn write(
     model: &RobotModel,
     hands: &[HandChain],
     base: &Pose,
+    counterbalanced: bool,
 ) -> (String, Vec<Warning>) {
     let mut b = Builder {
         model,
         hands,
+        counterbalanced,
         warnings: Vec::new(),
     };
     let root = &model.links[model.root].name;
@@ -401,9 +406,14 @@ fn emit_body(
     };
     let _ = writeln!(
         out,
-        "{pad}<body name=\"{}\"{class}{}>",
+        "{pad}<body name=\"{}\"{class}{}{}>",
         xml_escape(&body.name),
-        pos_quat(&body.at)
+        pos_quat(&body.at),
+        if b.counterbalanced {
+            " gravcomp=\"1\""
+        } else {
+            ""
+        }
     );
     let moving = !body.joints.is_empty();
     if body.mass.mass > 0.0 {

@@ -32,6 +32,19 @@ use super::steering::{MIN_STEERED_STROKE, aimed};
 /// Measured by `tests/tests/env_imitators.rs` (the pushes of the one-armed arm).
 pub const HAND_PATH_SPEED: f64 = 0.3;
 
+/// Fastest mean speed of the legs a push's hand travels above the boxes, up to above the
+/// run-up point (m/s): the descent behind the box, the stroke and the rise stay at
+/// [`HAND_PATH_SPEED`]. An arm resting far from the table (Gen3's and the iiwa's stand
+/// straight up, the hand 1 m above the boxes) spent half the task's 7 s coming down at
+/// 0.3 m/s, and a push that fell short had no time for the extra one
+/// ([`super::manipulation::PATH_SHARE`]). Only a hand that starts above the transit height
+/// travels so (one that rises first lags its targets: `hand_route`), and a push whose run-up
+/// the IK does not reach at this speed is planned at [`HAND_PATH_SPEED`]. Measured with the
+/// robots of `tests/robot_corpus`
+/// (`imitgym table1 --trials 20`; `README.md` has the table): box-direction at 0.3 m/s, the
+/// Panda 5.0 %, Gen3 5.2 %, Talos 1.1 %; at 0.5 m/s, 2.5 %, 0.2 %, 1.7 %.
+pub const TRANSIT_SPEED: f64 = 0.5;
+
 /// How close (m) on average the IK run along a letter's path must keep the hand to it for the
 /// letter to be drawn at that size (else it is drawn smaller, [`LETTER_SHRINK`]): a fifth of
 /// |C| (10 cm), which was also the pushes' tolerance before [`PUSH_REACH_TOLERANCE`].
@@ -134,7 +147,8 @@ impl HandPusher {
     /// targets `from` (one per hand; the other hands keep theirs) with the robot at joint
     /// targets `q`; `Ok(None)` when the IK cannot follow it, or when the arms would touch a
     /// box on the way (the other boxes all the way, the pushed one until the hand comes down
-    /// behind it) from every height of [`TRANSIT_LIFTS`].
+    /// behind it) from every height of [`TRANSIT_LIFTS`], travelling at [`TRANSIT_SPEED`]
+    /// and, where the IK does not follow that, at [`HAND_PATH_SPEED`].
     #[allow(clippy::too_many_arguments)] // the push's whole situation, as `PushPlanner::plan`
     pub fn plan(
         &mut self,
@@ -151,19 +165,22 @@ impl HandPusher {
             return Ok(None);
         }
         let legs = Demonstrator::aimed_legs(boxes[b].pos, aimed(d, self.aim(hand, d)));
-        for lift in TRANSIT_LIFTS {
-            let route = hand_route(from, h, &legs, lift, dt);
-            // The env's IK along the path, from the robot's posture now.
-            let (reached, postures) = self.run_ik(q, &route.push.targets, h, dt)?;
-            let kept = route
-                .checks
-                .iter()
-                .all(|&(step, point)| distance(reached[step], point) <= PUSH_REACH_TOLERANCE);
-            if !kept {
-                return Ok(None);
-            }
-            if self.route_is_clear(&postures, boxes, b, route.descent)? {
-                return Ok(Some(route.push));
+        for speed in [TRANSIT_SPEED, HAND_PATH_SPEED] {
+            for lift in TRANSIT_LIFTS {
+                let route = hand_route(from, h, &legs, (lift, speed), dt);
+                // The env's IK along the path, from the robot's posture now.
+                let (reached, postures) = self.run_ik(q, &route.push.targets, h, dt)?;
+                let kept = route
+                    .checks
+                    .iter()
+                    .all(|&(step, point)| distance(reached[step], point) <= PUSH_REACH_TOLERANCE);
+                if !kept {
+                    // Not followed at this speed: higher up it is not either.
+                    break;
+                }
+                if self.route_is_clear(&postures, boxes, b, route.descent)? {
+                    return Ok(Some(route.push));
+                }
             }
         }
         Ok(None)
@@ -310,13 +327,14 @@ pub const TRANSIT_LIFTS: [f64; 4] = [0.0, 0.1, 0.2, 0.3];
 
 /// The hand path of a push along `legs` ([`Demonstrator::aimed_legs`]) for hand `h` from the
 /// hand targets `from` (the other hands keep theirs), traveling `lift` above the approach
-/// points: up where the hand is (if it is lower), over to above the run-up point, down to
-/// the approach point, then the legs.
+/// points: up where the hand is (if it is lower), over to above the run-up point (at up to
+/// `transit_speed` on average if the hand started above that height, else at up to
+/// [`HAND_PATH_SPEED`]), down to the approach point, then the legs.
 fn hand_route(
     from: &HandValues,
     h: usize,
     legs: &[([f64; 3], f64); 4],
-    lift: f64,
+    (lift, transit_speed): (f64, f64),
     dt: f64,
 ) -> Route {
     let start = from[h];
@@ -345,7 +363,17 @@ fn hand_route(
     let mut descent = 0;
     let mut at = start;
     for (k, &(to, nominal, hold)) in points.iter().enumerate() {
-        push_leg(&mut targets, from, h, (at, to), (nominal, hold), dt);
+        // Fast only for a hand that starts above the transit height and travels above it
+        // all the way: one that rises first (the test torso's, from in front of the table's
+        // edge) lags its targets, and pulled over the table at once its forearm caught under
+        // the top (the torso's level 1: 0 % at 0.3 m/s, 76 % at 0.5).
+        let high = start[2] >= transit - 1e-9;
+        let speed = if k <= above_run_up && high {
+            transit_speed
+        } else {
+            HAND_PATH_SPEED
+        };
+        push_leg_at(&mut targets, from, h, (at, to), (nominal, hold), speed, dt);
         if k == above_run_up {
             descent = targets.len();
         }
@@ -391,7 +419,28 @@ fn push_leg(
     (nominal, hold): (f64, f64),
     dt: f64,
 ) {
-    let duration = nominal.max(distance(at, to) / HAND_PATH_SPEED);
+    push_leg_at(
+        path,
+        from,
+        h,
+        (at, to),
+        (nominal, hold),
+        HAND_PATH_SPEED,
+        dt,
+    )
+}
+
+/// [`push_leg`] at most at `speed` (m/s) on average.
+fn push_leg_at(
+    path: &mut Vec<HandValues>,
+    from: &HandValues,
+    h: usize,
+    (at, to): ([f64; 3], [f64; 3]),
+    (nominal, hold): (f64, f64),
+    speed: f64,
+    dt: f64,
+) {
+    let duration = nominal.max(distance(at, to) / speed);
     let steps = (duration / dt).ceil().max(1.0) as usize;
     for s in 1..=steps {
         let w = minimum_jerk(s as f64 / steps as f64);
@@ -544,7 +593,7 @@ mod tests {
         let from = hands([0.0, -0.52, 0.7], [0.0, 0.52, 0.7]);
         let d = Direction::ALL[0];
         let legs = Demonstrator::aimed_legs([0.4, -0.2, 0.985], d.unit());
-        let route = hand_route(&from, 0, &legs, 0.1, DT);
+        let route = hand_route(&from, 0, &legs, (0.1, HAND_PATH_SPEED), DT);
         let (push, checks) = (&route.push, route.checks);
         let t = &push.targets;
         // The other hand keeps its target all along.
@@ -582,7 +631,7 @@ mod tests {
     fn a_route_without_lift_from_above_goes_straight_to_the_approach_point() {
         let from = hands([0.3, -0.2, 1.3], [0.3, 0.2, 1.3]);
         let legs = Demonstrator::aimed_legs([0.4, -0.2, 0.985], Direction::ALL[2].unit());
-        let push = hand_route(&from, 0, &legs, 0.0, DT).push;
+        let push = hand_route(&from, 0, &legs, (0.0, HAND_PATH_SPEED), DT).push;
         let approach = push.targets.iter().position(|v| v[0] == legs[0].0).unwrap();
         // Straight: every target before it on the line from the start.
         for v in &push.targets[..approach] {
