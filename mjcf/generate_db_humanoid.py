@@ -17,7 +17,7 @@ import math
 import os
 import sys
 
-# ---- Proportions (m), from the SL model of DB's successor CB (DESIGN.md) -------------------
+# ---- Proportions (m), from the SL model of DB's successor CB (docs/ARCHITECTURE.md) -------------------
 PELVIS_HEIGHT = 0.95  # assumption: pelvis origin above the floor; the feet then hang just clear
 PELVIS_TO_THORAX = 0.1761
 THORAX_TO_NECK = 0.3068
@@ -42,7 +42,7 @@ FOOT = 0.22
 ARM_MASSES = {  # SL link masses, SFE..WAA
     "SFE": 1.717, "SAA": 0.287, "HR": 3.079, "EB": 0.346, "WR": 1.058, "WFE": 0.057, "WAA": 0.273,
 }
-# Assumptions, scaled so that the robot totals about 80 kg (DESIGN.md):
+# Assumptions, scaled so that the robot totals about 80 kg (docs/ARCHITECTURE.md):
 PELVIS_MASS = 11.0
 THORAX_MASS = 25.5
 HEAD_MASS = 4.5

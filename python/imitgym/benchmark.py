@@ -24,16 +24,8 @@ import numpy as np
 from . import _convert, _core
 from .errors import OptionError
 
-#: Every built-in task, in Table 1's order.
-ALL_TASKS: Tuple[str, ...] = (
-    "box-goal",
-    "box-sequence",
-    "box-direction",
-    "hand-choice",
-    "hand-closest",
-    "gesture-letters",
-    "discover",
-)
+#: Every built-in task, in Table 1's order (``_core.task_ids()``).
+ALL_TASKS: Tuple[str, ...] = tuple(_core.task_ids())
 
 
 def _trial(trial: Any) -> int:

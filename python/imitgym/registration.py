@@ -8,16 +8,13 @@ import gymnasium
 
 from . import _core
 
-#: gymnasium id -> built-in task id.
-TASKS: Dict[str, str] = {
-    "imitgym/BoxGoal-v0": "box-goal",
-    "imitgym/BoxSequence-v0": "box-sequence",
-    "imitgym/BoxDirection-v0": "box-direction",
-    "imitgym/HandChoice-v0": "hand-choice",
-    "imitgym/HandClosest-v0": "hand-closest",
-    "imitgym/GestureLetters-v0": "gesture-letters",
-    "imitgym/Discover-v0": "discover",
-}
+def gym_id(task: str) -> str:
+    """The gymnasium id of a built-in task: ``box-goal`` is ``imitgym/BoxGoal-v0``."""
+    return "imitgym/" + "".join(word.capitalize() for word in task.split("-")) + "-v0"
+
+
+#: gymnasium id -> built-in task id, for every built-in task (``_core.task_ids()``).
+TASKS: Dict[str, str] = {gym_id(task): task for task in _core.task_ids()}
 
 
 def max_episode_steps(task: str, dt: float) -> int:

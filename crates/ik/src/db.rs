@@ -1,8 +1,8 @@
 //! The DB humanoid's right arm, trunk and arms as analytic [`SerialChain`]s, for tests and
 //! benchmarks that must run without MuJoCo, and their default IK problem.
 //!
-//! Dimensions and joint ranges are DESIGN.md's (from the SL models of DB's successor CB).
-//! Where DESIGN.md is silent this module assumes, and says so: the order and axes of the
+//! Dimensions and joint ranges are those of `docs/ARCHITECTURE.md` (the SL models of DB's successor CB).
+//! Where that is silent this module assumes, and says so: the order and axes of the
 //! trunk joints, the shoulder offset (SHOULDERX along a 45° axis, SHOULDERY left out), a
 //! pelvis 0.95 m above the floor and a table top at 0.80 m. The MuJoCo model in `mjcf/` is the
 //! reference; these chains only have to be equivalent robots of the right size.
@@ -27,7 +27,7 @@ pub const HAND: f64 = 0.136;
 /// Pelvis to thorax (m).
 pub const PELVIS_TO_THORAX: f64 = 0.1761;
 /// SHOULDERX (m), taken along a 45° axis up and out from the thorax: the shoulders end up
-/// 2 · 0.2768 · sin 45° ≈ 0.39 m apart, as DESIGN.md says.
+/// 2 · 0.2768 · sin 45° ≈ 0.39 m apart, as `docs/ARCHITECTURE.md` says.
 pub const SHOULDER_X: f64 = 0.2768;
 /// Assumed pelvis height above the floor (m); the robot is mounted there.
 pub const PELVIS_HEIGHT: f64 = 0.95;

@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 use crate::error::{IkError, check_param};
 use crate::kinematics::{Kinematics, validate_q};
 
-/// Default step duration: 10 ms, the agent's 100 Hz control step (DESIGN.md). `solve_to` uses
+/// Default step duration: 10 ms, the agent's 100 Hz control step (`docs/ARCHITECTURE.md`). `solve_to` uses
 /// it too, so that "iterations to 1 mm" are control ticks under the velocity limits.
 pub const DEFAULT_DT: f64 = 0.01;
 

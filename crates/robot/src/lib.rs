@@ -29,7 +29,7 @@ pub const DEFAULT_MASS: f64 = 0.01;
 pub const DEFAULT_INERTIA: f64 = 1e-6;
 
 /// Motor limit of an actuated joint whose URDF gives no positive `effort` (N m, or N for a
-/// slide): the DB humanoid's arm torque limit (DESIGN.md).
+/// slide): the DB humanoid's arm torque limit (`docs/ARCHITECTURE.md`).
 pub const DEFAULT_EFFORT: f64 = 100.0;
 
 /// Armature of every generated joint (kg m²): URDF has no such field. It stands for the

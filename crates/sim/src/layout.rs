@@ -5,7 +5,7 @@ use mujoco_rs::prelude::*;
 use crate::SimError;
 use crate::inline_vec::MAX_JOINTS;
 
-/// The 30 joints of DB in model order, with Schaal's SL names (DESIGN.md).
+/// The 30 joints of DB in model order, with Schaal's SL names (`docs/ARCHITECTURE.md`).
 pub const JOINT_NAMES: [&str; N_JOINTS] = [
     "B_TR", "B_TAA", "B_TFE", //
     "R_SFE", "R_SAA", "R_HR", "R_EB", "R_WR", "R_WFE", "R_WAA", //

@@ -1,4 +1,4 @@
-//! The shipped scene compiles in MuJoCo 3.17 and has the robot DESIGN.md describes.
+//! The shipped scene compiles in MuJoCo 3.17 and has the robot `docs/ARCHITECTURE.md` describes.
 
 use imitgym_sim::{BOX_NAMES, JOINT_NAMES, N_JOINTS, Scene, SimError};
 

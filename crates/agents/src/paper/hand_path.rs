@@ -250,6 +250,7 @@ impl HandPusher {
             h,
             (start, first),
             (approach_s, RUN_UP_HOLD_S),
+            HAND_PATH_SPEED,
             dt,
         );
         let drawn = out.len();
@@ -311,9 +312,25 @@ pub fn turned_stroke(
     let u = aimed(d, aim);
     let end = [at[0] + left * u[0], at[1] + left * u[1], at[2]];
     let mut out = Vec::new();
-    push_leg(&mut out, from, h, (at, end), (0.0, 0.0), dt);
+    push_leg(
+        &mut out,
+        from,
+        h,
+        (at, end),
+        (0.0, 0.0),
+        HAND_PATH_SPEED,
+        dt,
+    );
     let up = [end[0], end[1], end[2] + APPROACH_HEIGHT];
-    push_leg(&mut out, from, h, (end, up), (0.0, 0.0), dt);
+    push_leg(
+        &mut out,
+        from,
+        h,
+        (end, up),
+        (0.0, 0.0),
+        HAND_PATH_SPEED,
+        dt,
+    );
     Some(out)
 }
 
@@ -373,7 +390,7 @@ fn hand_route(
         } else {
             HAND_PATH_SPEED
         };
-        push_leg_at(&mut targets, from, h, (at, to), (nominal, hold), speed, dt);
+        push_leg(&mut targets, from, h, (at, to), (nominal, hold), speed, dt);
         if k == above_run_up {
             descent = targets.len();
         }
@@ -408,30 +425,10 @@ struct Route {
 }
 
 /// Appends to `path` hand `h`'s leg `(at, to)` in control steps of `dt`: a straight line with a
-/// minimum-jerk profile lasting the leg's `nominal` time or its length at [`HAND_PATH_SPEED`],
-/// whichever is longer, then `to` held for `hold` s; the other hands keep their targets of
-/// `from`.
+/// minimum-jerk profile lasting the leg's `nominal` time or its length at `speed` (m/s; the
+/// hand path's [`HAND_PATH_SPEED`] but for the transit, [`TRANSIT_SPEED`]), whichever is
+/// longer, then `to` held for `hold` s; the other hands keep their targets of `from`.
 fn push_leg(
-    path: &mut Vec<HandValues>,
-    from: &HandValues,
-    h: usize,
-    (at, to): ([f64; 3], [f64; 3]),
-    (nominal, hold): (f64, f64),
-    dt: f64,
-) {
-    push_leg_at(
-        path,
-        from,
-        h,
-        (at, to),
-        (nominal, hold),
-        HAND_PATH_SPEED,
-        dt,
-    )
-}
-
-/// [`push_leg`] at most at `speed` (m/s) on average.
-fn push_leg_at(
     path: &mut Vec<HandValues>,
     from: &HandValues,
     h: usize,
