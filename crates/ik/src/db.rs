@@ -1,8 +1,8 @@
 //! The DB humanoid's right arm, trunk and arms as analytic [`SerialChain`]s, for tests and
 //! benchmarks that must run without MuJoCo, and their default IK problem.
 //!
-//! Dimensions and joint ranges are those of `docs/ARCHITECTURE.md` (the SL models of DB's successor CB).
-//! Where that is silent this module assumes, and says so: the order and axes of the
+//! Dimensions and joint ranges are those of `docs/ARCHITECTURE.md` (the SL models of DB's
+//! successor CB). Where that is silent this module assumes, and says so: the order and axes of the
 //! trunk joints, the shoulder offset (SHOULDERX along a 45° axis, SHOULDERY left out), a
 //! pelvis 0.95 m above the floor and a table top at 0.80 m. The MuJoCo model in `mjcf/` is the
 //! reference; these chains only have to be equivalent robots of the right size.
