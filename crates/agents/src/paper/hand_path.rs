@@ -40,9 +40,9 @@ pub const HAND_PATH_SPEED: f64 = 0.3;
 /// ([`super::manipulation::PATH_SHARE`]). Only a hand that starts above the transit height
 /// travels so (one that rises first lags its targets: `hand_route`), and a push whose run-up
 /// the IK does not reach at this speed is planned at [`HAND_PATH_SPEED`]. Measured with the
-/// robots of `tests/robot_corpus`
-/// (`imitgym table1 --trials 20`; `README.md` has the table): box-direction at 0.3 m/s, the
-/// Panda 5.0 %, Gen3 5.2 %, Talos 1.1 %; at 0.5 m/s, 2.5 %, 0.2 %, 1.7 %.
+/// robots of `tests/robot_corpus` (`imitgym table1 --trials 20`; `README.md` has the table):
+/// level 2 at 0.3 m/s, the Panda 5.0 %, Gen3 5.2 %; at 0.5 m/s, 2.5 %, 0.2 % (Talos, whose
+/// hands rise first, unchanged).
 pub const TRANSIT_SPEED: f64 = 0.5;
 
 /// How close (m) on average the IK run along a letter's path must keep the hand to it for the
