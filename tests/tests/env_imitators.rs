@@ -21,6 +21,18 @@ fn arm7() -> ImitatorSetting {
     }
 }
 
+/// The test arm's URDF as `edit` makes it (which must change it), written into a temporary
+/// directory that lives as long as the guard returned with its path.
+fn edited_arm7(edit: impl FnOnce(&str) -> String) -> (tempfile::TempDir, std::path::PathBuf) {
+    let text = std::fs::read_to_string(fixtures().join("robots/arm7.urdf")).unwrap();
+    let edited = edit(&text);
+    assert_ne!(edited, text);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("arm7.urdf");
+    std::fs::write(&path, edited).unwrap();
+    (dir, path)
+}
+
 fn torso2() -> ImitatorSetting {
     torso2_at([0.0; 3])
 }
@@ -543,23 +555,22 @@ fn another_imitators_letter_is_told_from_the_other_letters() {
 fn a_hand_without_collision_geometry_is_refused_the_box_tasks() {
     // The test arm with the `<collision>` of its last link and tool left out (as a published
     // humanoid's hands are, commented out): the hand would pass through the boxes.
-    let text = std::fs::read_to_string(fixtures().join("robots/arm7.urdf")).unwrap();
-    let stripped: String = text
-        .lines()
-        .map(|l| {
-            if l.contains("<link name=\"link7\"") || l.contains("<link name=\"tool\"") {
-                let (a, rest) = l.split_once("<collision>").unwrap();
-                let (_, b) = rest.split_once("</collision>").unwrap();
-                format!("{a}{b}\n")
-            } else {
-                format!("{l}\n")
-            }
-        })
-        .collect();
-    assert!(stripped.len() < text.len());
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("arm7.urdf");
-    std::fs::write(&path, stripped).unwrap();
+    let (_dir, path) = edited_arm7(|text| {
+        let stripped: String = text
+            .lines()
+            .map(|l| {
+                if l.contains("<link name=\"link7\"") || l.contains("<link name=\"tool\"") {
+                    let (a, rest) = l.split_once("<collision>").unwrap();
+                    let (_, b) = rest.split_once("</collision>").unwrap();
+                    format!("{a}{b}\n")
+                } else {
+                    format!("{l}\n")
+                }
+            })
+            .collect();
+        assert!(stripped.len() < text.len());
+        stripped
+    });
     let bare = ImitatorSetting::Urdf {
         path,
         options: ImitatorOptions {
@@ -650,25 +661,25 @@ fn a_robot_that_cannot_reach_the_boxes_is_refused_the_box_tasks() {
 #[test]
 fn a_wrist_hand_point_turns_its_fingers_down() {
     // The test arm with its last link and tool reaching along −z of the last joint's frame.
-    let text = std::fs::read_to_string(fixtures().join("robots/arm7.urdf")).unwrap();
-    let flipped: String = text
-        .lines()
-        .map(|l| {
-            let l = if l.contains("<link name=\"link7\"") {
-                l.replace(" 0.02\"", " -0.02\"")
-            } else if l.contains("<link name=\"tool\"") || l.contains("<joint name=\"tool_fixed\"")
-            {
-                l.replace(" 0.04\"", " -0.04\"")
-            } else {
-                l.to_string()
-            };
-            format!("{l}\n")
-        })
-        .collect();
-    assert_eq!(flipped.matches("-0.0").count(), 6 + 1, "{flipped}");
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("arm7.urdf");
-    std::fs::write(&path, flipped).unwrap();
+    let (_dir, path) = edited_arm7(|text| {
+        let flipped: String = text
+            .lines()
+            .map(|l| {
+                let l = if l.contains("<link name=\"link7\"") {
+                    l.replace(" 0.02\"", " -0.02\"")
+                } else if l.contains("<link name=\"tool\"")
+                    || l.contains("<joint name=\"tool_fixed\"")
+                {
+                    l.replace(" 0.04\"", " -0.04\"")
+                } else {
+                    l.to_string()
+                };
+                format!("{l}\n")
+            })
+            .collect();
+        assert_eq!(flipped.matches("-0.0").count(), 6 + 1, "{flipped}");
+        flipped
+    });
     let at_link7 = |path: std::path::PathBuf| ImitatorSetting::Urdf {
         path,
         options: ImitatorOptions {
@@ -705,15 +716,11 @@ fn a_wrist_hand_point_turns_its_fingers_down() {
 /// forward 1 rad at the shoulder, and holds it counterbalanced.
 #[test]
 fn a_counterbalanced_robot_holds_up_what_its_motors_alone_cannot() {
-    let text = std::fs::read_to_string(fixtures().join("robots/arm7.urdf")).unwrap();
-    let weak = text
-        .replace("effort=\"80\"", "effort=\"8\"")
-        .replace("effort=\"60\"", "effort=\"6\"")
-        .replace("effort=\"20\"", "effort=\"2\"");
-    assert_ne!(weak, text);
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("arm7.urdf");
-    std::fs::write(&path, weak).unwrap();
+    let (_dir, path) = edited_arm7(|text| {
+        text.replace("effort=\"80\"", "effort=\"8\"")
+            .replace("effort=\"60\"", "effort=\"6\"")
+            .replace("effort=\"20\"", "effort=\"2\"")
+    });
     let lean_error = |counterbalanced: bool| {
         let setting = ImitatorSetting::Urdf {
             path: path.clone(),

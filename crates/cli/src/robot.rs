@@ -40,10 +40,10 @@ pub struct ImitatorArgs {
     /// every place a box can be put at.
     #[arg(long, requires = "imitator", allow_hyphen_values = true)]
     pub base: Option<String>,
-    /// With --imitator: the robot's weight is carried outside its motors, as a counterbalance its URDF does not
-    /// describe carries it (Baxter's shoulder springs, the PR2's counterweights): MuJoCo's
-    /// `gravcomp` on every link. Without it the motors hold the robot up within their
-    /// `<limit effort>`.
+    /// With --imitator: the robot's weight is carried outside its motors, as a counterbalance
+    /// its URDF does not describe carries it (Baxter's shoulder springs, the PR2's
+    /// counterweights): MuJoCo's `gravcomp` on every link. Without it the motors hold the
+    /// robot up within their `<limit effort>`.
     #[arg(long, requires = "imitator")]
     pub counterbalanced: bool,
 }
@@ -59,9 +59,13 @@ impl ImitatorArgs {
             Some(text) => hands(text)?,
             None => return Err(no_hands(urdf)),
         };
-        let (mut options, _) =
-            options_with_base(urdf, hands, &self.package_path, self.base.as_deref())?;
-        options.counterbalanced = self.counterbalanced;
+        let (options, _) = options_with_base(
+            urdf,
+            hands,
+            &self.package_path,
+            self.base.as_deref(),
+            self.counterbalanced,
+        )?;
         Imitator::from_file(urdf, &options).map_err(|e| crate::in_file(urdf, e))?;
         Ok(ImitatorSetting::Urdf {
             path: urdf.clone(),
@@ -164,21 +168,23 @@ pub(crate) fn hands(text: &str) -> anyhow::Result<Vec<HandSpec>> {
     specs.iter().map(|s| hand(s)).collect()
 }
 
-/// The imitator options of `urdf` with `hands`, `packages` and the `--base` text: a pose, or
-/// `auto` (the default): the pose [`auto_base`] finds from where the robot stands on the
-/// floor, printed on stderr. When no pose lets a hand reach every place a
+/// The imitator options of `urdf` with `hands`, `packages`, `counterbalanced` and the
+/// `--base` text: a pose, or `auto` (the default): the pose [`auto_base`] finds from where the
+/// robot stands on the floor, printed on stderr. When no pose lets a hand reach every place a
 /// box can be put at, the best is used and said so: the manipulation tasks refuse the robot.
 fn options_with_base(
     urdf: &Path,
     hands: Vec<HandSpec>,
     packages: &[PathBuf],
     base_text: Option<&str>,
+    counterbalanced: bool,
 ) -> anyhow::Result<(ImitatorOptions, Option<BaseSearch>)> {
     let mut options = ImitatorOptions {
         hands,
         base: Pose::default(),
         packages: packages.to_vec(),
         mesh_cache: mesh_cache_dir(&CacheSetting::Default),
+        counterbalanced,
         ..ImitatorOptions::default()
     };
     if let Some(text) = base_text.map(str::trim)
@@ -223,9 +229,13 @@ pub fn check(args: &Args) -> anyhow::Result<()> {
         Some(text) => hands(text)?,
         None => return Err(no_hands(&args.urdf)),
     };
-    let (mut options, choice) =
-        options_with_base(&args.urdf, hands, &args.package_path, args.base.as_deref())?;
-    options.counterbalanced = args.counterbalanced;
+    let (options, choice) = options_with_base(
+        &args.urdf,
+        hands,
+        &args.package_path,
+        args.base.as_deref(),
+        args.counterbalanced,
+    )?;
     let imitator =
         Imitator::from_file(&args.urdf, &options).map_err(|e| crate::in_file(&args.urdf, e))?;
     let model = imitator.model();

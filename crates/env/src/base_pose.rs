@@ -151,13 +151,11 @@ fn search_from(
         let mut base = options.base;
         base.xyz[0] += f64::from(i) * BASE_SEARCH_STEP;
         base.xyz[2] += f64::from(k) * BASE_SEARCH_STEP;
-        let robot = Imitator::new(model.clone(), &options.hands, base)?;
-        let scene = Scene::imitator(robot.mjcf())?;
+        let (scene, chains) = mounted(model, options, base)?;
         let at_rest = Simulation::new(&scene);
         if at_rest.table_contacts() > 0 || at_rest.mounted_into_table() {
             continue;
         }
-        let chains: Vec<Vec<String>> = robot.hands().iter().map(|h| h.joints.clone()).collect();
         let reached = reached_points(&scene, &chains, &points, Reach::UpToFirstMiss)?;
         let complete = reached.len() == points.len();
         let choice = BaseChoice {
@@ -184,9 +182,7 @@ fn search_from(
             best.tried = total;
             // The search stops a pose at its first place out of reach; the best is reported
             // with every place it reaches.
-            let robot = Imitator::new(model.clone(), &options.hands, best.base)?;
-            let scene = Scene::imitator(robot.mjcf())?;
-            let chains: Vec<Vec<String>> = robot.hands().iter().map(|h| h.joints.clone()).collect();
+            let (scene, chains) = mounted(model, options, best.base)?;
             best.reached = reached_points(&scene, &chains, &points, Reach::Every)?;
             Ok(BaseSearch {
                 best,
@@ -204,6 +200,17 @@ fn search_from(
             ),
         }),
     }
+}
+
+/// `model` mounted at `base` with `options`' hands: its scene, and its hands' joint chains.
+fn mounted(
+    model: &RobotModel,
+    options: &ImitatorOptions,
+    base: Pose,
+) -> Result<(Scene, Vec<Vec<String>>), EnvError> {
+    let robot = Imitator::new(model.clone(), &options.hands, base)?;
+    let chains = robot.hands().iter().map(|h| h.joints.clone()).collect();
+    Ok((Scene::imitator(robot.mjcf())?, chains))
 }
 
 /// The base of `--base auto` (the default of every front: `robot check`, `demo`, `table1`,
@@ -281,8 +288,8 @@ fn standing(
 }
 
 /// How many of [`reach_points`] a hand of `scene`'s robot (moving `chains`) reaches, and how
-/// many there are: what an env checks before it runs a task with boxes. Computed once a process for the same robot (`robot`, a digest of its MJCF)
-/// and chains.
+/// many there are: what an env checks before it runs a task with boxes. Computed once a
+/// process for the same robot (`robot`, a digest of its MJCF) and chains.
 pub(crate) fn places_reached(
     scene: &Scene,
     robot: u128,

@@ -39,7 +39,7 @@ pub use events::{Event, EventCounts};
 pub use export::write_npz;
 pub use hand_ik::{
     HAND_TARGET_MAX_JOINT_VELOCITY, HandTargetIk, TOOL_AXIS_MASS_OFFSET, TOOL_DOWN_WEIGHT,
-    tool_overhangs,
+    ToolOverhang, tool_overhangs,
 };
 pub use imitator::{ImitatorSetting, hands_that_cannot_push, task_applicable};
 pub use import::{EVENT_COLUMNS, read_events_from, read_events_npz};

@@ -165,8 +165,21 @@ impl HandPusher {
             return Ok(None);
         }
         let legs = Demonstrator::aimed_legs(boxes[b].pos, aimed(d, self.aim(hand, d)));
+        // Whether the IK reached each lift's route at the transit speed, for the routes that
+        // did not travel faster than the hand path's (a hand that rises first): the same
+        // route at that speed is not run again.
+        let mut slow_kept = [None; TRANSIT_LIFTS.len()];
         for speed in [TRANSIT_SPEED, HAND_PATH_SPEED] {
-            for lift in TRANSIT_LIFTS {
+            for (i, lift) in TRANSIT_LIFTS.into_iter().enumerate() {
+                if speed == HAND_PATH_SPEED
+                    && let Some(kept) = slow_kept[i]
+                {
+                    // Run at the transit speed already, and not kept or not clear.
+                    if kept {
+                        continue;
+                    }
+                    break;
+                }
                 let route = hand_route(from, h, &legs, (lift, speed), dt);
                 // The env's IK along the path, from the robot's posture now.
                 let (reached, postures) = self.run_ik(q, &route.push.targets, h, dt)?;
@@ -174,6 +187,9 @@ impl HandPusher {
                     .checks
                     .iter()
                     .all(|&(step, point)| distance(reached[step], point) <= PUSH_REACH_TOLERANCE);
+                if !route.fast {
+                    slow_kept[i] = Some(kept);
+                }
                 if !kept {
                     // Not followed at this speed: higher up it is not either.
                     break;
@@ -375,17 +391,17 @@ fn hand_route(
     let run_up = points.len() - 1;
     points.push((legs[2].0, legs[2].1, 0.0));
     points.push((legs[3].0, legs[3].1, 0.0));
+    // Fast only for a hand that starts above the transit height and travels above it all
+    // the way: one that rises first (the test torso's, from in front of the table's edge)
+    // lags its targets, and pulled over the table at once its forearm caught under the top
+    // (the torso's level 1: 0 % at 0.3 m/s, 76 % at 0.5).
+    let fast = start[2] >= transit - 1e-9 && transit_speed != HAND_PATH_SPEED;
     let mut targets = Vec::new();
     let mut marks = [0; 2];
     let mut descent = 0;
     let mut at = start;
     for (k, &(to, nominal, hold)) in points.iter().enumerate() {
-        // Fast only for a hand that starts above the transit height and travels above it
-        // all the way: one that rises first (the test torso's, from in front of the table's
-        // edge) lags its targets, and pulled over the table at once its forearm caught under
-        // the top (the torso's level 1: 0 % at 0.3 m/s, 76 % at 0.5).
-        let high = start[2] >= transit - 1e-9;
-        let speed = if k <= above_run_up && high {
+        let speed = if k <= above_run_up && fast {
             transit_speed
         } else {
             HAND_PATH_SPEED
@@ -409,6 +425,7 @@ fn hand_route(
         push,
         checks,
         descent,
+        fast,
     }
 }
 
@@ -422,6 +439,8 @@ struct Route {
     /// The step at which the hand is above the run-up point, about to come down behind the
     /// box.
     descent: usize,
+    /// Whether it travels at its transit speed rather than [`HAND_PATH_SPEED`].
+    fast: bool,
 }
 
 /// Appends to `path` hand `h`'s leg `(at, to)` in control steps of `dt`: a straight line with a

@@ -427,33 +427,23 @@ impl PaperAgent {
         invariant: Option<Invariant>,
         dt: f64,
     ) {
+        let watched = matches!(invariant, Some(Invariant::Direction(_)));
+        let b = now.box_pose[p.box_index];
+        let at = [b[0], b[1], b[2]];
+        let aim = self.aims[p.hand.index()][p.direction.index()];
         match p.targets {
             PushTargets::Joints(targets) => {
-                self.steering = matches!(invariant, Some(Invariant::Direction(_))).then(|| {
-                    let b = now.box_pose[p.box_index];
-                    Steering::new(
-                        p.box_index,
-                        [b[0], b[1], b[2]],
-                        p.direction,
-                        p.hand,
-                        self.aims[p.hand.index()][p.direction.index()],
-                        dt,
-                    )
-                });
+                self.steering =
+                    watched.then(|| Steering::new(p.box_index, at, p.direction, p.hand, aim, dt));
                 self.stream = TargetStream::new(targets);
             }
             PushTargets::Hands(push) => {
                 if let Some(body) = self.hands.as_mut() {
-                    self.steering = matches!(invariant, Some(Invariant::Direction(_))).then(|| {
-                        let b = now.box_pose[p.box_index];
+                    self.steering = watched.then(|| {
                         Steering::of_hand_push(
                             p.box_index,
-                            [b[0], b[1], b[2]],
-                            (
-                                p.direction,
-                                p.hand,
-                                self.aims[p.hand.index()][p.direction.index()],
-                            ),
+                            at,
+                            (p.direction, p.hand, aim),
                             push.stroke_end,
                             push.stroke_steps,
                         )
